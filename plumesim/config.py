@@ -687,12 +687,18 @@ class GuidanceConfig:
     """Bound on kappa * e_int (m), an anti-windup limit on the compensable crab angle."""
     acceptance_radius_m: float = 4.0
     """A polygon leg is complete when the vehicle is this close to its end, or past it (m)."""
+    anchor_heading_tolerance_deg: float = 5.0
+    """A line without a start is anchored at the vehicle once its heading is within this of the
+    line's course (direction less the learnt crab angle) (deg). 5 deg: the heading autopilots
+    settle to it in about a second after a turn (a REMUS 100 overshoots a 90 deg step by about
+    5 deg), and a residual 5 deg error displaces the track by well under a metre."""
 
     def validate(self):
         check_positive(self, "lookahead_m", self.lookahead_m)
         check_nonnegative(self, "kappa", self.kappa)
         check_positive(self, "integral_limit_m", self.integral_limit_m)
         check_positive(self, "acceptance_radius_m", self.acceptance_radius_m)
+        check_range(self, "anchor_heading_tolerance_deg", self.anchor_heading_tolerance_deg, 0.0, 90.0, low_open=True)
 
 
 # ---------------------------------------------------------------------------------------

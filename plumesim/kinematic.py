@@ -161,7 +161,7 @@ def fly_mission(
         )
         if out.new_command:
             guidance.set_command(out.command)
-        ref = guidance.update(vehicle.position_xy, dt_s)
+        ref = guidance.update(vehicle.position_xy, dt_s, vehicle.heading_rad)
         recorder.record(
             time_s=t,
             position_xy=vehicle.position_xy,

@@ -138,6 +138,10 @@ class PlannerContext:
         """A line from the vehicle's position in ``direction_rad`` at the mission speed and depth."""
         return LineCommand(start_xy=self.position_xy, direction_rad=direction_rad, speed_mps=self.speed_mps, depth_m=self.depth_m)
 
+    def line_after_turn(self, direction_rad: float) -> LineCommand:
+        """A line in ``direction_rad`` from where the vehicle will be once it has turned onto it (``start_xy=None``)."""
+        return LineCommand(start_xy=None, direction_rad=direction_rad, speed_mps=self.speed_mps, depth_m=self.depth_m)
+
     def drifted(self, basis_rad: float | None, now_rad: float | None) -> bool:
         """Whether a reference has moved more than the replanning threshold since a command used it."""
         if basis_rad is None or now_rad is None or math.isinf(self.replan_threshold_rad):

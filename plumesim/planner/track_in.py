@@ -4,7 +4,9 @@ Adaptive plume mapping (no prior CL_dir). It continues the Find-Plume zigzag ove
 tracklines. Trackline 1 goes on along the Find-Plume leg; its entry (the first detection) and
 its exit (the last detection once the vehicle is D_F past it) are boundary points 1 and 2.
 The cross-plume direction then reverses (the Find-Plume course mirrored about f_dir) for
-trackline 2, whose entry and exit (again D_F past) are points 3 and 4. The least-squares line
+trackline 2, whose entry and exit (again D_F past) are points 3 and 4. Each reversed trackline
+starts where the vehicle has turned onto its course (``LineCommand(start_xy=None)``), so
+that it crosses the plume on the mirrored course over ground. The least-squares line
 through the four points (eq. 3) gives the initial CL_dir (eq. 4). The direction reverses once
 more to return into the plume, and at the first detection of that return Track-In-to-Right or
 -to-Left starts in the same cross direction, so that the vehicle "continue[s] moving into the
@@ -103,10 +105,15 @@ class PlumeMapping:
         return self._headings[0]
 
     def _reverse(self, ctx: PlannerContext, heading: float, phase: str) -> Result:
+        # The paper says only that the vehicle "reverses its cross-plume movement direction"
+        # (III.B), not where the new trackline starts. A line anchored here would pull the
+        # vehicle back over the ~15 m its U-turn carries it up-flow, so it would cross the plume
+        # on a skewed course and tilt the eq. 3 fit; the trackline therefore starts where the
+        # turn ends, and runs on the mirrored course over ground.
         self.phase = phase
         self._entered = False
         self._mark = ctx.mark()
-        return Result(command=ctx.line(heading), reason=f"mapping: {phase}")
+        return Result(command=ctx.line_after_turn(heading), reason=f"mapping: {phase}")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         """A command while mapping; outcome 'mapped' (with ``ctx.reference_dir_rad`` set) or 'mapping_failed'."""

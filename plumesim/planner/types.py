@@ -108,7 +108,7 @@ def command_to_dict(command: GuidanceCommand) -> dict[str, Any]:
     if isinstance(command, LineCommand):
         return {
             "kind": "line",
-            "start_xy": list(command.start_xy),
+            "start_xy": None if command.start_xy is None else list(command.start_xy),
             "direction_deg": math.degrees(command.direction_rad),
             "speed_mps": command.speed_mps,
             "depth_m": command.depth_m,

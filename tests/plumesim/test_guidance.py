@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.geometry import wrap_angle
+from plumesim.geometry import signed_offset, wrap_angle
 from plumesim.guidance import LineCommand, LineOfSightGuidance, PolygonCommand
 
 
@@ -14,7 +14,7 @@ def _fly(guidance, xy, heading, current, steps, dt=0.1, speed=2.0, max_rate=0.3)
     x, y = xy
     out = None
     for _ in range(steps):
-        out = guidance.update((x, y), dt)
+        out = guidance.update((x, y), dt, heading)
         err = wrap_angle(out.heading_ref_rad - heading)
         heading += max(-max_rate * dt, min(max_rate * dt, 2.0 * err * dt))
         vx = speed * math.cos(heading) + current[0]
@@ -61,3 +61,56 @@ def test_command_validation():
         LineCommand(start_xy=(0, math.inf), direction_rad=0.0)
     with pytest.raises(TypeError, match="LineCommand or a PolygonCommand"):
         LineOfSightGuidance().set_command("north")
+
+
+def test_a_line_without_a_start_is_anchored_where_the_turn_ends():
+    g = LineOfSightGuidance()
+    g.set_command(LineCommand(start_xy=(0.0, 0.0), direction_rad=math.radians(80)))
+    (x, y), _, _ = _fly(g, (0.0, 0.0), math.radians(80), (0.0, 0.0), steps=50)  # on course, no crab learnt
+    reverse = math.radians(260)  # the mapping's reversal: mirrored about the x axis
+    reversal_xy = (x, y)
+    g.set_command(LineCommand(start_xy=None, direction_rad=reverse))
+    heading, anchor, track = math.radians(80), None, []
+    for _ in range(600):
+        out = g.update((x, y), 0.1, heading)
+        if anchor is None and g.line_start_xy is not None:
+            anchor = g.line_start_xy
+            # anchored at the first step whose heading is within the tolerance of the course
+            assert abs(math.degrees(wrap_angle(reverse - heading))) <= g.config.anchor_heading_tolerance_deg
+            assert anchor == pytest.approx((x, y))
+        if anchor is None:
+            # while turning: the course itself (no crab learnt), no cross-track error
+            assert out.heading_ref_rad == pytest.approx(reverse - 2 * math.pi) and out.cross_track_m == 0.0
+        else:
+            track.append((x, y))
+        err = wrap_angle(out.heading_ref_rad - heading)
+        heading += max(-0.3 * 0.1, min(0.3 * 0.1, 2.0 * err * 0.1))
+        x, y = x + 0.2 * math.cos(heading), y + 0.2 * math.sin(heading)
+    assert anchor is not None
+    # The track then runs along the commanded direction from the anchor: no pull back across
+    # the ground the U-turn covered (a line anchored at the reversal point lies ~13 m away).
+    offsets = [signed_offset(p, anchor, reverse) for p in track]
+    assert max(map(abs, offsets)) < 0.5
+    assert abs(signed_offset(anchor, reversal_xy, reverse)) > 10.0
+
+
+def test_a_line_without_a_start_holds_the_learnt_crab_angle_while_turning():
+    g = LineOfSightGuidance()
+    g.set_command(LineCommand(start_xy=(0.0, 0.0), direction_rad=0.0))
+    _fly(g, (0.0, 0.0), 0.0, (0.0, 0.5), steps=3000)  # a 0.5 m/s current from the right: crab to the right
+    crab = g._crab_rad()
+    assert math.degrees(crab) == pytest.approx(math.degrees(math.asin(0.25)), abs=0.5)
+    g.set_command(LineCommand(start_xy=None, direction_rad=math.pi))
+    out = g.update((100.0, 0.0), 0.1, 0.0)  # still heading along +x: far off the new course
+    assert g.line_start_xy is None
+    # re-projected onto the reversed line the crab changes sign: the current now comes from its left
+    assert out.heading_ref_rad == pytest.approx(wrap_angle(math.pi + crab), abs=1e-3)
+    g.update((100.0, 0.0), 0.1, wrap_angle(math.pi + crab + math.radians(4.0)))  # within 5 deg: anchored
+    assert g.line_start_xy == (100.0, 0.0)
+
+
+def test_update_needs_a_finite_heading():
+    g = LineOfSightGuidance()
+    g.set_command(LineCommand(start_xy=None, direction_rad=0.0))
+    with pytest.raises(ValueError, match="heading_rad = nan: must be finite"):
+        g.update((0.0, 0.0), 0.1, math.nan)

@@ -57,7 +57,7 @@ def test_guidance_holds_a_line_across_a_current():
     guidance = LineOfSightGuidance()
     guidance.set_command(LineCommand(start_xy=(0.0, 10.0), direction_rad=0.0))
     for _ in range(900):
-        ref = guidance.update(v.position_xy, 0.1)
+        ref = guidance.update(v.position_xy, 0.1, v.heading_rad)
         v.step(ref.heading_ref_rad, (0.0, 0.4), 0.1)
     assert abs(signed_offset(v.position_xy, (0.0, 10.0), 0.0)) < 0.3
     assert math.sin(v.heading_rad) < -0.15  # it crabs into the current
@@ -85,6 +85,22 @@ def test_one_straight_mission_declares_within_5_m_using_every_behaviour():
     assert 100.0 < summary["t_first_detection_s"] < 160.0
     assert 440.0 < summary["first_detection_xy"][0] < 470.0
     assert len(recorder.planner_log.sub_transitions) >= 10  # the side test zigzags
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_mapping_finds_the_straight_plumes_direction(seed):
+    """Section III.B / IV: the four boundary points give a centreline near the true 0 deg (paper: 4.96 deg).
+
+    With the reversed tracklines anchored at the reversal points, the U-turns pulled trackline 2
+    back across the plume on a skewed course and the fit tilted by -19 to -53 deg.
+    """
+    _, recorder = run_kinematic_mission("straight", "dual", seed=seed, time_limit_s=230.0)
+    mapping = [c for c in recorder.planner_log.cl_estimates if c["source"] == "mapping"]
+    assert len(mapping) == 1
+    assert abs(mapping[0]["cl_angle_deg"]) < 7.0
+    boundary = [p["position_xy"] for p in recorder.planner_log.lt_points if p["kind"] == "boundary"]
+    # the tracklines cross on mirrored courses: the two -y points bracket the two +y points along x
+    assert boundary[0][0] > boundary[1][0] > boundary[2][0] > boundary[3][0]
 
 
 def test_a_mission_is_the_same_for_the_same_seed():

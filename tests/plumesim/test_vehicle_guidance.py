@@ -16,7 +16,7 @@ def _follow(sim, command, seconds):
     rows = []
     for _ in range(int(round(seconds / 0.1))):
         n = sim.nav()
-        out = g.update(n.position_xyz[:2], 0.1)
+        out = g.update(n.position_xyz[:2], 0.1, n.heading_rad)
         sim.step(ap.update(n, out.speed_ref_mps, out.heading_ref_rad, out.depth_ref_m, 0.1).as_ctrl())
         rows.append((out.cross_track_m, n.course_rad, n.heading_rad, n.depth_m, out.laps))
     return np.array(rows)

@@ -161,12 +161,14 @@ def test_mapping_two_tracklines_four_points_then_track_in(driver_for):
     out = driver.run_until(lambda o: o.new_command, max_steps=60)
     # Reversed D_F = 10 m after the last detection: the course mirrored about the x axis.
     assert deg(out.command.direction_rad) == pytest.approx(260.0)
+    assert out.command.start_xy is None  # the trackline starts where the U-turn ends
     assert log.lt_points[1]["position_xy"] == pytest.approx(exit1)
     driver.run(40)  # back toward the plume
     driver.run(60, left=True, right=True)
     exit2 = tuple(driver.position)
     out = driver.run_until(lambda o: o.new_command, max_steps=60)
     assert deg(out.command.direction_rad) == pytest.approx(100.0)  # the return leg
+    assert out.command.start_xy is None
     assert [p["kind"] for p in log.lt_points] == ["boundary"] * 4
     assert log.lt_points[3]["position_xy"] == pytest.approx(exit2)
     fit = fit_centreline([p["position_xy"] for p in log.lt_points], 4)
@@ -178,6 +180,8 @@ def test_mapping_two_tracklines_four_points_then_track_in(driver_for):
     out = driver.step(right=True)
     # Re-entering on the return leg (moving +y, to starboard of CL_dir) starts Track-In-to-Right.
     assert (out.behaviour, out.sub_behaviour, out.new_command) == ("track_in", "right", True)
+    # III.B, literally: Track-In's line starts "where the AUV switches to this behavior"
+    assert out.command.start_xy == pytest.approx(tuple(driver.position))
     assert wrap_angle(out.command.direction_rad - fit.cl_dir_rad + math.radians(25.0)) == pytest.approx(0.0, abs=1e-9)
     assert log.sub_transitions[-1]["source"] == "mapping" and log.sub_transitions[-1]["target"] == "right"
 
