@@ -29,6 +29,7 @@ __all__ = [
     "release",
     "build_hash",
     "count_in_spheres",
+    "gaussian_puffs_at",
 ]
 
 MASK64 = (1 << 64) - 1
@@ -261,38 +262,55 @@ def build_hash(cell, n, mask, starts, order):
         order[starts[b]] = i
 
 
-@numba.njit(cache=True)
-def count_in_spheres(points, radius, pos, cell, mask, starts, order, inv_h, cell_box, out):
-    """Number of particles within ``radius`` of each point, visiting only the hash cells the sphere touches.
+@numba.njit(cache=True, inline="always")
+def _neighbour_sum(px, py, pz, radius, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box):
+    """Sum over the particles within ``radius`` of (px, py, pz) of ``exp(-d**2 * inv_two_sigma2)``.
 
-    ``cell_box = (ix0, ix1, iy0, iy1, iz0, iz1)`` bounds the cells that can hold particles; the
-    cell of a candidate is checked exactly (its hash), so a bucket shared by two visited cells
-    is never counted twice.
+    ``inv_two_sigma2 = 0`` weighs each particle 1 (a count, exact in float64). Only the hash
+    cells the sphere touches are visited; ``cell_box = (ix0, ix1, iy0, iy1, iz0, iz1)`` bounds
+    the cells that can hold particles; the cell of a candidate is checked exactly (its hash),
+    so a bucket shared by two visited cells is never counted twice.
     """
     r2 = radius * radius
+    ix0 = max(int(np.floor((px - radius) * inv_h)), cell_box[0])
+    ix1 = min(int(np.floor((px + radius) * inv_h)), cell_box[1])
+    iy0 = max(int(np.floor((py - radius) * inv_h)), cell_box[2])
+    iy1 = min(int(np.floor((py + radius) * inv_h)), cell_box[3])
+    iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
+    iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
+    total = 0.0
+    for ix in range(ix0, ix1 + 1):
+        for iy in range(iy0, iy1 + 1):
+            for iz in range(iz0, iz1 + 1):
+                h = cell_hash(ix, iy, iz)
+                b = int(h & mask)
+                for k in range(starts[b], starts[b + 1]):
+                    i = order[k]
+                    if cell[i] != h:
+                        continue
+                    dx = pos[i, 0] - px
+                    dy = pos[i, 1] - py
+                    dz = pos[i, 2] - pz
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 <= r2:
+                        total += 1.0 if inv_two_sigma2 == 0.0 else np.exp(-d2 * inv_two_sigma2)
+    return total
+
+
+@numba.njit(cache=True)
+def count_in_spheres(points, radius, pos, cell, mask, starts, order, inv_h, cell_box, out):
+    """Number of particles within ``radius`` of each point (the top-hat sensing sphere), through the hash."""
     for p in range(points.shape[0]):
-        px = points[p, 0]
-        py = points[p, 1]
-        pz = points[p, 2]
-        ix0 = max(int(np.floor((px - radius) * inv_h)), cell_box[0])
-        ix1 = min(int(np.floor((px + radius) * inv_h)), cell_box[1])
-        iy0 = max(int(np.floor((py - radius) * inv_h)), cell_box[2])
-        iy1 = min(int(np.floor((py + radius) * inv_h)), cell_box[3])
-        iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
-        iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
-        count = 0
-        for ix in range(ix0, ix1 + 1):
-            for iy in range(iy0, iy1 + 1):
-                for iz in range(iz0, iz1 + 1):
-                    h = cell_hash(ix, iy, iz)
-                    b = int(h & mask)
-                    for k in range(starts[b], starts[b + 1]):
-                        i = order[k]
-                        if cell[i] != h:
-                            continue
-                        dx = pos[i, 0] - px
-                        dy = pos[i, 1] - py
-                        dz = pos[i, 2] - pz
-                        if dx * dx + dy * dy + dz * dz <= r2:
-                            count += 1
-        out[p] = count
+        out[p] = int(_neighbour_sum(points[p, 0], points[p, 1], points[p, 2], radius, 0.0, pos, cell, mask, starts, order, inv_h, cell_box))
+
+
+@numba.njit(cache=True)
+def gaussian_puffs_at(points, sigma, cutoff, pos, cell, mask, starts, order, inv_h, cell_box, out):
+    """``sum_i exp(-|x - x_i|**2 / (2 sigma**2))`` over the particles within ``cutoff`` of each point x.
+
+    The unnormalised sum of Gaussian puffs of standard deviation ``sigma`` centred on the
+    particles, each truncated at ``cutoff``; the plume scales it to g/m^3.
+    """
+    inv_two_sigma2 = 0.5 / (sigma * sigma)
+    for p in range(points.shape[0]):
+        out[p] = _neighbour_sum(points[p, 0], points[p, 1], points[p, 2], cutoff, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box)

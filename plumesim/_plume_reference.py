@@ -13,7 +13,13 @@ import numpy as np
 from plumesim._flow_kernels import sample_grid_reference
 from plumesim._plume_kernels import _M1, _M2, _S27, _S30, _S31, CELL_OFFSET, GAMMA
 
-__all__ = ["step_reference", "compact_reference", "release_reference", "count_in_spheres_reference"]
+__all__ = [
+    "step_reference",
+    "compact_reference",
+    "release_reference",
+    "count_in_spheres_reference",
+    "gaussian_puffs_reference",
+]
 
 _U1 = np.uint64(1)
 _BITS21 = np.uint64((1 << 21) - 1)
@@ -116,3 +122,9 @@ def count_in_spheres_reference(points, radius, pos) -> np.ndarray:
     """Brute force: the number of particles within ``radius`` of each point."""
     d2 = ((pos[None, :, :] - points[:, None, :]) ** 2).sum(axis=2)
     return (d2 <= radius * radius).sum(axis=1)
+
+
+def gaussian_puffs_reference(points, sigma, cutoff, pos) -> np.ndarray:
+    """Brute force: the sum of ``exp(-d**2 / (2 sigma**2))`` over the particles within ``cutoff`` of each point."""
+    d2 = ((pos[None, :, :] - points[:, None, :]) ** 2).sum(axis=2)
+    return np.where(d2 <= cutoff * cutoff, np.exp(-d2 / (2.0 * sigma * sigma)), 0.0).sum(axis=1)

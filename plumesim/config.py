@@ -313,7 +313,20 @@ class PlumeConfig:
     """Particles older than this are removed (s)."""
     query_radius_m: float = 1.0
     """Radius of the spherical sensing volume of :meth:`LagrangianPlume.concentration` (m);
-    also the cell size of the spatial hash."""
+    also the cell size of the spatial hash for the sphere kernel."""
+    sensing_kernel: str = "sphere"
+    """What the plume's ``sample(points)`` (a sensor's reading) is. ``'sphere'``: the tracer
+    mass within ``query_radius_m`` of the point over the sphere's volume, a top-hat average.
+    ``'gaussian'``: every particle carries its tracer as a Gaussian puff of standard deviation
+    ``puff_sigma_m`` and the reading is the sum of the puffs at the point (the filament/puff
+    model of Farrell, Murlis, Long, Li and Carde 2002): a continuous field with a real
+    gradient at the 0.2 m scale of the sensor pair, patchy and intermittent at the plume's."""
+    puff_sigma_m: float = 0.5
+    """Standard deviation of each particle's puff for the gaussian kernel (m). The puff adds
+    puff_sigma_m**2 to the variance of the time-averaged plume across each axis."""
+    puff_cutoff_sigmas: float = 3.0
+    """Puffs are truncated at this many standard deviations (the spatial hash's cell size is
+    then that radius) and renormalised, so that each still carries the particle's mass."""
     vertical_boundary: str = "absorb"
     """What the surface and the seabed do to a particle that crosses them: ``'absorb'`` removes
     it (the issue's rule: particles that leave the domain are removed), ``'reflect'`` mirrors it
@@ -350,12 +363,18 @@ class PlumeConfig:
         check_int(self, "max_particles", self.max_particles, 1, 2**31 - 1)
         check_positive(self, "max_age", self.max_age)
         check_positive(self, "query_radius_m", self.query_radius_m)
+        check_choice(self, "sensing_kernel", self.sensing_kernel, ("sphere", "gaussian"))
+        check_positive(self, "puff_sigma_m", self.puff_sigma_m)
+        check_range(self, "puff_cutoff_sigmas", self.puff_cutoff_sigmas, 1.0, 10.0)
         # The spatial hash packs cell indices into 21-bit fields (plumesim._plume_kernels.CELL_OFFSET).
-        if np.max(np.abs(box)) / self.query_radius_m >= 2**20 - 1:
+        if np.max(np.abs(box)) / self.hash_cell_m >= 2**20 - 1:
+            sphere = self.sensing_kernel == "sphere"
+            field = "query_radius_m" if sphere else "puff_sigma_m"
             raise ConfigError(
-                _name(self, "query_radius_m"),
-                self.query_radius_m,
-                f"must be > max|domain| / (2**20 - 1) = {np.max(np.abs(box)) / (2**20 - 1):g} m for the spatial hash",
+                _name(self, field),
+                getattr(self, field),
+                ("must be" if sphere else "times puff_cutoff_sigmas must be")
+                + f" > max|domain| / (2**20 - 1) = {np.max(np.abs(box)) / (2**20 - 1):g} m for the spatial hash",
             )
         check_choice(self, "vertical_boundary", self.vertical_boundary, ("absorb", "reflect"))
         check_nonnegative(self, "buoyancy_flux_m4ps3", self.buoyancy_flux_m4ps3)
@@ -374,6 +393,16 @@ class PlumeConfig:
     def particle_mass_g(self) -> float:
         """Tracer mass carried by one particle (g)."""
         return self.source_strength_gps / self.release_rate
+
+    @property
+    def puff_cutoff_m(self) -> float:
+        """Radius at which the gaussian kernel's puffs are truncated (m)."""
+        return self.puff_cutoff_sigmas * self.puff_sigma_m
+
+    @property
+    def hash_cell_m(self) -> float:
+        """Cell size of the spatial hash (m): the radius the sensing kernel reaches."""
+        return self.query_radius_m if self.sensing_kernel == "sphere" else self.puff_cutoff_m
 
 
 @config

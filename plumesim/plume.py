@@ -7,6 +7,16 @@ removed when they leave the domain or outgrow the maximum age. The concentration
 the tracer mass inside a small sphere around it divided by the sphere's volume, found through a
 spatial hash of the particles (counting sort, O(N), rebuilt lazily after each step).
 
+What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: that sphere average
+(``'sphere'``), or (``'gaussian'``) the filament/puff field of Farrell, Murlis, Long, Li and
+Carde (2002), in which each particle carries its tracer mass m as a Gaussian puff of standard
+deviation sigma, ``C(x) = sum_i m exp(-|x - x_i|**2 / (2 sigma**2)) / ((2 pi)**1.5 sigma**3 F)``,
+each puff truncated at ``r_c = c sigma`` (through the same hash, whose cells are then r_c wide)
+and renormalised by the mass fraction inside it, ``F = erf(c / sqrt 2) - sqrt(2 / pi) c exp(-c**2 / 2)``.
+Two points 0.2 m apart then differ by the gradient of the puffs near them, so the pair sees on
+which side the particles are denser, while a sphere of a metre or more around each sensor holds
+almost the same particles and the two readings tie.
+
 Buoyant rise (hydrothermal source, after Tian, Li and Zhang 2013, the paper's ref [10]): a
 particle rises with the centreline velocity of the Morton, Taylor and Turner (1956) pure plume
 in a uniform ambient, top-hat profiles, ``w(z) = c z**(-1/3)`` with
@@ -32,7 +42,7 @@ from plumesim import _plume_reference as R
 from plumesim.config import PlumeConfig, check_choice
 from plumesim.fields import Field, as_points
 
-__all__ = ["LagrangianPlume", "PlumeCapacityWarning", "plume_for_scenario"]
+__all__ = ["LagrangianPlume", "PlumeCapacityWarning", "plume_for_scenario", "puff_normaliser"]
 
 
 class PlumeCapacityWarning(RuntimeWarning):
@@ -77,7 +87,7 @@ class LagrangianPlume:
         self._diffusivity = np.array(config.diffusivity, dtype=float)
         box = np.asarray(config.domain, dtype=float)
         self._box = box.ravel().copy()
-        self._inv_h = 1.0 / config.query_radius_m
+        self._inv_h = 1.0 / config.hash_cell_m
         self._cell_box = np.floor(box * self._inv_h).astype(np.int64).ravel()
         self._rise = self._rise_parameters(config)
         self.reset(np.random.default_rng(seed))
@@ -304,12 +314,37 @@ class LagrangianPlume:
         counts = self.count_within(points, radius)
         return counts * (self.config.particle_mass_g / (4.0 / 3.0 * math.pi * radius**3))
 
+    def puff_concentration(self, points) -> np.ndarray:
+        """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
+        pts = as_points(points)
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("points must be finite")
+        cfg = self.config
+        out = np.zeros(len(pts))
+        if self._n:
+            self._ensure_hash()
+            K.gaussian_puffs_at(
+                pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, self._pos, self._cell, self._mask, self._starts, self._order,
+                self._inv_h, self._cell_box, out,
+            )  # fmt: skip
+        return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
+
     def sample(self, points) -> np.ndarray:
-        """The field protocol's name for :meth:`concentration`."""
+        """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,
+        as ``PlumeConfig.sensing_kernel`` says."""
+        if self.config.sensing_kernel == "gaussian":
+            return self.puff_concentration(points)
         return self.concentration(points)
 
     def __repr__(self) -> str:
         return f"LagrangianPlume(n_particles={self._n}, time={self.time:.1f} s, frozen={self._frozen}, flow={self.flow!r})"
+
+
+def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
+    """``(2 pi)**1.5 sigma**3 F``: the integral of ``exp(-r**2 / (2 sigma**2))`` over the ball of radius ``c sigma`` (m^3)."""
+    c = float(cutoff_sigmas)
+    inside = math.erf(c / math.sqrt(2.0)) - math.sqrt(2.0 / math.pi) * c * math.exp(-0.5 * c * c)
+    return (2.0 * math.pi) ** 1.5 * sigma_m**3 * inside
 
 
 def plume_for_scenario(name: str, *, seed=None, config: PlumeConfig | None = None, spin_up_s: float = 1200.0, dt: float = 1.0):

@@ -86,6 +86,16 @@ SCENARIOS: dict[str, Scenario] = {
         plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
         chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
     ),
+    "meander": Scenario(
+        name="meander",
+        plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
+        chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
+    ),
+    "dynamic": Scenario(
+        name="dynamic",
+        plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
+        chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
+    ),
 }
 
 

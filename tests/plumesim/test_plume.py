@@ -266,6 +266,35 @@ def test_concentration_is_tracer_mass_in_the_sensing_sphere_over_its_volume():
         plume.concentration([[0.0, 0.0, 0.0]], radius=-1.0)
 
 
+def _pair_statistics(plume, rng, y_m, samples=400):
+    """Fractions of sensor-pair samples (0.2 m apart across y, at y_m > 0 off the centreline y = 0) where
+    the sensor nearer the centreline reads more, where the other one does, and where they tie."""
+    x = rng.uniform(280.0, 320.0, samples)
+    inner = plume.sample(np.column_stack([x, np.full(samples, y_m - 0.1), np.full(samples, -10.0)]))
+    outer = plume.sample(np.column_stack([x, np.full(samples, y_m + 0.1), np.full(samples, -10.0)]))
+    return np.mean(inner > outer), np.mean(outer > inner), np.mean(inner == outer)
+
+
+@pytest.mark.parametrize("y_m", [3.0, 6.0])
+def test_the_gaussian_kernel_shows_the_pair_which_side_the_centreline_is_on(rng, y_m):
+    """The paper's premise (section III, conclusion): nearer the centreline the mean concentration is
+    higher, and the pair 0.2 m apart must see it. A top-hat sphere around each sensor holds nearly the
+    same particles as the other's, so its readings tie or flip; summed Gaussian puffs have a gradient."""
+    # A slab of a straight plume 250 m from the source (0.5 m/s, K_y = 0.02, K_z = 0.01 m^2/s, 100 particles/s):
+    # sigma_y = 4.5 m, sigma_z = 3.2 m, 200 particles per metre along x.
+    n = 60 * 200
+    pos = np.column_stack([rng.uniform(270.0, 330.0, n), rng.normal(0.0, 4.5, n), rng.normal(-10.0, 3.2, n)])
+    sphere = LagrangianPlume(PlumeConfig(release_rate=100.0), UniformFlow(), seed=0)
+    gaussian = LagrangianPlume(PlumeConfig(release_rate=100.0, sensing_kernel="gaussian", puff_sigma_m=1.0), UniformFlow(), seed=0)
+    for plume in (sphere, gaussian):
+        plume.set_particles(pos)
+    right, wrong, ties = _pair_statistics(gaussian, rng, y_m)
+    assert right > 0.85 and wrong < 0.15 and ties == 0.0
+    right_s, wrong_s, ties_s = _pair_statistics(sphere, rng, y_m)
+    # a 1 m sphere: ties and flips, far from the 30 of 50 (60 %) the side test needs
+    assert right_s < 0.5 and ties_s > 0.2
+
+
 def test_scenario_plumes_reach_the_far_end_of_the_area_within_twenty_minutes():
     plume = plume_for_scenario("straight", seed=3, spin_up_s=1200.0, dt=2.0)
     assert plume.positions[:, 0].max() > 460.0

@@ -143,6 +143,49 @@ def test_hash_query_matches_brute_force(rng):
     assert expected_conc.max() > 0
 
 
+@pytest.mark.parametrize("sigma, cutoffs", [(0.25, 3.0), (0.5, 3.0), (1.0, 2.0), (0.8, 4.5)])
+def test_gaussian_puff_kernel_matches_brute_force(rng, sigma, cutoffs):
+    n = 20_000
+    pos = np.column_stack([rng.normal(20, 3, n), rng.normal(0, 2, n), rng.normal(-10, 1.5, n)])
+    cfg = PlumeConfig(sensing_kernel="gaussian", puff_sigma_m=sigma, puff_cutoff_sigmas=cutoffs, max_particles=n)
+    plume = LagrangianPlume(cfg, UniformFlow((0.5, 0.0, 0.0)), seed=0)
+    plume.set_particles(pos)
+    points = np.column_stack([rng.normal(20, 3, 60), rng.normal(0, 2, 60), rng.normal(-10, 1.5, 60)])
+    points = np.vstack([points, [[20.0, 0.0, -10.0], [1e5, 0.0, -10.0], [-60.0, -310.0, -40.0]]])  # dense, far, outside
+    weights = R.gaussian_puffs_reference(points, sigma, sigma * cutoffs, pos)
+    out = np.zeros(len(points))
+    plume._ensure_hash()
+    K.gaussian_puffs_at(
+        points, sigma, sigma * cutoffs, plume._pos, plume._cell, plume._mask, plume._starts, plume._order, plume._inv_h, plume._cell_box, out
+    )
+    np.testing.assert_allclose(out, weights, rtol=1e-12, atol=1e-300)
+    assert weights.max() > 5.0 and weights[-2:].max() == 0.0
+    expected = weights * cfg.particle_mass_g / ((2 * math.pi) ** 1.5 * sigma**3 * _inside(cutoffs))
+    np.testing.assert_allclose(plume.sample(points), expected, rtol=1e-12)
+    np.testing.assert_allclose(plume.puff_concentration(points), expected, rtol=1e-12)
+
+
+def _inside(c):
+    """Mass fraction of a 3-D standard Gaussian within radius c (chi distribution with 3 degrees of freedom)."""
+    return math.erf(c / math.sqrt(2)) - math.sqrt(2 / math.pi) * c * math.exp(-c * c / 2)
+
+
+def test_a_puff_carries_the_particles_mass_and_has_the_gaussian_shape():
+    cfg = PlumeConfig(sensing_kernel="gaussian", puff_sigma_m=0.4, release_rate=20.0)
+    plume = LagrangianPlume(cfg, UniformFlow(), seed=0)
+    plume.set_particles([[100.0, 0.0, -10.0]])
+    h = 0.04
+    g = np.arange(-1.2, 1.2 + h / 2, h)
+    x, y, z = np.meshgrid(100.0 + g, g, -10.0 + g, indexing="ij")
+    c = plume.sample(np.column_stack([x.ravel(), y.ravel(), z.ravel()]))
+    assert c.sum() * h**3 == pytest.approx(cfg.particle_mass_g, rel=2e-3)  # renormalised for the 3-sigma cut
+    peak = cfg.particle_mass_g / ((2 * math.pi) ** 1.5 * 0.4**3 * _inside(3.0))
+    assert plume.sample([[100.0, 0.0, -10.0]])[0] == pytest.approx(peak, rel=1e-12)
+    assert plume.sample([[100.0, 0.4, -10.0]])[0] == pytest.approx(peak * math.exp(-0.5), rel=1e-12)
+    assert plume.sample([[100.0, 0.0, -10.0 + 1.21]])[0] == 0.0  # past 3 sigma
+    assert plume.concentration([[100.0, 0.0, -10.0]])[0] == pytest.approx(0.05 / (4 / 3 * math.pi))  # the sphere is still there
+
+
 def test_hash_never_counts_a_particle_twice_when_visited_cells_share_a_bucket():
     # 64 buckets and a sphere touching 5 x 5 x 5 = 125 cells: buckets are necessarily shared.
     pos = np.array([[0.3, 0.2, -5.1], [1.1, -0.4, -4.6], [-0.9, 0.7, -5.5]])
