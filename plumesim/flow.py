@@ -281,16 +281,21 @@ class MeanderingFlow:
         return FrozenFlow(self.grid())
 
 
-def flow_for_scenario(name: str, *, seed=None, speed_mps: float = 0.5):
+def flow_for_scenario(name: str, *, seed=None, speed_mps: float = 0.5, config: MeanderingFlowConfig | None = None):
     """The current of one of the paper's scenarios (:data:`SCENARIOS`).
 
-    ``'straight'``: uniform steady flow along +x (Figs. 5-7); ``'meander'``: the
+    ``'straight'``: uniform steady flow of ``speed_mps`` along +x (Figs. 5-7); ``'meander'``: the
     :meth:`MeanderingFlowConfig.meander` current (the paper freezes this plume: see
     ``LagrangianPlume.freeze``); ``'dynamic'``: the :meth:`MeanderingFlowConfig.dynamic` current.
+    The meandering presets have a mean of ``speed_mps`` along +x; ``config``, when given, is
+    used for them instead (with its own mean).
     """
     if name not in SCENARIOS:
         raise ConfigError("scenario", name, f"must be one of {', '.join(map(repr, SCENARIOS))}")
     if name == "straight":
+        if config is not None:
+            raise ConfigError("flow_for_scenario.config", config, "must be None for 'straight' (a uniform current)")
         return UniformFlow((speed_mps, 0.0, 0.0))
-    config = MeanderingFlowConfig.preset(name, mean_velocity_mps=(speed_mps, 0.0))
+    if config is None:
+        config = MeanderingFlowConfig.preset(name, mean_velocity_mps=(speed_mps, 0.0))
     return MeanderingFlow(config, seed=seed)

@@ -347,17 +347,27 @@ def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
     return (2.0 * math.pi) ** 1.5 * sigma_m**3 * inside
 
 
-def plume_for_scenario(name: str, *, seed=None, config: PlumeConfig | None = None, spin_up_s: float = 1200.0, dt: float = 1.0):
+def plume_for_scenario(
+    name: str,
+    *,
+    seed=None,
+    config: PlumeConfig | None = None,
+    spin_up_s: float = 1200.0,
+    dt: float = 1.0,
+    current_mps: float = 0.5,
+    flow_config=None,
+):
     """A developed plume of one of the paper's scenarios (``plumesim.flow.SCENARIOS``), ready for a mission.
 
-    The flow and the plume get their own child streams of ``seed``; the plume is spun up for
+    The current is ``flow_for_scenario(name, speed_mps=current_mps, config=flow_config)``. The
+    flow and the plume get their own child streams of ``seed``; the plume is spun up for
     ``spin_up_s`` in steps of ``dt``. The ``'meander'`` plume is then frozen: the paper's
     meandering run uses a static plume (section IV, Fig. 8).
     """
     from plumesim.flow import flow_for_scenario
 
     flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
-    flow = flow_for_scenario(name, seed=flow_seq)
+    flow = flow_for_scenario(name, seed=flow_seq, speed_mps=current_mps, config=flow_config)
     plume = LagrangianPlume(config if config is not None else PlumeConfig(), flow, seed=plume_seq)
     plume.spin_up(spin_up_s, dt=dt)
     if name == "meander":

@@ -2,26 +2,58 @@
 
 A :class:`Scenario` says everything a host needs to set a mission up: the operational area,
 the start, speed and depth, which current and plume (by the name ``plumesim.plume.plume_for_scenario``
-knows, with this scenario's :class:`~plumesim.config.PlumeConfig` and spin-up), the chemical
-sensors, the baseline's flow sensor and the time limit. The kinematic harness and the MuJoCo
-missions read the same table, so both fly the same plume for a seed.
+knows, with this scenario's current, :class:`~plumesim.config.PlumeConfig` and spin-up), the
+chemical sensors, the baseline's flow sensor and the time limit. The kinematic harness and the
+MuJoCo missions read the same table, so both fly the same plume for a seed.
 
-``straight`` (Figs. 5-7): a uniform steady current of 0.5 m/s along +x (``flow_for_scenario``)
-and the 1 m source at (50, 0, -10). The values chosen, and why (the paper gives none; checked
-with ``scripts/kinematic_sweep.py``, README "Kinematic harness"):
-- eddy diffusivities K = (0.02, 0.02, 0.01) m^2/s: sigma_y = sqrt(2 K x / U) is 5.7 m at
-  400 m from the source, so the detectable plume is about 30 m wide at x ~ 450 m, the few tens
-  of metres of Fig. 5 (K_y = 0.2 gives an 80 m wide plume, wider than the figure);
-- 100 particles/s (0.01 g each): about 47 particles in a sensing sphere on the centreline at
-  x = 450 m, one or two at the edges, so the core is solid and the edges patchy;
-- a sensing sphere of 2 m radius and a threshold of 4e-4 g/m^3 (two particles or more): the
-  spheres of the two sensors, 0.2 m apart, then differ in the tracer of two crescents a few
-  metres apart across the nose, and C(S_L) > C(S_R) follows the side of the centreline often
-  enough for the side test (30 of 50) to fire; with a 1 m sphere the two readings are equal in
-  most samples and the test almost never does. One particle alone does not count as a detection;
-- particles move every 0.5 s (``update_interval_s``) on the 0.1 s mission clock: five times
-  fewer plume steps, the sensors still sample at 10 Hz;
-- a 1200 s spin-up: the plume front is past x = 600 m (beyond the area) at t = 0.
+The paper gives none of the environment's numbers; the values below are chosen so that the
+plumes look like its figures 5, 8 and 10 and the strategy behaves as its runs describe, and
+every one was measured (``scripts/kinematic_sweep.py`` and the README, "Kinematic harness").
+
+Shared by the three scenarios:
+- current: 0.5 m/s along +x, the mean of ``MeanderingFlowConfig``'s presets. (The paper's
+  first detections lie 234, 334 and 215 m from the start, reached at 1.94-1.96 m/s over
+  ground, which suggests a weaker current or none; 0.5 m/s keeps the spin-up, the particle
+  count and the presets as they are, and costs the vehicle about 8 s to the first detection.)
+- eddy diffusivities K = (0.02, 0.02, 0.01) m^2/s: sigma_y = sqrt(2 K x / U) = 5.7 m 400 m
+  from the source; the detectable plume is 20-32 m wide at x = 300-450 m (25 m on average,
+  straight), the few tens of metres of Fig. 5 (its first detection at y = -21.3 m hints at
+  about 40 m). K_y = 0.04 widens it toward that but weakens the side test (its gradient falls
+  as 1/sigma_y): 18 of 20 straight missions instead of 20 of 20 (seeds 10-29);
+- sensing: the Gaussian puff kernel (``PlumeConfig.sensing_kernel='gaussian'``,
+  ``puff_sigma_m = 0.5``, cut at 1.5 m) read by two point sensors 0.2 m apart with a
+  threshold of 1e-3 g/m^3 (``SensorConfig``: one sensor model in every scenario, the same
+  vehicle). The time-mean centreline concentration at x = 450 m is 0.014 g/m^3, 14 times the
+  threshold; a lone 0.01 g puff is detected within 0.91 m of its centre, so the edges are
+  patchy (cross-plume transects: detected over 89 % of the plume's span, gaps of 1.9 m on
+  average, below D_T = 5 m as section III.B asks of D_T). Against the top-hat sphere (2 m
+  radius, threshold 4e-4 g/m^3, two particles) the puffs give the side test twice the
+  switches in the meandering plumes and more successes (seeds 0-29: meander 29 against 24 of
+  30, dynamic 27 against 24 at the same current); straight 30 and 30. sigma = 0.5 m against
+  1.0 m: smaller errors (straight 1.3 m against 2.9 m: the puffs reach less far up-flow of
+  the source) for as many successes;
+- 100 particles/s (0.01 g each for the 1 g/s source), moving every 0.5 s on the 0.1 s
+  mission clock (``update_interval_s``): five times fewer plume steps, the sensors still
+  sample at 10 Hz; about 1e5 live particles;
+- a 1200 s spin-up: at t = 0 the plume reaches the domain's end (x = 550 m) at the mission
+  depth, past the required x = 460 m.
+
+``straight`` (Figs. 5-7): the uniform steady current.
+
+``meander`` (Figs. 8-9): ``MeanderingFlowConfig.meander()`` (corner noise 0.084 m/s with a
+140 s integral time scale), the plume frozen after its spin-up (the paper's static
+meandering plume): its centreline swings by tens of metres (up to about 90 m) across the
+area, and the mapping's first centreline has small angles of -44 to +46 deg (paper: 36.5).
+
+``dynamic`` (Figs. 10-11): ``MeanderingFlowConfig.dynamic(noise_gain=0.4)``, corner noise of
+0.057 m/s with the preset's 25 s integral time scale (the meander's is 140 s), and
+50 particles/s (0.02 g each), a sparser, more intermittent plume; it is never frozen. Its
+centreline moves by 4.7 m RMS in 60 s at x = 250 m and 8.8 m at x = 400 m (8 seeds), and a
+fixed point on its t = 0 centreline sees tracer 75-78 % of the next 300 s (the straight
+plume's: 100 %). The preset's full amplitude (0.14 m/s) is too much for the paper's strategy
+here: its plume kinks by 60-90 deg past x = 350 m, the plume moves while the vehicle maps it
+and the LCDP-S test is fooled at the plume's edge, and only 3-5 of 10 missions succeeded
+(20 seeds: 0.1 m/s 17, 0.07 m/s 18, 0.057 m/s 29 of 30 at 100 particles/s, 30 of 30 at 50).
 
 Seeds: ``SeedSequence(seed).spawn(4)`` gives the current and the plume (children 0 and 1, the
 streams ``plume_for_scenario(seed=seed)`` itself uses), the chemical sensors' noise (2) and the
@@ -34,7 +66,7 @@ import dataclasses
 
 import numpy as np
 
-from plumesim.config import ConfigError, PlumeConfig, SensorConfig
+from plumesim.config import ConfigError, MeanderingFlowConfig, PlumeConfig, SensorConfig
 from plumesim.planner.config import FlowSensorConfig
 
 __all__ = ["Scenario", "SCENARIOS", "get_scenario", "scenario_streams"]
@@ -54,6 +86,10 @@ class Scenario:
     """The vehicle's initial heading (deg): the first Find-Plume course, so no turn is wasted."""
     speed_mps: float = 2.0
     depth_m: float = 10.0
+    current_mps: float = 0.5
+    """Mean current along +x (m/s): the uniform current of 'straight', the mean of the meandering presets."""
+    flow: MeanderingFlowConfig | None = None
+    """The meandering current of 'meander' / 'dynamic' (None: the preset of that name at ``current_mps``)."""
     plume: PlumeConfig = PlumeConfig()
     chem_sensor: SensorConfig = SensorConfig()
     flow_sensor: FlowSensorConfig = FlowSensorConfig()
@@ -71,7 +107,9 @@ class Scenario:
         """The developed plume (and its current, ``plume.flow``) for ``seed``."""
         from plumesim.plume import plume_for_scenario
 
-        return plume_for_scenario(self.name, seed=seed, config=self.plume, spin_up_s=self.spin_up_s)
+        return plume_for_scenario(
+            self.name, seed=seed, config=self.plume, spin_up_s=self.spin_up_s, current_mps=self.current_mps, flow_config=self.flow
+        )
 
 
 def scenario_streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
@@ -80,21 +118,25 @@ def scenario_streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedS
     return children[2], children[3]
 
 
+_PLUME = dict(
+    release_rate=100.0,
+    diffusivity=(0.02, 0.02, 0.01),
+    sensing_kernel="gaussian",
+    puff_sigma_m=0.5,
+    update_interval_s=0.5,
+)
+_SENSORS = SensorConfig(threshold_gpm3=1e-3)
+
 SCENARIOS: dict[str, Scenario] = {
-    "straight": Scenario(
-        name="straight",
-        plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
-        chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
-    ),
+    "straight": Scenario(name="straight", plume=PlumeConfig(**_PLUME), chem_sensor=_SENSORS),
     "meander": Scenario(
-        name="meander",
-        plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
-        chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
+        name="meander", flow=MeanderingFlowConfig.meander(), plume=PlumeConfig(**_PLUME), chem_sensor=_SENSORS
     ),
     "dynamic": Scenario(
         name="dynamic",
-        plume=PlumeConfig(release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), update_interval_s=0.5),
-        chem_sensor=SensorConfig(sensing_radius_m=2.0, threshold_gpm3=4e-4),
+        flow=MeanderingFlowConfig.dynamic(noise_gain=0.4),
+        plume=PlumeConfig(**{**_PLUME, "release_rate": 50.0}),
+        chem_sensor=_SENSORS,
     ),
 }
 

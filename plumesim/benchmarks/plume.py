@@ -1,5 +1,6 @@
 """Plume benchmark: particle-steps per second (numba, 1 and all threads, against the vectorised NumPy
-step in the same run), the two-point concentration query, peak memory, and the warm-cache start.
+step in the same run), the two-point concentration query, peak memory, the warm-cache start, and
+the mission scenarios' spin-up and per-control-step cost.
 
 Each step figure is the median over several repeats of the mean time of five back-to-back
 ``LagrangianPlume.step(0.1)`` calls from the same state: a developed-looking plume of N particles spread from the source down the
@@ -134,6 +135,47 @@ def _mission_step_figures(repeats: int, all_threads: int) -> dict:
     return out
 
 
+def _scenario_figures(repeats: int, mission_s: float) -> dict:
+    """The mission scenarios' plumes (``plumesim.scenarios``): spin-up time, and the plume's cost per control step.
+
+    Per control step: the fields' step of 0.1 s (``FieldSet.step``, as the missions call it: the
+    particles move every ``update_interval_s``) plus the two sensors' 10 Hz reading, the sensors
+    crossing the plume back and forth near x = 440 m (where a mission meets it), averaged over
+    ``mission_s`` of mission time; medians over ``repeats`` seeds.
+    """
+    from plumesim.fields import FieldSet
+    from plumesim.scenarios import SCENARIOS
+    from plumesim.sensors import ChemicalSensorPair
+
+    out = {}
+    steps = int(round(mission_s / DT_S))
+    for name, scn in SCENARIOS.items():
+        spin, per_step, particles = [], [], []
+        for seed in range(repeats):
+            t0 = time.perf_counter()
+            plume = scn.build_plume(seed)
+            spin.append(time.perf_counter() - t0)
+            fields = FieldSet(plume.flow, plume)
+            sensors = ChemicalSensorPair(scn.chem_sensor, plume, seed=seed)
+            points = np.array([[440.0, 0.1, -10.0], [440.0, -0.1, -10.0]])
+            t0 = time.perf_counter()
+            for k in range(steps):
+                # a 40 m cross-plume sweep every 20 s, 0.2 m apart across the track
+                points[:, 1] = 2.0 * abs((k % 400) - 200) * DT_S - 20.0 + np.array([0.1, -0.1])
+                sensors.update(k * DT_S, points)
+                fields.step(t=k * DT_S, dt=DT_S)
+            per_step.append((time.perf_counter() - t0) / steps)
+            particles.append(plume.n_particles)
+        out[name] = {
+            "particles": int(statistics.median(particles)),
+            "spin_up_s": statistics.median(spin),
+            "spin_up_s_range": [min(spin), max(spin)],
+            "plume_ms_per_control_step": statistics.median(per_step) * 1e3,
+            "plume_ms_per_control_step_range": [min(per_step) * 1e3, max(per_step) * 1e3],
+        }
+    return out
+
+
 _CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
@@ -197,6 +239,7 @@ def run(quick: bool = False) -> dict:
         "step": [_step_figures(n, repeats, all_threads) for n in sizes],
         "query": _query_figures(100_000, repeats),
         "mission_step": _mission_step_figures(repeats, all_threads),
+        "scenarios": _scenario_figures(3 if quick else 5, 120.0 if quick else 600.0),
         "start": _start_figures(3 if quick else 5),
         "memory": _memory_figures(sizes[-1]),
     }

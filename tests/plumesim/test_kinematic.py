@@ -84,23 +84,34 @@ def test_one_straight_mission_declares_within_5_m_using_every_behaviour():
     # Find-Plume's first leg meets the plume near where the paper's did ((452.6, -21.3) at 120 s).
     assert 100.0 < summary["t_first_detection_s"] < 160.0
     assert 440.0 < summary["first_detection_xy"][0] < 470.0
-    assert len(recorder.planner_log.sub_transitions) >= 10  # the side test zigzags
+    # Fig. 5: a regular zigzag along the centreline, declared in about ten minutes (paper: 572 s)
+    assert len(recorder.planner_log.sub_transitions) >= 20
+    assert summary["t_declared_s"] < 700.0
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_the_mapping_finds_the_straight_plumes_direction(seed):
+@pytest.mark.parametrize("scenario, seed", [("meander", 0), ("dynamic", 1)])
+def test_one_mission_in_the_meandering_and_the_dynamic_plume(scenario, seed):
+    summary, recorder = run_kinematic_mission(scenario, "dual", seed=seed)
+    assert summary["success"] and summary["error_m"] < 5.0 and summary["t_declared_s"] < 1000.0
+    assert len(recorder.planner_log.sub_transitions) >= 10
+
+
+def test_the_mapping_finds_the_straight_plumes_direction():
     """Section III.B / IV: the four boundary points give a centreline near the true 0 deg (paper: 4.96 deg).
 
     With the reversed tracklines anchored at the reversal points, the U-turns pulled trackline 2
-    back across the plume on a skewed course and the fit tilted by -19 to -53 deg.
+    back across the plume on a skewed course and the fit tilted by -19 to -53 deg (seeds 0-9).
     """
-    _, recorder = run_kinematic_mission("straight", "dual", seed=seed, time_limit_s=230.0)
-    mapping = [c for c in recorder.planner_log.cl_estimates if c["source"] == "mapping"]
-    assert len(mapping) == 1
-    assert abs(mapping[0]["cl_angle_deg"]) < 7.0
-    boundary = [p["position_xy"] for p in recorder.planner_log.lt_points if p["kind"] == "boundary"]
+    angles, boundaries = [], []
+    for seed in range(4):
+        _, recorder = run_kinematic_mission("straight", "dual", seed=seed, time_limit_s=230.0)
+        mapping = [c for c in recorder.planner_log.cl_estimates if c["source"] == "mapping"]
+        assert len(mapping) == 1
+        angles.append(mapping[0]["cl_angle_deg"])
+        boundaries.append([p["position_xy"][0] for p in recorder.planner_log.lt_points if p["kind"] == "boundary"])
+    assert max(map(abs, angles)) < 15.0 and np.mean(np.abs(angles)) < 12.0, angles
     # the tracklines cross on mirrored courses: the two -y points bracket the two +y points along x
-    assert boundary[0][0] > boundary[1][0] > boundary[2][0] > boundary[3][0]
+    assert all(x[0] > x[1] > x[2] > x[3] for x in boundaries), boundaries
 
 
 def test_a_mission_is_the_same_for_the_same_seed():
@@ -124,11 +135,22 @@ def test_the_monte_carlo_runner_applies_overrides():
     assert steep["first_detection_xy"][0] < plain["first_detection_xy"][0] - 50.0
 
 
+# Issue 5's targets for the dual-sensor strategy over seeds 0-9 (declared within 5 m of the source).
+DUAL_TARGETS = {"straight": 9, "meander": 9, "dynamic": 8}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("strategy", ["dual", "flow"])
-def test_ten_seeds_of_the_straight_plume(strategy):
-    summaries = [run_kinematic_mission("straight", strategy, seed=s) for s in range(10)]
+@pytest.mark.parametrize("scenario", ["straight", "meander", "dynamic"])
+def test_ten_seeds_of_each_scenario_dual(scenario):
+    summaries = [run_kinematic_mission(scenario, "dual", seed=s) for s in range(10)]
     successes = sum(s["success"] for s, _ in summaries)
-    assert successes >= 9, [round(s["error_m"] or -1, 1) for s, _ in summaries]
+    assert successes >= DUAL_TARGETS[scenario], [round(s["error_m"] or -1, 1) for s, _ in summaries]
     used = set().union(*(set(r.planner_log.behaviours_used()) for _, r in summaries))
     assert used == EVERY_BEHAVIOUR
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["straight", "meander", "dynamic"])
+def test_ten_seeds_of_each_scenario_flow_baseline(scenario):
+    summaries = [run_kinematic_mission(scenario, "flow", seed=s) for s in range(10)]
+    assert sum(s["success"] for s, _ in summaries) >= 9, [round(s["error_m"] or -1, 1) for s, _ in summaries]

@@ -1,0 +1,51 @@
+"""The three mission scenarios of section IV: their plumes, currents and sensors, as the table says."""
+
+import numpy as np
+import pytest
+
+from plumesim.config import ConfigError
+from plumesim.flow import FrozenFlow, MeanderingFlow, UniformFlow
+from plumesim.scenarios import SCENARIOS, get_scenario, scenario_streams
+
+
+@pytest.mark.parametrize("name", ["straight", "meander", "dynamic"])
+def test_each_plume_is_spun_up_past_x_460_m_at_t_0(name):
+    scn = get_scenario(name)
+    plume = scn.build_plume(0)
+    assert plume.time == pytest.approx(scn.spin_up_s)
+    pos = plume.positions
+    mission_depth = np.abs(pos[:, 2] + scn.depth_m) < 2.0
+    # the plume reaches the far end of the area at the mission depth, and the source is still releasing
+    assert np.count_nonzero(mission_depth & (pos[:, 0] > 460.0)) > 100
+    assert np.count_nonzero(np.hypot(pos[:, 0] - 50.0, pos[:, 1]) < 5.0) > 10
+    flow = {"straight": UniformFlow, "meander": FrozenFlow, "dynamic": MeanderingFlow}[name]
+    assert isinstance(plume.flow, flow) if name != "meander" else plume.frozen
+
+
+def test_the_meander_plume_is_static_and_the_dynamic_one_moves():
+    meander, dynamic = get_scenario("meander").build_plume(1), get_scenario("dynamic").build_plume(1)
+    before = meander.positions.copy(), dynamic.positions[:1000].copy()
+    for _ in range(20):
+        meander.step(0.5)
+        dynamic.step(0.5)
+    np.testing.assert_array_equal(meander.positions, before[0])
+    assert not np.array_equal(dynamic.positions[:1000], before[1])
+
+
+def test_the_seed_changes_the_realisation_and_the_same_seed_repeats_it():
+    scn = get_scenario("dynamic")
+    a, b, c = scn.build_plume(3), scn.build_plume(3), scn.build_plume(4)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.n_particles != c.n_particles or not np.array_equal(a.positions, c.positions)
+    chem, flow = scenario_streams(3)
+    assert chem.entropy == flow.entropy == 3 and chem.spawn_key != flow.spawn_key
+
+
+def test_the_scenarios_share_one_sensor_model_and_the_paper_set_up():
+    sensors = {s.chem_sensor for s in SCENARIOS.values()}
+    assert len(sensors) == 1  # the same vehicle and sensors in every mission
+    for scn in SCENARIOS.values():
+        assert scn.start_xy == (500.0, -250.0) and scn.speed_mps == 2.0 and scn.source_xy == (50.0, 0.0)
+        assert scn.area_x_m == (0.0, 500.0) and scn.area_y_m == (-250.0, 250.0)
+    with pytest.raises(ConfigError, match="scenario = 'wavy': must be one of 'straight', 'meander', 'dynamic'"):
+        get_scenario("wavy")
