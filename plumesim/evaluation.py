@@ -370,8 +370,9 @@ def _normal_quantile(p: float) -> float:
 
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
-    mean and 90th-percentile localisation error and mean time to declaration (over declared
-    missions), and the count of missions that failed with an error (not counted in ``n``)."""
+    mean, 90th-percentile and worst localisation error and mean time to declaration (over
+    declared missions), mean time to the first detection (over missions with one), and the
+    count of missions that failed with an error (not counted in ``n``)."""
     groups: dict[tuple, list] = defaultdict(list)
     for row in rows:
         overrides = tuple(sorted((row.get("overrides") or {}).items()))
@@ -384,6 +385,7 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         declared = [r for r in ok if r.get("declared")]
         errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
         times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
+        first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
         lo, hi = wilson_interval(k, n)
         out.append({
             "task": task,
@@ -398,7 +400,9 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
             "declared": len(declared),
             "error_mean_m": float(errors.mean()) if errors.size else float("nan"),
             "error_p90_m": float(np.percentile(errors, 90)) if errors.size else float("nan"),
+            "error_max_m": float(errors.max()) if errors.size else float("nan"),
             "t_declared_mean_s": float(times.mean()) if times.size else float("nan"),
+            "t_first_detection_mean_s": float(first.mean()) if first.size else float("nan"),
             "failed_runs": len(members) - n,
         })
     return out
@@ -408,8 +412,8 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
     """The summary as a Markdown table."""
     header = (
         "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | p90 error (m) "
-        "| mean t_declared (s) | failed runs |\n"
-        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |\n"
+        "| worst error (m) | mean t_declared (s) | mean t_first_detection (s) | failed runs |\n"
+        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n"
     )
 
     def f(x, fmt="{:.1f}"):
@@ -422,7 +426,7 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
             f"| {s['task']} | {s['strategy']} | {s['vehicle']} | {ov} | {s['n']} | "
             f"{s['successes']}/{s['n']} ({f(100 * s['success_rate'], '{:.0f}')} %) | "
             f"{f(100 * s['ci95_low'], '{:.0f}')}-{f(100 * s['ci95_high'], '{:.0f}')} % | "
-            f"{f(s['error_mean_m'])} | {f(s['error_p90_m'])} | {f(s['t_declared_mean_s'], '{:.0f}')} | "
-            f"{s['failed_runs']} |"
+            f"{f(s['error_mean_m'])} | {f(s['error_p90_m'])} | {f(s['error_max_m'])} | "
+            f"{f(s['t_declared_mean_s'], '{:.0f}')} | {f(s['t_first_detection_mean_s'])} | {s['failed_runs']} |"
         )
     return header + "\n".join(lines) + "\n"

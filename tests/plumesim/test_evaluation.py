@@ -83,7 +83,7 @@ def _deterministic_runner(spec):
     if spec.seed == 3:
         raise RuntimeError("seed 3 breaks")
     error = 0.5 * spec.seed
-    return {"declared": True, "success": error < 1.2, "error_m": error, "t_declared_s": 100.0 + spec.seed}
+    return {"declared": True, "success": error < 1.2, "error_m": error, "t_declared_s": 100.0 + spec.seed, "t_first_detection_s": 10.0 * spec.seed}
 
 
 def test_serial_batch_resumes_and_records_failures(tmp_path):
@@ -104,6 +104,7 @@ def test_serial_batch_resumes_and_records_failures(tmp_path):
     (s,) = summarize(rows)
     assert (s["n"], s["successes"], s["failed_runs"]) == (5, 3, 1)  # errors 0, .5, 1.0 succeed; 2.0, 2.5 fail
     assert s["error_mean_m"] == pytest.approx((0 + 0.5 + 1.0 + 2.0 + 2.5) / 5)
+    assert s["error_max_m"] == 2.5 and s["t_first_detection_mean_s"] == pytest.approx((0 + 10 + 20 + 40 + 50) / 5)
     assert "| straight | dual | mujoco | - | 5 | 3/5 (60 %)" in summary_markdown([s])
 
 
