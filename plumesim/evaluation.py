@@ -371,8 +371,8 @@ def _normal_quantile(p: float) -> float:
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
     mean, 90th-percentile and worst localisation error and mean time to declaration (over
-    declared missions), mean time to the first detection (over missions with one), and the
-    count of missions that failed with an error (not counted in ``n``)."""
+    declared missions), mean time to the first detection (over missions with one; these two None
+    when there are none), and the count of missions that failed with an error (not counted in ``n``)."""
     groups: dict[tuple, list] = defaultdict(list)
     for row in rows:
         overrides = tuple(sorted((row.get("overrides") or {}).items()))
@@ -400,9 +400,9 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
             "declared": len(declared),
             "error_mean_m": float(errors.mean()) if errors.size else float("nan"),
             "error_p90_m": float(np.percentile(errors, 90)) if errors.size else float("nan"),
-            "error_max_m": float(errors.max()) if errors.size else float("nan"),
+            "error_max_m": float(errors.max()) if errors.size else None,
             "t_declared_mean_s": float(times.mean()) if times.size else float("nan"),
-            "t_first_detection_mean_s": float(first.mean()) if first.size else float("nan"),
+            "t_first_detection_mean_s": float(first.mean()) if first.size else None,
             "failed_runs": len(members) - n,
         })
     return out
