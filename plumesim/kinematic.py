@@ -268,15 +268,24 @@ def kinematic_runner(spec) -> dict:
     """A Monte Carlo runner (``plumesim.evaluation.run_batch``) for ``vehicle='kinematic'`` specs.
 
     Overrides ``planner.<field>`` and ``vehicle.<field>`` change the planner's and the point
-    vehicle's configs; the summary is the mission JSON.
+    vehicle's configs, ``plume.<field>`` and ``sensor.<field>`` the scenario's
+    :class:`~plumesim.config.PlumeConfig` and chemical :class:`~plumesim.config.SensorConfig`;
+    the summary is the mission JSON.
     """
     overrides = dict(spec.overrides)
-    unknown = [p for p in overrides if p.partition(".")[0] not in ("planner", "vehicle")]
+    sections = ("planner", "vehicle", "plume", "sensor")
+    unknown = [p for p in overrides if p.partition(".")[0] not in sections]
     if unknown:
-        raise ConfigError("overrides", unknown, "the kinematic runner knows planner.<field> and vehicle.<field>")
+        raise ConfigError("overrides", unknown, "the kinematic runner knows " + ", ".join(f"{s}.<field>" for s in sections))
     base = PlannerConfig() if spec.strategy == "dual" else FlowMothConfig()
+    scn = get_scenario(spec.task)
+    scn = dataclasses.replace(
+        scn,
+        plume=_apply_overrides(scn.plume, overrides, "plume"),
+        chem_sensor=_apply_overrides(scn.chem_sensor, overrides, "sensor"),
+    )
     summary, _ = run_kinematic_mission(
-        spec.task,
+        scn,
         spec.strategy,
         spec.seed,
         planner_config=_apply_overrides(base, overrides, "planner"),

@@ -27,14 +27,14 @@ Shared by the three scenarios:
   threshold; a lone 0.01 g puff is detected within 0.91 m of its centre, so the edges are
   patchy (cross-plume transects: detected over 89 % of the plume's span, gaps of 1.9 m on
   average, below D_T = 5 m as section III.B asks of D_T). Against the top-hat sphere (2 m
-  radius, threshold 4e-4 g/m^3, two particles) the puffs give the side test twice the
-  switches in the meandering plumes and more successes (seeds 0-29: meander 29 against 24 of
-  30, dynamic 27 against 24 at the same current); straight 30 and 30. sigma = 0.5 m against
-  1.0 m: smaller errors (straight 1.3 m against 2.9 m: the puffs reach less far up-flow of
-  the source) for as many successes;
-- 100 particles/s (0.01 g each for the 1 g/s source), moving every 0.5 s on the 0.1 s
-  mission clock (``update_interval_s``): five times fewer plume steps, the sensors still
-  sample at 10 Hz; about 1e5 live particles;
+  radius, threshold 4e-4 g/m^3) the puffs give the side test about twice the switches in the
+  meandering plumes (meander 23 against 12 a mission, dynamic 21 against 10) and more
+  successes (seeds 0-29: meander 29 against 24 of 30, dynamic 30 against 25); straight 30
+  and 30. sigma = 0.5 m against 1.0 m: smaller errors (straight 1.4 m against 2.9 m: the
+  puffs reach less far up-flow of the source) for as many successes;
+- 100 particles/s (0.01 g each for the 1 g/s source; dynamic: 50), moving every 0.5 s on the
+  0.1 s mission clock (``update_interval_s``): five times fewer plume steps, the sensors still
+  sample at 10 Hz; about 1e5 live particles (dynamic: 5e4);
 - a 1200 s spin-up: at t = 0 the plume reaches the domain's end (x = 550 m) at the mission
   depth, past the required x = 460 m.
 
@@ -43,17 +43,21 @@ Shared by the three scenarios:
 ``meander`` (Figs. 8-9): ``MeanderingFlowConfig.meander()`` (corner noise 0.084 m/s with a
 140 s integral time scale), the plume frozen after its spin-up (the paper's static
 meandering plume): its centreline swings by tens of metres (up to about 90 m) across the
-area, and the mapping's first centreline has small angles of -44 to +46 deg (paper: 36.5).
+area, and the mapping's first centreline has small angles of -41 to +46 deg, 25 deg RMS over
+seeds 0-29 (paper: 36.5; straight: -5 deg mean, 9 deg RMS, paper 4.96).
 
 ``dynamic`` (Figs. 10-11): ``MeanderingFlowConfig.dynamic(noise_gain=0.4)``, corner noise of
-0.057 m/s with the preset's 25 s integral time scale (the meander's is 140 s), and
-50 particles/s (0.02 g each), a sparser, more intermittent plume; it is never frozen. Its
-centreline moves by 4.7 m RMS in 60 s at x = 250 m and 8.8 m at x = 400 m (8 seeds), and a
-fixed point on its t = 0 centreline sees tracer 75-78 % of the next 300 s (the straight
-plume's: 100 %). The preset's full amplitude (0.14 m/s) is too much for the paper's strategy
-here: its plume kinks by 60-90 deg past x = 350 m, the plume moves while the vehicle maps it
-and the LCDP-S test is fooled at the plume's edge, and only 3-5 of 10 missions succeeded
-(20 seeds: 0.1 m/s 17, 0.07 m/s 18, 0.057 m/s 29 of 30 at 100 particles/s, 30 of 30 at 50).
+0.057 m/s with the preset's 25 s integral time scale (the meander's is 140 s), never frozen,
+and 50 particles/s (0.02 g each: a sparser plume whose readings fluctuate more). Its
+centreline moves by 4.7 m RMS in 60 s at x = 250 m and 8.8 m at x = 400 m (8 seeds), so a
+fixed point on its t = 0 centreline sees tracer during only 75-78 % of the next 300 s (the
+straight plume's: 100 %): the paper's "more intermittent" plume "whose location changes
+rapidly". The mapping's first centreline: 29 deg RMS, up to 52 deg (paper: 43.1). The
+preset's full amplitude (0.14 m/s) is too much for the paper's strategy here: its plume kinks
+by 60-90 deg past x = 350 m, moves while the vehicle maps it, and the LCDP-S test is fooled
+again and again at the edge of a plume mapped at the wrong angle: 3 of 10 missions succeeded
+(seeds 0-9; 5 with 1 m puffs). Seeds 0-29 at 0.071 m/s: 27 of 30; at 0.057 m/s: 29 of 30
+with 100 particles/s, 30 of 30 with 50 (these values).
 
 Seeds: ``SeedSequence(seed).spawn(4)`` gives the current and the plume (children 0 and 1, the
 streams ``plume_for_scenario(seed=seed)`` itself uses), the chemical sensors' noise (2) and the

@@ -126,6 +126,10 @@ def test_the_monte_carlo_runner_applies_overrides():
 
     with pytest.raises(ValueError, match="planner.bogus"):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("planner.bogus", 1),)))
+    with pytest.raises(ValueError, match="PlumeConfig.sensing_kernel = 'cube': must be one of 'sphere', 'gaussian'"):
+        kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("plume.sensing_kernel", "cube"),)))
+    with pytest.raises(ValueError, match="the kinematic runner knows planner.<field>, vehicle.<field>, plume.<field>, sensor.<field>"):
+        kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("flow.noise_gain", 1.0),)))
     with pytest.raises(ValueError, match="scenario"):
         run_kinematic_mission("nowhere")
     # A steeper search (60 deg off up-flow) meets the plume later and farther up-flow.
