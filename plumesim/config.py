@@ -313,7 +313,20 @@ class PlumeConfig:
     """Particles older than this are removed (s)."""
     query_radius_m: float = 1.0
     """Radius of the spherical sensing volume of :meth:`LagrangianPlume.concentration` (m);
-    also the cell size of the spatial hash."""
+    also the cell size of the spatial hash for the sphere kernel."""
+    sensing_kernel: str = "sphere"
+    """What the plume's ``sample(points)`` (a sensor's reading) is. ``'sphere'``: the tracer
+    mass within ``query_radius_m`` of the point over the sphere's volume, a top-hat average.
+    ``'gaussian'``: every particle carries its tracer as a Gaussian puff of standard deviation
+    ``puff_sigma_m`` and the reading is the sum of the puffs at the point (the filament/puff
+    model of Farrell, Murlis, Long, Li and Carde 2002): a continuous field with a real
+    gradient at the 0.2 m scale of the sensor pair, patchy and intermittent at the plume's."""
+    puff_sigma_m: float = 0.5
+    """Standard deviation of each particle's puff for the gaussian kernel (m). The puff adds
+    puff_sigma_m**2 to the variance of the time-averaged plume across each axis."""
+    puff_cutoff_sigmas: float = 3.0
+    """Puffs are truncated at this many standard deviations (the spatial hash's cell size is
+    then that radius) and renormalised, so that each still carries the particle's mass."""
     vertical_boundary: str = "absorb"
     """What the surface and the seabed do to a particle that crosses them: ``'absorb'`` removes
     it (the issue's rule: particles that leave the domain are removed), ``'reflect'`` mirrors it
@@ -350,12 +363,18 @@ class PlumeConfig:
         check_int(self, "max_particles", self.max_particles, 1, 2**31 - 1)
         check_positive(self, "max_age", self.max_age)
         check_positive(self, "query_radius_m", self.query_radius_m)
+        check_choice(self, "sensing_kernel", self.sensing_kernel, ("sphere", "gaussian"))
+        check_positive(self, "puff_sigma_m", self.puff_sigma_m)
+        check_range(self, "puff_cutoff_sigmas", self.puff_cutoff_sigmas, 1.0, 10.0)
         # The spatial hash packs cell indices into 21-bit fields (plumesim._plume_kernels.CELL_OFFSET).
-        if np.max(np.abs(box)) / self.query_radius_m >= 2**20 - 1:
+        if np.max(np.abs(box)) / self.hash_cell_m >= 2**20 - 1:
+            sphere = self.sensing_kernel == "sphere"
+            field = "query_radius_m" if sphere else "puff_sigma_m"
             raise ConfigError(
-                _name(self, "query_radius_m"),
-                self.query_radius_m,
-                f"must be > max|domain| / (2**20 - 1) = {np.max(np.abs(box)) / (2**20 - 1):g} m for the spatial hash",
+                _name(self, field),
+                getattr(self, field),
+                ("must be" if sphere else "times puff_cutoff_sigmas must be")
+                + f" > max|domain| / (2**20 - 1) = {np.max(np.abs(box)) / (2**20 - 1):g} m for the spatial hash",
             )
         check_choice(self, "vertical_boundary", self.vertical_boundary, ("absorb", "reflect"))
         check_nonnegative(self, "buoyancy_flux_m4ps3", self.buoyancy_flux_m4ps3)
@@ -374,6 +393,16 @@ class PlumeConfig:
     def particle_mass_g(self) -> float:
         """Tracer mass carried by one particle (g)."""
         return self.source_strength_gps / self.release_rate
+
+    @property
+    def puff_cutoff_m(self) -> float:
+        """Radius at which the gaussian kernel's puffs are truncated (m)."""
+        return self.puff_cutoff_sigmas * self.puff_sigma_m
+
+    @property
+    def hash_cell_m(self) -> float:
+        """Cell size of the spatial hash (m): the radius the sensing kernel reaches."""
+        return self.query_radius_m if self.sensing_kernel == "sphere" else self.puff_cutoff_m
 
 
 @config
@@ -661,10 +690,21 @@ class AutopilotConfig:
     """Stern plane per rad/s of pitch rate (rad s/rad)."""
     fin_limit_deg: float = 15.0
     """Deflection the autopilots use at most (deg), within VehicleConfig.max_fin_deg."""
+    max_turn_rate_deg_s: float | None = 12.0
+    """Slew-rate limit of the heading reference (deg/s): the heading loop tracks a reference that
+    turns toward the guidance's at most this fast, with that rate fed forward; None: no limit.
+    The paper flies at a constant 2.0 m/s (section IV). Without a limit the Prestero REMUS turns at
+    up to 24 deg/s and sheds speed to 1.48 m/s in a 180 deg turn; at 12 deg/s (a 19 m circle at
+    2 m/s) it keeps 1.88 m/s (measured: README, 'Autopilots'). Without the limit the tight,
+    slow turns also trapped the dual-sensor planner in Track-In/Track-Out loops over the
+    source (README, 'Missions')."""
 
     def validate(self):
         for f in dataclasses.fields(self):
-            check_nonnegative(self, f.name, getattr(self, f.name))
+            if f.name != "max_turn_rate_deg_s":
+                check_nonnegative(self, f.name, getattr(self, f.name))
+        if self.max_turn_rate_deg_s is not None:
+            check_positive(self, "max_turn_rate_deg_s", self.max_turn_rate_deg_s)
         check_range(self, "max_pitch_deg", self.max_pitch_deg, 0.0, 45.0, low_open=True)
         check_range(self, "fin_limit_deg", self.fin_limit_deg, 0.0, 45.0, low_open=True)
 
@@ -687,12 +727,18 @@ class GuidanceConfig:
     """Bound on kappa * e_int (m), an anti-windup limit on the compensable crab angle."""
     acceptance_radius_m: float = 4.0
     """A polygon leg is complete when the vehicle is this close to its end, or past it (m)."""
+    anchor_heading_tolerance_deg: float = 5.0
+    """A line without a start is anchored at the vehicle once its heading is within this of the
+    line's course (direction less the learnt crab angle) (deg). 5 deg: the heading autopilots
+    settle to it in about a second after a turn (a REMUS 100 overshoots a 90 deg step by about
+    5 deg), and a residual 5 deg error displaces the track by well under a metre."""
 
     def validate(self):
         check_positive(self, "lookahead_m", self.lookahead_m)
         check_nonnegative(self, "kappa", self.kappa)
         check_positive(self, "integral_limit_m", self.integral_limit_m)
         check_positive(self, "acceptance_radius_m", self.acceptance_radius_m)
+        check_range(self, "anchor_heading_tolerance_deg", self.anchor_heading_tolerance_deg, 0.0, 90.0, low_open=True)
 
 
 # ---------------------------------------------------------------------------------------

@@ -102,6 +102,7 @@ class Autopilot:
         self._speed_int = 0.0
         self._heading_int = 0.0
         self._depth_int = 0.0
+        self._heading_cmd: float | None = None
 
     def update(self, nav: NavState, speed_ref: float, heading_ref: float, depth_ref: float, dt: float) -> ActuatorCommand:
         """Commands for the next ``dt`` seconds from references in m/s, rad (CCW) and m (depth)."""
@@ -115,9 +116,17 @@ class Autopilot:
         self._speed_int = _integrate(self._speed_int, e_u, dt, thrust, veh.max_thrust_n, math.inf)
         thrust = _clip(thrust, veh.max_thrust_n)
 
-        # Heading: PID with the yaw rate as the derivative.
+        # Heading: PID with the yaw rate as the derivative, on a rate-limited reference if asked.
+        rate_ref = 0.0
+        if cfg.max_turn_rate_deg_s is not None:
+            if self._heading_cmd is None:
+                self._heading_cmd = nav.heading_rad
+            max_step = math.radians(cfg.max_turn_rate_deg_s) * dt
+            step = _clip(wrap_angle(heading_ref - self._heading_cmd), max_step)
+            self._heading_cmd = wrap_angle(self._heading_cmd + step)
+            heading_ref, rate_ref = self._heading_cmd, step / dt
         e_psi = wrap_angle(heading_ref - nav.heading_rad)
-        rudder = cfg.heading_kp * e_psi - cfg.heading_kd * nav.yaw_rate_rad_s + cfg.heading_ki * self._heading_int
+        rudder = cfg.heading_kp * e_psi + cfg.heading_kd * (rate_ref - nav.yaw_rate_rad_s) + cfg.heading_ki * self._heading_int
         bound = cfg.heading_integral_limit_rad / cfg.heading_ki if cfg.heading_ki > 0 else math.inf
         self._heading_int = _integrate(self._heading_int, e_psi, dt, rudder, fin_limit, bound)
         rudder = _clip(rudder, fin_limit)

@@ -17,34 +17,32 @@ vehicle is kinematic. Each 0.1 s control step (the paper's planning and control 
 Vehicle model (:class:`KinematicVehicleConfig`): the heading follows the reference through a
 first-order response ``r = wrap(psi_ref - psi) / tau`` (explicit Euler over the step) with the
 turn rate limited to ``2 V / D``, the rate that flies a circle of diameter ``D`` at speed ``V``.
-The limit is the yaw rate of plumesim's MuJoCo REMUS 100 at full (15 deg) rudder and cruise
-thrust, 15.6 deg/s (assets/remus100/README.md, manoeuvring comparison: that vehicle slows to
-about 1.1 m/s in the turn and circles on 8.3 m); at a constant 2 m/s it is the circle
-``D = 2 V / r = 14.7 m``, inside the 10-15 m of a REMUS 100 at 15 deg rudder. ``tau = 1 s``
-is the yaw response of a heading autopilot on a 1.3 m, 30 kg vehicle (a few seconds to
-settle). Depth is held exactly (the mission is at one depth); roll and pitch do not exist here.
+The limit is the MuJoCo REMUS 100's: its autopilot limits the turn rate to
+``AutopilotConfig.max_turn_rate_deg_s`` (12 deg/s, at which the Prestero model keeps its
+cruise speed through a U-turn), so at 2 m/s ``D = 2 V / r = 19.1 m``. ``tau = 1 s`` is the yaw
+response of a heading autopilot on a 1.3 m, 30 kg vehicle (a few seconds to settle). Depth is
+held exactly (the mission is at one depth); roll and pitch do not exist here.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from typing import Callable
 
 import numpy as np
 
-from plumesim.config import ConfigError, SensorConfig, check_int, check_positive, config
+from plumesim.config import AutopilotConfig, SensorConfig, check_int, check_positive, config
 from plumesim.fields import FieldSet
 from plumesim.geometry import wrap_angle
 from plumesim.guidance import GuidanceConfig, LineOfSightGuidance
 from plumesim.mission_log import MissionRecorder
-from plumesim.planner import FlowMothConfig, FlowSensor, PlannerConfig, PlannerInput, make_planner
+from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
 from plumesim.scenarios import Scenario, get_scenario, scenario_streams
 from plumesim.sensors import ChemicalSensorPair, sensor_points
 
-__all__ = ["KinematicVehicleConfig", "KinematicVehicle", "fly_mission", "run_kinematic_mission", "kinematic_runner"]
+__all__ = ["KinematicVehicleConfig", "KinematicVehicle", "fly_mission", "run_kinematic_mission"]
 
 
 @config
@@ -53,8 +51,9 @@ class KinematicVehicleConfig:
 
     speed_mps: float = 2.0
     """Speed through the water V (m/s): the paper's 2.0 m/s (section IV)."""
-    turning_diameter_m: float = 14.7
-    """Tightest turning circle D (m) at that speed; the turn rate is limited to 2 V / D (15.6 deg/s at 2 m/s)."""
+    turning_diameter_m: float = 2.0 * 2.0 / math.radians(AutopilotConfig().max_turn_rate_deg_s)
+    """Tightest turning circle D (m) at that speed; the turn rate is limited to 2 V / D: by default
+    the MuJoCo vehicle's autopilot limit at 2 m/s (12 deg/s, D = 19.1 m)."""
     heading_time_constant_s: float = 1.0
     """tau of the first-order heading response (s)."""
 
@@ -161,7 +160,7 @@ def fly_mission(
         )
         if out.new_command:
             guidance.set_command(out.command)
-        ref = guidance.update(vehicle.position_xy, dt_s)
+        ref = guidance.update(vehicle.position_xy, dt_s, vehicle.heading_rad)
         recorder.record(
             time_s=t,
             position_xy=vehicle.position_xy,
@@ -182,19 +181,6 @@ def fly_mission(
         advance_fields(t, dt_s)
     recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=time.perf_counter() - wall_start)
     return recorder
-
-
-def _apply_overrides(config, overrides: dict, section: str):
-    """``config`` with the ``section.field`` overrides of a Monte Carlo spec applied."""
-    changes = {}
-    for path, value in overrides.items():
-        head, _, field = path.partition(".")
-        if head != section:
-            continue
-        if field not in {f.name for f in dataclasses.fields(config)}:
-            raise ConfigError(path, value, f"is not a field of {type(config).__name__}")
-        changes[field] = tuple(value) if isinstance(value, list) else value
-    return dataclasses.replace(config, **changes) if changes else config
 
 
 def run_kinematic_mission(
@@ -262,24 +248,3 @@ def run_kinematic_mission(
     )
     recorder.finish(sim_time_s=recorder.summary()["sim_time_s"], wall_time_s=time.perf_counter() - wall_start)
     return recorder.summary(), recorder
-
-
-def kinematic_runner(spec) -> dict:
-    """A Monte Carlo runner (``plumesim.evaluation.run_batch``) for ``vehicle='kinematic'`` specs.
-
-    Overrides ``planner.<field>`` and ``vehicle.<field>`` change the planner's and the point
-    vehicle's configs; the summary is the mission JSON.
-    """
-    overrides = dict(spec.overrides)
-    unknown = [p for p in overrides if p.partition(".")[0] not in ("planner", "vehicle")]
-    if unknown:
-        raise ConfigError("overrides", unknown, "the kinematic runner knows planner.<field> and vehicle.<field>")
-    base = PlannerConfig() if spec.strategy == "dual" else FlowMothConfig()
-    summary, _ = run_kinematic_mission(
-        spec.task,
-        spec.strategy,
-        spec.seed,
-        planner_config=_apply_overrides(base, overrides, "planner"),
-        vehicle_config=_apply_overrides(KinematicVehicleConfig(), overrides, "vehicle"),
-    )
-    return summary

@@ -111,7 +111,7 @@ class PlannerPolicy:
         if out.new_command:
             self.guidance.set_command(out.command)
         nav = nav_from_observation(obs)
-        ref = self.guidance.update(nav.position_xyz[:2], self.dt)
+        ref = self.guidance.update(nav.position_xyz[:2], self.dt, nav.heading_rad)
         self.last_guidance = ref
         cmd = self.autopilot.update(nav, ref.speed_ref_mps, ref.heading_ref_rad, ref.depth_ref_m, self.dt)
         declare = np.zeros(3)

@@ -24,6 +24,7 @@ from matplotlib.colors import to_rgba
 from plumesim.config import RenderConfig
 from plumesim.plots import BEHAVIOUR_COLOURS
 from plumesim.render_geoms import GEOM, GeomWriter, SphereBlock
+from plumesim.sensors import sensed_concentration
 
 __all__ = [
     "ViewStyle",
@@ -294,8 +295,8 @@ class SceneDecorator:
             picks["local"] = stable_subsample(keys, cfg.max_particles_local, local)
         for name, idx in picks.items():
             pts = np.ascontiguousarray(positions[idx], dtype=float)
-            if cfg.particle_colour_by == "concentration" and hasattr(plume, "concentration"):
-                value = plume.concentration(pts, self.sensing_radius_m)
+            if cfg.particle_colour_by == "concentration":
+                value = sensed_concentration(plume, pts, self.sensing_radius_m)
                 frac = log_fraction(value, *cfg.colour_range_gpm3)
             else:
                 lo, hi = cfg.age_range_s

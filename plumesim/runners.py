@@ -11,6 +11,8 @@ A spec's overrides are dotted paths ``section.field`` applied to the mission's c
 ``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...)
 ``vehicle.*``       the kinematic harness's point vehicle (KinematicVehicleConfig), or for the
                     MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco')
+``guidance.*``      the line-of-sight guidance (GuidanceConfig), both vehicles
+``autopilot.*``     the MuJoCo vehicle's autopilots (AutopilotConfig)
 ==================  ====================================================================
 
 :func:`mujoco_runner` needs the environment factory (``tasks.load``) as an argument, since
@@ -23,13 +25,21 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable, Mapping
 
-from plumesim.config import ConfigError
+from plumesim.config import AutopilotConfig, ConfigError, GuidanceConfig
 from plumesim.planner import FlowMothConfig, PlannerConfig
 from plumesim.scenarios import Scenario, get_scenario
 
-__all__ = ["SECTIONS", "apply_overrides", "split_overrides", "scenario_for", "planner_config_for", "mujoco_runner"]
+__all__ = [
+    "SECTIONS",
+    "apply_overrides",
+    "split_overrides",
+    "scenario_for",
+    "planner_config_for",
+    "mujoco_runner",
+    "kinematic_runner",
+]
 
-SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "vehicle")
+SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "vehicle", "guidance", "autopilot")
 
 
 def apply_overrides(config, changes: Mapping[str, Any], section: str):
@@ -84,6 +94,32 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
         raise ConfigError("overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only")
     scenario = scenario_for(spec.task, sections)
     env = make_env(spec.task, seed=spec.seed, scenario=scenario, hydrodynamics=hydrodynamics)
-    policy = PlannerPolicy(spec.strategy, planner_config_for(spec.strategy, sections), control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(
+        spec.strategy,
+        planner_config_for(spec.strategy, sections),
+        guidance_config=apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
+        autopilot_config=apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
+        control_timestep_s=env.control_timestep(),
+    )
     summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
+    return summary
+
+
+def kinematic_runner(spec) -> dict:
+    """One mission of the kinematic harness's point vehicle (plumesim.kinematic), the same plume and sensors."""
+    from plumesim.kinematic import KinematicVehicleConfig, run_kinematic_mission
+
+    sections = split_overrides(spec.overrides)
+    if sections["autopilot"]:
+        raise ConfigError("overrides", sorted(f"autopilot.{k}" for k in sections["autopilot"]), "the point vehicle has no autopilots")
+    scenario = scenario_for(spec.task, sections)
+    vehicle = apply_overrides(KinematicVehicleConfig(speed_mps=scenario.speed_mps), sections["vehicle"], "vehicle")
+    summary, _ = run_kinematic_mission(
+        scenario,
+        spec.strategy,
+        spec.seed,
+        planner_config=planner_config_for(spec.strategy, sections),
+        vehicle_config=vehicle,
+        guidance_config=apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
+    )
     return summary

@@ -17,7 +17,7 @@ import numpy as np
 
 from plumesim.config import SensorConfig
 
-__all__ = ["SensorReading", "ChemicalSensorPair", "sensor_points"]
+__all__ = ["SensorReading", "ChemicalSensorPair", "sensor_points", "sensed_concentration"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,14 @@ def sensor_points(position_xyz, heading_rad: float, config: SensorConfig | None 
     return np.stack([nose + left, nose - left])
 
 
+def sensed_concentration(plume, points, sensing_radius_m: float | None = None) -> np.ndarray:
+    """What a noiseless sensor reads at each of ``points``: the plume's own sample (its kernel),
+    or, when ``sensing_radius_m`` is set and the plume supports it, the mean over that sphere."""
+    if sensing_radius_m is not None and hasattr(plume, "concentration"):
+        return np.asarray(plume.concentration(points, radius=sensing_radius_m), dtype=float)
+    return np.asarray(plume.sample(points), dtype=float)
+
+
 class ChemicalSensorPair:
     """Two chemical sensors sampling ``plume`` (anything with ``sample(points)``; radius honoured
     when it has ``concentration(points, radius=...)``) at ``config.rate_hz``.
@@ -75,19 +83,13 @@ class ChemicalSensorPair:
         self._samples = 0
         self.last: SensorReading | None = None
 
-    def _concentration(self, points: np.ndarray) -> np.ndarray:
-        radius = self.config.sensing_radius_m
-        if radius is not None and hasattr(self.plume, "concentration"):
-            return np.asarray(self.plume.concentration(points, radius=radius), dtype=float)
-        return np.asarray(self.plume.sample(points), dtype=float)
-
     def sample(self, points_lr, t: float) -> SensorReading:
         """Sample both sensors now, at world positions ``points_lr`` (2, 3): left then right."""
         pts = np.asarray(points_lr, dtype=float)
         if pts.shape != (2, 3):
             raise ValueError(f"points_lr has shape {pts.shape}: expected (2, 3), the left then the right sensor")
         cfg = self.config
-        values = self._concentration(pts)
+        values = sensed_concentration(self.plume, pts, self.config.sensing_radius_m)
         if cfg.noise_std_gpm3 > 0:
             values = values + cfg.noise_std_gpm3 * self._rng.standard_normal(2)
         high = math.inf if cfg.saturation_gpm3 is None else cfg.saturation_gpm3

@@ -21,9 +21,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported (workers 
 
 import tasks  # noqa: E402
 from plumesim.evaluation import BACKENDS, expand_batch, parse_seeds, parse_sweep, run_batch, summarize, summary_markdown, write_report  # noqa: E402
-from plumesim.kinematic import kinematic_runner  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.runners import mujoco_runner  # noqa: E402
+from plumesim.runners import kinematic_runner, mujoco_runner  # noqa: E402
 
 
 def _names(text, allowed, what):

@@ -83,3 +83,27 @@ def test_command_signs_units_and_limits():
     assert cmd.propeller == pytest.approx(1.0)  # thrust limit
     with pytest.raises(ValueError, match="fin_limit_deg = 25.0: must be <= VehicleConfig.max_fin_deg = 20.0"):
         Autopilot(AutopilotConfig(fin_limit_deg=25.0))
+
+
+@pytest.mark.parametrize("limit_deg_s", [None, 12.0])
+def test_turn_rate_limit_keeps_the_cruise_speed_through_a_u_turn(limit_deg_s):
+    sim, ap = Remus100Sim(), Autopilot(AutopilotConfig(max_turn_rate_deg_s=limit_deg_s))
+    sim.reset(speed_mps=2.0)
+    _fly(sim, ap, 5.0, 0.0)
+    rates, speeds = [], []
+    for _ in range(250):  # a 180 deg heading step, 25 s
+        cmd = ap.update(sim.nav(), 2.0, math.pi * 0.999, 10.0, DT)
+        sim.step(cmd.as_ctrl())
+        rates.append(abs(sim.nav().yaw_rate_rad_s))
+        speeds.append(sim.nav().speed_mps)
+    assert abs(math.degrees(wrap_angle(sim.nav().heading_rad - math.pi))) < 2.0
+    if limit_deg_s is None:
+        # unlimited, the Prestero REMUS whips round at > 20 deg/s and sheds a quarter of its speed
+        assert math.degrees(max(rates)) > 20.0 and min(speeds) < 1.6
+    else:
+        assert math.degrees(max(rates)) < limit_deg_s + 3.0 and min(speeds) > 1.85
+
+
+def test_turn_rate_limit_is_validated():
+    with pytest.raises(ValueError, match=r"AutopilotConfig\.max_turn_rate_deg_s = -1\.0: must be > 0"):
+        AutopilotConfig(max_turn_rate_deg_s=-1.0)

@@ -23,9 +23,9 @@ def test_full_rudder_flies_the_turning_circle():
         points.append(v.position_xy.copy())
     points = np.array(points)
     diameter = np.max(np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1)))
-    assert diameter == pytest.approx(14.7, rel=0.01)
-    # The yaw rate of the MuJoCo REMUS at 15 deg rudder (assets/remus100/README.md).
-    assert math.degrees(KinematicVehicleConfig().max_turn_rate_rps) == pytest.approx(15.6, abs=0.05)
+    assert diameter == pytest.approx(19.1, rel=0.01)
+    # The turn-rate limit of the MuJoCo REMUS's autopilot (AutopilotConfig.max_turn_rate_deg_s).
+    assert math.degrees(KinematicVehicleConfig().max_turn_rate_rps) == pytest.approx(12.0, abs=0.01)
 
 
 def test_small_heading_errors_decay_with_the_time_constant():
@@ -57,7 +57,7 @@ def test_guidance_holds_a_line_across_a_current():
     guidance = LineOfSightGuidance()
     guidance.set_command(LineCommand(start_xy=(0.0, 10.0), direction_rad=0.0))
     for _ in range(900):
-        ref = guidance.update(v.position_xy, 0.1)
+        ref = guidance.update(v.position_xy, 0.1, v.heading_rad)
         v.step(ref.heading_ref_rad, (0.0, 0.4), 0.1)
     assert abs(signed_offset(v.position_xy, (0.0, 10.0), 0.0)) < 0.3
     assert math.sin(v.heading_rad) < -0.15  # it crabs into the current
@@ -70,7 +70,8 @@ def test_bad_vehicle_config():
 
 # --- whole missions in the real Lagrangian plume (plumesim.plume) ------------------------------
 
-from plumesim.kinematic import kinematic_runner, run_kinematic_mission  # noqa: E402
+from plumesim.kinematic import run_kinematic_mission  # noqa: E402
+from plumesim.runners import kinematic_runner  # noqa: E402
 from plumesim.mission_log import SUMMARY_KEYS  # noqa: E402
 
 EVERY_BEHAVIOUR = {"find_plume", "track_in", "track_out", "reacquire", "declare_source", "return"}
@@ -84,7 +85,34 @@ def test_one_straight_mission_declares_within_5_m_using_every_behaviour():
     # Find-Plume's first leg meets the plume near where the paper's did ((452.6, -21.3) at 120 s).
     assert 100.0 < summary["t_first_detection_s"] < 160.0
     assert 440.0 < summary["first_detection_xy"][0] < 470.0
-    assert len(recorder.planner_log.sub_transitions) >= 10  # the side test zigzags
+    # Fig. 5: a regular zigzag along the centreline, declared in ten to thirteen minutes (paper: 572 s)
+    assert len(recorder.planner_log.sub_transitions) >= 20
+    assert summary["t_declared_s"] < 800.0
+
+
+@pytest.mark.parametrize("scenario, seed", [("meander", 0), ("dynamic", 1)])
+def test_one_mission_in_the_meandering_and_the_dynamic_plume(scenario, seed):
+    summary, recorder = run_kinematic_mission(scenario, "dual", seed=seed)
+    assert summary["success"] and summary["error_m"] < 5.0 and summary["t_declared_s"] < 1000.0
+    assert len(recorder.planner_log.sub_transitions) >= 10
+
+
+def test_the_mapping_finds_the_straight_plumes_direction():
+    """Section III.B / IV: the four boundary points give a centreline near the true 0 deg (paper: 4.96 deg).
+
+    With the reversed tracklines anchored at the reversal points, the U-turns pulled trackline 2
+    back across the plume on a skewed course and the fit tilted by -19 to -53 deg (seeds 0-9).
+    """
+    angles, boundaries = [], []
+    for seed in range(4):
+        _, recorder = run_kinematic_mission("straight", "dual", seed=seed, time_limit_s=230.0)
+        mapping = [c for c in recorder.planner_log.cl_estimates if c["source"] == "mapping"]
+        assert len(mapping) == 1
+        angles.append(mapping[0]["cl_angle_deg"])
+        boundaries.append([p["position_xy"][0] for p in recorder.planner_log.lt_points if p["kind"] == "boundary"])
+    assert max(map(abs, angles)) < 15.0 and np.mean(np.abs(angles)) < 12.0, angles
+    # the tracklines cross on mirrored courses: the two -y points bracket the two +y points along x
+    assert all(x[0] > x[1] > x[2] > x[3] for x in boundaries), boundaries
 
 
 def test_a_mission_is_the_same_for_the_same_seed():
@@ -99,6 +127,10 @@ def test_the_monte_carlo_runner_applies_overrides():
 
     with pytest.raises(ValueError, match="planner.bogus"):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("planner.bogus", 1),)))
+    with pytest.raises(ValueError, match="PlumeConfig.sensing_kernel = 'cube': must be one of 'sphere', 'gaussian'"):
+        kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("plume.sensing_kernel", "cube"),)))
+    with pytest.raises(ValueError, match="must be section.field with a section in planner, sensor, plume, flow_sensor, scenario, vehicle, guidance, autopilot"):
+        kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("flow.noise_gain", 1.0),)))
     with pytest.raises(ValueError, match="scenario"):
         run_kinematic_mission("nowhere")
     # A steeper search (60 deg off up-flow) meets the plume later and farther up-flow.
@@ -108,11 +140,22 @@ def test_the_monte_carlo_runner_applies_overrides():
     assert steep["first_detection_xy"][0] < plain["first_detection_xy"][0] - 50.0
 
 
+# Issue 5's targets for the dual-sensor strategy over seeds 0-9 (declared within 5 m of the source).
+DUAL_TARGETS = {"straight": 9, "meander": 9, "dynamic": 8}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("strategy", ["dual", "flow"])
-def test_ten_seeds_of_the_straight_plume(strategy):
-    summaries = [run_kinematic_mission("straight", strategy, seed=s) for s in range(10)]
+@pytest.mark.parametrize("scenario", ["straight", "meander", "dynamic"])
+def test_ten_seeds_of_each_scenario_dual(scenario):
+    summaries = [run_kinematic_mission(scenario, "dual", seed=s) for s in range(10)]
     successes = sum(s["success"] for s, _ in summaries)
-    assert successes >= 9, [round(s["error_m"] or -1, 1) for s, _ in summaries]
+    assert successes >= DUAL_TARGETS[scenario], [round(s["error_m"] or -1, 1) for s, _ in summaries]
     used = set().union(*(set(r.planner_log.behaviours_used()) for _, r in summaries))
     assert used == EVERY_BEHAVIOUR
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["straight", "meander", "dynamic"])
+def test_ten_seeds_of_each_scenario_flow_baseline(scenario):
+    summaries = [run_kinematic_mission(scenario, "flow", seed=s) for s in range(10)]
+    assert sum(s["success"] for s, _ in summaries) >= 9, [round(s["error_m"] or -1, 1) for s, _ in summaries]
