@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from plumesim.atomic import write_text
+from plumesim.scenarios import scenario_order
 
 __all__ = [
     "MissionSpec",
@@ -371,7 +372,7 @@ def _normal_quantile(p: float) -> float:
 
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
-    mean, 90th-percentile and worst localisation error and mean time to declaration (over
+    mean, median, 90th-percentile and worst localisation error and mean time to declaration (over
     declared missions), mean time to the first detection (over missions with one; these two None
     when there are none), and the count of missions that failed with an error (not counted in ``n``)."""
     groups: dict[tuple, list] = defaultdict(list)
@@ -379,7 +380,8 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         overrides = tuple(sorted((row.get("overrides") or {}).items()))
         groups[(row["task"], row["strategy"], row.get("vehicle", "mujoco"), overrides)].append(row)
     out = []
-    for (task, strategy, vehicle, overrides), members in sorted(groups.items(), key=lambda kv: str(kv[0])):
+    by_task = lambda kv: (scenario_order(kv[0][0]), str(kv[0]))  # noqa: E731
+    for (task, strategy, vehicle, overrides), members in sorted(groups.items(), key=by_task):
         ok = [r for r in members if r.get("status") == "ok"]
         n = len(ok)
         k = sum(bool(r.get("success")) for r in ok)
@@ -400,6 +402,7 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
             "ci95_high": hi,
             "declared": len(declared),
             "error_mean_m": float(errors.mean()) if errors.size else None,
+            "error_median_m": float(np.median(errors)) if errors.size else None,
             "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
             "error_max_m": float(errors.max()) if errors.size else None,
             "t_declared_mean_s": float(times.mean()) if times.size else None,

@@ -24,6 +24,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from plumesim.atomic import atomic_path  # noqa: E402
+from plumesim.scenarios import scenario_order  # noqa: E402
 
 __all__ = [
     "OPERATIONAL_AREA",
@@ -264,6 +265,7 @@ STRATEGY_COLOURS = {"dual": "tab:green", "flow": "tab:blue"}
 
 def _groups(summary):
     tasks = list(dict.fromkeys(s["task"] for s in summary))
+    tasks.sort(key=scenario_order)
     strategies = list(dict.fromkeys(s["strategy"] for s in summary))
     return tasks, strategies
 
@@ -288,7 +290,7 @@ def success_rate_figure(summary, path, *, title="success rate (declared within 5
     ax.set_xticks(range(len(tasks)), tasks)
     ax.set_ylim(0, 105)
     ax.set_ylabel("success (%)")
-    ax.legend(title="strategy", loc="lower right")
+    ax.legend(title="strategy", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: never over a bar
     ax.set_title(title, fontsize=10)
     return _save_and_close(fig, path)
 
@@ -306,18 +308,22 @@ def distributions_figure(rows, path):
             patch.set_alpha(0.6)
         ax.set_xticks(range(1, len(keys) + 1), [f"{t}\n{s}" for t, s in keys], fontsize=8)
         ax.set_ylabel(label)
+    ax_e.set_yscale("log")  # near misses of metres and false declarations hundreds of metres off, on one axis
     ax_e.axhline(5.0, color="tab:red", lw=0.8, ls="--")
     ax_e.set_title("declared missions; whiskers 5-95 %, red: the 5 m success radius", fontsize=9)
     return _save_and_close(fig, path)
 
 
 def sweep_figure(summary, parameter: str, path):
-    """Success rate (with its interval) and mean error against one swept parameter, per task and strategy."""
+    """Success rate (with its interval) and the median and 90th-percentile error against one swept
+    parameter, per task and strategy (a log x axis when the values span more than a decade)."""
     rows = [s for s in summary if parameter in s["overrides"] and s["n"]]
     fig, (ax_s, ax_e) = plt.subplots(1, 2, figsize=(11.0, 4.0), layout="constrained")
+    values = []
     for task, strategy in dict.fromkeys((s["task"], s["strategy"]) for s in rows):
         pts = sorted((float(s["overrides"][parameter]), s) for s in rows if (s["task"], s["strategy"]) == (task, strategy))
         x = np.array([p for p, _ in pts])
+        values.extend(x)
         rate = np.array([100 * s["success_rate"] for _, s in pts])
         lo = np.array([100 * s["ci95_low"] for _, s in pts])
         hi = np.array([100 * s["ci95_high"] for _, s in pts])
@@ -325,12 +331,24 @@ def sweep_figure(summary, parameter: str, path):
         label = f"{task} / {strategy}"
         ax_s.plot(x, rate, "o-", color=colour, label=label)
         ax_s.fill_between(x, lo, hi, color=colour, alpha=0.2)
-        errors = [np.nan if s["error_mean_m"] is None else s["error_mean_m"] for _, s in pts]
-        ax_e.plot(x, errors, "o-", color=colour, label=label)
+
+        def column(key):
+            return [np.nan if s.get(key) is None else s[key] for _, s in pts]
+
+        ax_e.plot(x, column("error_median_m"), "o-", color=colour, label=f"{label}, median")
+        ax_e.plot(x, column("error_p90_m"), "s--", color=colour, label=f"{label}, 90th percentile")
+    positive = [v for v in values if v > 0]
     for ax in (ax_s, ax_e):
         ax.set_xlabel(parameter)
+        if positive and len(positive) == len(values) and max(positive) > 10 * min(positive):
+            ax.set_xscale("log")
+            ticks = sorted(set(values))
+            ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
+            ax.minorticks_off()
         ax.legend(fontsize=8)
     ax_s.set_ylim(0, 105)
     ax_s.set_ylabel("success (%), 95 % interval shaded")
-    ax_e.set_ylabel("mean localisation error (m)")
+    ax_e.set_yscale("log")
+    ax_e.axhline(5.0, color="tab:red", lw=0.8, ls="--")
+    ax_e.set_ylabel("localisation error of declared missions (m)")
     return _save_and_close(fig, path)

@@ -146,6 +146,12 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
+def scenario_order(name: str) -> int:
+    """Sort key: the seed paper's order of the scenarios (section IV), other names after them."""
+    names = list(SCENARIOS)
+    return names.index(name) if name in names else len(names)
+
+
 def get_scenario(name: str) -> Scenario:
     """The scenario called ``name``; an unknown name raises ``ConfigError`` listing the known ones."""
     if name not in SCENARIOS:

@@ -111,3 +111,12 @@ def test_serial_batch_resumes_and_records_failures(tmp_path):
 def test_unknown_backend_is_refused(tmp_path):
     with pytest.raises(ValueError, match="backend = 'gpu': must be one of local, ray, serial"):
         run_batch([], tmp_path / "r.jsonl", _deterministic_runner, backend="gpu")
+
+
+def test_summary_lists_tasks_in_the_papers_order():
+    rows = [
+        {"task": task, "strategy": "dual", "seed": 0, "status": "ok", "declared": True, "success": True, "error_m": 1.0,
+         "t_declared_s": 600.0, "t_first_detection_s": 120.0}
+        for task in ("dynamic", "custom", "straight", "meander")
+    ]
+    assert [s["task"] for s in summarize(rows)] == ["straight", "meander", "dynamic", "custom"]
