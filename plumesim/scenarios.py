@@ -9,6 +9,9 @@ MuJoCo missions read the same table, so both fly the same plume for a seed.
 The paper gives none of the environment's numbers; the values below are chosen so that the
 plumes look like its figures 5, 8 and 10 and the strategy behaves as its runs describe, and
 every one was measured (``scripts/monte_carlo.py --vehicle kinematic`` and the README, "Kinematic harness").
+The mission counts quoted below are of the point vehicle as it was then (15.6 deg/s turns, a
+14.7 m circle); the 100-seed tables of today's point and MuJoCo vehicles are in the README,
+"Results".
 
 Shared by the three scenarios:
 - current: 0.5 m/s along +x, the mean of ``MeanderingFlowConfig``'s presets. (The paper's
