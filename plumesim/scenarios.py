@@ -110,6 +110,12 @@ class Scenario:
     def source_xy(self) -> tuple[float, float]:
         return (float(self.plume.source[0]), float(self.plume.source[1]))
 
+    def build_flow(self, seed):
+        """This scenario's current (its speed and meandering config) for ``seed``, not yet stepped."""
+        from plumesim.flow import flow_for_scenario
+
+        return flow_for_scenario(self.name, seed=seed, speed_mps=self.current_mps, config=self.flow)
+
     def build_plume(self, seed, flow=None):
         """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current."""
         from plumesim.plume import plume_for_scenario

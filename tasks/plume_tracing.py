@@ -268,9 +268,7 @@ class PlumeTracing(base.Task):
             flow = self._user_flow
             flow.reset(np.random.default_rng(flow_seq))
         else:
-            from plumesim.flow import flow_for_scenario
-
-            flow = flow_for_scenario(scn.name, seed=flow_seq)
+            flow = scn.build_flow(flow_seq)
         plume = self._user_plume
         plume.reset(np.random.default_rng(plume_seq))
         if callable(getattr(plume, "spin_up", None)) and scn.spin_up_s > 0:

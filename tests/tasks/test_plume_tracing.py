@@ -162,6 +162,17 @@ def test_a_user_defined_plume_field_plugs_in(seed):
     assert plume.steps == 400 and crossed is not None and 200 < crossed < 350
 
 
+def test_a_user_defined_plume_keeps_the_scenarios_current(seed):
+    # regression: with a user plume and no user flow the current was the preset of the
+    # scenario's name (dynamic: the full noise gain), not the scenario's own (noise_gain=0.4)
+    env = tasks.load("dynamic", seed=seed, plume=_HalfPlanePlume(), scenario=_quick("dynamic"))
+    env.reset()
+    assert env.physics.fields.flow.config == get_scenario("dynamic").flow
+    env = tasks.load("straight", seed=seed, plume=_HalfPlanePlume(), scenario=_quick("straight", current_mps=0.3))
+    env.reset()
+    np.testing.assert_allclose(env.physics.fields.flow.sample(np.zeros((1, 3))), [[0.3, 0.0, 0.0]])  # not 0.5
+
+
 def test_a_user_defined_current_drives_the_vehicle(seed):
     def coast(current):
         flow = UniformFlow(current)
