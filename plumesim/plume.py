@@ -109,6 +109,7 @@ class LagrangianPlume:
         self._key = int(rng.integers(0, 2**64, dtype=np.uint64))
         self._n = 0
         self.time = 0.0
+        self.ages_time_s = 0.0
         self.step_count = 0
         self._remainder = 0.0
         self._pending = 0.0
@@ -137,7 +138,10 @@ class LagrangianPlume:
 
     @property
     def ages(self) -> np.ndarray:
-        """Age of each live particle (s), in the order of :attr:`positions` (read-only view)."""
+        """Age of each live particle (s) at :attr:`ages_time_s`, in the order of :attr:`positions`
+        (read-only view). The particles move every ``update_interval_s`` and not while frozen, so
+        between moves :attr:`time` runs ahead of ``ages_time_s``: ``ages_time_s - ages`` is each
+        particle's release instant."""
         return self._live(self._age)
 
     @property
@@ -154,6 +158,7 @@ class LagrangianPlume:
         self._age[:n] = 0.0 if ages is None else np.broadcast_to(np.asarray(ages, dtype=float), (n,))
         self._cell[:n] = R.cell_hash_reference(pts, self._inv_h)
         self._n = n
+        self.ages_time_s = self.time
         self._hash_valid = False
 
     # ------------------------------------------------------------------------- freezing
@@ -241,6 +246,7 @@ class LagrangianPlume:
         self._release(dt, source_velocity)
         self.flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
+        self.ages_time_s = self.time
         self._hash_valid = False
 
     def _release(self, dt: float, source_velocity: np.ndarray) -> None:

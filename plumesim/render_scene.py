@@ -115,12 +115,21 @@ def _splitmix64(x: np.ndarray) -> np.ndarray:
 def particle_keys(plume_time_s: float, ages_s: np.ndarray) -> np.ndarray:
     """A hash of each particle's release instant (plume time - age, to the microsecond), constant over its life.
 
+    ``plume_time_s`` is the clock at which ``ages_s`` hold (``LagrangianPlume.ages_time_s``,
+    which lags ``time`` between the plume's moves and while it is frozen).
+
     The plume's compaction moves particles around its arrays, so an index does not identify a
     particle from one frame to the next; its release instant does (release instants are uniform
     within a step, so two particles share one with probability ~1e-6 per step).
     """
     release_us = np.rint((plume_time_s - np.asarray(ages_s, dtype=float)) * 1e6).astype(np.int64)
     return _splitmix64(release_us.view(np.uint64))
+
+
+def plume_particle_keys(plume) -> np.ndarray:
+    """:func:`particle_keys` of a plume's live particles, at the clock their ages hold for
+    (``ages_time_s`` where the plume has one, else ``time``)."""
+    return particle_keys(float(getattr(plume, "ages_time_s", plume.time)), np.asarray(plume.ages))
 
 
 def stable_subsample(keys: np.ndarray, count: int, candidates: np.ndarray | None = None) -> np.ndarray:
@@ -283,8 +292,7 @@ class SceneDecorator:
         positions = getattr(plume, "positions", None)
         if not self.config.draw_plume or positions is None or len(positions) == 0:
             return
-        ages = np.asarray(plume.ages)
-        keys = particle_keys(float(plume.time), ages)
+        keys = plume_particle_keys(plume)
         cfg = self.config
         wanted = {"local" if self.styles[v].local_particles else "global" for v in views}
         picks = {}
@@ -300,7 +308,7 @@ class SceneDecorator:
                 frac = log_fraction(value, *cfg.colour_range_gpm3)
             else:
                 lo, hi = cfg.age_range_s
-                frac = np.clip((ages[idx] - lo) / (hi - lo), 0.0, 1.0)
+                frac = np.clip((np.asarray(plume.ages)[idx] - lo) / (hi - lo), 0.0, 1.0)
             rgba = self._lut[np.rint(frac * (len(self._lut) - 1)).astype(int)].copy()
             rgba[:, 3] = cfg.particle_alpha
             self._particles[name] = (pts, frac, rgba)

@@ -13,6 +13,7 @@ from plumesim.render_scene import (
     colour_lut,
     log_fraction,
     particle_keys,
+    plume_particle_keys,
     stable_subsample,
 )
 
@@ -37,6 +38,29 @@ def test_particle_keys_follow_the_particle_not_its_index(rng):
     # The plume's compaction reorders particles: the keys move with them.
     perm = rng.permutation(len(ages))
     assert np.array_equal(particle_keys(t, ages[perm]), keys[perm])
+
+
+def test_a_real_plumes_keys_hold_between_its_moves_and_while_frozen():
+    # regression: keys built from plume.time drifted on every 0.1 s step between the plume's
+    # 0.5 s moves (and on every step of a frozen plume), so the video re-drew its subsample
+    from plumesim.config import PlumeConfig
+    from plumesim.flow import UniformFlow
+    from plumesim.plume import LagrangianPlume
+
+    plume = LagrangianPlume(PlumeConfig(release_rate=20.0, update_interval_s=0.5), UniformFlow((0.5, 0.0, 0.0)), seed=0)
+    plume.spin_up(60.0)
+    keys = lambda: plume_particle_keys(plume)  # noqa: E731
+    before = keys()
+    for _ in range(4):  # 0.4 s: the plume has not moved
+        plume.step(0.1)
+        assert np.array_equal(keys(), before)
+    plume.step(0.1)  # it moves: the survivors keep their keys, ten new particles join
+    assert set(before.tolist()) <= set(keys().tolist()) and len(keys()) == len(before) + 10
+    plume.freeze()
+    frozen = keys()
+    for _ in range(7):
+        plume.step(0.1)
+    assert np.array_equal(keys(), frozen)
 
 
 def test_stable_subsample_is_the_smallest_keys_and_nested(rng):
@@ -107,3 +131,26 @@ def test_centreline_passes_through_the_fitted_points():
     (x0, y0), cl_dir = centreline_of(log)
     assert (x0, y0) == pytest.approx((380.0, -2.25))  # the centroid of the points of t = 10-40 s
     assert math.degrees(cl_dir) == pytest.approx(178.0)
+
+
+@pytest.mark.parametrize("colour_by", ["concentration", "age"])
+def test_prepare_particles_colours_the_stable_subsample(colour_by):
+    from plumesim.config import PlumeConfig
+    from plumesim.flow import UniformFlow
+    from plumesim.plume import LagrangianPlume
+    from plumesim.render_scene import SceneDecorator, plume_particle_keys
+
+    plume = LagrangianPlume(PlumeConfig(release_rate=50.0), UniformFlow((0.5, 0.0, 0.0)), seed=1)
+    plume.spin_up(200.0)
+    config = RenderConfig(particle_colour_by=colour_by, max_particles_overview=300)
+    scene = SceneDecorator(config, source_xyz=(50.0, 0.0, -10.0), success_radius_m=5.0, sensing_radius_m=None, depth_m=10.0)
+    scene.prepare_particles(plume, (100.0, 0.0, -10.0), ["overview"])
+    pts, frac, rgba = scene._particles["global"]
+    idx = stable_subsample(plume_particle_keys(plume), 300)
+    np.testing.assert_array_equal(pts, plume.positions[idx])
+    if colour_by == "age":
+        lo, hi = config.age_range_s
+        np.testing.assert_allclose(frac, np.clip((plume.ages[idx] - lo) / (hi - lo), 0.0, 1.0))
+    else:
+        np.testing.assert_allclose(frac, log_fraction(plume.sample(pts), *config.colour_range_gpm3))
+    assert rgba.shape == (300, 4) and np.all(rgba[:, 3] == config.particle_alpha)
