@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     from plumesim.missions import run_mission
     from plumesim.planner import STRATEGIES
     from plumesim.policy import PlannerPolicy
-    from plumesim.video import MissionVideo
+    from plumesim.video import MissionVideo, NoFrameError
 
     if args.task not in tasks.ALL_TASKS:
         parser.error(f"--task {args.task!r}: must be one of {', '.join(tasks.ALL_TASKS)}")
@@ -82,14 +82,13 @@ def main(argv=None) -> int:
                          progress=not args.no_progress, title=f"{args.task} / {args.strategy} / seed {args.seed}",
                          sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s)  # fmt: skip
     try:
-        with video:
+        with video:  # closes the video on the way out: a mission that ended before --start raises here
             summary, _ = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video)
+        result = video.close()
     except RenderBackendError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    try:
-        result = video.close()
-    except ValueError as exc:  # the mission ended before --start
+    except NoFrameError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     outcome = (
