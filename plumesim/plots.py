@@ -316,19 +316,26 @@ def distributions_figure(rows, path):
 
 def sweep_figure(summary, parameter: str, path):
     """Success rate (with its interval) and the median and 90th-percentile error against one swept
-    parameter, per task and strategy (a log x axis when the values span more than a decade)."""
+    parameter, one curve per task, strategy and value of any other swept parameter (a log x axis
+    when the values span more than a decade)."""
     rows = [s for s in summary if parameter in s["overrides"] and s["n"]]
     fig, (ax_s, ax_e) = plt.subplots(1, 2, figsize=(11.0, 4.0), layout="constrained")
     values = []
-    for task, strategy in dict.fromkeys((s["task"], s["strategy"]) for s in rows):
-        pts = sorted((float(s["overrides"][parameter]), s) for s in rows if (s["task"], s["strategy"]) == (task, strategy))
+
+    def curve(s):  # one curve per task, strategy and value of every other swept parameter
+        others = tuple(sorted((k, v) for k, v in s["overrides"].items() if k != parameter))
+        return s["task"], s["strategy"], others
+
+    for key in dict.fromkeys(curve(s) for s in rows):
+        task, strategy, others = key
+        pts = sorted(((float(s["overrides"][parameter]), s) for s in rows if curve(s) == key), key=lambda p: p[0])
         x = np.array([p for p, _ in pts])
         values.extend(x)
         rate = np.array([100 * s["success_rate"] for _, s in pts])
         lo = np.array([100 * s["ci95_low"] for _, s in pts])
         hi = np.array([100 * s["ci95_high"] for _, s in pts])
         colour = STRATEGY_COLOURS.get(strategy)
-        label = f"{task} / {strategy}"
+        label = ", ".join([f"{task} / {strategy}", *(f"{k}={v}" for k, v in others)])
         ax_s.plot(x, rate, "o-", color=colour, label=label)
         ax_s.fill_between(x, lo, hi, color=colour, alpha=0.2)
 

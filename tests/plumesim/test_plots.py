@@ -37,3 +37,23 @@ def test_plume_figure_of_an_empty_plume(tmp_path):
     path = plume_figure(plume, tmp_path / "empty.png", depth_band_m=(-12.0, -8.0))
     assert _png_size(path)[0] > 0
     assert np.isfinite(plume.concentration([[50.0, 0.0, -10.0]])).all()
+
+
+def test_sweep_figure_draws_one_curve_per_value_of_a_second_sweep(tmp_path, monkeypatch):
+    # regression: with two --set sweeps two rows shared an x value and sorting compared dicts (TypeError)
+    from plumesim import plots
+
+    summary = [
+        {"task": "dynamic", "strategy": "dual", "n": 10, "overrides": {"sensor.separation_m": sep, "planner.theta_tr_deg": th},
+         "success_rate": 0.5 + sep / 10, "ci95_low": 0.3, "ci95_high": 0.8, "error_median_m": 2.0, "error_p90_m": 4.0}
+        for sep in (0.5, 0.1, 1.0) for th in (15, 35)
+    ]
+    figures = []
+    monkeypatch.setattr(plots, "_save_and_close", lambda fig, path: figures.append(fig) or path)
+    plots.sweep_figure(summary, "sensor.separation_m", tmp_path / "sweep.png")
+    ax_s = figures[0].axes[0]
+    curves = {line.get_label(): line.get_xdata().tolist() for line in ax_s.get_lines()}
+    assert curves == {
+        "dynamic / dual, planner.theta_tr_deg=15": [0.1, 0.5, 1.0],
+        "dynamic / dual, planner.theta_tr_deg=35": [0.1, 0.5, 1.0],
+    }
