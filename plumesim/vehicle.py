@@ -55,7 +55,8 @@ __all__ = [
 HULL_BODY = "remus100"
 FIN_JOINTS = ("rudder_upper", "rudder_lower", "stern_port", "stern_starboard")
 _FLUID_FIN_GEOMS = tuple(f"{j}_fluid" for j in FIN_JOINTS)
-_SENSOR_X_M = SensorConfig().nose_offset_m  # one value for the MJCF sites and the kinematic sensors
+SENSOR_X_M = SensorConfig().nose_offset_m
+"""Where the MJCF's chem_left/chem_right sites sit ahead of the CB (m): the sensors' default nose offset."""
 _MESH_FILE = "remus100_hull.obj"
 _FIN_STIFFNESS_NM_RAD = 2.0 * 2.8648**2  # inner servo stiffness kp * gear^2 of the MJCF (rad scale)
 
@@ -131,11 +132,11 @@ def build_spec(
 
     # Chemical sensors: chem_left to port (+y), chem_right to starboard (-y), at the nose.
     half = 0.5 * config.sensor_separation_m
-    spec.site("chem_left").pos = [_SENSOR_X_M, half, 0.0]
-    spec.site("chem_right").pos = [_SENSOR_X_M, -half, 0.0]
-    spec.geom("sensor_left").pos = [_SENSOR_X_M, half, 0.0]
-    spec.geom("sensor_right").pos = [_SENSOR_X_M, -half, 0.0]
-    spec.geom("sensor_boom").fromto = [_SENSOR_X_M, half, 0.0, _SENSOR_X_M, -half, 0.0]
+    spec.site("chem_left").pos = [SENSOR_X_M, half, 0.0]
+    spec.site("chem_right").pos = [SENSOR_X_M, -half, 0.0]
+    spec.geom("sensor_left").pos = [SENSOR_X_M, half, 0.0]
+    spec.geom("sensor_right").pos = [SENSOR_X_M, -half, 0.0]
+    spec.geom("sensor_boom").fromto = [SENSOR_X_M, half, 0.0, SENSOR_X_M, -half, 0.0]
 
     # Actuators: ctrl in [-1, 1]; ctrl 1 = max thrust / max deflection (the gears carry the units).
     max_fin = math.radians(config.max_fin_deg)

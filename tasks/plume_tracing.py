@@ -49,6 +49,7 @@ from dm_control.utils import containers
 from dm_env import specs
 
 from plumesim import vehicle as remus
+from plumesim.config import ConfigError
 from plumesim.fields import Field, FieldSet, as_points
 from plumesim.hydrodynamics import make_hydrodynamics
 from plumesim.planner import FlowSensor
@@ -343,6 +344,11 @@ class PlumeTracing(base.Task):
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
           hydrodynamics: str, scenario: Scenario | None):  # fmt: skip
     scn = scenario if scenario is not None else get_scenario(scenario_name)
+    if scn.chem_sensor.nose_offset_m != remus.SENSOR_X_M:  # the sites are on the hull: only the separation is free
+        raise ConfigError(
+            "SensorConfig.nose_offset_m", scn.chem_sensor.nose_offset_m,
+            f"must be {remus.SENSOR_X_M:g} m for the MuJoCo REMUS 100 (its chem_left/chem_right sites; the kinematic vehicle takes any)",
+        )  # fmt: skip
     xml, assets = get_model_and_assets(scn.chem_sensor.separation_m, hydrodynamics)
     physics = Physics.from_xml_string(xml, assets)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random)

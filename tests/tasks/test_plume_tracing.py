@@ -226,3 +226,11 @@ def test_dual_strategy_over_ten_seeds(name, needed):
         summary, _ = run_mission(env, PlannerPolicy("dual"), task=name, strategy="dual", seed=seed)
         successes += summary["success"]
     assert successes >= needed
+
+
+def test_a_nose_offset_the_mjcf_does_not_have_is_refused():
+    # regression: sensor.nose_offset_m moved the kinematic sensors but silently not the MuJoCo sites
+    base = get_scenario("straight")
+    moved = dataclasses.replace(base, chem_sensor=dataclasses.replace(base.chem_sensor, nose_offset_m=0.3))
+    with pytest.raises(ValueError, match=r"SensorConfig\.nose_offset_m = 0\.3: must be 0\.58 m for the MuJoCo REMUS 100"):
+        tasks.load("straight", seed=0, scenario=moved)
