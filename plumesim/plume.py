@@ -288,7 +288,7 @@ class LagrangianPlume:
                 f"LagrangianPlume reached max_particles = {self.config.max_particles} at t = {self.time:.1f} s: "
                 f"dropping the oldest particles to keep the source releasing (see plume.dropped_particles)",
                 PlumeCapacityWarning,
-                stacklevel=4,
+                stacklevel=5,  # _make_room <- _release <- _advance <- step <- its caller
             )
 
     # ------------------------------------------------------------------------- sampling

@@ -132,6 +132,13 @@ def test_particle_cap_warns_counts_and_keeps_the_source_releasing(seed):
         plume.step(0.5)
 
 
+def test_the_capacity_warning_points_at_the_caller_of_step(seed):
+    plume = LagrangianPlume(PlumeConfig(release_rate=100.0, max_particles=50), UniformFlow((0.5, 0.0, 0.0)), seed=seed)
+    with pytest.warns(PlumeCapacityWarning) as caught:
+        plume.step(1.0)
+    assert caught[0].filename == __file__  # not a line inside plumesim/plume.py
+
+
 def test_same_seed_same_particles_and_other_seed_other_particles(seed):
     def run(s):
         p = LagrangianPlume(PlumeConfig(), MeanderingFlow(MeanderingFlowConfig.dynamic(**SMALL_FLOW), seed=1), seed=s)
