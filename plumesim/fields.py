@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Field", "FieldSet", "as_points"]
+__all__ = ["Field", "FieldSet", "as_points", "check_field"]
 
 
 @runtime_checkable
@@ -33,6 +33,12 @@ class Field(Protocol):
 
     def sample(self, points: np.ndarray) -> np.ndarray:
         """The field's value at ``points`` (``(n, 3)`` world metres)."""
+
+
+def check_field(name: str, value, *, optional: bool = False) -> None:
+    """Raise ``TypeError`` naming ``name`` unless ``value`` implements :class:`Field` (or is None, if ``optional``)."""
+    if not (optional and value is None) and not isinstance(value, Field):
+        raise TypeError(f"{name} = {value!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))")
 
 
 def as_points(points) -> np.ndarray:
@@ -57,11 +63,8 @@ class FieldSet:
     """
 
     def __init__(self, flow: Field, plume: Field | None = None):
-        for name, field in (("flow", flow), ("plume", plume)):
-            if field is not None and not isinstance(field, Field):
-                raise TypeError(
-                    f"{name} = {field!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))"
-                )
+        check_field("flow", flow)
+        check_field("plume", plume, optional=True)
         self.flow = flow
         self.plume = plume
 

@@ -212,7 +212,6 @@ class MeanderingFlow:
     def reset(self, rng: np.random.Generator) -> None:
         """A new realisation: corner noise from its stationary law, then ``warm_up_s`` of evolution."""
         self.noise.reset(rng)
-        self._apply_boundary()
         # Start the interior from the bilinear blend of the corners; the warm-up develops it.
         corners = self.corner_velocity()
         rx = self._ramp_x[:, None, None]

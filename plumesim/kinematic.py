@@ -128,17 +128,19 @@ def fly_mission(
     time_limit_s: float = 1800.0,
     dt_s: float = 0.1,
     stop_on_declaration: bool = True,
+    wall_start_s: float | None = None,
 ) -> MissionRecorder:
     """The control loop of the harness over any fields and sensors (see the module docstring).
 
     ``current_at(point (3,)) -> (3,)`` is the current at the vehicle; ``advance_fields(t, dt)``
     steps the fields; ``measure_flow(true_current_xy)`` gives the baseline's flow measurement.
-    The mission ends at the declaration (recorded) or at ``time_limit_s``.
+    The mission ends at the declaration (recorded) or at ``time_limit_s``. The recorded wall
+    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now).
     """
     check_positive("fly_mission", "dt_s", dt_s)
     check_positive("fly_mission", "time_limit_s", time_limit_s)
     guidance = guidance if guidance is not None else LineOfSightGuidance(GuidanceConfig())
-    wall_start = time.perf_counter()
+    wall_start = time.perf_counter() if wall_start_s is None else float(wall_start_s)
     n_steps = int(round(time_limit_s / dt_s))
     t = 0.0
     for k in range(n_steps):
@@ -245,6 +247,6 @@ def run_kinematic_mission(
         sensor_config=scn.chem_sensor,
         time_limit_s=limit,
         dt_s=dt_s,
+        wall_start_s=wall_start,  # the summary's wall time includes the spin-up
     )
-    recorder.finish(sim_time_s=recorder.summary()["sim_time_s"], wall_time_s=time.perf_counter() - wall_start)
     return recorder.summary(), recorder

@@ -40,7 +40,7 @@ import numpy as np
 from plumesim import _plume_kernels as K
 from plumesim import _plume_reference as R
 from plumesim.config import PlumeConfig, check_choice
-from plumesim.fields import Field, as_points
+from plumesim.fields import as_points, check_field
 
 __all__ = ["LagrangianPlume", "PlumeCapacityWarning", "plume_for_scenario", "puff_normaliser"]
 
@@ -69,8 +69,7 @@ class LagrangianPlume:
     def __init__(self, config: PlumeConfig, flow, *, seed=None, backend: str = "numba"):
         if not isinstance(config, PlumeConfig):
             raise TypeError(f"config = {config!r}: must be a PlumeConfig")
-        if not isinstance(flow, Field):
-            raise TypeError(f"flow = {flow!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))")
+        check_field("flow", flow)
         check_choice("LagrangianPlume", "backend", backend, ("numba", "numpy"))
         self.config = config
         self.flow = flow

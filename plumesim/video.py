@@ -28,7 +28,7 @@ import numpy as np
 from plumesim.atomic import atomic_path
 from plumesim.config import RenderConfig, VideoConfig
 
-__all__ = ["MissionVideo", "VideoResult", "scheduled_frame_count"]
+__all__ = ["MissionVideo", "NoFrameError", "VideoResult", "h264_writer", "scheduled_frame_count"]
 
 _EPS_S = 1e-6
 """Tolerance on the simulated clock (observations are rounded to 1 us)."""
@@ -173,23 +173,8 @@ class MissionVideo:
         self._renderer = MissionRenderer(env, self.render_config)
         self._trace = MissionTrace(self.render_config)
         if self.path is not None:
-            import imageio_ffmpeg
-
             tmp = self._stack.enter_context(atomic_path(self.path))
-            cfg, vcfg = self.render_config, self.video_config
-            self._writer = imageio_ffmpeg.write_frames(
-                os.fspath(tmp),
-                (cfg.width_px, cfg.height_px),
-                fps=vcfg.fps,
-                codec="libx264",
-                pix_fmt_in="rgb24",
-                pix_fmt_out="yuv420p",
-                quality=None,
-                macro_block_size=2,
-                ffmpeg_log_level="error",
-                output_params=["-crf", str(vcfg.crf), "-preset", vcfg.preset, "-movflags", "+faststart"],
-            )
-            self._writer.send(None)
+            self._writer = h264_writer(tmp, self.render_config, self.video_config)
         if self.frames_dir is not None:
             self.frames_dir.mkdir(parents=True, exist_ok=True)
         if self._progress:
@@ -286,6 +271,27 @@ class MissionVideo:
         else:
             self.abort()
         return False
+
+
+def h264_writer(path, render_config: RenderConfig, video_config: VideoConfig):
+    """A started imageio-ffmpeg generator writing RGB frames of ``render_config``'s size to ``path``
+    as H.264 (``video_config``'s fps, crf and preset; yuv420p, moov atom first): ``send(frame)``, ``close()``."""
+    import imageio_ffmpeg
+
+    writer = imageio_ffmpeg.write_frames(
+        os.fspath(path),
+        (render_config.width_px, render_config.height_px),
+        fps=video_config.fps,
+        codec="libx264",
+        pix_fmt_in="rgb24",
+        pix_fmt_out="yuv420p",
+        quality=None,
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+        output_params=["-crf", str(video_config.crf), "-preset", video_config.preset, "-movflags", "+faststart"],
+    )
+    writer.send(None)
+    return writer
 
 
 class NoFrameError(ValueError):

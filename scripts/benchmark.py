@@ -2,10 +2,11 @@
 
 import argparse
 import json
-import os
 import sys
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported
+from plumesim.render_backend import select_backend  # imports no MuJoCo
+
+select_backend()  # MUJOCO_GL=egl unless set; before MuJoCo is imported
 
 import tasks  # noqa: E402
 from plumesim.benchmarks import SUITES, run_suites  # noqa: E402

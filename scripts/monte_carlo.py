@@ -12,12 +12,13 @@ the rows), 2 on bad arguments.
 
 import argparse
 import functools
-import os
 import sys
 import time
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported (workers inherit it)
+from plumesim.render_backend import select_backend  # imports no MuJoCo
+
+select_backend()  # MUJOCO_GL=egl unless set; before MuJoCo is imported (workers inherit it)
 
 import tasks  # noqa: E402
 from plumesim.evaluation import BACKENDS, expand_batch, parse_seeds, parse_sweep, run_batch, summarize, summary_markdown, write_report  # noqa: E402

@@ -10,11 +10,12 @@ mission ran (whatever its outcome), 2 on bad arguments.
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is imported; only the figures draw, off-screen
+from plumesim.render_backend import select_backend  # imports no MuJoCo
+
+select_backend()  # MUJOCO_GL=egl unless set; before MuJoCo is imported
 
 import tasks  # noqa: E402
 from plumesim.missions import run_mission, write_mission_outputs  # noqa: E402

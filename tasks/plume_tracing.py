@@ -50,10 +50,10 @@ from dm_env import specs
 
 from plumesim import vehicle as remus
 from plumesim.config import ConfigError
-from plumesim.fields import Field, FieldSet, as_points
+from plumesim.fields import Field, FieldSet, check_field
 from plumesim.hydrodynamics import make_hydrodynamics
 from plumesim.planner import FlowSensor
-from plumesim.scenarios import SCENARIOS, Scenario, get_scenario, scenario_streams
+from plumesim.scenarios import Scenario, get_scenario, scenario_streams
 from plumesim.sensors import ChemicalSensorPair
 
 __all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed"]
@@ -228,11 +228,8 @@ class PlumeTracing(base.Task):
     """
 
     def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None):
-        for name, field in (("flow", flow), ("plume", plume)):
-            if field is not None and not isinstance(field, Field):
-                raise TypeError(
-                    f"{name} = {field!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))"
-                )
+        check_field("flow", flow, optional=True)
+        check_field("plume", plume, optional=True)
         if random is None:
             random = int(np.random.SeedSequence().entropy % (2**31))
         if isinstance(random, bool) or not isinstance(random, (int, np.integer)) or random < 0:

@@ -98,9 +98,8 @@ def frame_rates(env, policy, *, fly_to_s: float = 200.0, repeats: int = 15, case
 
 def _encode_ms(env, policy, flight: _Flight, n: int) -> dict:
     """libx264's time per frame for real frames (composite, 1280 x 720, default crf and preset)."""
-    import imageio_ffmpeg
-
     from plumesim.render import MissionRenderer, hud_state
+    from plumesim.video import h264_writer
 
     cfg = RenderConfig()
     vcfg = VideoConfig()
@@ -112,10 +111,7 @@ def _encode_ms(env, policy, flight: _Flight, n: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "bench.mp4")
         start = time.perf_counter()
-        writer = imageio_ffmpeg.write_frames(path, (cfg.width_px, cfg.height_px), fps=vcfg.fps, codec="libx264",
-                                             quality=None, macro_block_size=2, ffmpeg_log_level="error",
-                                             output_params=["-crf", str(vcfg.crf), "-preset", vcfg.preset])  # fmt: skip
-        writer.send(None)
+        writer = h264_writer(path, cfg, vcfg)  # exactly what a video writes
         for f in frames:
             writer.send(f)
         writer.close()

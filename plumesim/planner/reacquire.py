@@ -73,7 +73,6 @@ class Reacquire(Behaviour):
         self._limit_m = math.inf
         self._lcdp: tuple[float, float] | None = None
         self._reference: float | None = None
-        self._detections: list[tuple[float, float]] = []
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         self._lcdp = ctx.lcdps[-1]
@@ -83,17 +82,17 @@ class Reacquire(Behaviour):
         )
         self._mark = ctx.mark()
         self._limit_m = self.n_r * perimeter
-        self._detections = []
         command = PolygonCommand(vertices_xy=vertices, closed=True, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
         return Result(command=command, reason=f"rectangle around LCDP ({self._lcdp[0]:.1f}, {self._lcdp[1]:.1f})")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         if inp.detected:
-            self._detections.append(inp.position_xy)
+            # Any detection ends Reacquire, so the rule sees this one point; "not detected up-flow"
+            # then holds by the leg order (see the module docstring): the up-flow edge came first.
             side = side_of_line(inp.position_xy, self._lcdp, self._reference)
             ctx.cross_to = side
             where = f"detection on the {side} of the rectangle's centreline: Track-In-to-{side.title()}"
-            if self.record_lcdp_s and lcdp_s_rule(self._lcdp, self._detections, self._reference):
+            if self.record_lcdp_s and lcdp_s_rule(self._lcdp, [inp.position_xy], self._reference):
                 ctx.lcdp_s.append(self._lcdp)
                 ctx.log.add_lcdp_s(ctx.time_s, self._lcdp)
                 return Result(outcome="detected_lcdp_s", reason=f"{where}; down-flow of the LCDP only: LCDP-S")
