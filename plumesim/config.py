@@ -28,7 +28,12 @@ __all__ = [
     "check_vector",
     "check_choice",
     "check_interval",
+    "check_seed",
+    "SEED_MAX",
 ]
+
+SEED_MAX = 2**32 - 1
+"""The largest seed: numpy's SeedSequence and the scenario streams take seeds in [0, 2**32 - 1]."""
 
 
 class ConfigError(ValueError):
@@ -134,6 +139,14 @@ def check_vector(owner: Any, field: str, value: Iterable[float], length: int, *,
         raise ConfigError(_name(owner, field), value, "must be finite")
     if nonnegative and np.any(arr < 0):
         raise ConfigError(_name(owner, field), value, "must be >= 0 in every component")
+
+
+def check_seed(owner: Any, field: str, value: Any) -> None:
+    """Raise unless ``value`` is an integer seed in ``[0, SEED_MAX]``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(_name(owner, field), value, f"must be an integer seed in [0, {SEED_MAX}]")
+    if not 0 <= int(value) <= SEED_MAX:
+        raise ConfigError(_name(owner, field), value, f"must be an integer seed in [0, {SEED_MAX}]")
 
 
 def check_interval(owner: Any, field: str, value: tuple[float, float]) -> None:
