@@ -29,7 +29,7 @@ __all__ = [
     "flow_for_scenario",
 ]
 
-SCENARIOS = ("straight", "meander", "dynamic")
+SCENARIOS = ("straight", "meander", "dynamic", "dynamic_strong")
 """The paper's three plumes (section IV): straight (uniform steady flow), meandering (static), dynamic."""
 
 

@@ -145,7 +145,8 @@ def fly_mission(
     t = 0.0
     for k in range(n_steps):
         t = k * dt_s
-        c_left, c_right, det_left, det_right = read_chemicals(t, vehicle.sensor_points(sensor_config))
+        sensors = vehicle.sensor_points(sensor_config)
+        c_left, c_right, det_left, det_right = read_chemicals(t, sensors)
         current = np.asarray(current_at(vehicle.position_xyz), dtype=float).reshape(-1)
         flow_xy = measure_flow(current[:2]) if measure_flow is not None else None
         out = planner.step(
@@ -158,6 +159,8 @@ def fly_mission(
                 detect_left=det_left,
                 detect_right=det_right,
                 flow_xy=flow_xy,
+                left_xy=(float(sensors[0, 0]), float(sensors[0, 1])),
+                right_xy=(float(sensors[1, 0]), float(sensors[1, 1])),
             )
         )
         if out.new_command:

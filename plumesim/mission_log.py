@@ -38,6 +38,7 @@ SUMMARY_KEYS = (
     "wall_time_s",
     "distance_m",
     "time_in_behaviour_s",
+    "evidence",
 )
 
 _FLOAT_COLUMNS = ("time_s", "heading_rad", "depth_m", "c_left", "c_right")
@@ -173,9 +174,34 @@ class MissionRecorder:
             "wall_time_s": wall,
             "distance_m": distance,
             "time_in_behaviour_s": self.time_in_behaviour(),
+            "evidence": self.evidence(),
         }
         assert tuple(summary) == SUMMARY_KEYS
         return summary
+
+    def evidence(self) -> dict[str, Any]:
+        """What the declaration rested on, so that estimators can be compared without flying again.
+
+        ``lcdp_s_used`` (the declaring cluster), ``lcdp_s_all`` (every LCDP-S held at the
+        declaration), ``cl_dir_deg`` at the declaration, the ``estimate``, its stated
+        ``radius_m`` (None where the strategy states none), the ``estimator``, and the counts of
+        plume mappings after the first (``n_remaps``), of forgettings (``n_forgets``), of
+        side-test switches (``n_switches``) and of LCDP-S found in the whole mission (``n_lcdp_s``).
+        """
+        log = self.planner_log
+        declaration = log.declaration or {}
+        return {
+            "lcdp_s_used": declaration.get("points_xy"),
+            "lcdp_s_all": declaration.get("lcdp_s_all"),
+            "cl_dir_deg": declaration.get("cl_dir_deg"),
+            "estimate": declaration.get("estimate_xy"),
+            "radius_m": declaration.get("radius_m"),
+            "estimator": declaration.get("estimator"),
+            "n_remaps": max(len(log.mappings) - 1, 0),
+            "n_forgets": len(log.forgets),
+            "n_switches": sum(1 for t in log.sub_transitions if t["source"] in ("left", "right")),
+            "n_lcdp_s": len(log.lcdp_s),
+        }
 
     def save_npz(self, path) -> str:
         """Write arrays, planner log and summary to ``path`` (.npz) atomically; returns the path."""

@@ -147,6 +147,7 @@ BEHAVIOUR_COLOURS = {
     "track_out": "tab:orange",
     "reacquire": "tab:purple",
     "declare_source": "tab:red",
+    "verify": "gold",
     "return": "tab:blue",
 }
 """One colour per planner behaviour, shared by the figures and the videos."""
@@ -260,7 +261,7 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
     ]
 
 
-STRATEGY_COLOURS = {"dual": "tab:green", "flow": "tab:blue"}
+STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue"}
 
 
 def _groups(summary):

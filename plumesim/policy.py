@@ -16,10 +16,11 @@ import math
 
 import numpy as np
 
-from plumesim.config import AutopilotConfig, GuidanceConfig, VehicleConfig
+from plumesim.config import AutopilotConfig, GuidanceConfig, SensorConfig, VehicleConfig
 from plumesim.control import Autopilot, NavState
 from plumesim.guidance import GuidanceOutput, LineOfSightGuidance
 from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
+from plumesim.sensors import sensor_points
 
 __all__ = ["PlannerPolicy", "nav_from_observation"]
 
@@ -50,6 +51,9 @@ class PlannerPolicy:
         strategy: 'dual' (Tian et al. 2015) or 'flow' (Li et al. 2006).
         planner_config: the planner's config (PlannerConfig / FlowMothConfig), default the paper's.
         control_timestep_s: the environment's control step (the paper's 0.1 s).
+        sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
+            sensors' positions are computed from the navigation pose, as a vehicle does; pass
+            the task's own (``env.task.scenario.chem_sensor``) when it is not the default.
     """
 
     def __init__(
@@ -61,6 +65,7 @@ class PlannerPolicy:
         autopilot_config: AutopilotConfig | None = None,
         vehicle_config: VehicleConfig | None = None,
         control_timestep_s: float = 0.1,
+        sensor_config: SensorConfig | None = None,
     ):
         if strategy not in STRATEGIES:
             raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
@@ -71,6 +76,7 @@ class PlannerPolicy:
         self.guidance = LineOfSightGuidance(guidance_config)
         self.autopilot = Autopilot(autopilot_config, vehicle_config)
         self.dt = float(control_timestep_s)
+        self.sensor_config = sensor_config if sensor_config is not None else SensorConfig()
         self.reset()
 
     def reset(self) -> None:
@@ -91,15 +97,19 @@ class PlannerPolicy:
         position = obs["position"]
         detected = obs["chem_detected"]
         flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.strategy == "flow" else None
+        heading = float(obs["heading"][0])
+        sensors = sensor_points(position, heading, self.sensor_config)
         return PlannerInput(
             time_s=float(obs["time"][0]),
             position_xy=(float(position[0]), float(position[1])),
-            heading_rad=float(obs["heading"][0]),
+            heading_rad=heading,
             c_left=float(obs["chem_left"][0]),
             c_right=float(obs["chem_right"][0]),
             detect_left=bool(detected[0] > 0.5),
             detect_right=bool(detected[1] > 0.5),
             flow_xy=flow_xy,
+            left_xy=(float(sensors[0, 0]), float(sensors[0, 1])),
+            right_xy=(float(sensors[1, 0]), float(sensors[1, 1])),
         )
 
     def __call__(self, time_step) -> np.ndarray:

@@ -3,7 +3,8 @@
 A spec's overrides are dotted paths ``section.field`` applied to the mission's configs:
 
 ==================  ====================================================================
-``planner.*``       the planner's config (PlannerConfig for 'dual', FlowMothConfig for 'flow')
+``planner.*``       the planner's config (PlannerConfig for 'dual', RobustPlannerConfig for
+                    'dual_robust', FlowMothConfig for 'flow')
 ``sensor.*``        the scenario's chemical sensors (SensorConfig; ``sensor.separation_m``
                     also moves the MJCF sites ``chem_left`` / ``chem_right``)
 ``plume.*``         the scenario's plume (PlumeConfig)
@@ -26,7 +27,7 @@ import dataclasses
 from typing import Any, Callable, Mapping
 
 from plumesim.config import AutopilotConfig, ConfigError, GuidanceConfig
-from plumesim.planner import FlowMothConfig, PlannerConfig
+from plumesim.planner import config_class
 from plumesim.scenarios import Scenario, get_scenario
 
 __all__ = [
@@ -78,8 +79,7 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]]) -> Scenar
 
 def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]]):
     """The strategy's planner config with the ``planner`` overrides applied."""
-    base = PlannerConfig() if strategy == "dual" else FlowMothConfig()
-    return apply_overrides(base, sections.get("planner", {}), "planner")
+    return apply_overrides(config_class(strategy)(), sections.get("planner", {}), "planner")
 
 
 def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
@@ -100,6 +100,7 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
         guidance_config=apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
         autopilot_config=apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
         control_timestep_s=env.control_timestep(),
+        sensor_config=scenario.chem_sensor,
     )
     summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
     return summary

@@ -62,6 +62,11 @@ again and again at the edge of a plume mapped at the wrong angle: 3 of 10 missio
 (seeds 0-9; 5 with 1 m puffs). Seeds 0-29 at 0.071 m/s: 27 of 30; at 0.057 m/s: 29 of 30
 with 100 particles/s, 30 of 30 with 50 (these values).
 
+``dynamic_strong`` (issue 11): the dynamic scenario at the preset's full amplitude,
+``MeanderingFlowConfig.dynamic()`` (noise gain 1.0, corner noise 0.14 m/s), 50 particles/s,
+never frozen: the 3-in-10 case above, a stress test for strategies beyond the paper's three
+missions (the paper's tasks stay as they are).
+
 Seeds: ``SeedSequence(seed).spawn(4)`` gives the current and the plume (children 0 and 1, the
 streams ``plume_for_scenario(seed=seed)`` itself uses), the chemical sensors' noise (2) and the
 flow sensor's noise (3).
@@ -149,6 +154,12 @@ SCENARIOS: dict[str, Scenario] = {
     "dynamic": Scenario(
         name="dynamic",
         flow=MeanderingFlowConfig.dynamic(noise_gain=0.4),
+        plume=PlumeConfig(**{**_PLUME, "release_rate": 50.0}),
+        chem_sensor=_SENSORS,
+    ),
+    "dynamic_strong": Scenario(
+        name="dynamic_strong",
+        flow=MeanderingFlowConfig.dynamic(),
         plume=PlumeConfig(**{**_PLUME, "release_rate": 50.0}),
         chem_sensor=_SENSORS,
     ),

@@ -5,7 +5,8 @@
     time_step = env.reset()
 
 ``tasks.ALL_TASKS`` names the tasks: the seed paper's three scenarios, ``straight``,
-``meander`` and ``dynamic``. Keyword arguments go to the task: ``time_limit`` (s), ``flow``
+``meander`` and ``dynamic``, and the stress test ``dynamic_strong`` (the dynamic scenario at
+its preset's full amplitude). Keyword arguments go to the task: ``time_limit`` (s), ``flow``
 and ``plume`` (any object implementing plumesim.fields.Field, in place of the built-in
 fields), ``hydrodynamics`` ('prestero' or 'mujoco'), ``scenario`` (a
 plumesim.scenarios.Scenario replacing the named one's values) and ``environment_kwargs``.

@@ -371,3 +371,5 @@ def _make_task(name: str):
 
 for _name in ("straight", "meander", "dynamic"):
     SUITE.add("paper")(_make_task(_name))
+# Issue 11: the dynamic scenario at the preset's full amplitude, a stress test beyond the paper.
+SUITE.add("stress")(_make_task("dynamic_strong"))

@@ -1,5 +1,6 @@
-"""The moth-inspired planners: the dual-sensor strategy of Tian, Li and Zhang (2015) and the
-flow-sensor baseline of Li et al. (2006).
+"""The moth-inspired planners: the dual-sensor strategy of Tian, Li and Zhang (2015), the
+flow-sensor baseline of Li et al. (2006), and ``dual_robust``, a dual-sensor strategy past the
+paper (plumesim.planner.robust).
 
 Both are called every 0.1 s with a :class:`PlannerInput` and answer a :class:`PlannerOutput`
 whose ``command`` (a :class:`~plumesim.guidance.LineCommand` or
@@ -19,6 +20,7 @@ from __future__ import annotations
 from plumesim.planner.config import FlowMothConfig, FlowSensorConfig, PlannerConfig
 from plumesim.planner.flow_moth import FLOW_TRANSITIONS, FlowSensor, FlowSensorPlanner
 from plumesim.planner.fsm import DUAL_TRANSITIONS, BasePlanner, Coordinator, DualSensorPlanner
+from plumesim.planner.robust import ROBUST_TRANSITIONS, RobustDualPlanner, RobustPlannerConfig
 from plumesim.planner.types import (
     BEHAVIOURS,
     DECLARE_SOURCE,
@@ -27,6 +29,7 @@ from plumesim.planner.types import (
     RETURN,
     TRACK_IN,
     TRACK_OUT,
+    VERIFY,
     PlannerInput,
     PlannerLog,
     PlannerOutput,
@@ -34,17 +37,20 @@ from plumesim.planner.types import (
 
 __all__ = [
     "PlannerConfig",
+    "RobustPlannerConfig",
     "FlowMothConfig",
     "FlowSensorConfig",
     "PlannerInput",
     "PlannerOutput",
     "PlannerLog",
     "DualSensorPlanner",
+    "RobustDualPlanner",
     "FlowSensorPlanner",
     "FlowSensor",
     "BasePlanner",
     "Coordinator",
     "DUAL_TRANSITIONS",
+    "ROBUST_TRANSITIONS",
     "FLOW_TRANSITIONS",
     "BEHAVIOURS",
     "FIND_PLUME",
@@ -52,18 +58,28 @@ __all__ = [
     "TRACK_OUT",
     "REACQUIRE",
     "DECLARE_SOURCE",
+    "VERIFY",
     "RETURN",
     "STRATEGIES",
+    "PLANNERS",
     "make_planner",
+    "config_class",
 ]
 
-STRATEGIES = ("dual", "flow")
+PLANNERS = {"dual": DualSensorPlanner, "dual_robust": RobustDualPlanner, "flow": FlowSensorPlanner}
+"""Every strategy by name: the paper's (``dual``), the one past it (``dual_robust``), the baseline (``flow``)."""
+STRATEGIES = tuple(PLANNERS)
 
 
 def make_planner(strategy: str = "dual", config=None) -> BasePlanner:
-    """A planner by name: 'dual' (:class:`DualSensorPlanner`) or 'flow' (:class:`FlowSensorPlanner`)."""
-    if strategy == "dual":
-        return DualSensorPlanner(config)
-    if strategy == "flow":
-        return FlowSensorPlanner(config)
-    raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+    """A planner by name (one of STRATEGIES), with its default config or ``config``."""
+    if strategy not in PLANNERS:
+        raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+    return PLANNERS[strategy](config)
+
+
+def config_class(strategy: str):
+    """The config class of a strategy's planner (PlannerConfig, RobustPlannerConfig, FlowMothConfig)."""
+    if strategy not in PLANNERS:
+        raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+    return PLANNERS[strategy].config_class

@@ -30,6 +30,8 @@ from plumesim.config import (
     config,
 )
 
+from plumesim.planner.estimation import SOURCE_ESTIMATORS
+
 __all__ = ["PlannerConfig", "FlowMothConfig", "FlowSensorConfig"]
 
 
@@ -137,9 +139,14 @@ class PlannerConfig(_SharedPlannerFields):
     """N_D: LCDP-Ss in the cluster, counting the most-left one itself (eq. 5-6 use 'the four LCDP-S')."""
     d_d_m: float = 20.0
     """D_D: the cluster's largest local-x span for a declaration (m), section IV."""
+    source_estimator: str = "eq56"
+    """Section III.E's two estimates of the source from the N_D LCDP-S: 'eq56' (x_min and the
+    mid-range of y in the local frame, eq. 5-6, the paper's runs) or 'most_left' ("the most left
+    of the LCDP-S in the local coordinate system")."""
 
     def validate(self):
         self._validate_shared()
+        check_choice(self, "source_estimator", self.source_estimator, self.source_estimators())
         check_range(self, "assumed_flow_dir_deg", self.assumed_flow_dir_deg, -360.0, 360.0)
         if self.initial_cl_dir_deg is not None:
             check_range(self, "initial_cl_dir_deg", self.initial_cl_dir_deg, -360.0, 360.0)
@@ -155,6 +162,10 @@ class PlannerConfig(_SharedPlannerFields):
         if self.window_samples < 2:
             raise ConfigError("PlannerConfig.window_s", self.window_s, "must hold at least 2 samples at sample_rate_hz")
         _check_reacquire_covers_lcdp(self, self.theta_tr_deg, self.theta_tl_deg)
+
+    def source_estimators(self) -> tuple[str, ...]:
+        """The allowed values of ``source_estimator``."""
+        return tuple(SOURCE_ESTIMATORS)
 
     @property
     def window_samples(self) -> int:

@@ -92,6 +92,8 @@ class PlannerContext:
         """f_dir: the (assumed or measured) direction the plume develops along, for Find-Plume."""
         self.reference_dir_rad: float | None = None
         """The direction Track-In, Track-Out and Reacquire work from: CL_dir, or the measured up-flow."""
+        self.prior_reference_dir_rad: float | None = None
+        """The CL_dir known before the mission (PlannerConfig.initial_cl_dir_deg), kept when the plume is forgotten."""
         self.cross_to: str | None = None
         """The cross-plume direction of the last Track-In or Track-Out: 'right' or 'left'."""
         self.sub_behaviour: str | None = None
@@ -101,10 +103,17 @@ class PlannerContext:
         self.find_heading_rad: float | None = None
         """The Find-Plume leg direction at the moment of detection (the mapping continues it)."""
 
+        self.find_toward_xy: tuple[float, float] | None = None
+        """Where the next Find-Plume leg should head first (dual_robust's re-mapping); None: sign(eta)."""
+        self.centreline_xy: tuple[float, float] | None = None
+        """A point of the latest centreline fit (the fitted points' centroid); None before a fit."""
+
         self.lt_points: list[tuple[float, float]] = []
         self.lcdps: list[tuple[float, float]] = []
         self.lcdp_s: list[tuple[float, float]] = []
         self.source_estimate_xy: tuple[float, float] | None = None
+        self.candidate: dict | None = None
+        """dual_robust: the source candidate being verified (estimate_xy, radius_m, points_xy, span_m)."""
 
     # --- navigation bookkeeping --------------------------------------------------------
     def observe(self, inp: PlannerInput) -> None:
@@ -116,7 +125,8 @@ class PlannerContext:
             self.odometer_m += math.hypot(inp.position_xy[0] - self._last_xy[0], inp.position_xy[1] - self._last_xy[1])
         self._last_xy = inp.position_xy
         if inp.detected:
-            self.last_detection_xy = inp.position_xy
+            # Section III.B: the detected location is where the detecting sensor was (the nose).
+            self.last_detection_xy = inp.detection_xy
             self._odometer_at_detection = self.odometer_m
 
     @property
@@ -149,6 +159,18 @@ class PlannerContext:
         return abs(wrap_angle(now_rad - basis_rad)) > self.replan_threshold_rad
 
     # --- events ------------------------------------------------------------------------
+    def forget_plume(self, reason: str) -> None:
+        """Section III.D: after N_R rectangles without detection "the plume shape and location has
+        changed dramatically": drop CL_dir (back to the prior, if any), L_T and the LCDP-S, so that
+        the next detection maps the plume anew. The LCDPs stay in the log (they are history, and
+        the dual strategy's rules read only the LCDP-S and the most recent LCDP)."""
+        self.reference_dir_rad = self.prior_reference_dir_rad
+        self.centreline_xy = None
+        self.lt_points = []
+        self.lcdp_s = []
+        self.cross_to = None
+        self.log.forget(self.time_s, self.position_xy, reason)
+
     def save_lcdp(self) -> tuple[float, float]:
         """Section III.B: the most recent detected location becomes an LCDP."""
         if self.last_detection_xy is None:

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, ClassVar
+from typing import ClassVar
 
 from plumesim.planner.context import Behaviour, PlannerContext, Result
-from plumesim.planner.estimation import source_estimate_eq56, source_estimate_most_upflow, upflow_cluster
+from plumesim.planner.estimation import SOURCE_ESTIMATORS as ESTIMATORS
+from plumesim.planner.estimation import upflow_cluster
 from plumesim.planner.types import DECLARE_SOURCE, RETURN, PlannerInput
 
-__all__ = ["Declaration", "LcdpSClusterRule", "LcdpUpflowRule", "DeclareSource", "Return"]
+__all__ = ["ESTIMATORS", "Declaration", "LcdpSClusterRule", "LcdpUpflowRule", "DeclareSource", "Return"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,10 +44,15 @@ class _ClusterRule:
 
     n: int
     span_m: float
+    estimator: str = "eq56"
+    """A key of ESTIMATORS."""
     label: ClassVar[str] = ""
     points_attr: ClassVar[str] = ""
     """Which of the context's point lists the rule reads."""
-    estimator: ClassVar[Callable] = staticmethod(source_estimate_eq56)
+
+    def __post_init__(self):
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"estimator = {self.estimator!r}: must be one of {', '.join(map(repr, ESTIMATORS))}")
 
     def __call__(self, ctx: PlannerContext) -> Declaration:
         points = getattr(ctx, self.points_attr)
@@ -54,7 +60,7 @@ class _ClusterRule:
         if not cluster.ok:
             return Declaration(False, f"{len(points)} {self.label}: {cluster.status}")
         chosen = tuple(points[i] for i in cluster.indices)
-        estimate = self.estimator(chosen, ctx.reference_dir_rad)
+        estimate = ESTIMATORS[self.estimator](chosen, ctx.reference_dir_rad)
         if not estimate.ok:
             return Declaration(False, f"estimate {estimate.status}")
         return Declaration(
@@ -67,19 +73,19 @@ class _ClusterRule:
 
 
 class LcdpSClusterRule(_ClusterRule):
-    """Section III.E with eq. 5-6 (the paper: N_D = 4, D_D = 20 m)."""
+    """Section III.E with eq. 5-6 or the most-left LCDP-S (the paper: N_D = 4, D_D = 20 m)."""
 
     label = "LCDP-S"
     points_attr = "lcdp_s"
-    estimator = staticmethod(source_estimate_eq56)
 
 
+@dataclasses.dataclass(frozen=True)
 class LcdpUpflowRule(_ClusterRule):
     """Farrell, Pang and Li: the first three LCDPs within 4 m along the flow; the most up-flow is the source."""
 
+    estimator: str = "most_left"
     label = "LCDPs"
     points_attr = "lcdps"
-    estimator = staticmethod(source_estimate_most_upflow)
 
 
 class DeclareSource(Behaviour):
@@ -96,7 +102,16 @@ class DeclareSource(Behaviour):
         if not verdict.declared:
             return Result(outcome="not_declared", reason=verdict.reason)
         ctx.source_estimate_xy = verdict.estimate_xy
-        ctx.log.declare(ctx.time_s, verdict.estimate_xy, verdict.points_xy, verdict.span_m, type(self.rule).__name__)
+        ctx.log.declare(
+            ctx.time_s,
+            verdict.estimate_xy,
+            verdict.points_xy,
+            verdict.span_m,
+            type(self.rule).__name__,
+            estimator=self.rule.estimator,
+            cl_dir_rad=ctx.reference_dir_rad,
+            lcdp_s_all=ctx.lcdp_s,
+        )
         x, y = verdict.estimate_xy
         return Result(outcome="declared", reason=f"{verdict.reason}: source at ({x:.2f}, {y:.2f})")
 

@@ -45,6 +45,10 @@ __all__ = [
     "SourceEstimate",
     "source_estimate_eq56",
     "source_estimate_most_upflow",
+    "SOURCE_ESTIMATORS",
+    "SHORT",
+    "fit_centreline_balanced",
+    "source_estimate_robust",
 ]
 
 OK = "ok"
@@ -95,6 +99,8 @@ class CentrelineFit:
     """k of eq. 3."""
     through_xy: tuple[float, float] | None = None
     """The centroid (x0, y0) of the fitted points: the line passes through it."""
+    direction_rad: float | None = None
+    """The fitted direction when it is not eq. 4's (the frame-relative fit of dual_robust)."""
 
     @property
     def ok(self) -> bool:
@@ -102,8 +108,10 @@ class CentrelineFit:
 
     @property
     def cl_dir_rad(self) -> float | None:
-        """CL_dir by eq. 4, or None without a fit."""
-        return centreline_direction(self.slope) if self.ok else None
+        """CL_dir by eq. 4 (or the fit's own direction), or None without a fit."""
+        if not self.ok:
+            return None
+        return self.direction_rad if self.direction_rad is not None else centreline_direction(self.slope)
 
     @property
     def cl_angle_deg(self) -> float | None:
@@ -136,6 +144,75 @@ def fit_centreline(points_xy, n: int) -> CentrelineFit:
     if sxx == 0.0 or sxx <= _VERTICAL_RATIO * (sxx + syy):
         return CentrelineFit(status=VERTICAL, n_points=n, through_xy=through)
     return CentrelineFit(status=OK, n_points=n, slope=sxy / sxx, through_xy=through)
+
+
+SHORT = "short"
+_BALANCED_PASSES = 5
+
+
+def fit_centreline_balanced(
+    points_xy, n: int, reference_dir_rad: float, min_span_m: float, *, balanced: bool = True
+) -> CentrelineFit:
+    """dual_robust's centreline: a fit that the zigzag's own geometry does not tilt.
+
+    Eq. 3 over the most recent n = 4 switch points tilts whenever those points alternate
+    sides: with points at equal spacing along the plume and +-a across it, the slope is
+    -0.04 a / m for 10 m spacing, 11 deg for a = 5 m, and its sign flips at every switch.
+    Near the source, where the loops of Track-Out and Reacquire bunch the last points within
+    a few metres along the plume, the same lateral scatter tilts the line by 20-30 deg. So:
+
+    - the most recent n + 1 points are fitted with half weight on the oldest and the newest
+      (the mean of the two n-point windows): an alternating zigzag then has no tilt;
+    - the regression is of the lateral offset on the along-plume distance in the frame of the
+      current CL_dir (``reference_dir_rad``), so that it works for any plume direction and its
+      answer points up-flow like the estimate it refines;
+    - the fit is refused ("short") unless the points span ``min_span_m`` along the plume:
+      bunched points say where the plume is, not where it goes.
+
+    With fewer than n + 1 points but at least n, or with ``balanced=False``, the most recent n
+    points get equal weights (eq. 3 in the frame of the current CL_dir).
+    """
+    if n < 2:
+        raise ValueError(f"n = {n!r}: must be >= 2")
+    pts = _as_xy(points_xy)
+    if len(pts) < n:
+        return CentrelineFit(status=NOT_ENOUGH_POINTS, n_points=len(pts))
+    recent = pts[-(n + 1) :] if balanced and len(pts) > n else pts[-n:]
+    weights = np.ones(len(recent))
+    if len(recent) > n:
+        weights[0] = weights[-1] = 0.5
+    w = weights / weights.sum()
+    (scaled,), scale = _scaled(recent)
+    origin = scaled.mean(axis=0)
+    local = to_local(scaled, origin, reference_dir_rad)
+    u, v = local[:, 0], local[:, 1]
+    through = (float(origin[0]) * scale, float(origin[1]) * scale)
+    if not float(u.max() - u.min()) >= min_span_m / scale:
+        return CentrelineFit(status=SHORT, n_points=len(recent), through_xy=through)
+    # Regress in the frame of the current estimate, then again in the frame of the answer: the
+    # zigzag's offsets are across the plume only in a frame along it, where the half weights
+    # cancel them exactly; each pass cuts the error about sixfold, five bring 25 deg to 0.01.
+    direction = reference_dir_rad
+    for _ in range(_BALANCED_PASSES):
+        local = to_local(scaled, origin, direction)
+        u, v = local[:, 0], local[:, 1]
+        u0, v0 = float(np.dot(w, u)), float(np.dot(w, v))
+        du, dv = u - u0, v - v0
+        suu, svv = float(np.dot(w, du * du)), float(np.dot(w, dv * dv))
+        if suu == 0.0 or suu <= _VERTICAL_RATIO * (suu + svv):
+            return CentrelineFit(status=VERTICAL, n_points=len(recent), through_xy=through)
+        frame = direction
+        direction = wrap_angle(direction + math.atan(float(np.dot(w, du * dv)) / suu))
+    centre = from_local(np.array([u0, v0]), origin, frame) * scale
+    # k of the world line, for the log's small angle (eq. 4 read backwards).
+    slope = math.tan(direction - math.pi) if abs(math.cos(direction)) > 1e-9 else None
+    return CentrelineFit(
+        status=OK if slope is not None else VERTICAL,
+        n_points=len(recent),
+        slope=slope,
+        through_xy=(float(centre[0]), float(centre[1])),
+        direction_rad=direction if slope is not None else None,
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -177,6 +254,11 @@ class SideWindow:
 
     def __len__(self) -> int:
         return len(self._samples)
+
+    @property
+    def full(self) -> bool:
+        """Whether the window holds its ``size`` (s f) readings."""
+        return len(self._samples) == self.size
 
     def push(self, c_left: float, c_right: float) -> None:
         code = 1 if c_left > c_right else (-1 if c_right > c_left else 0)
@@ -299,3 +381,36 @@ def source_estimate_most_upflow(points_xy, cl_dir_rad: float) -> SourceEstimate:
     x = to_local(scaled, (0.0, 0.0), local_frame_axis(cl_dir_rad))[:, 0]
     best = pts[int(np.argmin(x))]
     return SourceEstimate(status=OK, xy=(float(best[0]), float(best[1])))
+
+
+SOURCE_ESTIMATORS = {"eq56": source_estimate_eq56, "most_left": source_estimate_most_upflow}
+"""Section III.E's two estimates from the declaring cluster: 'eq56', x_min and the mid-range of
+y in the local frame (eq. 5-6); 'most_left', "the most left of the LCDP-S in the local
+coordinate system"."""
+
+
+def source_estimate_robust(points_xy, cl_dir_rad: float, radius_base_m: float, radius_per_spread: float):
+    """dual_robust's estimate from a declaring cluster, with the radius it states.
+
+    Along the plume, the most up-flow point (eq. 5's x_min: the plume ends there); across
+    it, the median of the cluster's lateral positions instead of eq. 6's mid-range, so one
+    point lost at the plume's edge does not pull the estimate sideways. The radius grows with
+    the cluster's extent: ``radius_base_m + radius_per_spread * hypot(lateral range, the
+    along-plume distance from the most up-flow point to the second)``, the two ways the
+    cluster can be unsure. Returns ``(SourceEstimate, radius_m)``.
+    """
+    pts = _as_xy(points_xy)
+    if len(pts) == 0:
+        return SourceEstimate(status=NOT_ENOUGH_POINTS), None
+    (scaled,), scale = _scaled(pts)
+    axis = local_frame_axis(cl_dir_rad)
+    local = to_local(scaled, (0.0, 0.0), axis)
+    x = np.sort(local[:, 0])
+    y_s = float(np.median(local[:, 1]))
+    along_gap = float(x[1] - x[0]) if len(x) > 1 else 0.0
+    spread = math.hypot(float(local[:, 1].max() - local[:, 1].min()), along_gap) * scale
+    radius = radius_base_m + radius_per_spread * spread
+    estimate = _world_estimate((float(x[0]), y_s), axis, scale)
+    if not (estimate.ok and math.isfinite(radius)):
+        return SourceEstimate(status=OUT_OF_RANGE), None
+    return estimate, radius

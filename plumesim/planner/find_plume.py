@@ -55,6 +55,12 @@ class FindPlume(Behaviour):
         return Result(command=command, reason=reason)
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        if ctx.find_toward_xy is not None:
+            # dual_robust's re-mapping: the first leg heads across the flow toward the plume just left.
+            target_y = ctx.find_toward_xy[1]
+            ctx.find_toward_xy = None
+            ctx.find_sign = 1 if target_y >= inp.position_xy[1] else -1
+            return self._issue(ctx, f"search {ctx.find_mode}-flow toward the plume just left, sign = {ctx.find_sign:+d}")
         ctx.find_sign = self._eta_sign(inp.position_xy[1], ctx.find_sign)
         return self._issue(ctx, f"search {ctx.find_mode}-flow, sign(eta) = {ctx.find_sign:+d}")
 

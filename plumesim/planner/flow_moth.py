@@ -84,6 +84,7 @@ class FlowSensorPlanner(BasePlanner):
     """The baseline planner; it needs ``PlannerInput.flow_xy`` (the measured current) every cycle."""
 
     strategy = "flow"
+    config_class = FlowMothConfig
 
     def __init__(self, config: FlowMothConfig | None = None):
         config = config if config is not None else FlowMothConfig()

@@ -19,7 +19,8 @@ track_out         detected         track_in        III.C: same cross direction
 track_out         exhausted        reacquire       III.C: D_O without detection
 reacquire         detected         track_in        III.D: side of the rectangle's centreline
 reacquire         detected_lcdp_s  declare_source  III.D-E: a new LCDP-S activates Declare-Source
-reacquire         exhausted        find_plume      III.D: N_R rectangles without detection
+reacquire         exhausted        find_plume      III.D: N_R rectangles without detection; the
+                                                   plume is forgotten (CL_dir, L_T, LCDP-S)
 declare_source    declared         return          III.E, IV: then return to (0, 0)
 declare_source    not_declared     track_in        III.E: tracking goes on
 ================  ===============  ==============  ==========================================
@@ -125,7 +126,7 @@ class BasePlanner:
     def _new_context(self) -> PlannerContext:
         raise NotImplementedError
 
-    def _shared_behaviours(self, *, record_lcdp_s: bool) -> tuple[FindPlume, Reacquire, Return]:
+    def _shared_behaviours(self, *, record_lcdp_s: bool, forget_on_exhausted: bool = False) -> tuple[FindPlume, Reacquire, Return]:
         """Find-Plume, Reacquire-Plume and Return: one implementation for both strategies."""
         cfg = self.config
         find = FindPlume(
@@ -135,7 +136,11 @@ class BasePlanner:
             find_offset_down_deg=cfg.find_offset_down_deg,
         )
         reacquire = Reacquire(
-            d_r_m=cfg.d_r_m, n_r=cfg.n_r, min_half_width_m=cfg.reacquire_min_half_width_m, record_lcdp_s=record_lcdp_s
+            d_r_m=cfg.d_r_m,
+            n_r=cfg.n_r,
+            min_half_width_m=cfg.reacquire_min_half_width_m,
+            record_lcdp_s=record_lcdp_s,
+            forget_on_exhausted=forget_on_exhausted,
         )
         return find, reacquire, Return(return_xy=cfg.return_xy)
 
@@ -212,18 +217,19 @@ class DualSensorPlanner(BasePlanner):
     """The modified moth-inspired strategy with two chemical sensors and no flow sensor (section III)."""
 
     strategy = "dual"
+    config_class = PlannerConfig
 
     def __init__(self, config: PlannerConfig | None = None):
-        config = config if config is not None else PlannerConfig()
-        if not isinstance(config, PlannerConfig):
-            raise TypeError(f"config = {config!r}: must be a PlannerConfig")
+        config = config if config is not None else self.config_class()
+        if not isinstance(config, self.config_class):
+            raise TypeError(f"config = {config!r}: must be a {self.config_class.__name__}")
         super().__init__(config)
 
     def _build(self) -> Coordinator:
         cfg = self.config
-        find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True)
+        find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = TrackIn.from_config(cfg), TrackOut(d_o_m=cfg.d_o_m)
-        declare = DeclareSource(LcdpSClusterRule(n=cfg.n_d, span_m=cfg.d_d_m))
+        declare = DeclareSource(LcdpSClusterRule(n=cfg.n_d, span_m=cfg.d_d_m, estimator=cfg.source_estimator))
         return Coordinator([find, track_in, track_out, reacquire, declare, ret], DUAL_TRANSITIONS, initial=FIND_PLUME)
 
     def _new_context(self) -> PlannerContext:
@@ -231,5 +237,5 @@ class DualSensorPlanner(BasePlanner):
         ctx = self._base_context()
         ctx.flow_dir_rad = math.radians(cfg.assumed_flow_dir_deg)
         if cfg.initial_cl_dir_deg is not None:
-            ctx.reference_dir_rad = math.radians(cfg.initial_cl_dir_deg)
+            ctx.reference_dir_rad = ctx.prior_reference_dir_rad = math.radians(cfg.initial_cl_dir_deg)
         return ctx

@@ -63,8 +63,10 @@ class Reacquire(Behaviour):
 
     name = REACQUIRE
 
-    def __init__(self, *, d_r_m: float, n_r: int, min_half_width_m: float, record_lcdp_s: bool):
+    def __init__(self, *, d_r_m: float, n_r: int, min_half_width_m: float, record_lcdp_s: bool, forget_on_exhausted: bool = False):
         self.d_r_m = float(d_r_m)
+        self.forget_on_exhausted = bool(forget_on_exhausted)
+        """Dual strategy (III.D): N_R laps without detection forget the plume (CL_dir, L_T, LCDP-S)."""
         self.n_r = int(n_r)
         self.min_half_width_m = float(min_half_width_m)
         self.record_lcdp_s = bool(record_lcdp_s)
@@ -89,14 +91,18 @@ class Reacquire(Behaviour):
         if inp.detected:
             # Any detection ends Reacquire, so the rule sees this one point; "not detected up-flow"
             # then holds by the leg order (see the module docstring): the up-flow edge came first.
-            side = side_of_line(inp.position_xy, self._lcdp, self._reference)
+            side = side_of_line(inp.detection_xy, self._lcdp, self._reference)
             ctx.cross_to = side
             where = f"detection on the {side} of the rectangle's centreline: Track-In-to-{side.title()}"
-            if self.record_lcdp_s and lcdp_s_rule(self._lcdp, [inp.position_xy], self._reference):
+            if self.record_lcdp_s and lcdp_s_rule(self._lcdp, [inp.detection_xy], self._reference):
                 ctx.lcdp_s.append(self._lcdp)
                 ctx.log.add_lcdp_s(ctx.time_s, self._lcdp)
                 return Result(outcome="detected_lcdp_s", reason=f"{where}; down-flow of the LCDP only: LCDP-S")
             return Result(outcome="detected", reason=where)
         if ctx.travelled_since(self._mark) >= self._limit_m:
-            return Result(outcome="exhausted", reason=f"N_R = {self.n_r} rectangles without detection")
+            reason = f"N_R = {self.n_r} rectangles without detection"
+            if self.forget_on_exhausted:
+                ctx.forget_plume(reason)
+                reason += ": the plume has changed, CL_dir, L_T and LCDP-S forgotten"
+            return Result(outcome="exhausted", reason=reason)
         return STAY

@@ -96,7 +96,8 @@ class PlumeMapping:
         mirrored = 2.0 * ctx.flow_dir_rad - first
         self._headings = (first, mirrored)
         self.phase = "trackline1"
-        self._boundary(ctx, inp.position_xy)
+        ctx.log.mapping(ctx.time_s, inp.detection_xy)
+        self._boundary(ctx, inp.detection_xy)
         return Result(command=ctx.line(first), reason="mapping trackline 1")
 
     @property
@@ -126,7 +127,7 @@ class PlumeMapping:
             if not self._entered:
                 if inp.detected:
                     self._entered = True
-                    self._boundary(ctx, inp.position_xy)
+                    self._boundary(ctx, inp.detection_xy)
                 elif ctx.travelled_since(self._mark) > self.reentry_limit_m:
                     return Result(outcome="mapping_failed", reason="trackline 2 did not re-enter the plume")
                 return STAY
@@ -145,6 +146,7 @@ class PlumeMapping:
 
     def _fit(self, ctx: PlannerContext) -> None:
         fit = fit_centreline(ctx.lt_points, self.n_fit)
+        ctx.centreline_xy = fit.through_xy
         if fit.ok:
             ctx.reference_dir_rad = fit.cl_dir_rad
         else:
@@ -218,17 +220,28 @@ class TrackIn(_TrackInBase):
             return lost
         side = ctx.sub_behaviour
         # Section III.B: in Right, C(S_L) > C(S_R) dominating means the right side was reached.
+        # The test is over "the most recent s seconds" once the vehicle "remains in these
+        # behaviors over s seconds": a part-filled window (the first s f - 1 readings after an
+        # activation) decides nothing, so every decision rests on a trajectory of Tr_s = v s.
+        if not self.window.full:
+            return self._replan(ctx)
         count = self.window.left_greater if side == "right" else self.window.right_greater
         if count > self.threshold:
             return self._switch(ctx, inp, side, count)
         return self._replan(ctx)
 
+    def _refit(self, ctx: PlannerContext):
+        """Eq. 3-4 on the most recent n points of L_T."""
+        return fit_centreline(ctx.lt_points, self.n_fit)
+
     def _switch(self, ctx: PlannerContext, inp: PlannerInput, side: str, count: int) -> Result:
-        ctx.lt_points.append(inp.position_xy)
-        ctx.log.lt_point(ctx.time_s, inp.position_xy, "switch")
-        fit = fit_centreline(ctx.lt_points, self.n_fit)
+        # (x_bs, y_bs): where the sensors are at the switch (the nose), as every other point of L_T.
+        ctx.lt_points.append(inp.nose_xy)
+        ctx.log.lt_point(ctx.time_s, inp.nose_xy, "switch")
+        fit = self._refit(ctx)
         if fit.ok:
             ctx.reference_dir_rad = fit.cl_dir_rad
+            ctx.centreline_xy = fit.through_xy
         ctx.log.cl_estimate(ctx.time_s, ctx.reference_dir_rad, fit.slope, fit.n_points, fit.status, "switch")
         new_side = "left" if side == "right" else "right"
         which = "C(S_L) > C(S_R)" if side == "right" else "C(S_R) > C(S_L)"

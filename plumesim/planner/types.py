@@ -20,6 +20,7 @@ __all__ = [
     "TRACK_OUT",
     "REACQUIRE",
     "DECLARE_SOURCE",
+    "VERIFY",
     "RETURN",
     "BEHAVIOURS",
     "PlannerInput",
@@ -34,8 +35,10 @@ TRACK_IN = "track_in"
 TRACK_OUT = "track_out"
 REACQUIRE = "reacquire"
 DECLARE_SOURCE = "declare_source"
+VERIFY = "verify"
+"""dual_robust only: the verification leg across the plume up-flow of a candidate source."""
 RETURN = "return"
-BEHAVIOURS = (FIND_PLUME, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE_SOURCE, RETURN)
+BEHAVIOURS = (FIND_PLUME, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE_SOURCE, VERIFY, RETURN)
 
 
 def _finite(name: str, value: float) -> float:
@@ -57,9 +60,14 @@ def _xy(name: str, value) -> tuple[float, float]:
 class PlannerInput:
     """One planning cycle's observation (every 0.1 s, one per chemical sample).
 
-    ``position_xy`` is the navigation position (world m) at which detections are recorded
-    (LCDPs, boundary points); ``c_left`` is the PORT sensor S_L, ``c_right`` the starboard
-    sensor S_R; ``flow_xy`` is the measured current (m/s, world), read only by the baseline.
+    ``position_xy`` is the navigation position (world m, the vehicle's reference point), from
+    which the planner integrates the distances it flies (D_F, D_T, D_O, the rectangle laps);
+    ``left_xy`` / ``right_xy`` are where the two sensors are (world m), computed by the host from
+    the navigation pose and the sensors' known mounting (``plumesim.sensors.sensor_points``):
+    detections, LCDPs, boundary points and L_T points are recorded there, at the nose
+    (``detection_xy``, ``nose_xy``); without them the navigation position stands in.
+    ``c_left`` is the PORT sensor S_L, ``c_right`` the starboard sensor S_R; ``flow_xy`` is the
+    measured current (m/s, world), read only by the baseline.
     """
 
     time_s: float
@@ -70,6 +78,8 @@ class PlannerInput:
     detect_left: bool
     detect_right: bool
     flow_xy: tuple[float, float] | None = None
+    left_xy: tuple[float, float] | None = None
+    right_xy: tuple[float, float] | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "time_s", _finite("time_s", self.time_s))
@@ -79,13 +89,30 @@ class PlannerInput:
         object.__setattr__(self, "c_right", _finite("c_right", self.c_right))
         object.__setattr__(self, "detect_left", bool(self.detect_left))
         object.__setattr__(self, "detect_right", bool(self.detect_right))
-        if self.flow_xy is not None:
-            object.__setattr__(self, "flow_xy", _xy("flow_xy", self.flow_xy))
+        for name in ("flow_xy", "left_xy", "right_xy"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _xy(name, getattr(self, name)))
+        if (self.left_xy is None) != (self.right_xy is None):
+            raise ValueError("PlannerInput.left_xy / right_xy: give both sensor positions or neither")
 
     @property
     def detected(self) -> bool:
         """Either sensor detects (section III.A: 'either one or both')."""
         return self.detect_left or self.detect_right
+
+    @property
+    def nose_xy(self) -> tuple[float, float]:
+        """Midway between the two sensors (the navigation position when they are not given)."""
+        if self.left_xy is None:
+            return self.position_xy
+        return (0.5 * (self.left_xy[0] + self.right_xy[0]), 0.5 * (self.left_xy[1] + self.right_xy[1]))
+
+    @property
+    def detection_xy(self) -> tuple[float, float]:
+        """Where this cycle's detection was made: at the detecting sensor, midway when both detect."""
+        if self.left_xy is None or self.detect_left == self.detect_right:
+            return self.nose_xy
+        return self.left_xy if self.detect_left else self.right_xy
 
 
 @dataclasses.dataclass(frozen=True)
@@ -138,7 +165,9 @@ class PlannerLog:
     - ``cl_estimates``: ``{time_s, cl_dir_deg, cl_angle_deg, slope, n_points, status, source}`` (eq. 3-4);
       ``cl_angle_deg = degrees(atan2(k, 1))`` is the small angle the paper's figures report;
     - ``lcdps``, ``lcdp_s``: ``{time_s, position_xy}``;
-    - ``declaration``: ``{time_s, estimate_xy, points_xy, span_m, rule}`` or None.
+    - ``declaration``: ``{time_s, estimate_xy, points_xy, span_m, rule, ...}`` or None;
+    - ``forgets``: ``{time_s, position_xy, reason}`` each time the plume was forgotten (III.D);
+    - ``mappings``: ``{time_s, position_xy}`` each time the plume mapping started (III.B).
     """
 
     def __init__(self):
@@ -153,6 +182,8 @@ class PlannerLog:
         self.lcdps: list[dict] = []
         self.lcdp_s: list[dict] = []
         self.declaration: dict | None = None
+        self.forgets: list[dict] = []
+        self.mappings: list[dict] = []
 
     def transition(self, time_s, position_xy, source, target, outcome, reason) -> None:
         self.transitions.append(
@@ -193,19 +224,41 @@ class PlannerLog:
             }
         )
 
+    def forget(self, time_s, position_xy, reason: str) -> None:
+        self.forgets.append({"time_s": float(time_s), "position_xy": _point(position_xy), "reason": reason})
+
+    def mapping(self, time_s, position_xy) -> None:
+        self.mappings.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
+
     def lcdp(self, time_s, position_xy) -> None:
         self.lcdps.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
 
     def add_lcdp_s(self, time_s, position_xy) -> None:
         self.lcdp_s.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
 
-    def declare(self, time_s, estimate_xy, points_xy, span_m, rule) -> None:
+    def declare(
+        self,
+        time_s,
+        estimate_xy,
+        points_xy,
+        span_m,
+        rule,
+        *,
+        estimator: str,
+        cl_dir_rad: float,
+        radius_m: float | None = None,
+        lcdp_s_all=(),
+    ) -> None:
         self.declaration = {
             "time_s": float(time_s),
             "estimate_xy": _point(estimate_xy),
             "points_xy": [_point(p) for p in points_xy],
             "span_m": float(span_m),
             "rule": rule,
+            "estimator": estimator,
+            "cl_dir_deg": math.degrees(cl_dir_rad),
+            "radius_m": None if radius_m is None else float(radius_m),
+            "lcdp_s_all": [_point(p) for p in lcdp_s_all],
         }
 
     def behaviours_used(self) -> list[str]:
@@ -229,5 +282,7 @@ class PlannerLog:
                 "lcdps": self.lcdps,
                 "lcdp_s": self.lcdp_s,
                 "declaration": self.declaration,
+                "forgets": self.forgets,
+                "mappings": self.mappings,
             }
         )

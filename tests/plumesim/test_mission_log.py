@@ -33,7 +33,7 @@ def make_recorder(log=None):
 
 def test_summary_has_exactly_the_mission_keys_and_is_json():
     log = PlannerLog()
-    log.declare(0.3, (53.0, 4.0), [(53.0, 4.0)], 0.0, "LcdpSClusterRule")
+    log.declare(0.3, (53.0, 4.0), [(53.0, 4.0)], 0.0, "LcdpSClusterRule", estimator="eq56", cl_dir_rad=3.14)
     recorder = make_recorder(log)
     record_steps(recorder, ["find_plume"] * 2 + ["track_in"] * 2, detections={2})
     recorder.finish(sim_time_s=0.4, wall_time_s=0.01)
@@ -58,7 +58,7 @@ def test_undeclared_mission_and_a_miss():
     assert not summary["declared"] and not summary["success"]
     assert summary["error_m"] is None and summary["t_first_detection_s"] is None
     log = PlannerLog()
-    log.declare(1.0, (56.0, 0.0), [], 0.0, "x")
+    log.declare(1.0, (56.0, 0.0), [], 0.0, "x", estimator="eq56", cl_dir_rad=3.14)
     missed = make_recorder(log)
     record_steps(missed, ["track_in"] * 3)
     assert missed.summary()["declared"] and not missed.summary()["success"]

@@ -13,15 +13,20 @@ import math
 import numpy as np
 import pytest
 
+from plumesim.config import SensorConfig
 from plumesim.guidance import LineCommand, PolygonCommand
 from plumesim.planner import PlannerInput
+from plumesim.sensors import sensor_points
 
 
 class Driver:
     """Steps a planner with scripted readings while following its commands exactly."""
 
-    def __init__(self, planner, start_xy=(500.0, -250.0), dt_s=0.1, speed_mps=2.0, flow_xy=(0.3, 0.0)):
+    def __init__(self, planner, start_xy=(500.0, -250.0), dt_s=0.1, speed_mps=2.0, flow_xy=(0.3, 0.0), nose_offset_m=None):
         self.planner = planner
+        self.sensor_config = None if nose_offset_m is None else SensorConfig(nose_offset_m=nose_offset_m)
+        """With a nose offset the planner is also given the two sensors' positions (left_xy, right_xy)."""
+        self.sensors_xy = None
         self.position = np.array(start_xy, dtype=float)
         self.heading = 0.0
         self.time_s = 0.0
@@ -53,6 +58,11 @@ class Driver:
             self._advance()
         if position is not None:
             self.position = np.array(position, dtype=float)
+        sensors = {}
+        if self.sensor_config is not None:
+            pts = sensor_points((*self.position, -10.0), self.heading, self.sensor_config)
+            self.sensors_xy = (tuple(pts[0, :2]), tuple(pts[1, :2]))
+            sensors = {"left_xy": self.sensors_xy[0], "right_xy": self.sensors_xy[1]}
         self.out = self.planner.step(
             PlannerInput(
                 time_s=self.time_s,
@@ -63,6 +73,7 @@ class Driver:
                 detect_left=left,
                 detect_right=right,
                 flow_xy=self.flow_xy,
+                **sensors,
             )
         )
         return self.out

@@ -235,3 +235,91 @@ def test_property_eq56_estimate_lies_in_the_local_bounding_box(points, cl):
     tol = 1e-9 * (1.0 + np.max(np.abs(local)))
     assert lx == pytest.approx(local[:, 0].min(), abs=tol)
     assert local[:, 1].min() - tol <= ly <= local[:, 1].max() + tol
+
+
+# --- dual_robust's estimators (plumesim.planner.robust, rules 1 and 4) ----------------------
+
+from plumesim.geometry import wrap_angle  # noqa: E402
+from plumesim.planner.estimation import SHORT, SourceEstimate, fit_centreline_balanced, source_estimate_robust  # noqa: E402
+
+
+def zigzag(n, spacing_m=10.0, amplitude_m=5.0, direction_rad=math.pi, origin=(100.0, 0.0)):
+    """Switch points alternating +-amplitude across a line, equally spaced along it (up-flow first)."""
+    c, s = math.cos(direction_rad), math.sin(direction_rad)
+    return [
+        (origin[0] + i * spacing_m * c - (-1) ** i * amplitude_m * s, origin[1] + i * spacing_m * s + (-1) ** i * amplitude_m * c)
+        for i in range(n)
+    ]
+
+
+def test_eq3_tilts_on_a_zigzag_and_the_balanced_fit_does_not():
+    points = zigzag(5)
+    # Eq. 3 on the last four: slope -0.04 a per metre of spacing = -0.2, an 11 deg tilt.
+    assert fit_centreline(points, 4).cl_angle_deg == pytest.approx(math.degrees(math.atan(0.2)), abs=1e-9)
+    fit = fit_centreline_balanced(points, 4, math.radians(170.0), 20.0)
+    assert fit.ok and math.degrees(fit.cl_dir_rad) == pytest.approx(180.0, abs=0.01)
+    assert fit.through_xy[1] == pytest.approx(0.0, abs=0.01)
+
+
+@pytest.mark.parametrize("direction_deg", [120.0, 180.0, -140.0])
+def test_balanced_fit_finds_the_direction_of_a_zigzag_in_any_frame(direction_deg):
+    direction = math.radians(direction_deg)
+    fit = fit_centreline_balanced(zigzag(7, direction_rad=direction), 4, direction + math.radians(25.0), 20.0)
+    assert fit.ok and math.degrees(wrap_angle(fit.cl_dir_rad - direction)) == pytest.approx(0.0, abs=0.01)
+
+
+def test_balanced_fit_refuses_points_bunched_along_the_plume():
+    points = [(58.0, 2.0), (52.0, -3.0), (55.0, 2.5), (51.0, -1.0), (56.0, 3.0)]  # loops near a source
+    assert fit_centreline(points, 4).ok  # eq. 3 fits them, tilted by 25 deg
+    fit = fit_centreline_balanced(points, 4, math.pi, 20.0)
+    assert fit.status == SHORT and not fit.ok and fit.cl_dir_rad is None
+    assert fit_centreline_balanced(points, 4, math.pi, 0.0).ok  # the guard off
+
+
+def test_without_the_half_weights_the_zigzag_tilts_the_fit_again():
+    fit = fit_centreline_balanced(zigzag(5), 4, math.pi, 20.0, balanced=False)
+    assert fit.n_points == 4 and abs(math.degrees(wrap_angle(fit.cl_dir_rad - math.pi))) > 8.0
+
+
+def test_robust_estimate_takes_the_most_up_flow_x_and_the_median_y():
+    points = [(51.0, 0.5), (50.0, 0.0), (53.0, 1.0), (52.0, 6.0)]  # one LCDP-S at the plume edge
+    est, radius = source_estimate_robust(points, math.pi, 2.0, 0.5)
+    assert est.xy == pytest.approx((50.0, 0.75))  # eq. 6's mid-range would be 3.0
+    assert source_estimate_eq56(points, math.pi).xy == pytest.approx((50.0, 3.0))
+    assert radius == pytest.approx(2.0 + 0.5 * math.hypot(6.0, 1.0))
+    assert source_estimate_robust([], math.pi, 2.0, 0.5) == (SourceEstimate(status=NOT_ENOUGH_POINTS), None)
+
+
+@settings(max_examples=300, deadline=None)
+@given(points=points_lists, n=st.integers(min_value=2, max_value=6), ref=st.floats(-10, 10), span=st.floats(0, 1e3))
+def test_property_balanced_fit_is_finite_or_says_why(points, n, ref, span):
+    fit = fit_centreline_balanced(points, n, ref, span)
+    assert fit.status in (OK, VERTICAL, NOT_ENOUGH_POINTS, SHORT)
+    if fit.ok:
+        assert math.isfinite(fit.slope) and -math.pi <= fit.cl_dir_rad < math.pi
+        assert math.cos(fit.cl_dir_rad - ref) >= -1e-12  # it refines the reference, never reverses it
+    if fit.through_xy is not None:
+        assert all(map(math.isfinite, fit.through_xy))
+
+
+@settings(max_examples=300, deadline=None)
+@given(points=st.lists(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6)), min_size=1, max_size=8), cl=st.floats(-4, 4))
+def test_property_robust_estimate_lies_in_the_local_bounding_box(points, cl):
+    est, radius = source_estimate_robust(points, cl, 2.0, 0.5)
+    assert est.ok and math.isfinite(radius) and radius >= 2.0
+    axis = local_frame_axis(cl)
+    c, s = math.cos(axis), math.sin(axis)
+    local = np.array([(x * c + y * s, -x * s + y * c) for x, y in points])
+    ex, ey = est.xy
+    lx, ly = ex * c + ey * s, -ex * s + ey * c
+    tol = 1e-9 * (1.0 + np.max(np.abs(local)))
+    assert lx == pytest.approx(local[:, 0].min(), abs=tol)
+    assert local[:, 1].min() - tol <= ly <= local[:, 1].max() + tol
+
+
+@settings(max_examples=200, deadline=None)
+@given(points=points_lists, cl=finite)
+def test_property_robust_estimate_is_finite_or_says_why(points, cl):
+    est, radius = source_estimate_robust(points, cl, 2.0, 0.5)
+    assert est.status in (OK, NOT_ENOUGH_POINTS, OUT_OF_RANGE)
+    assert (est.xy is not None and all(map(math.isfinite, est.xy)) and math.isfinite(radius)) if est.ok else radius is None

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from plumesim.config import ConfigError
 from plumesim.geometry import to_local, wrap_angle
 from plumesim.guidance import LineCommand, PolygonCommand
 from plumesim.planner import (
@@ -201,30 +202,45 @@ def test_mapping_that_never_re_enters_goes_back_to_find_plume(driver_for):
 # --- Track-In-to-Right / -Left: the side test and refits (section III.B) --------------------
 
 
+def test_side_test_decides_only_on_a_full_window_of_fifty(driver_for):
+    # III.B: the counts are taken over "the most recent s seconds" once the vehicle has
+    # remained in the sub-behaviour over s seconds; a part-filled window decides nothing.
+    driver = driver_for(known_cl_planner())
+    assert into_track_in(driver).sub_behaviour == "right"
+    outs = driver.run(49, left=True, right=True, c_left=0.9, c_right=0.5)
+    assert not any(o.new_command for o in outs)  # 49 > 30, but only 49 of the s f = 50 readings
+    out = driver.step(left=True, right=True, c_left=0.9, c_right=0.5)
+    assert (out.sub_behaviour, out.new_command) == ("left", True)
+    assert "50 of 50 > 30" in driver.planner.log.sub_transitions[-1]["reason"]
+
+
 def test_side_test_switches_above_thirty_of_fifty_not_at_thirty(driver_for):
     driver = driver_for(known_cl_planner())
     assert into_track_in(driver).sub_behaviour == "right"
-    outs = driver.run(30, left=True, right=True, c_left=0.9, c_right=0.5)
-    assert not any(o.new_command for o in outs)  # count 30 is not > 30
-    out = driver.step(left=True, right=True, c_left=0.9, c_right=0.5)  # 31 > 30
+    outs = driver.run(20, left=True, right=True, c_left=0.5, c_right=0.5)  # ties count for neither side
+    outs += driver.run(30, left=True, right=True, c_left=0.9, c_right=0.5)
+    assert not any(o.new_command for o in outs)  # a full window, count 30 is not > 30
+    out = driver.step(left=True, right=True, c_left=0.9, c_right=0.5)  # 31 of the last 50 > 30
     assert (out.sub_behaviour, out.new_command) == ("left", True)
     assert deg(out.command.direction_rad) == pytest.approx(205.0)  # CL + 25 deg
     assert out.command.start_xy == pytest.approx(tuple(driver.position))
     log = driver.planner.log
     assert log.lt_points[-1] == {"time_s": pytest.approx(driver.time_s), "position_xy": list(driver.position), "kind": "switch"}
     assert log.cl_estimates[-1]["status"] == "not_enough_points"  # one point in L_T: CL_dir kept
-    assert log.sub_transitions[-1]["source"] == "right" and "31 of 31 > 30" in log.sub_transitions[-1]["reason"]
+    assert log.sub_transitions[-1]["source"] == "right" and "31 of 50 > 30" in log.sub_transitions[-1]["reason"]
 
 
 def test_side_test_in_left_needs_the_right_sensor_to_dominate(driver_for):
     driver = driver_for(known_cl_planner())
     into_track_in(driver)
-    driver.run(31, left=True, right=True, c_left=0.9, c_right=0.5)
+    driver.run(50, left=True, right=True, c_left=0.9, c_right=0.5)
     assert driver.out.sub_behaviour == "left"
     # Port still higher: no switch however long, as long as the plume is detected.
     outs = driver.run(100, left=True, right=True, c_left=0.9, c_right=0.5)
     assert not any(o.new_command for o in outs)
+    # The window is full already: the 31st starboard-higher reading of the last 50 switches.
     outs = driver.run(31, left=True, right=True, c_left=0.2, c_right=0.6)
+    assert not any(o.new_command for o in outs[:-1])
     assert outs[-1].sub_behaviour == "right" and outs[-1].new_command
     assert deg(outs[-1].command.direction_rad) == pytest.approx(155.0)
 
@@ -234,7 +250,7 @@ def test_centreline_refit_on_the_most_recent_four_switch_points(driver_for):
     into_track_in(driver)
     for i in range(4):
         high_left = driver.out.sub_behaviour == "right"
-        driver.run(31, left=True, right=True, c_left=0.9 if high_left else 0.1, c_right=0.1 if high_left else 0.9)
+        driver.run(50, left=True, right=True, c_left=0.9 if high_left else 0.1, c_right=0.1 if high_left else 0.9)
     log = driver.planner.log
     points = [p["position_xy"] for p in log.lt_points]
     assert len(points) == 4 and log.cl_estimates[-1]["status"] == "ok"
@@ -346,6 +362,79 @@ def test_reacquire_to_find_plume_after_n_r_rectangles(driver_for):
     assert last_transition(driver.planner)["outcome"] == "exhausted"
 
 
+def mapped(driver):
+    """The mapping of test_mapping_two_tracklines_four_points_then_track_in, to Track-In-to-Right."""
+    driver.step()
+    driver.run(10)
+    driver.step(left=True)
+    driver.run(60, left=True, right=True)
+    driver.run_until(lambda o: o.new_command, max_steps=60)
+    driver.run(40)
+    driver.run(60, left=True, right=True)
+    driver.run_until(lambda o: o.new_command, max_steps=60)
+    driver.run(20)
+    return driver.step(right=True)
+
+
+def test_reacquire_exhausted_forgets_the_plume_and_maps_it_again(driver_for):
+    # III.D: after N_R rectangles "the plume shape and location has changed dramatically".
+    driver = driver_for(DualSensorPlanner())
+    assert mapped(driver).sub_behaviour == "right"
+    ctx = driver.planner.context
+    x, y = driver.position
+    lcdp_s_cycle(driver, (x - 3.0, y))  # one LCDP-S under the mapped CL_dir
+    assert len(ctx.lcdp_s) == 1 and len(ctx.lt_points) == 4 and ctx.reference_dir_rad is not None
+    lose_plume(driver)
+    driver.run_until(lambda o: o.behaviour == "reacquire", max_steps=200)
+    out = driver.run_until(lambda o: o.behaviour != "reacquire", max_steps=3000)
+    assert out.behaviour == "find_plume"
+    assert ctx.reference_dir_rad is None and ctx.lt_points == [] and ctx.lcdp_s == [] and ctx.cross_to is None
+    assert len(driver.planner.log.forgets) == 1 and "forgotten" in last_transition(driver.planner)["reason"]
+    driver.run(5)
+    out = driver.step(left=True)
+    assert (out.behaviour, out.sub_behaviour) == ("track_in", "mapping")  # a new plume mapping (III.B)
+    assert len(driver.planner.log.mappings) == 2
+
+
+def test_forgetting_keeps_a_prior_cl_dir(driver_for):
+    driver = driver_for(known_cl_planner())
+    reacquire(driver)
+    driver.run_until(lambda o: o.behaviour != "reacquire", max_steps=3000)
+    assert driver.planner.context.reference_dir_rad == pytest.approx(CL)
+    out = driver.step(left=True)
+    assert out.behaviour == "track_in" and out.sub_behaviour in ("left", "right")
+
+
+def test_detections_and_lt_points_are_where_the_sensors_are(driver_for):
+    # The LCDP is the detecting (port) sensor's position, 0.58 m ahead of and 0.1 m to port of
+    # the navigation centre; a switch point of L_T is midway between the two sensors.
+    driver = driver_for(known_cl_planner(), nose_offset_m=0.58)
+    into_track_in(driver)
+    driver.run(5, left=True)
+    port_xy, nav_xy = driver.sensors_xy[0], tuple(driver.position)
+    driver.run_until(lambda o: o.behaviour != "track_in", max_steps=40)
+    lcdp = driver.planner.context.lcdps[-1]
+    assert lcdp == pytest.approx(port_xy, abs=1e-9)
+    assert math.dist(lcdp, nav_xy) == pytest.approx(math.hypot(0.58, 0.1), abs=1e-9)
+    assert driver.step(left=True, right=True).sub_behaviour == "left"  # Track-Out meets the plume: Track-In again
+    driver.run(50, left=True, right=True, c_left=0.5, c_right=0.9)
+    left_xy, right_xy = driver.sensors_xy
+    switch = driver.planner.log.lt_points[-1]
+    assert switch["kind"] == "switch"
+    assert switch["position_xy"] == pytest.approx(np.mean([left_xy, right_xy], axis=0), abs=1e-9)
+
+
+def test_planner_input_detection_point():
+    base = dict(time_s=0.0, position_xy=(0.0, 0.0), heading_rad=0.0, c_left=1.0, c_right=1.0)
+    sensors = dict(left_xy=(0.6, 0.1), right_xy=(0.6, -0.1))
+    assert PlannerInput(**base, detect_left=True, detect_right=False, **sensors).detection_xy == (0.6, 0.1)
+    assert PlannerInput(**base, detect_left=False, detect_right=True, **sensors).detection_xy == (0.6, -0.1)
+    assert PlannerInput(**base, detect_left=True, detect_right=True, **sensors).detection_xy == pytest.approx((0.6, 0.0))
+    assert PlannerInput(**base, detect_left=True, detect_right=False).detection_xy == (0.0, 0.0)  # no sensors given
+    with pytest.raises(ValueError, match="both sensor positions"):
+        PlannerInput(**base, detect_left=True, detect_right=False, left_xy=(0.6, 0.1))
+
+
 # --- Declare-Source and Return (section III.E, eq. 5-6) --------------------------------------
 
 
@@ -380,6 +469,20 @@ def test_four_clustered_lcdp_s_declare_by_eq56_then_return(driver_for):
     assert (t["source"], t["target"], t["outcome"]) == ("declare_source", "return", "declared")
     # The Return leg is final.
     assert not any(o.new_command for o in driver.run(50, left=True))
+
+
+def test_most_left_estimator_declares_the_most_up_flow_lcdp_s(driver_for):
+    # III.E's alternative: "the most left of the LCDP-S in the local coordinate system".
+    driver = driver_for(known_cl_planner(source_estimator="most_left"))
+    into_track_in(driver)
+    spots = [(53.0, 2.0), (50.0, 1.0), (52.0, 0.0), (51.0, -1.0)]
+    for spot in spots:
+        out = lcdp_s_cycle(driver, spot)
+    assert out.declared and out.source_estimate_xy == pytest.approx((50.0, 1.0))
+    declaration = driver.planner.log.declaration
+    assert declaration["estimator"] == "most_left" and declaration["cl_dir_deg"] == pytest.approx(180.0)
+    with pytest.raises(ConfigError, match="PlannerConfig.source_estimator = 'median'"):
+        PlannerConfig(source_estimator="median")
 
 
 def test_scattered_lcdp_s_do_not_declare(driver_for):

@@ -1,0 +1,313 @@
+"""``dual_robust``: a dual-sensor strategy past the seed paper (two chemical sensors, no flow sensor).
+
+It flies the paper's behaviours (sections III.A-E, ``DualSensorPlanner``) and adds what the
+paper strategy's failures over 100 seeds a task call for (README, "Planner"):
+
+1. **A centreline the zigzag does not tilt** (:func:`~plumesim.planner.estimation.fit_centreline_balanced`).
+   Eq. 3 over the last four switch points tilts by 10-30 deg because the points alternate
+   sides and, near the source, bunch along the plume; the balanced fit weights the ends by
+   half over n + 1 points, regresses in the frame of the current CL_dir, and refits only when
+   the points span ``fit_min_span_m`` along the plume.
+2. **Spotting a wrong CL_dir and mapping again.** When CL_dir is off by more than theta_T the
+   zigzag no longer crosses the centreline: Track-In episodes end ('lost') without a side
+   switch, their LCDPs all on one side of the estimated centreline. After
+   ``remap_after_losses`` such losses in a row the plume is forgotten (CL_dir, L_T, LCDP-S,
+   as section III.D does after N_R rectangles) and Find-Plume crosses back toward the last
+   LCDP, so that the next detection maps the plume anew (III.B).
+3. **A declaration guard.** The N_D LCDP-S of section III.E must also be compact across the
+   plume (``max_cluster_lateral_m``): LCDP-S strung along a plume edge are not a source. A
+   compact cluster is only a candidate: the vehicle flies a verification leg across the plume
+   ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
+   means the source lies further up (section III.E: "no plume exists up flow" of the source):
+   the LCDP-S are dropped and Track-In goes on from there; a clean leg declares.
+4. **An estimate with a radius** (:func:`~plumesim.planner.estimation.source_estimate_robust`):
+   the most up-flow LCDP-S along the plume, the cluster's median across it, and a radius from
+   the cluster's extent, calibrated so that it holds the true source in about 90 % of
+   declarations (README, "Planner": the coverage measured).
+
+``ROBUST_TRANSITIONS`` (the paper's table, with three rows changed or added):
+
+================  ================  ==============  ============================================
+behaviour         outcome           next            rule
+================  ================  ==============  ============================================
+track_in          wrong_cl_dir      find_plume      2: same-side losses; plume forgotten
+declare_source    candidate         verify          3: a compact cluster, estimate and radius
+declare_source    not_declared      track_in        III.E / 3: tracking goes on
+verify            confirmed         return          3: no plume up-flow: declared
+verify            refuted           track_in        3: plume up-flow: LCDP-S dropped
+================  ================  ==============  ============================================
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from plumesim.config import ConfigError, check_int, check_nonnegative, check_positive, config
+from plumesim.geometry import from_local, signed_offset, to_local
+from plumesim.guidance import PolygonCommand
+from plumesim.planner.config import PlannerConfig
+from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
+from plumesim.planner.estimation import (
+    SOURCE_ESTIMATORS,
+    fit_centreline_balanced,
+    local_frame_axis,
+    side_of_line,
+    source_estimate_robust,
+    upflow_cluster,
+)
+from plumesim.planner.fsm import DUAL_TRANSITIONS, Coordinator, DualSensorPlanner
+from plumesim.planner.track_in import TrackIn
+from plumesim.planner.track_out import TrackOut
+from plumesim.planner.types import DECLARE_SOURCE, FIND_PLUME, RETURN, TRACK_IN, VERIFY, PlannerInput
+
+__all__ = ["RobustPlannerConfig", "RobustDualPlanner", "ROBUST_TRANSITIONS"]
+
+ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
+    **{k: v for k, v in DUAL_TRANSITIONS.items() if k[0] != DECLARE_SOURCE},
+    (TRACK_IN, "wrong_cl_dir"): FIND_PLUME,
+    (DECLARE_SOURCE, "candidate"): VERIFY,
+    (DECLARE_SOURCE, "not_declared"): TRACK_IN,
+    (VERIFY, "confirmed"): RETURN,
+    (VERIFY, "refuted"): TRACK_IN,
+}
+
+
+@config
+class RobustPlannerConfig(PlannerConfig):
+    """The paper's parameters (PlannerConfig) and those of the four rules of ``dual_robust``."""
+
+    source_estimator: str = "robust"
+    """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
+    fit_balanced: bool = True
+    """Rule 1: fit n + 1 points with half-weighted ends (False: the n points of eq. 3, equally weighted)."""
+    fit_min_span_m: float = 20.0
+    """Rule 1: the fitted points must span this far along the plume (m), two zigzag legs' advance; 0 turns the guard off."""
+    remap_after_losses: int = 3
+    """Rule 2: Track-In losses in a row, each without a side switch and all on one side, that prove CL_dir wrong."""
+    remap_side_margin_m: float = 3.0
+    """Rule 2: an LCDP counts as on one side when it is this far from the estimated centreline (m):
+    twice the detectable plume's half-width near the source, where losses past the source are
+    on the centreline."""
+    max_cluster_lateral_m: float = 10.0
+    """Rule 3: the N_D LCDP-S may spread this much across the plume (m): the plume near the
+    source is a few metres wide, its far edges tens of metres apart."""
+    verify_upflow_m: float = 8.0
+    """Rule 3: how far up-flow of the candidate the verification leg crosses the plume (m)."""
+    verify_half_width_m: float = 15.0
+    """Rule 3: the leg's half-length across the plume (m): it also crosses a plume whose true
+    axis is 60 deg off CL_dir (8 m tan 60 deg = 14 m)."""
+    verify_margin_m: float = 3.0
+    """Rule 3: a detection refutes the candidate only this far up-flow of it (m), past the puffs
+    (sigma 0.5 m) that the source itself sheds."""
+    radius_base_m: float = 2.0
+    """Rule 4: the stated radius of an estimate from a point-like cluster (m)."""
+    radius_per_spread: float = 0.5
+    """Rule 4: the radius's growth with the cluster's extent (m per m)."""
+
+    def source_estimators(self) -> tuple[str, ...]:
+        return ("robust", *super().source_estimators())
+
+    def validate(self):
+        super().validate()
+        if not isinstance(self.fit_balanced, bool):
+            raise ConfigError("RobustPlannerConfig.fit_balanced", self.fit_balanced, "must be True or False")
+        check_nonnegative(self, "fit_min_span_m", self.fit_min_span_m)
+        check_int(self, "remap_after_losses", self.remap_after_losses, low=1)
+        check_positive(self, "remap_side_margin_m", self.remap_side_margin_m)
+        check_positive(self, "max_cluster_lateral_m", self.max_cluster_lateral_m)
+        check_positive(self, "verify_upflow_m", self.verify_upflow_m)
+        check_positive(self, "verify_half_width_m", self.verify_half_width_m)
+        check_positive(self, "verify_margin_m", self.verify_margin_m)
+        check_positive(self, "radius_base_m", self.radius_base_m)
+        check_positive(self, "radius_per_spread", self.radius_per_spread)
+
+
+class RobustTrackIn(TrackIn):
+    """Track-In with rule 1's fit and rule 2's watch on switchless same-side losses."""
+
+    outcomes = ("lost", "mapping_failed", "wrong_cl_dir")
+
+    def __init__(self, *, fit_balanced: bool, fit_min_span_m: float, remap_after_losses: int, remap_side_margin_m: float, **kwargs):
+        super().__init__(**kwargs)
+        self.fit_balanced = bool(fit_balanced)
+        self.fit_min_span_m = float(fit_min_span_m)
+        self.remap_after_losses = int(remap_after_losses)
+        self.remap_side_margin_m = float(remap_side_margin_m)
+        self._switches = 0
+        self.loss_sides: list[str] = []
+        """The side of the centreline of each switchless loss since the last switch or mapping."""
+
+    @classmethod
+    def from_config(cls, cfg: RobustPlannerConfig) -> "RobustTrackIn":
+        base = TrackIn.from_config(cfg)
+        return cls(
+            fit_balanced=cfg.fit_balanced,
+            fit_min_span_m=cfg.fit_min_span_m,
+            remap_after_losses=cfg.remap_after_losses,
+            remap_side_margin_m=cfg.remap_side_margin_m,
+            theta_tr_deg=cfg.theta_tr_deg,
+            theta_tl_deg=cfg.theta_tl_deg,
+            window_samples=base.window.size,
+            p_t=cfg.p_t,
+            n_fit=cfg.n_fit,
+            d_t_m=cfg.d_t_m,
+            d_f_m=cfg.d_f_m,
+            mapping_reentry_limit_m=cfg.mapping_reentry_limit_m,
+        )
+
+    def _refit(self, ctx: PlannerContext):
+        return fit_centreline_balanced(
+            ctx.lt_points, self.n_fit, ctx.reference_dir_rad, self.fit_min_span_m, balanced=self.fit_balanced
+        )
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        self._switches = 0
+        if ctx.reference_dir_rad is None:
+            self.loss_sides = []  # a new mapping: nothing is known against its CL_dir yet
+        return super().enter(ctx, inp)
+
+    def _switch(self, ctx: PlannerContext, inp: PlannerInput, side: str, count: int) -> Result:
+        self._switches += 1
+        self.loss_sides = []
+        return super()._switch(ctx, inp, side, count)
+
+    def _lost(self, ctx: PlannerContext) -> Result | None:
+        result = super()._lost(ctx)
+        if result is None or ctx.sub_behaviour == "mapping" or self._switches:
+            return result
+        lcdp = ctx.lcdps[-1]
+        anchor = ctx.centreline_xy if ctx.centreline_xy is not None else lcdp
+        offset = signed_offset(lcdp, anchor, ctx.reference_dir_rad)
+        side = "left" if offset > self.remap_side_margin_m else ("right" if offset < -self.remap_side_margin_m else "centre")
+        self.loss_sides.append(side)
+        recent = self.loss_sides[-self.remap_after_losses :]
+        if len(recent) < self.remap_after_losses or recent[0] == "centre" or len(set(recent)) != 1:
+            return result
+        reason = f"{self.remap_after_losses} losses without a side switch, all {side} of the centreline: CL_dir is wrong"
+        ctx.forget_plume(reason)
+        ctx.find_toward_xy = lcdp
+        self.loss_sides = []
+        return Result(outcome="wrong_cl_dir", reason=reason)
+
+
+class GuardedDeclareSource(Behaviour):
+    """Rule 3's first half: the paper's cluster (N_D within D_D along the plume), compact across it too."""
+
+    name = DECLARE_SOURCE
+    outcomes = ("candidate", "not_declared")
+
+    def __init__(self, cfg: RobustPlannerConfig):
+        self.cfg = cfg
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        cfg = self.cfg
+        points = ctx.lcdp_s
+        cluster = upflow_cluster(points, ctx.reference_dir_rad, cfg.n_d, cfg.d_d_m)
+        if not cluster.ok:
+            return Result(outcome="not_declared", reason=f"{len(points)} LCDP-S: {cluster.status}")
+        chosen = tuple(points[i] for i in cluster.indices)
+        lateral = to_local(np.asarray(chosen), chosen[0], local_frame_axis(ctx.reference_dir_rad))[:, 1]
+        spread = float(lateral.max() - lateral.min())
+        if spread > cfg.max_cluster_lateral_m:
+            return Result(
+                outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
+            )
+        estimate, radius = source_estimate_robust(chosen, ctx.reference_dir_rad, cfg.radius_base_m, cfg.radius_per_spread)
+        if cfg.source_estimator != "robust":
+            estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
+        ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
+        x, y = estimate.xy
+        return Result(outcome="candidate", reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})")
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        raise RuntimeError("GuardedDeclareSource is instantaneous: it decides in enter()")
+
+
+class Verify(Behaviour):
+    """Rule 3's second half: a leg across the plume up-flow of the candidate; plume there refutes it."""
+
+    name = VERIFY
+    outcomes = ("confirmed", "refuted")
+
+    def __init__(self, *, upflow_m: float, half_width_m: float, margin_m: float, estimator: str):
+        self.estimator = estimator
+        self.upflow_m = float(upflow_m)
+        self.half_width_m = float(half_width_m)
+        self.margin_m = float(margin_m)
+        self._end_xy: tuple[float, float] | None = None
+        self._leg_dir = 0.0
+        self._mark = 0.0
+        self._limit_m = math.inf
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        estimate = ctx.candidate["estimate_xy"]
+        axis = local_frame_axis(ctx.reference_dir_rad)  # down the plume
+        # Start on the vehicle's side of the plume so that the leg begins with the least turning.
+        side = 1.0 if to_local(np.asarray(inp.position_xy), estimate, axis)[1] >= 0.0 else -1.0
+        local = np.array([(-self.upflow_m, side * self.half_width_m), (-self.upflow_m, -side * self.half_width_m)])
+        start, end = (tuple(float(v) for v in p) for p in from_local(local, estimate, axis))
+        self._end_xy = end
+        self._leg_dir = math.atan2(end[1] - start[1], end[0] - start[0])
+        self._mark = ctx.mark()
+        approach = math.dist(inp.position_xy, start)
+        self._limit_m = 3.0 * (approach + 2.0 * self.half_width_m)
+        vertices = (inp.position_xy, start, end)
+        command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
+        return Result(command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})")
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        estimate = ctx.candidate["estimate_xy"]
+        if inp.detected:
+            x_local = to_local(np.asarray(inp.detection_xy), estimate, local_frame_axis(ctx.reference_dir_rad))[0]
+            if x_local < -self.margin_m:
+                dropped = len(ctx.lcdp_s)
+                ctx.lcdp_s = []
+                ctx.candidate = None
+                ctx.cross_to = side_of_line(inp.detection_xy, estimate, ctx.reference_dir_rad)
+                return Result(
+                    outcome="refuted",
+                    reason=f"plume {-x_local:.1f} m up-flow of the candidate: {dropped} LCDP-S dropped, Track-In-to-{ctx.cross_to.title()}",
+                )
+        travelled = ctx.travelled_since(self._mark)
+        past_end = math.cos(self._leg_dir) * (inp.position_xy[0] - self._end_xy[0]) + math.sin(self._leg_dir) * (
+            inp.position_xy[1] - self._end_xy[1]
+        )
+        if past_end >= 0.0 or travelled >= self._limit_m:
+            cand = ctx.candidate
+            ctx.source_estimate_xy = cand["estimate_xy"]
+            ctx.log.declare(
+                ctx.time_s,
+                cand["estimate_xy"],
+                cand["points_xy"],
+                cand["span_m"],
+                "GuardedDeclareSource",
+                estimator=self.estimator,
+                cl_dir_rad=ctx.reference_dir_rad,
+                radius_m=cand["radius_m"],
+                lcdp_s_all=ctx.lcdp_s,
+            )
+            x, y = cand["estimate_xy"]
+            return Result(outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
+        return STAY
+
+
+class RobustDualPlanner(DualSensorPlanner):
+    """The paper's dual-sensor strategy with rules 1-4 (module docstring)."""
+
+    strategy = "dual_robust"
+    config_class = RobustPlannerConfig
+
+    def __init__(self, config: RobustPlannerConfig | None = None):
+        super().__init__(config)
+
+    def _build(self) -> Coordinator:
+        cfg = self.config
+        find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
+        track_in, track_out = RobustTrackIn.from_config(cfg), TrackOut(d_o_m=cfg.d_o_m)
+        declare = GuardedDeclareSource(cfg)
+        verify = Verify(upflow_m=cfg.verify_upflow_m, half_width_m=cfg.verify_half_width_m, margin_m=cfg.verify_margin_m, estimator=cfg.source_estimator)
+        behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
+        return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)
+
