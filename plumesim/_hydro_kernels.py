@@ -14,15 +14,26 @@ F = tau_hydro - M_A (nu_dot + omega x c), the hydrodynamic force including the a
 reaction at that acceleration; MuJoCo, integrating M_RB nu_dot = F + (its own gravity, actuator
 and Coriolis forces), then reproduces nu_dot exactly (test_vehicle_hydrodynamics).
 
+The free surface (z = 0, README "The sea surface"): Prestero's coefficients describe a hull deep
+in the water. Near the surface :func:`hull_submersion` cuts the hull into thin slices along its
+axis (plumesim.hull: the Myring profile of Prestero's table 2.1) and takes each slice's submerged
+part (a disc cut by the horizontal water line); the submerged volume fraction f and its centroid
+give the buoyancy f B, acting at that centroid, and f scales every hydrodynamic term (drag, lift,
+fin lift, the added-mass cross terms and the added mass itself: M = M_RB + f M_A). The thrust
+scales with the submerged part of the propeller disc. A hull whose highest point is below the
+surface takes none of this: f = 1 exactly and the arithmetic is the deep model's, bit for bit.
+
 The reference this kernel is tested against is the plain NumPy RK4 oracle in tests/oracle/,
 written independently in matrix form.
 """
 
 from __future__ import annotations
 
+import math
+
 import numba
 
-__all__ = ["PARAM_NAMES", "INDEX_NAMES", "prestero_forces"]
+__all__ = ["PARAM_NAMES", "INDEX_NAMES", "prestero_forces", "hull_submersion", "disc_fraction"]
 
 #: Layout of the ``params`` array (SI units; coefficient names are Prestero's symbols).
 PARAM_NAMES = (
@@ -34,6 +45,7 @@ PARAM_NAMES = (
     "Mww", "Mqq", "Muw", "Muq", "Mvp", "Mrp", "Muuds",
     "Nvv", "Nrr", "Nuv", "Nur", "Nwp", "Npq", "Nuudr",
     "max_thrust_n", "prop_roll_ratio_m",
+    "free_surface", "hull_reach_m", "propeller_x_m", "propeller_radius_m",
 )  # fmt: skip
 
 #: Layout of the ``index`` array: addresses in qpos/qvel/ctrl.
@@ -47,7 +59,77 @@ def _row(a, i, x0, x1, x2, x3, x4, x5):
 
 
 @numba.njit(cache=True)
-def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, qfrc_applied, acc_ned):
+def disc_fraction(h, radius, axis_z):
+    """Submerged fraction of a disc of ``radius`` (m) whose centre lies ``h`` metres below z = 0,
+    the disc normal to an axis whose world z component is ``axis_z`` (a hull slice, the propeller).
+
+    The water line cuts the tilted disc at h / (radius cos(pitch)) radii from its centre; the part
+    below is a circular segment, (acos(-s) + s sqrt(1 - s^2)) / pi of the disc.
+    """
+    c = math.sqrt(max(1.0 - axis_z * axis_z, 0.0)) * radius
+    if h >= c:
+        return 1.0
+    if h <= -c:
+        return 0.0
+    s = h / c
+    return (math.acos(-s) + s * math.sqrt(1.0 - s * s)) / math.pi
+
+
+@numba.njit(cache=True)
+def hull_submersion(z_cb, axis_z, hull):
+    """(f, xb): the submerged fraction of the hull's volume and the x (m, forward of the CB) of
+    its centroid relative to the whole hull's, for the CB at world height ``z_cb`` (the surface
+    is z = 0) and the body x axis's world z component ``axis_z`` (sin(pitch)).
+
+    ``hull``: rows (x, r, w) of plumesim.hull.hull_stations. Fully submerged gives (1.0, 0.0)
+    exactly; the centroid offset makes the buoyancy act at the CB then, as Prestero's does.
+    """
+    f = 0.0
+    fx = 0.0
+    xfull = 0.0
+    whole = True
+    for i in range(hull.shape[0]):
+        x, r, w = hull[i, 0], hull[i, 1], hull[i, 2]
+        k = disc_fraction(-(z_cb + axis_z * x), r, axis_z)
+        if k < 1.0:
+            whole = False
+        f += w * k
+        fx += w * k * x
+        xfull += w * x
+    if whole:
+        return 1.0, 0.0
+    if f <= 0.0:
+        return 0.0, 0.0
+    return f, fx / f - xfull
+
+
+@numba.njit(cache=True)
+def _solve6(a, b, out):
+    """Solve the 6x6 system a out = b by Gaussian elimination with partial pivoting (a, b destroyed)."""
+    for col in range(6):
+        piv = col
+        for i in range(col + 1, 6):
+            if abs(a[i, col]) > abs(a[piv, col]):
+                piv = i
+        if piv != col:
+            for j in range(6):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+            b[col], b[piv] = b[piv], b[col]
+        for i in range(col + 1, 6):
+            g = a[i, col] / a[col, col]
+            for j in range(col, 6):
+                a[i, j] -= g * a[col, j]
+            b[i] -= g * b[col]
+    for i in range(5, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, 6):
+            acc -= a[i, j] * out[j]
+        out[i] = acc / a[i, i]
+
+
+@numba.njit(cache=True)
+def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied,
+                    acc_ned, surface):  # fmt: skip
     """Write Prestero's hydrodynamic generalised force on the hull into ``qfrc_applied``.
 
     Args:
@@ -56,8 +138,12 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
         params: ``PARAM_NAMES`` values.  index: ``INDEX_NAMES`` addresses.
         minv: (6, 6) inverse of the full mass matrix M_RB + M_A (NED body, constant).
         madd: (6, 6) added-mass matrix M_A = -[Xudot ...] (NED body, constant).
+        mrb: (6, 6) rigid-body mass matrix M_RB (NED body), for M_RB + f M_A at the surface.
+        hull: (n, 3) hull slices (plumesim.hull.hull_stations).  work: (7, 6) scratch.
         qfrc_applied: MuJoCo's applied generalised force; the hull's six entries are overwritten.
         acc_ned: (6,) out: the full model's (udot, vdot, wdot, pdot, qdot, rdot) at this state.
+        surface: (3,) out: the submerged hull fraction f, its centroid offset xb (m) and the
+            propeller disc's submerged fraction.
     """
     q0 = index[0]
     d0 = index[1]
@@ -102,20 +188,57 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     thrust = c * params[41]
     kprop = params[42] * thrust
 
+    # The free surface: nothing changes while the hull's highest point is under water.
+    fsub, xb, fprop = 1.0, 0.0, 1.0
+    zcb = qpos[q0 + 2]
+    if params[43] > 0.0 and zcb + params[44] > 0.0:
+        fsub, xb = hull_submersion(zcb, r20, hull)
+        fprop = disc_fraction(-(zcb + r20 * params[45]), params[46], r20)
+    surface[0], surface[1], surface[2] = fsub, xb, fprop
+    partial = fsub < 1.0
+    thrust_lost = 0.0
+    kprop_lost = 0.0
+    if fprop < 1.0:  # the propeller breaks the surface: MuJoCo's motor still pushes, the kernel takes it back
+        thrust_lost = thrust * (1.0 - fprop)
+        kprop_lost = kprop * (1.0 - fprop)
+        thrust -= thrust_lost
+        kprop -= kprop_lost
+
     # Prestero (2001) eq. 3.? / appendix B: hydrostatics (buoyancy part; the weight is MuJoCo's
     # gravity), quadratic drag, body lift, added-mass cross terms, fin lift u^2 delta.
     uu = u * u
+    # Near the surface the velocity terms scale with the submerged fraction and the buoyancy
+    # f B acts at the submerged volume's centroid (xb, 0, 0): a moment (0, -xb Fz, xb Fy).
     Xh = params[7] * u * abs(u) + params[8] * w * q + params[9] * q * q + params[10] * v * r + params[11] * r * r
-    Xh -= B * gx
     Yh = (params[12] * v * abs(v) + params[13] * r * abs(r) + params[14] * u * v + params[15] * u * r
-          + params[16] * w * p + params[17] * p * q + params[18] * uu * dr - B * gy)  # fmt: skip
+          + params[16] * w * p + params[17] * p * q + params[18] * uu * dr)  # fmt: skip
     Zh = (params[19] * w * abs(w) + params[20] * q * abs(q) + params[21] * u * w + params[22] * u * q
-          + params[23] * v * p + params[24] * r * p + params[25] * uu * ds - B * gz)  # fmt: skip
+          + params[23] * v * p + params[24] * r * p + params[25] * uu * ds)  # fmt: skip
     Kh = params[26] * p * abs(p)
     Mh = (params[27] * w * abs(w) + params[28] * q * abs(q) + params[29] * u * w + params[30] * u * q
           + params[31] * v * p + params[32] * r * p + params[33] * uu * ds)  # fmt: skip
     Nh = (params[34] * v * abs(v) + params[35] * r * abs(r) + params[36] * u * v + params[37] * u * r
           + params[38] * w * p + params[39] * p * q + params[40] * uu * dr)  # fmt: skip
+    if partial:
+        Xh *= fsub
+        Yh *= fsub
+        Zh *= fsub
+        Kh *= fsub
+        Mh *= fsub
+        Nh *= fsub
+        B = B * fsub
+    Xh -= B * gx
+    Yh -= B * gy
+    Zh -= B * gz
+    if partial:
+        Mh += xb * B * gz
+        Nh -= xb * B * gy
+    ma = madd
+    if partial:  # the added mass of the submerged part only
+        ma = work[0]
+        for i in range(6):
+            for j in range(6):
+                ma[i, j] = fsub * madd[i, j]
 
     # Forces MuJoCo applies itself: weight at the CG (0, 0, zg) and the propeller's thrust and
     # roll torque (motor actuator, 6-D gear on the centreline).
@@ -137,24 +260,36 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     e1 = r * cx - p * cz
     e2 = p * cy - q * cx
 
-    f0 = Xh + Xo - cX - _row(madd, 0, e0, e1, e2, 0.0, 0.0, 0.0)
-    f1 = Yh + Yo - cY - _row(madd, 1, e0, e1, e2, 0.0, 0.0, 0.0)
-    f2 = Zh + Zo - cZ - _row(madd, 2, e0, e1, e2, 0.0, 0.0, 0.0)
-    f3 = Kh + Ko - cK - _row(madd, 3, e0, e1, e2, 0.0, 0.0, 0.0)
-    f4 = Mh + Mo - cM - _row(madd, 4, e0, e1, e2, 0.0, 0.0, 0.0)
-    f5 = Nh - cN - _row(madd, 5, e0, e1, e2, 0.0, 0.0, 0.0)
-    for i in range(6):
-        acc_ned[i] = _row(minv, i, f0, f1, f2, f3, f4, f5)
+    f0 = Xh + Xo - cX - _row(ma, 0, e0, e1, e2, 0.0, 0.0, 0.0)
+    f1 = Yh + Yo - cY - _row(ma, 1, e0, e1, e2, 0.0, 0.0, 0.0)
+    f2 = Zh + Zo - cZ - _row(ma, 2, e0, e1, e2, 0.0, 0.0, 0.0)
+    f3 = Kh + Ko - cK - _row(ma, 3, e0, e1, e2, 0.0, 0.0, 0.0)
+    f4 = Mh + Mo - cM - _row(ma, 4, e0, e1, e2, 0.0, 0.0, 0.0)
+    f5 = Nh - cN - _row(ma, 5, e0, e1, e2, 0.0, 0.0, 0.0)
+    if partial:  # (M_RB + f M_A) nu_dot = tau, solved for this state
+        a = work[1]
+        rhs = work[2, 0]
+        for i in range(6):
+            for j in range(6):
+                a[i, j] = mrb[i, j] + ma[i, j]
+        rhs[0], rhs[1], rhs[2], rhs[3], rhs[4], rhs[5] = f0, f1, f2, f3, f4, f5
+        _solve6(a, rhs, acc_ned)
+    else:
+        for i in range(6):
+            acc_ned[i] = _row(minv, i, f0, f1, f2, f3, f4, f5)
 
     # Hydrodynamic force including the added-mass reaction at that acceleration.
     a0, a1, a2 = acc_ned[0] + e0, acc_ned[1] + e1, acc_ned[2] + e2
     a3, a4, a5 = acc_ned[3], acc_ned[4], acc_ned[5]
-    fx = Xh - _row(madd, 0, a0, a1, a2, a3, a4, a5)
-    fy = Yh - _row(madd, 1, a0, a1, a2, a3, a4, a5)
-    fz = Zh - _row(madd, 2, a0, a1, a2, a3, a4, a5)
-    mx = Kh - _row(madd, 3, a0, a1, a2, a3, a4, a5)
-    my = Mh - _row(madd, 4, a0, a1, a2, a3, a4, a5)
-    mz = Nh - _row(madd, 5, a0, a1, a2, a3, a4, a5)
+    fx = Xh - _row(ma, 0, a0, a1, a2, a3, a4, a5)
+    fy = Yh - _row(ma, 1, a0, a1, a2, a3, a4, a5)
+    fz = Zh - _row(ma, 2, a0, a1, a2, a3, a4, a5)
+    mx = Kh - _row(ma, 3, a0, a1, a2, a3, a4, a5)
+    my = Mh - _row(ma, 4, a0, a1, a2, a3, a4, a5)
+    mz = Nh - _row(ma, 5, a0, a1, a2, a3, a4, a5)
+    if fprop < 1.0:  # take back the thrust and roll torque of the propeller's part in the air
+        fx -= thrust_lost
+        mx -= kprop_lost
 
     # Back to MuJoCo's body axes; the free joint's generalised force is the world-frame force at
     # the body origin (the CB) followed by the body-frame moment about it.

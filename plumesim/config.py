@@ -629,10 +629,26 @@ class PresteroConfig:
     thrust_per_rpm2: float = 1.5698e-4
     """Thrust per (rad/s)^2 of propeller speed (N s^2), the rpm model of re-implementations; only
     spins the propeller geom in the videos."""
+    free_surface: bool = True
+    """Model the sea surface at z = 0 (README, "The sea surface"): buoyancy, hydrodynamic forces,
+    added mass and thrust scale with the submerged part of the hull. Fully submerged, the forces
+    are exactly Prestero's; False gives his model everywhere (a vehicle that flies out of the sea)."""
+    hull_stations: int = 40
+    """Slices of the Myring hull (plumesim.hull, Prestero table 2.1) integrated for its submerged
+    volume near the surface: with 40 slices of 3.3 cm the floating draft (CB 82.6 mm below the
+    water line) is within 0.01 mm of a 2000-slice integration, 0.05 mm at 17 deg of pitch."""
+    propeller_radius_m: float = 0.076
+    """Propeller tip radius (m), the MJCF's blades: the thrust scales with the submerged part of this disc."""
 
     def validate(self):
         for f in dataclasses.fields(self):
+            if f.name in ("free_surface", "hull_stations"):
+                continue
             check_finite(self, f.name, getattr(self, f.name))
+        if not isinstance(self.free_surface, (bool, np.bool_)):
+            raise ConfigError("PresteroConfig.free_surface", self.free_surface, "must be True or False")
+        check_int(self, "hull_stations", self.hull_stations, 8, 2000)
+        check_positive(self, "propeller_radius_m", self.propeller_radius_m)
         for name in ("mass_kg", "buoyancy_n", "Ixx", "Iyy", "Izz", "thrust_per_rpm2"):
             check_positive(self, name, getattr(self, name))
         # The full mass matrix M_RB - M_A must stay positive definite (Prestero eq. 3.?).

@@ -22,10 +22,12 @@ import math
 import mujoco
 import numpy as np
 
-from plumesim._hydro_kernels import PARAM_NAMES, prestero_forces
+from plumesim._hydro_kernels import PARAM_NAMES, hull_submersion, disc_fraction, prestero_forces
+from plumesim.hull import hull_stations
 from plumesim.config import MujocoFluidConfig, PresteroConfig, VehicleConfig
 
 __all__ = [
+    "FreeSurface",
     "PresteroHydrodynamics",
     "MujocoFluidHydrodynamics",
     "make_hydrodynamics",
@@ -97,6 +99,42 @@ class _PropellerSpin:
         data.qvel[self._dof] = propeller_speed_for_thrust(ctrl * self._max_thrust, self._k)
 
 
+class FreeSurface:
+    """The sea surface z = 0 as the hydrodynamics see it: how much of the hull is under water.
+
+    The hull is Prestero's Myring body (plumesim.hull, table 2.1) cut into
+    ``PresteroConfig.hull_stations`` slices; each slice is a disc normal to the body axis, and
+    the water line cuts it in a circular segment (``_hydro_kernels.disc_fraction``). Summed, they
+    give the submerged volume fraction f and its centroid, so the buoyancy f B and its moment
+    follow the depth and the pitch (a nose out of the water pitches it down); the roll gets no
+    buoyancy moment (a round hull is neutral in roll: the segment's centroid lies on the
+    vertical through the section's centre), its righting arm stays the CG below the CB. The
+    propeller (the ``propeller`` body of the MJCF, tip radius ``propeller_radius_m``) is one disc.
+
+    ``reach_m`` bounds the distance of any point of the hull or propeller from the CB: a CB more
+    than that below the surface is fully submerged and nothing is computed.
+    """
+
+    def __init__(self, model, config: PresteroConfig):
+        self.enabled = bool(config.free_surface)
+        self.hull = hull_stations(config.hull_stations)
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "propeller")
+        self.propeller_x_m = float(model.body_pos[body][0])
+        self.propeller_radius_m = float(config.propeller_radius_m)
+        # Every slice's disc and the propeller's lie within this distance of the CB.
+        self.reach_m = max(float(np.max(np.abs(self.hull[:, 0]) + self.hull[:, 1])),
+                           abs(self.propeller_x_m) + self.propeller_radius_m)  # fmt: skip
+
+    def submersion(self, z_cb: float, axis_z: float) -> tuple[float, float, float]:
+        """(f, xb, f_prop) for the CB at height ``z_cb`` (m; the surface is 0) and the body x axis's
+        world z component ``axis_z``: the hull's submerged volume fraction, the x (m, forward of
+        the CB) of the submerged centroid relative to the whole hull's, and the propeller's fraction."""
+        if not self.enabled or z_cb + self.reach_m <= 0.0:
+            return 1.0, 0.0, 1.0
+        f, xb = hull_submersion(z_cb, axis_z, self.hull)
+        return f, xb, disc_fraction(-(z_cb + axis_z * self.propeller_x_m), self.propeller_radius_m, axis_z)
+
+
 class PresteroHydrodynamics:
     """Prestero's REMUS 100 hydrodynamics for a MuJoCo model built by plumesim.vehicle.build_model.
 
@@ -112,13 +150,21 @@ class PresteroHydrodynamics:
         cfg = self.config
         gravity = float(np.linalg.norm(model.opt.gravity))
         values = {f: getattr(cfg, f, None) for f in PARAM_NAMES}
+        self.surface = FreeSurface(model, cfg)
         values.update(
             weight_n=cfg.mass_kg * gravity,
             max_thrust_n=self.vehicle.max_thrust_n,
+            free_surface=1.0 if cfg.free_surface else 0.0,
+            hull_reach_m=self.surface.reach_m,
+            propeller_x_m=self.surface.propeller_x_m,
         )
         self.params = np.array([values[name] for name in PARAM_NAMES], dtype=np.float64)
         self.madd = np.ascontiguousarray(added_mass_matrix(cfg))
+        self.mrb = np.ascontiguousarray(rigid_body_mass_matrix(cfg))
         self.minv = np.ascontiguousarray(np.linalg.inv(full_mass_matrix(cfg)))
+        self._work = np.zeros((3, 6, 6))
+        self.last_surface = np.array([1.0, 0.0, 1.0])
+        """(f, xb, f_prop) at the last call: the submerged hull fraction, its centroid offset (m) and the propeller's fraction."""
         self.index = np.array(
             [
                 _qpos_adr(model, "root"),
@@ -143,8 +189,9 @@ class PresteroHydrodynamics:
         else:
             current[:] = current_world_xyz
         prestero_forces(
-            data.qpos, data.qvel, data.ctrl, current, self.params, self.index,
-            self.minv, self.madd, data.qfrc_applied, self.last_acceleration_ned,
+            data.qpos, data.qvel, data.ctrl, current, self.params, self.index, self.minv, self.madd,
+            self.mrb, self.surface.hull, self._work, data.qfrc_applied, self.last_acceleration_ned,
+            self.last_surface,
         )  # fmt: skip
         self._spin.apply(data)
 
@@ -154,9 +201,17 @@ class MujocoFluidHydrodynamics:
 
     MuJoCo's fluid forces have no buoyancy and no added-mass acceleration term
     (remus100_prestero.md, "What MuJoCo's own fluid models do"), so this alternative carries
-    the dry mass only; the buoyancy B acts upwards at the CB (the body origin) as a constant
-    world-frame force in ``qfrc_applied``. The current is MuJoCo's ``opt.wind`` (uniform over
-    the model: the host passes the current sampled at the vehicle).
+    the dry mass only; the buoyancy B acts upwards at the CB (the body origin) as a world-frame
+    force in ``qfrc_applied``. The current is MuJoCo's ``opt.wind`` (uniform over the model: the
+    host passes the current sampled at the vehicle).
+
+    The free surface (PresteroConfig.free_surface): MuJoCo's medium fills all space, so near the
+    surface this object scales every fluid geom's coefficients (``model.geom_fluid``: drag, lift
+    and the virtual mass, all linear in them) by the hull's submerged fraction f of
+    :class:`FreeSurface`, applies the buoyancy f B at the submerged centroid and takes back the
+    thrust of the propeller's part in the air, as the Prestero kernel does. One f for all the
+    geoms (the fins sit at the tail, the deepest part in a climb: an approximation). Fully
+    submerged, the coefficients are the fitted ones, unchanged.
     """
 
     def __init__(self, model, config: PresteroConfig | None = None, vehicle: VehicleConfig | None = None):
@@ -169,14 +224,43 @@ class MujocoFluidHydrodynamics:
         self.vehicle = vehicle or VehicleConfig()
         self.model = model
         self._dof = _dof_adr(model, "root")
+        self._qpos = _qpos_adr(model, "root")
+        self._ctrl = _actuator_id(model, "propeller")
         self._spin = _PropellerSpin(model, self.vehicle, self.config.thrust_per_rpm2)
+        self.surface = FreeSurface(model, self.config)
+        self._fluid_geoms = np.flatnonzero(model.geom_fluid[:, 0] > 0)
+        self._fluid_coefs = model.geom_fluid[self._fluid_geoms, 1:].copy()
+        self._scale = 1.0
+        self.last_surface = np.array([1.0, 0.0, 1.0])
+        """(f, xb, f_prop) at the last call, as PresteroHydrodynamics.last_surface."""
 
     def apply(self, data, current_world_xyz=None) -> None:
-        """Set the current (opt.wind) and the buoyancy for the next step."""
-        self.model.opt.wind[:] = 0.0 if current_world_xyz is None else current_world_xyz
-        d = self._dof
+        """Set the current (opt.wind), the submerged part of the fluid model and the buoyancy for the next step."""
+        model = self.model
+        model.opt.wind[:] = 0.0 if current_world_xyz is None else current_world_xyz
+        a, d = self._qpos, self._dof
+        qw, qx, qy, qz = data.qpos[a + 3 : a + 7]
+        axis_z = 2.0 * (qx * qz - qw * qy)  # world z of the body x axis: sin(pitch)
+        f, xb, fprop = self.surface.submersion(float(data.qpos[a + 2]), float(axis_z))
+        self.last_surface[:] = (f, xb, fprop)
+        if f != self._scale:
+            model.geom_fluid[self._fluid_geoms, 1:] = self._fluid_coefs * f
+            self._scale = f
         data.qfrc_applied[d : d + 6] = 0.0
-        data.qfrc_applied[d + 2] = self.config.buoyancy_n
+        buoyancy = self.config.buoyancy_n * f
+        data.qfrc_applied[d + 2] = buoyancy
+        if f < 1.0 or fprop < 1.0:
+            rot = np.empty(9)
+            mujoco.mju_quat2Mat(rot, data.qpos[a + 3 : a + 7])
+            rot = rot.reshape(3, 3)
+            up_body = buoyancy * rot[2]  # the buoyancy in body axes, acting at (xb, 0, 0)
+            data.qfrc_applied[d + 4] += -xb * up_body[2]
+            data.qfrc_applied[d + 5] += xb * up_body[1]
+            if fprop < 1.0:
+                thrust = min(max(float(data.ctrl[self._ctrl]), -1.0), 1.0) * self.vehicle.max_thrust_n
+                lost = thrust * (1.0 - fprop)
+                data.qfrc_applied[d : d + 3] -= lost * rot[:, 0]
+                data.qfrc_applied[d + 3] -= self.config.prop_roll_ratio_m * lost
         self._spin.apply(data)
 
 

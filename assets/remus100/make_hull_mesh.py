@@ -1,7 +1,7 @@
 """Write ``remus100_hull.obj``: the REMUS 100 hull as a Myring body of revolution.
 
-Run from anywhere: ``python assets/remus100/make_hull_mesh.py``. The profile is Prestero (2001),
-section 2.2 and table 2.1 (Myring 1976): nose r(x) = d/2 (1 - ((x + a_off - a)/a)^2)^(1/n) for
+Run from anywhere: ``python assets/remus100/make_hull_mesh.py``. The profile is
+``plumesim.hull.myring_radius``, Prestero (2001), section 2.2 and table 2.1 (Myring 1976): nose r(x) = d/2 (1 - ((x + a_off - a)/a)^2)^(1/n) for
 0 <= x <= a - a_off, a cylinder of diameter d up to l_f, and the tail
 r(x) = d/2 - (3d/(2c^2) - tan(theta)/c) (x - l_f)^2 + (d/c^3 - tan(theta)/c^2) (x - l_f)^3,
 with x measured aft from the nose tip; the truncated nose and tail (offsets a_off, c_off) give
@@ -13,38 +13,13 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
-# Prestero (2001) table 2.1, metres and radians.
-A_NOSE = 0.191
-A_OFFSET = 0.0165
-B_MID = 0.654
-C_TAIL = 0.541
-C_OFFSET = 0.0368
-N_NOSE = 2.0
-THETA_TAIL = 0.436
-DIAMETER = 0.191
-LENGTH = A_NOSE + B_MID + C_TAIL - A_OFFSET - C_OFFSET  # 1.3327 m
-L_F = A_NOSE - A_OFFSET + B_MID  # start of the tail section, 0.8285 m from the nose
-CB_FROM_NOSE = 0.611  # table A.3
-
-
-def myring_radius(x_from_nose: float) -> float:
-    """Hull radius (m) at ``x_from_nose`` metres aft of the (truncated) nose tip."""
-    x = min(max(x_from_nose, 0.0), LENGTH)
-    if x <= A_NOSE - A_OFFSET:
-        s = (x + A_OFFSET - A_NOSE) / A_NOSE
-        return 0.5 * DIAMETER * max(1.0 - s * s, 0.0) ** (1.0 / N_NOSE)
-    if x <= L_F:
-        return 0.5 * DIAMETER
-    t = x - L_F
-    tan_t = math.tan(THETA_TAIL)
-    return (
-        0.5 * DIAMETER
-        - (3.0 * DIAMETER / (2.0 * C_TAIL**2) - tan_t / C_TAIL) * t * t
-        + (DIAMETER / C_TAIL**3 - tan_t / C_TAIL**2) * t**3
-    )
+# The profile lives in plumesim.hull (shared with the free surface of the hydrodynamics).
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from plumesim.hull import CB_FROM_NOSE, DIAMETER, LENGTH, myring_radius  # noqa: E402
 
 
 def hull_obj(n_stations: int = 48, n_around: int = 24) -> str:
