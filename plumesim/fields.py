@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Field", "FieldSet", "as_points", "check_field"]
+__all__ = ["Field", "FieldSet", "as_points", "check_field", "check_current_sample", "check_plume_sample", "CheckedPlume"]
 
 
 @runtime_checkable
@@ -39,6 +39,59 @@ def check_field(name: str, value, *, optional: bool = False) -> None:
     """Raise ``TypeError`` naming ``name`` unless ``value`` implements :class:`Field` (or is None, if ``optional``)."""
     if not (optional and value is None) and not isinstance(value, Field):
         raise TypeError(f"{name} = {value!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))")
+
+
+def _field_name(name: str, field) -> str:
+    return f"{name} field {type(field).__name__}"
+
+
+def check_current_sample(name: str, field, values, n: int, max_speed_mps: float) -> np.ndarray:
+    """``values`` (what ``field.sample`` returned for ``n`` points) as an ``(n, 3)`` array of finite
+    velocities no faster than ``max_speed_mps``; else ``ValueError`` naming the field.
+
+    One shape test, one finiteness test and one norm per call: cheap enough for every sample a host takes.
+    """
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != (n, 3):
+        raise ValueError(f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n}, 3) velocities (m/s)")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: velocities must be finite")
+    speed = float(np.sqrt((arr * arr).sum(axis=1)).max()) if n else 0.0
+    if speed > max_speed_mps:
+        raise ValueError(
+            f"{_field_name(name, field)}.sample returned a current of {speed:g} m/s: "
+            f"must be at most {max_speed_mps:g} m/s (max_current_mps)"
+        )
+    return arr
+
+
+def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
+    """``values`` (what a plume's ``sample``/``concentration`` returned for ``n`` points) as an ``(n,)``
+    array of finite concentrations; else ``ValueError`` naming the field (a NaN is not "nothing
+    detected", an inf not a detection, an ``(n, 1)`` or scalar answer no reading per point)."""
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n},) concentrations")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: concentrations must be finite")
+    return arr
+
+
+class CheckedPlume:
+    """A plume as a sensor sees it: ``sample`` (and ``concentration``, if the plume has it) with
+    their results checked by :func:`check_plume_sample`. Nothing else of the plume is exposed."""
+
+    def __init__(self, plume, name: str = "plume"):
+        self.plume = plume
+        self.name = name
+        if callable(getattr(plume, "concentration", None)):
+            self.concentration = self._concentration
+
+    def sample(self, points) -> np.ndarray:
+        return check_plume_sample(self.name, self.plume, self.plume.sample(points), len(points))
+
+    def _concentration(self, points, radius=None) -> np.ndarray:
+        return check_plume_sample(self.name, self.plume, self.plume.concentration(points, radius=radius), len(points))
 
 
 def as_points(points) -> np.ndarray:

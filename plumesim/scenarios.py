@@ -73,10 +73,27 @@ import dataclasses
 
 import numpy as np
 
-from plumesim.config import ConfigError, MeanderingFlowConfig, PlumeConfig, SensorConfig
+from plumesim.config import (
+    ConfigError,
+    MeanderingFlowConfig,
+    PlumeConfig,
+    SensorConfig,
+    check_finite,
+    check_interval,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_vector,
+)
 from plumesim.planner.config import FlowSensorConfig
 
-__all__ = ["Scenario", "SCENARIOS", "get_scenario", "scenario_streams"]
+__all__ = ["Scenario", "SCENARIOS", "get_scenario", "scenario_streams", "MAX_SPEED_MPS", "MAX_CURRENT_MPS"]
+
+MAX_SPEED_MPS = 2.57
+"""The REMUS 100's top speed through the water (5 kn; VehicleConfig.max_thrust_n = Xuu 2.57^2)."""
+MAX_CURRENT_MPS = 10.0
+"""The fastest current a scenario (or a user's current field, tasks/plume_tracing.py) may have (m/s):
+the strongest tidal races reach about 5 m/s."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -105,6 +122,53 @@ class Scenario:
     time_limit_s: float = 1800.0
     success_radius_m: float = 5.0
     """A declaration within this distance of the true source is a success (issue 5)."""
+    area_margin_m: float = 100.0
+    """A vehicle farther than this outside the operational area ends the episode (a truncation,
+    issue 12). The planner's search turns at the area's edges and its rectangles reach about
+    30 m beyond them; 100 m (50 s at 2 m/s) leaves those alone and stops a vehicle that has
+    lost its way (or left the plume's domain, which pads the area by 50 m) long before the time limit."""
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` naming the field, the value and what is allowed."""
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError("Scenario.name", self.name, "must be a non-empty string")
+        check_interval(self, "area_x_m", self.area_x_m)
+        check_interval(self, "area_y_m", self.area_y_m)
+        check_vector(self, "start_xy", self.start_xy, 2)
+        (x0, x1), (y0, y1) = self.area_x_m, self.area_y_m
+        if not (x0 <= self.start_xy[0] <= x1 and y0 <= self.start_xy[1] <= y1):
+            raise ConfigError("Scenario.start_xy", self.start_xy, f"must lie in the area [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m")
+        check_finite(self, "start_heading_deg", self.start_heading_deg)
+        check_range(self, "speed_mps", self.speed_mps, 0.0, MAX_SPEED_MPS, low_open=True)
+        for name, cls in (("plume", PlumeConfig), ("chem_sensor", SensorConfig), ("flow_sensor", FlowSensorConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"Scenario.{name}", getattr(self, name), f"must be a {cls.__name__}")
+        if self.flow is not None and not isinstance(self.flow, MeanderingFlowConfig):
+            raise ConfigError("Scenario.flow", self.flow, "must be None or a MeanderingFlowConfig")
+        # Between the surface (z = 0) and the seabed: the bottom of the plume's water column
+        # (PlumeConfig.domain, -30 m by default, the scene's seabed).
+        seabed_m = -float(self.plume.domain[2][0])
+        check_finite(self, "depth_m", self.depth_m)
+        if not 0.0 < self.depth_m < seabed_m:
+            raise ConfigError(
+                "Scenario.depth_m", self.depth_m,
+                f"must be in (0, {seabed_m:g}) m: between the surface (z = 0) and the seabed (z = -{seabed_m:g} m, PlumeConfig.domain)",
+            )  # fmt: skip
+        check_range(self, "current_mps", self.current_mps, 0.0, MAX_CURRENT_MPS)
+        check_nonnegative(self, "spin_up_s", self.spin_up_s)
+        check_positive(self, "time_limit_s", self.time_limit_s)
+        check_positive(self, "success_radius_m", self.success_radius_m)
+        check_nonnegative(self, "area_margin_m", self.area_margin_m)
+
+    def outside_area_m(self, xy) -> float:
+        """How far (m) the point ``xy`` lies outside the operational area (0 inside or on its edge)."""
+        (x0, x1), (y0, y1) = self.area_x_m, self.area_y_m
+        dx = max(x0 - xy[0], 0.0, xy[0] - x1)
+        dy = max(y0 - xy[1], 0.0, xy[1] - y1)
+        return float(np.hypot(dx, dy))
 
     @property
     def source_xy(self) -> tuple[float, float]:

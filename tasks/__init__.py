@@ -8,9 +8,13 @@
 ``meander`` and ``dynamic``. Keyword arguments go to the task: ``time_limit`` (s), ``flow``
 and ``plume`` (any object implementing plumesim.fields.Field, in place of the built-in
 fields), ``hydrodynamics`` ('prestero' or 'mujoco'), ``scenario`` (a
-plumesim.scenarios.Scenario replacing the named one's values) and ``environment_kwargs``.
+plumesim.scenarios.Scenario replacing the named one's values), ``max_current_mps`` (the
+fastest current a field may give, 10 m/s) and ``environment_kwargs``.
 """
 
+import numpy as np
+
+from plumesim.config import SEED_MAX, check_seed
 from tasks import plume_tracing
 from tasks.plume_tracing import SUITE
 
@@ -20,7 +24,17 @@ ALL_TASKS = tuple(SUITE.keys())
 
 
 def load(task_name: str, seed: int | None = None, **task_kwargs):
-    """The environment of ``task_name`` (one of :data:`ALL_TASKS`), seeded with ``seed``."""
+    """The environment of ``task_name`` (one of :data:`ALL_TASKS`), seeded with ``seed``.
+
+    Checked before anything is built: a wrong type raises ``TypeError`` naming the argument; a
+    seed outside [0, 2**32 - 1], an unknown task or a bad value ``ValueError`` (ConfigError).
+    """
+    if not isinstance(task_name, str):
+        raise TypeError(f"task_name = {task_name!r}: must be a str, one of {', '.join(map(repr, ALL_TASKS))}")
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise TypeError(f"seed = {seed!r}: must be an integer in [0, {SEED_MAX}] (or None)")
+        check_seed("tasks.load", "seed", seed)
     if task_name not in SUITE:
         raise ValueError(f"task_name = {task_name!r}: must be one of {', '.join(map(repr, ALL_TASKS))}")
     return SUITE[task_name](random=seed, **task_kwargs)

@@ -27,12 +27,25 @@ port, z up) and ``speed`` (1,) forward speed through the water (m/s, the vehicle
 
 Action (6,): the actuators' controls in their normalised ranges, propeller, rudder and stern planes
 in [-1, 1] (1 = 10.7 N of thrust, 20 deg of fin), then the declaration channel: a flag in
-[0, 1] (> 0.5 declares) and the estimated source x, y (m).
+[0, 1] (> 0.5 declares) and the estimated source x, y (m). The action spec states these bounds;
+dm_control does not enforce them, and this task does: the three actuator values are clipped to
+[-1, 1] (5 is full thrust, -7 full rudder the other way); the flag is compared with 0.5, whatever
+its value (2 declares, -1 does not); the declared x, y are taken as given, not clipped to the
+area (a point outside it is simply far from the source). Only the first declaration counts, and
+it ends the episode. An action that is not 6 finite numbers (NaN, inf, another shape) raises
+``ValueError``.
 
 Reward in [0, 1]: ``exp(-d / 100 m)`` for the vehicle's distance d to the true source while the
 search goes on; on the step of a declaration, 1 if the estimate is within the success radius
 (5 m) of the true source and 0 otherwise. A declaration ends the episode (discount 0); the time
-limit truncates it (discount 1).
+limit truncates it (discount 1), and so does leaving the operational area by more than the
+scenario's ``area_margin_m`` (100 m by default). ``task.end_reason`` says why an episode ended:
+``'declared'``, ``'left_area'`` (``task.end_detail`` gives where) or None (the time limit, or not ended).
+
+The water surface is z = 0 (depth = -z); the vehicle floats there (plumesim.hydrodynamics,
+the free surface). The fields are checked where the physics reads them: a current sample must
+be a finite (1, 3) velocity no faster than ``max_current_mps`` (10 m/s by default), a plume
+sample one finite concentration per sensor; anything else raises ``ValueError`` naming the field.
 """
 
 from __future__ import annotations
@@ -49,11 +62,11 @@ from dm_control.utils import containers
 from dm_env import specs
 
 from plumesim import vehicle as remus
-from plumesim.config import ConfigError
-from plumesim.fields import Field, FieldSet, check_field
+from plumesim.config import HYDRODYNAMICS_MODELS, SEED_MAX, ConfigError, check_positive, check_seed
+from plumesim.fields import CheckedPlume, Field, FieldSet, check_current_sample, check_field
 from plumesim.hydrodynamics import make_hydrodynamics
 from plumesim.planner import FlowSensor
-from plumesim.scenarios import Scenario, get_scenario, scenario_streams
+from plumesim.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.sensors import ChemicalSensorPair
 
 __all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed"]
@@ -92,6 +105,7 @@ class Physics(mujoco.Physics):
     _fields: FieldSet | None = None
     _sensors: ChemicalSensorPair | None = None
     _flow_sensor: FlowSensor | None = None
+    _max_current_mps: float = MAX_CURRENT_MPS
 
     def _reload_from_data(self, data):
         self._current = np.zeros(3)
@@ -103,11 +117,14 @@ class Physics(mujoco.Physics):
         self._hydro = make_hydrodynamics(self.model.ptr, "mujoco" if self.model.opt.density > 0 else "prestero")
 
     # ----------------------------------------------------------------- the plug-ins
-    def host(self, fields: FieldSet, sensors: ChemicalSensorPair, flow_sensor: FlowSensor) -> None:
-        """Plug the fields, the chemical sensor pair and the flow sensor into this physics."""
+    def host(self, fields: FieldSet, sensors: ChemicalSensorPair, flow_sensor: FlowSensor,
+             max_current_mps: float = MAX_CURRENT_MPS) -> None:  # fmt: skip
+        """Plug the fields, the chemical sensor pair and the flow sensor into this physics; a current
+        sample faster than ``max_current_mps`` is refused."""
         self._fields = fields
         self._sensors = sensors
         self._flow_sensor = flow_sensor
+        self._max_current_mps = float(max_current_mps)
 
     @property
     def fields(self) -> FieldSet | None:
@@ -147,7 +164,9 @@ class Physics(mujoco.Physics):
         if self._fields is None:
             self._current[:] = 0.0
         else:
-            self._current[:] = self._fields.current(self.vehicle_position())[0]
+            fields = self._fields
+            sample = fields.current(self.vehicle_position())
+            self._current[:] = check_current_sample("flow", fields.flow, sample, 1, self._max_current_mps)[0]
 
     def _sense(self) -> None:
         """Sample the chemical sensors at the MJCF sites and measure the current (flow sensor)."""
@@ -224,24 +243,33 @@ class PlumeTracing(base.Task):
             concentrations); None for the scenario's Lagrangian plume. User fields are reset
             with the episode's streams and spun up for the scenario's spin-up when they have
             ``spin_up(duration)``.
-        random: the seed (int) of the first episode; None draws one.
+        random: the seed (int in [0, 2**32 - 1]) of the first episode; None draws one.
+        max_current_mps: the fastest current the vehicle may meet (m/s); a field's sample above it
+            is refused (``ValueError`` naming the field).
     """
 
-    def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None):
+    def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None,
+                 max_current_mps: float = MAX_CURRENT_MPS):  # fmt: skip
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario = {scenario!r}: must be a plumesim.scenarios.Scenario")
         check_field("flow", flow, optional=True)
         check_field("plume", plume, optional=True)
         if random is None:
             random = int(np.random.SeedSequence().entropy % (2**31))
-        if isinstance(random, bool) or not isinstance(random, (int, np.integer)) or random < 0:
-            raise ValueError(f"random = {random!r}: the seed must be an integer >= 0")
+        _check_seed_arg("random", random)
+        check_positive("PlumeTracing", "max_current_mps", max_current_mps)
         super().__init__(random=int(random))
         self.scenario = scenario
         self.seed = int(random)
+        self.max_current_mps = float(max_current_mps)
         self._user_flow = flow
         self._user_plume = plume
         self._episode = 0
         self.declared_xy: tuple[float, float] | None = None
         self.declared_time_s: float | None = None
+        self.end_reason: str | None = None
+        """Why the episode ended: 'declared', 'left_area', or None (the time limit, or still running)."""
+        self.end_detail: str | None = None
 
     # --------------------------------------------------------------------- episode
     @property
@@ -279,13 +307,15 @@ class PlumeTracing(base.Task):
         self._episode += 1
         fields = self._build_fields(seed)
         chem_stream, flow_stream = scenario_streams(seed)
-        sensors = ChemicalSensorPair(scn.chem_sensor, fields.plume, seed=chem_stream)
+        sensors = ChemicalSensorPair(scn.chem_sensor, CheckedPlume(fields.plume), seed=chem_stream)
         flow_sensor = FlowSensor(scn.flow_sensor, np.random.default_rng(flow_stream))
-        physics.host(fields, sensors, flow_sensor)
+        physics.host(fields, sensors, flow_sensor, self.max_current_mps)
         start = (scn.start_xy[0], scn.start_xy[1], -scn.depth_m)
         physics.place_vehicle(start, math.radians(scn.start_heading_deg), scn.speed_mps)
         self.declared_xy = None
         self.declared_time_s = None
+        self.end_reason = None
+        self.end_detail = None
         super().initialize_episode(physics)
 
     # ---------------------------------------------------------------------- action
@@ -335,11 +365,58 @@ class PlumeTracing(base.Task):
         return float(math.exp(-distance / REWARD_DISTANCE_SCALE_M))
 
     def get_termination(self, physics: Physics):
-        return 0.0 if self.declared_xy is not None else None
+        """0 (a termination) on a declaration; 1 (a truncation) once the vehicle is more than
+        ``area_margin_m`` outside the operational area; None otherwise."""
+        if self.declared_xy is not None:
+            self.end_reason = "declared"
+            return 0.0
+        scn = self.scenario
+        position = physics.vehicle_position()
+        outside = scn.outside_area_m(position[:2])
+        if outside > scn.area_margin_m:
+            self.end_reason = "left_area"
+            self.end_detail = (
+                f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
+                f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(physics.data.time):.1f} s"
+            )
+            return 1.0
+        return None
+
+
+def _check_seed_arg(name: str, value) -> None:
+    """A seed argument: ``TypeError`` unless an integer, ``ConfigError`` outside [0, SEED_MAX]."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} = {value!r}: the seed must be an integer in [0, {SEED_MAX}] (or None)")
+    check_seed("tasks.load", name, value)
+
+
+def _check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps) -> None:
+    """The keyword arguments of a task, before anything is built: TypeError for a wrong type,
+    ConfigError (a ValueError) for a value out of range."""
+    if time_limit is not None:
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.integer, np.floating)):
+            raise TypeError(f"time_limit = {time_limit!r}: must be a number of seconds (or None for the scenario's)")
+        check_positive("tasks.load", "time_limit", time_limit)
+    if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
+        raise TypeError(f"environment_kwargs = {environment_kwargs!r}: must be a dict (or None)")
+    if not isinstance(hydrodynamics, str):
+        raise TypeError(f"hydrodynamics = {hydrodynamics!r}: must be a str, 'prestero' or 'mujoco'")
+    if hydrodynamics not in HYDRODYNAMICS_MODELS:
+        raise ConfigError("tasks.load.hydrodynamics", hydrodynamics, "must be 'prestero' or 'mujoco'")
+    if scenario is not None and not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario = {scenario!r}: must be a plumesim.scenarios.Scenario (or None)")
+    if isinstance(max_current_mps, bool) or not isinstance(max_current_mps, (int, float, np.integer, np.floating)):
+        raise TypeError(f"max_current_mps = {max_current_mps!r}: must be a number (m/s)")
+    check_positive("tasks.load", "max_current_mps", max_current_mps)
 
 
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
-          hydrodynamics: str, scenario: Scenario | None):  # fmt: skip
+          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float):  # fmt: skip
+    _check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps)
+    if random is not None:
+        _check_seed_arg("random", random)
+    check_field("flow", flow, optional=True)
+    check_field("plume", plume, optional=True)
     scn = scenario if scenario is not None else get_scenario(scenario_name)
     if scn.chem_sensor.nose_offset_m != remus.SENSOR_X_M:  # the sites are on the hull: only the separation is free
         raise ConfigError(
@@ -348,7 +425,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
         )  # fmt: skip
     xml, assets = get_model_and_assets(scn.chem_sensor.separation_m, hydrodynamics)
     physics = Physics.from_xml_string(xml, assets)
-    task = PlumeTracing(scn, flow=flow, plume=plume, random=random)
+    task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps)
     return control.Environment(
         physics,
         task,
@@ -360,10 +437,11 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
 
 def _make_task(name: str):
     def task(time_limit=None, random=None, environment_kwargs=None, *, flow=None, plume=None,
-             hydrodynamics="prestero", scenario=None):  # fmt: skip
+             hydrodynamics="prestero", scenario=None, max_current_mps=MAX_CURRENT_MPS):  # fmt: skip
         """The named scenario (see the module docstring); ``scenario`` replaces its values."""
         return _load(name, time_limit=time_limit, random=random, environment_kwargs=environment_kwargs,
-                     flow=flow, plume=plume, hydrodynamics=hydrodynamics, scenario=scenario)  # fmt: skip
+                     flow=flow, plume=plume, hydrodynamics=hydrodynamics, scenario=scenario,
+                     max_current_mps=max_current_mps)  # fmt: skip
 
     task.__name__ = name
     return task

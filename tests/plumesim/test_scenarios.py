@@ -1,5 +1,7 @@
 """The three mission scenarios of section IV: their plumes, currents and sensors, as the table says."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -49,3 +51,50 @@ def test_the_scenarios_share_one_sensor_model_and_the_paper_set_up():
         assert scn.area_x_m == (0.0, 500.0) and scn.area_y_m == (-250.0, 250.0)
     with pytest.raises(ConfigError, match="scenario = 'wavy': must be one of 'straight', 'meander', 'dynamic'"):
         get_scenario("wavy")
+
+
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        (dict(depth_m=-50.0), r"Scenario.depth_m = -50.0: must be in \(0, 30\) m: between the surface"),
+        (dict(depth_m=0.0), r"Scenario.depth_m = 0.0: must be in \(0, 30\)"),
+        (dict(depth_m=30.0), r"Scenario.depth_m = 30.0: must be in \(0, 30\)"),
+        (dict(depth_m=float("nan")), r"Scenario.depth_m = nan: must be finite"),
+        (dict(time_limit_s=float("nan")), r"Scenario.time_limit_s = nan: must be finite"),
+        (dict(time_limit_s=float("inf")), r"Scenario.time_limit_s = inf: must be finite"),
+        (dict(time_limit_s=0.0), r"Scenario.time_limit_s = 0.0: must be > 0"),
+        (dict(time_limit_s=-1.0), r"Scenario.time_limit_s = -1.0: must be > 0"),
+        (dict(time_limit_s="1800"), r"Scenario.time_limit_s = '1800': must be a real number"),
+        (dict(speed_mps=0.0), r"Scenario.speed_mps = 0.0: must be in \(0, 2.57\]"),
+        (dict(speed_mps=3.0), r"Scenario.speed_mps = 3.0: must be in \(0, 2.57\]"),
+        (dict(area_x_m=(500.0, 0.0)), r"Scenario.area_x_m = \(500.0, 0.0\): must be \(low, high\) with low < high"),
+        (dict(area_y_m=(0.0, float("inf"))), r"Scenario.area_y_m = .*: must be finite"),
+        (dict(start_xy=(600.0, 0.0)), r"Scenario.start_xy = \(600.0, 0.0\): must lie in the area \[0, 500\] x \[-250, 250\] m"),
+        (dict(start_xy=(1.0,)), r"Scenario.start_xy = \(1.0,\): must be 2 real numbers"),
+        (dict(start_heading_deg=float("nan")), r"Scenario.start_heading_deg = nan: must be finite"),
+        (dict(success_radius_m=0.0), r"Scenario.success_radius_m = 0.0: must be > 0"),
+        (dict(current_mps=-0.5), r"Scenario.current_mps = -0.5: must be in \[0, 10\]"),
+        (dict(current_mps=11.0), r"Scenario.current_mps = 11.0: must be in \[0, 10\]"),
+        (dict(spin_up_s=-1.0), r"Scenario.spin_up_s = -1.0: must be >= 0"),
+        (dict(area_margin_m=-1.0), r"Scenario.area_margin_m = -1.0: must be >= 0"),
+        (dict(area_margin_m=float("inf")), r"Scenario.area_margin_m = inf: must be finite"),
+        (dict(name=""), r"Scenario.name = '': must be a non-empty string"),
+        (dict(plume=None), r"Scenario.plume = None: must be a PlumeConfig"),
+        (dict(flow="meander"), r"Scenario.flow = 'meander': must be None or a MeanderingFlowConfig"),
+    ],
+)
+def test_scenario_values_are_validated(changes, match):
+    with pytest.raises(ConfigError, match=match):
+        dataclasses.replace(SCENARIOS["straight"], **changes)
+
+
+def test_scenario_defaults_are_valid_and_the_outside_distance():
+    for scn in SCENARIOS.values():
+        scn.validate()
+    scn = SCENARIOS["straight"]
+    assert scn.outside_area_m((250.0, 0.0)) == 0.0 and scn.outside_area_m((500.0, -250.0)) == 0.0
+    assert scn.outside_area_m((503.0, -254.0)) == pytest.approx(5.0)
+    assert scn.outside_area_m((-10.0, 100.0)) == pytest.approx(10.0)
+    # the seabed follows the plume's water column
+    deep = dataclasses.replace(scn, plume=dataclasses.replace(scn.plume, domain=((-50.0, 550.0), (-300.0, 300.0), (-60.0, 0.0))))
+    assert dataclasses.replace(deep, depth_m=50.0).depth_m == 50.0

@@ -120,7 +120,7 @@ def test_bad_action_and_seed_are_refused():
     env.reset()
     with pytest.raises(ValueError, match="action = .*must be 6 finite numbers"):
         env.step(np.zeros(3))
-    with pytest.raises(ValueError, match=r"random = -1: the seed must be an integer >= 0"):
+    with pytest.raises(ValueError, match=r"tasks.load.seed = -1: must be an integer seed in \[0, 4294967295\]"):
         tasks.load("straight", seed=-1)
 
 
