@@ -14,6 +14,7 @@ concentrations for a plume.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -54,9 +55,15 @@ def check_current_sample(name: str, field, values, n: int, max_speed_mps: float)
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):
         raise ValueError(f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n}, 3) velocities (m/s)")
-    if not np.isfinite(arr).all():
+    if n == 1:  # the hosts' case, one point: plain floats are 3x faster than array reductions
+        x, y, z = arr[0].tolist()
+        finite = math.isfinite(x) and math.isfinite(y) and math.isfinite(z)
+        speed = math.sqrt(x * x + y * y + z * z) if finite else 0.0
+    else:
+        finite = bool(np.isfinite(arr).all())
+        speed = float(np.sqrt((arr * arr).sum(axis=1)).max()) if n and finite else 0.0
+    if not finite:
         raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: velocities must be finite")
-    speed = float(np.sqrt((arr * arr).sum(axis=1)).max()) if n else 0.0
     if speed > max_speed_mps:
         raise ValueError(
             f"{_field_name(name, field)}.sample returned a current of {speed:g} m/s: "
