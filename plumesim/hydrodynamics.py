@@ -211,7 +211,9 @@ class MujocoFluidHydrodynamics:
     :class:`FreeSurface`, applies the buoyancy f B at the submerged centroid and takes back the
     thrust of the propeller's part in the air, as the Prestero kernel does. One f for all the
     geoms (the fins sit at the tail, the deepest part in a climb: an approximation). Fully
-    submerged, the coefficients are the fitted ones, unchanged.
+    submerged, the coefficients are the fitted ones, unchanged. The object takes the model's
+    coefficients at its creation as the fitted ones: create it (as the hosts do) on a model no
+    other instance has left scaled, i.e. not while a vehicle sharing that model is at the surface.
     """
 
     def __init__(self, model, config: PresteroConfig | None = None, vehicle: VehicleConfig | None = None):
