@@ -180,11 +180,12 @@ def fly_mission(
             sub_behaviour=out.sub_behaviour,
         )
         if out.declared and stop_on_declaration:
-            recorder.finish(sim_time_s=t, wall_time_s=time.perf_counter() - wall_start)
+            recorder.finish(sim_time_s=t, wall_time_s=time.perf_counter() - wall_start, end_reason="declared")
             return recorder
         vehicle.step(ref.heading_ref_rad, current[:2], dt_s)
         advance_fields(t, dt_s)
-    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=time.perf_counter() - wall_start)
+    end = "declared" if planner.declared else "time_limit"
+    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=time.perf_counter() - wall_start, end_reason=end)
     return recorder
 
 

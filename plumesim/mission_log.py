@@ -38,6 +38,7 @@ SUMMARY_KEYS = (
     "wall_time_s",
     "distance_m",
     "time_in_behaviour_s",
+    "end_reason",
     "evidence",
 )
 
@@ -76,6 +77,7 @@ class MissionRecorder:
         self._wall_start = time.perf_counter()
         self._wall_time_s: float | None = None
         self._sim_time_s: float | None = None
+        self._end_reason: str | None = None
 
     def __len__(self) -> int:
         return len(self._rows["time_s"])
@@ -112,8 +114,13 @@ class MissionRecorder:
         rows["behaviour"].append(str(behaviour))
         rows["sub_behaviour"].append("" if sub_behaviour is None else str(sub_behaviour))
 
-    def finish(self, *, sim_time_s: float | None = None, wall_time_s: float | None = None) -> None:
-        """Freeze the mission's simulated and wall times (default: last record, and now)."""
+    def finish(self, *, sim_time_s: float | None = None, wall_time_s: float | None = None, end_reason: str | None = None) -> None:
+        """Freeze the mission's simulated and wall times (default: last record, and now) and why it ended.
+
+        ``end_reason``: 'declared', 'time_limit', or the host's own reason ('left_area', with
+        the task's detail after a colon); None means unknown.
+        """
+        self._end_reason = end_reason
         self._sim_time_s = self._default_sim_time() if sim_time_s is None else float(sim_time_s)
         self._wall_time_s = (time.perf_counter() - self._wall_start) if wall_time_s is None else float(wall_time_s)
 
@@ -174,6 +181,7 @@ class MissionRecorder:
             "wall_time_s": wall,
             "distance_m": distance,
             "time_in_behaviour_s": self.time_in_behaviour(),
+            "end_reason": self._end_reason,
             "evidence": self.evidence(),
         }
         assert tuple(summary) == SUMMARY_KEYS

@@ -65,7 +65,12 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
             on_step(env, time_step, policy)
         if time_step.last():
             break
-    recorder.finish(sim_time_s=float(time_step.observation["time"][0]), wall_time_s=time.perf_counter() - wall_start)
+    reason, detail = env.task.end_reason or "time_limit", env.task.end_detail
+    recorder.finish(
+        sim_time_s=float(time_step.observation["time"][0]),
+        wall_time_s=time.perf_counter() - wall_start,
+        end_reason=f"{reason}: {detail}" if detail else reason,
+    )
     return recorder.summary(), recorder
 
 

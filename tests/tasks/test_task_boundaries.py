@@ -4,6 +4,8 @@ as documented, user fields checked where the physics reads them, the area margin
 import dataclasses
 import math
 
+import types
+
 import numpy as np
 import pytest
 
@@ -166,3 +168,25 @@ def test_full_climb_in_the_task_stays_at_the_surface():
     z = np.array(z)
     assert z.max() < 0.5 and z[-100:].min() > -0.5  # at the surface, not above it
     assert math.isclose(env.physics.depth(), -env.physics.vehicle_position()[2])
+
+
+class _FullAhead:
+    """A policy that only drives ahead (no planner decisions): the recorder reads its log and output."""
+
+    def __init__(self):
+        from plumesim.planner import PlannerLog, PlannerOutput
+
+        self.planner = types.SimpleNamespace(log=PlannerLog())
+        self.last_output = PlannerOutput(command=None, new_command=False, behaviour="find_plume", declared=False, source_estimate_xy=None)
+
+    def __call__(self, time_step):
+        return np.array([0.35, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_the_mission_summary_says_why_it_ended():
+    from plumesim.missions import run_mission
+
+    env = tasks.load("straight", seed=0, scenario=_quick(start_heading_deg=-45.0, area_margin_m=5.0))
+    summary, _ = run_mission(env, _FullAhead(), task="straight", strategy="dual", seed=0)
+    assert summary["end_reason"].startswith("left_area: ") and "area_margin_m = 5 m" in summary["end_reason"]
+    assert summary["sim_time_s"] < 3.0 and not summary["declared"]

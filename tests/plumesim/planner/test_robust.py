@@ -1,0 +1,145 @@
+"""dual_robust (plumesim.planner.robust): one scripted test per rule past the paper."""
+
+import math
+
+import numpy as np
+import pytest
+
+from plumesim.geometry import signed_offset, to_local
+from plumesim.guidance import PolygonCommand
+from plumesim.planner import ROBUST_TRANSITIONS, PlannerConfig, RobustDualPlanner, RobustPlannerConfig, make_planner
+from tests.plumesim.planner.test_fsm import into_track_in, last_transition, lcdp_s_cycle, mapped
+
+
+def known_cl_robust(**kw):
+    return RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=180.0, **kw))
+
+
+def test_the_robust_table_is_checked_and_named():
+    planner = make_planner("dual_robust")
+    assert isinstance(planner, RobustDualPlanner) and planner.coordinator.transitions == ROBUST_TRANSITIONS
+    assert isinstance(planner.config, RobustPlannerConfig)
+    with pytest.raises(TypeError, match="RobustPlannerConfig"):
+        RobustDualPlanner(PlannerConfig())
+
+
+# --- rule 2: a wrong CL_dir is spotted by switchless losses on one side, and the plume re-mapped ---
+
+
+def lose_at_offset(driver, offset_m):
+    """Detect once ``offset_m`` to the port side of the estimated centreline (teleported there), then lose the plume."""
+    ctx = driver.planner.context
+    pos = driver.position
+    e = signed_offset(pos, ctx.centreline_xy, ctx.reference_dir_rad)
+    port = np.array([-math.sin(ctx.reference_dir_rad), math.cos(ctx.reference_dir_rad)])
+    spot = pos + (offset_m - e) * port
+    driver.step(left=True, position=spot)
+    out = driver.run_until(lambda o: o.behaviour != "track_in", max_steps=200)
+    return tuple(spot), out
+
+
+def test_three_switchless_losses_on_one_side_forget_the_plume_and_map_it_again(driver_for):
+    driver = driver_for(make_planner("dual_robust"))
+    assert mapped(driver).sub_behaviour == "right"
+    ctx = driver.planner.context
+    for k in range(3):
+        spot, out = lose_at_offset(driver, 8.0)
+        if k < 2:
+            assert out.behaviour == "track_out"
+            driver.step(left=True)  # Track-Out meets the plume again: Track-In, no side switch
+    t = last_transition(driver.planner)
+    assert (t["source"], t["target"], t["outcome"]) == ("track_in", "find_plume", "wrong_cl_dir")
+    assert ctx.reference_dir_rad is None and ctx.lt_points == [] and ctx.lcdp_s == []
+    assert driver.planner.log.forgets[-1]["reason"].startswith("3 losses without a side switch, all left")
+    # Find-Plume heads back across the flow toward the plume just left, not by sign(eta).
+    direction = out.command.direction_rad
+    assert math.copysign(1.0, math.sin(direction)) == math.copysign(1.0, ctx.lcdps[-1][1] - driver.position[1])
+    out = driver.step(left=True)
+    assert (out.behaviour, out.sub_behaviour) == ("track_in", "mapping")
+    assert len(driver.planner.log.mappings) == 2
+
+
+@pytest.mark.parametrize("offsets", [(8.0, -8.0, 8.0), (8.0, 1.0, 8.0)])
+def test_losses_on_both_sides_or_on_the_centreline_keep_cl_dir(driver_for, offsets):
+    driver = driver_for(make_planner("dual_robust"))
+    mapped(driver)
+    for offset in offsets:
+        _, out = lose_at_offset(driver, offset)
+        assert out.behaviour == "track_out"
+        driver.step(left=True)
+    assert driver.planner.context.reference_dir_rad is not None and driver.planner.log.forgets == []
+
+
+def test_a_side_switch_clears_the_count_of_losses(driver_for):
+    driver = driver_for(make_planner("dual_robust"))
+    mapped(driver)
+    for _ in range(2):
+        lose_at_offset(driver, 8.0)
+        driver.step(left=True)
+    track_in = driver.planner.coordinator.behaviours["track_in"]
+    assert track_in.loss_sides == ["left", "left"]
+    high_left = driver.out.sub_behaviour == "right"
+    driver.run(50, left=True, right=True, c_left=0.9 if high_left else 0.1, c_right=0.1 if high_left else 0.9)
+    assert track_in.loss_sides == []
+    _, out = lose_at_offset(driver, 8.0)
+    assert out.behaviour == "track_out"
+
+
+# --- rule 3: the declaration guard and the verification leg ----------------------------------
+
+COMPACT = [(53.0, 2.0), (50.0, 1.0), (52.0, 0.0), (51.0, -1.0)]
+
+
+def to_candidate(driver, spots=COMPACT):
+    into_track_in(driver)
+    for spot in spots:
+        out = lcdp_s_cycle(driver, spot)
+    return out
+
+
+def test_an_lcdp_s_cluster_spread_across_the_plume_is_not_declared(driver_for):
+    driver = driver_for(known_cl_robust())
+    out = to_candidate(driver, [(53.0, 6.0), (50.0, -6.0), (52.0, 0.0), (51.0, 1.0)])  # 12 m across
+    assert out.behaviour == "track_in" and not out.declared
+    assert "spread 12.0 m across the plume > 10 m" in last_transition(driver.planner)["reason"]
+
+
+def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(driver_for):
+    driver = driver_for(known_cl_robust())
+    out = to_candidate(driver)
+    assert out.behaviour == "verify" and not out.declared
+    assert isinstance(out.command, PolygonCommand) and not out.command.closed
+    estimate = driver.planner.context.candidate["estimate_xy"]
+    assert estimate == pytest.approx((50.0, 0.5))  # x_min, and the median across the plume
+    leg = to_local(np.array(out.command.vertices_xy[1:]), estimate, 0.0)  # local x down the plume (+x)
+    assert leg[:, 0] == pytest.approx([-8.0, -8.0]) and sorted(leg[:, 1]) == pytest.approx([-15.0, 15.0])
+    out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
+    assert out.behaviour == "return" and out.declared and out.source_estimate_xy == pytest.approx(estimate)
+    declaration = driver.planner.log.declaration
+    assert declaration["estimator"] == "robust" and declaration["cl_dir_deg"] == pytest.approx(180.0)
+    assert declaration["radius_m"] == pytest.approx(2.0 + 0.5 * math.hypot(3.0, 1.0))  # lateral range, first gap
+    assert last_transition(driver.planner)["outcome"] == "confirmed"
+
+
+def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_for):
+    driver = driver_for(known_cl_robust())
+    to_candidate(driver)
+    estimate = driver.planner.context.candidate["estimate_xy"]
+    out = driver.step(left=True, position=estimate)  # plume at the candidate itself: no verdict
+    assert out.behaviour == "verify"
+    driver.run_until(lambda o: to_local(driver.position, estimate, 0.0)[0] < -5.0, max_steps=2000)
+    out = driver.step(right=True)
+    assert out.behaviour == "track_in" and not out.declared and out.new_command
+    t = last_transition(driver.planner)
+    assert (t["source"], t["target"], t["outcome"]) == ("verify", "track_in", "refuted")
+    assert driver.planner.context.lcdp_s == [] and driver.planner.log.declaration is None
+
+
+def test_robust_config_names_bad_values():
+    from plumesim.config import ConfigError
+
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.verify_half_width_m = -1.0"):
+        RobustPlannerConfig(verify_half_width_m=-1.0)
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.source_estimator = 'x'"):
+        RobustPlannerConfig(source_estimator="x")
+    assert RobustPlannerConfig(source_estimator="most_left").source_estimator == "most_left"
