@@ -204,7 +204,7 @@ def run_kinematic_mission(
 
     The plume of ``scenario`` (a name of :data:`plumesim.scenarios.SCENARIOS` or a
     :class:`~plumesim.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
-    at the scenario's start on its first Find-Plume course; ``strategy`` is 'dual' or 'flow'
+    at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
     (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
     paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
     scenario's, 1800 s). ``summary`` is the mission JSON of issue 5 (its ``wall_time_s``
@@ -247,7 +247,7 @@ def run_kinematic_mission(
         advance_fields=lambda t, dt: fields.step(t=t, dt=dt),
         recorder=recorder,
         guidance=LineOfSightGuidance(guidance_config or GuidanceConfig()),
-        measure_flow=flow_sensor.measure if strategy == "flow" else None,
+        measure_flow=flow_sensor.measure if planner.uses_flow_sensor else None,
         sensor_config=scn.chem_sensor,
         time_limit_s=limit,
         dt_s=dt_s,

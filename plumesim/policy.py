@@ -48,7 +48,8 @@ class PlannerPolicy:
     """Planner -> guidance -> autopilots, as ``policy(time_step) -> action``.
 
     Args:
-        strategy: 'dual' (Tian et al. 2015) or 'flow' (Li et al. 2006).
+        strategy: one of plumesim.planner.STRATEGIES: 'dual' (Tian et al. 2015), 'dual_robust'
+            (past the paper, plumesim.planner.robust) or 'flow' (Li et al. 2006).
         planner_config: the planner's config (PlannerConfig / FlowMothConfig), default the paper's.
         control_timestep_s: the environment's control step (the paper's 0.1 s).
         sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
@@ -96,7 +97,7 @@ class PlannerPolicy:
         """What the planner sees of an observation (no plume, no true flow, no true source)."""
         position = obs["position"]
         detected = obs["chem_detected"]
-        flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.strategy == "flow" else None
+        flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.planner.uses_flow_sensor else None
         heading = float(obs["heading"][0])
         sensors = sensor_points(position, heading, self.sensor_config)
         return PlannerInput(

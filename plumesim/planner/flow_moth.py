@@ -85,6 +85,7 @@ class FlowSensorPlanner(BasePlanner):
 
     strategy = "flow"
     config_class = FlowMothConfig
+    uses_flow_sensor = True
 
     def __init__(self, config: FlowMothConfig | None = None):
         config = config if config is not None else FlowMothConfig()

@@ -110,9 +110,11 @@ class Coordinator:
 
 
 class BasePlanner:
-    """What both planners do each cycle: observe, step the active behaviour, hand over on outcomes."""
+    """What every planner does each cycle: observe, step the active behaviour, hand over on outcomes."""
 
     strategy = ""
+    uses_flow_sensor = False
+    """Whether the planner reads ``PlannerInput.flow_xy`` (only the baseline has a flow sensor)."""
 
     def __init__(self, config):
         self.config = config
