@@ -86,6 +86,8 @@ class PlannerContext:
         self.odometer_m = 0.0
         self._last_xy: tuple[float, float] | None = None
         self.last_detection_xy: tuple[float, float] | None = None
+        self.detections: list[tuple[float, float]] = []
+        """Every detection point of the mission, in order (dual_robust's source estimate reads them)."""
         self._odometer_at_detection: float | None = None
 
         self.flow_dir_rad = 0.0
@@ -127,6 +129,7 @@ class PlannerContext:
         if inp.detected:
             # Section III.B: the detected location is where the detecting sensor was (the nose).
             self.last_detection_xy = inp.detection_xy
+            self.detections.append(inp.detection_xy)
             self._odometer_at_detection = self.odometer_m
 
     @property

@@ -389,28 +389,53 @@ y in the local frame (eq. 5-6); 'most_left', "the most left of the LCDP-S in the
 coordinate system"."""
 
 
-def source_estimate_robust(points_xy, cl_dir_rad: float, radius_base_m: float, radius_per_spread: float):
-    """dual_robust's estimate from a declaring cluster, with the radius it states.
+def source_estimate_robust(
+    cluster_xy,
+    detections_xy,
+    cl_dir_rad: float,
+    *,
+    near_m: float,
+    band_m: float,
+    plume_width_m: float,
+    radius_base_m: float,
+    radius_per_m: float,
+):
+    """dual_robust's estimate from all the evidence near a declaring cluster, with the radius it states.
 
-    Along the plume, the most up-flow point (eq. 5's x_min: the plume ends there); across
-    it, the median of the cluster's lateral positions instead of eq. 6's mid-range, so one
-    point lost at the plume's edge does not pull the estimate sideways. The radius grows with
-    the cluster's extent: ``radius_base_m + radius_per_spread * hypot(lateral range, the
-    along-plume distance from the most up-flow point to the second)``, the two ways the
-    cluster can be unsure. Returns ``(SourceEstimate, radius_m)``.
+    The LCDP-S are where the plume was *left*, mostly through its edges, 2-4 m off its axis
+    near the source (the detectable plume there is about 5 m wide: the 1.5 m reach of the 0.5 m
+    puffs on each side of a 1-2 m core); eq. 6's mid-range of four such points is 2-3 m off.
+    The detections themselves say more: the source is at the up-flow tip of the cloud of
+    detections around the cluster. So, in the local frame of CL_dir:
+
+    - the detections within ``near_m`` of the most up-flow point of the cluster (the cluster
+      itself if there are none);
+    - along the plume, the most up-flow of them (the tip);
+    - across it, the mid-range of those within ``band_m`` down-flow of the tip: both edges of
+      the narrow plume near the source, whose midpoint is its axis.
+
+    The radius is ``radius_base_m`` plus ``radius_per_m`` times half of what the band misses of
+    ``plume_width_m`` (a band that saw one edge only is unsure across the plume).
+    Returns ``(SourceEstimate, radius_m)``.
     """
-    pts = _as_xy(points_xy)
+    pts = _as_xy(cluster_xy)
     if len(pts) == 0:
         return SourceEstimate(status=NOT_ENOUGH_POINTS), None
-    (scaled,), scale = _scaled(pts)
+    det = _as_xy(detections_xy)
+    (pts_s, det_s), scale = _scaled(pts, det)
     axis = local_frame_axis(cl_dir_rad)
-    local = to_local(scaled, (0.0, 0.0), axis)
-    x = np.sort(local[:, 0])
-    y_s = float(np.median(local[:, 1]))
-    along_gap = float(x[1] - x[0]) if len(x) > 1 else 0.0
-    spread = math.hypot(float(local[:, 1].max() - local[:, 1].min()), along_gap) * scale
-    radius = radius_base_m + radius_per_spread * spread
-    estimate = _world_estimate((float(x[0]), y_s), axis, scale)
+    cluster = to_local(pts_s, (0.0, 0.0), axis)
+    anchor = cluster[int(np.argmin(cluster[:, 0]))]
+    local = to_local(det_s, (0.0, 0.0), axis)
+    near = local[np.hypot(local[:, 0] - anchor[0], local[:, 1] - anchor[1]) <= near_m / scale] if len(local) else local
+    if len(near) == 0:
+        near = cluster
+    tip = float(near[:, 0].min())
+    band = near[near[:, 0] <= tip + band_m / scale]
+    y_lo, y_hi = float(band[:, 1].min()), float(band[:, 1].max())
+    missing = max(0.0, plume_width_m - (y_hi - y_lo) * scale)
+    radius = radius_base_m + radius_per_m * 0.5 * missing
+    estimate = _world_estimate((tip, 0.5 * y_lo + 0.5 * y_hi), axis, scale)
     if not (estimate.ok and math.isfinite(radius)):
         return SourceEstimate(status=OUT_OF_RANGE), None
     return estimate, radius

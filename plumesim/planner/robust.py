@@ -20,10 +20,12 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
    means the source lies further up (section III.E: "no plume exists up flow" of the source):
    the LCDP-S are dropped and Track-In goes on from there; a clean leg declares.
-4. **An estimate with a radius** (:func:`~plumesim.planner.estimation.source_estimate_robust`):
-   the most up-flow LCDP-S along the plume, the cluster's median across it, and a radius from
-   the cluster's extent, calibrated so that it holds the true source in about 90 % of
-   declarations (README, "Planner": the coverage measured).
+4. **An estimate from all the evidence, with a radius**
+   (:func:`~plumesim.planner.estimation.source_estimate_robust`): the up-flow tip of the cloud of
+   detections around the cluster along the plume, the mid-range of the detections just
+   down-flow of the tip across it, and a radius that grows when those saw one edge only,
+   calibrated so that it holds the true source in about 90 % of declarations (README: the
+   coverage measured).
 
 ``ROBUST_TRANSITIONS`` (the paper's table, with three rows changed or added):
 
@@ -93,18 +95,28 @@ class RobustPlannerConfig(PlannerConfig):
     max_cluster_lateral_m: float = 10.0
     """Rule 3: the N_D LCDP-S may spread this much across the plume (m): the plume near the
     source is a few metres wide, its far edges tens of metres apart."""
-    verify_upflow_m: float = 8.0
-    """Rule 3: how far up-flow of the candidate the verification leg crosses the plume (m)."""
+    verify_upflow_m: float = 4.0
+    """Rule 3: how far up-flow of the candidate the verification leg crosses the plume (m): past
+    the 1.5 m that the source's own puffs reach up-flow of it, short of the 4-8 m down-flow at
+    which LCDP-S gathered in a pass that never reached the source lie."""
     verify_half_width_m: float = 15.0
     """Rule 3: the leg's half-length across the plume (m): it also crosses a plume whose true
-    axis is 60 deg off CL_dir (8 m tan 60 deg = 14 m)."""
-    verify_margin_m: float = 3.0
-    """Rule 3: a detection refutes the candidate only this far up-flow of it (m), past the puffs
-    (sigma 0.5 m) that the source itself sheds."""
+    axis is 60 deg off CL_dir 8 m up-flow (8 m tan 60 deg = 14 m)."""
+    verify_margin_m: float = 2.0
+    """Rule 3: a detection refutes the candidate only this far up-flow of it (m): the leg itself
+    is ``verify_upflow_m`` up-flow, the approach to it passes over the candidate."""
+    estimate_near_m: float = 15.0
+    """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
+    estimate_band_m: float = 5.0
+    """Rule 4: the detections this far down-flow of the tip give the plume's axis (m): the plume
+    near the source is narrow there, wider further down (5 m measured best of 3, 5, 8, 12)."""
+    plume_width_m: float = 5.0
+    """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
+    puffs' 1.5 m reach on each side (plumesim.scenarios)."""
     radius_base_m: float = 2.0
-    """Rule 4: the stated radius of an estimate from a point-like cluster (m)."""
-    radius_per_spread: float = 0.5
-    """Rule 4: the radius's growth with the cluster's extent (m per m)."""
+    """Rule 4: the stated radius of an estimate whose band saw the whole plume width (m)."""
+    radius_per_m: float = 1.0
+    """Rule 4: the radius's growth per metre of plume width the band did not see, halved (m/m)."""
 
     def source_estimators(self) -> tuple[str, ...]:
         return ("robust", *super().source_estimators())
@@ -120,8 +132,11 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "verify_upflow_m", self.verify_upflow_m)
         check_positive(self, "verify_half_width_m", self.verify_half_width_m)
         check_positive(self, "verify_margin_m", self.verify_margin_m)
+        check_positive(self, "estimate_near_m", self.estimate_near_m)
+        check_positive(self, "estimate_band_m", self.estimate_band_m)
+        check_positive(self, "plume_width_m", self.plume_width_m)
         check_positive(self, "radius_base_m", self.radius_base_m)
-        check_positive(self, "radius_per_spread", self.radius_per_spread)
+        check_nonnegative(self, "radius_per_m", self.radius_per_m)
 
 
 class RobustTrackIn(TrackIn):
@@ -214,7 +229,16 @@ class GuardedDeclareSource(Behaviour):
             return Result(
                 outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
             )
-        estimate, radius = source_estimate_robust(chosen, ctx.reference_dir_rad, cfg.radius_base_m, cfg.radius_per_spread)
+        estimate, radius = source_estimate_robust(
+            chosen,
+            ctx.detections,
+            ctx.reference_dir_rad,
+            near_m=cfg.estimate_near_m,
+            band_m=cfg.estimate_band_m,
+            plume_width_m=cfg.plume_width_m,
+            radius_base_m=cfg.radius_base_m,
+            radius_per_m=cfg.radius_per_m,
+        )
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
         ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}

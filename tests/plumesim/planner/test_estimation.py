@@ -281,13 +281,24 @@ def test_without_the_half_weights_the_zigzag_tilts_the_fit_again():
     assert fit.n_points == 4 and abs(math.degrees(wrap_angle(fit.cl_dir_rad - math.pi))) > 8.0
 
 
-def test_robust_estimate_takes_the_most_up_flow_x_and_the_median_y():
-    points = [(51.0, 0.5), (50.0, 0.0), (53.0, 1.0), (52.0, 6.0)]  # one LCDP-S at the plume edge
-    est, radius = source_estimate_robust(points, math.pi, 2.0, 0.5)
-    assert est.xy == pytest.approx((50.0, 0.75))  # eq. 6's mid-range would be 3.0
-    assert source_estimate_eq56(points, math.pi).xy == pytest.approx((50.0, 3.0))
-    assert radius == pytest.approx(2.0 + 0.5 * math.hypot(6.0, 1.0))
-    assert source_estimate_robust([], math.pi, 2.0, 0.5) == (SourceEstimate(status=NOT_ENOUGH_POINTS), None)
+ROBUST = dict(near_m=15.0, band_m=5.0, plume_width_m=5.0, radius_base_m=2.0, radius_per_m=1.0)
+
+
+def test_robust_estimate_is_the_tip_of_the_detections_and_the_mid_range_across_it():
+    # LCDP-S left through the edges of a plume along -x from (50, 0); detections across it.
+    lcdp_s = [(51.0, 2.5), (50.5, -2.4), (53.0, 3.0), (58.0, 2.8)]
+    detections = [(49.6, 0.3), (50.5, -2.5), (51.0, 2.5), (53.0, -1.0), (54.4, 0.2), (60.0, 4.0), (120.0, 9.0)]
+    est, radius = source_estimate_robust(lcdp_s, detections, math.pi, **ROBUST)
+    assert est.xy == pytest.approx((49.6, 0.0))  # the tip; across: (2.5 - 2.5) / 2 from x <= 54.6
+    assert radius == pytest.approx(2.0)  # the band spans the 5 m plume: nothing missing
+    assert source_estimate_eq56(lcdp_s, math.pi).xy == pytest.approx((50.5, 0.3))
+    one_edge = [(49.8, 2.0), (51.0, 2.6), (52.0, 3.0)]
+    est, radius = source_estimate_robust(lcdp_s, one_edge, math.pi, **ROBUST)
+    assert est.xy == pytest.approx((49.8, 2.5)) and radius == pytest.approx(2.0 + 0.5 * (5.0 - 1.0))
+    # no detections near the cluster: its own points stand in
+    est, _ = source_estimate_robust(lcdp_s, [(300.0, 0.0)], math.pi, **ROBUST)
+    assert est.xy == pytest.approx((50.5, 0.3))
+    assert source_estimate_robust([], detections, math.pi, **ROBUST) == (SourceEstimate(status=NOT_ENOUGH_POINTS), None)
 
 
 @settings(max_examples=300, deadline=None)
@@ -303,23 +314,27 @@ def test_property_balanced_fit_is_finite_or_says_why(points, n, ref, span):
 
 
 @settings(max_examples=300, deadline=None)
-@given(points=st.lists(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6)), min_size=1, max_size=8), cl=st.floats(-4, 4))
-def test_property_robust_estimate_lies_in_the_local_bounding_box(points, cl):
-    est, radius = source_estimate_robust(points, cl, 2.0, 0.5)
-    assert est.ok and math.isfinite(radius) and radius >= 2.0
+@given(
+    points=st.lists(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6)), min_size=1, max_size=8),
+    detections=st.lists(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6)), min_size=0, max_size=12),
+    cl=st.floats(-4, 4),
+)
+def test_property_robust_estimate_lies_among_the_evidence(points, detections, cl):
+    est, radius = source_estimate_robust(points, detections, cl, **ROBUST)
+    assert est.ok and math.isfinite(radius) and 2.0 <= radius <= 2.0 + 2.5 + 1e-9
     axis = local_frame_axis(cl)
     c, s = math.cos(axis), math.sin(axis)
-    local = np.array([(x * c + y * s, -x * s + y * c) for x, y in points])
+    evidence = np.array([(x * c + y * s, -x * s + y * c) for x, y in points + detections])
     ex, ey = est.xy
     lx, ly = ex * c + ey * s, -ex * s + ey * c
-    tol = 1e-9 * (1.0 + np.max(np.abs(local)))
-    assert lx == pytest.approx(local[:, 0].min(), abs=tol)
-    assert local[:, 1].min() - tol <= ly <= local[:, 1].max() + tol
+    tol = 1e-9 * (1.0 + np.max(np.abs(evidence)))
+    assert evidence[:, 0].min() - tol <= lx <= evidence[:, 0].max() + tol
+    assert evidence[:, 1].min() - tol <= ly <= evidence[:, 1].max() + tol
 
 
 @settings(max_examples=200, deadline=None)
-@given(points=points_lists, cl=finite)
-def test_property_robust_estimate_is_finite_or_says_why(points, cl):
-    est, radius = source_estimate_robust(points, cl, 2.0, 0.5)
+@given(points=points_lists, detections=points_lists, cl=finite)
+def test_property_robust_estimate_is_finite_or_says_why(points, detections, cl):
+    est, radius = source_estimate_robust(points, detections, cl, **ROBUST)
     assert est.status in (OK, NOT_ENOUGH_POINTS, OUT_OF_RANGE)
     assert (est.xy is not None and all(map(math.isfinite, est.xy)) and math.isfinite(radius)) if est.ok else radius is None

@@ -110,14 +110,16 @@ def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(dri
     assert out.behaviour == "verify" and not out.declared
     assert isinstance(out.command, PolygonCommand) and not out.command.closed
     estimate = driver.planner.context.candidate["estimate_xy"]
-    assert estimate == pytest.approx((50.0, 0.5))  # x_min, and the median across the plume
+    # The scripted detections are the LCDP-S themselves: the tip (50, 1), across the mid-range
+    # of those within 5 m down-flow of it, (2 + -1) / 2.
+    assert estimate == pytest.approx((50.0, 0.5))
     leg = to_local(np.array(out.command.vertices_xy[1:]), estimate, 0.0)  # local x down the plume (+x)
-    assert leg[:, 0] == pytest.approx([-8.0, -8.0]) and sorted(leg[:, 1]) == pytest.approx([-15.0, 15.0])
+    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([-15.0, 15.0])
     out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
     assert out.behaviour == "return" and out.declared and out.source_estimate_xy == pytest.approx(estimate)
     declaration = driver.planner.log.declaration
     assert declaration["estimator"] == "robust" and declaration["cl_dir_deg"] == pytest.approx(180.0)
-    assert declaration["radius_m"] == pytest.approx(2.0 + 0.5 * math.hypot(3.0, 1.0))  # lateral range, first gap
+    assert declaration["radius_m"] == pytest.approx(2.0 + 0.5 * (5.0 - 3.0))  # the band saw 3 m of the 5 m plume
     assert last_transition(driver.planner)["outcome"] == "confirmed"
 
 
@@ -127,7 +129,7 @@ def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_f
     estimate = driver.planner.context.candidate["estimate_xy"]
     out = driver.step(left=True, position=estimate)  # plume at the candidate itself: no verdict
     assert out.behaviour == "verify"
-    driver.run_until(lambda o: to_local(driver.position, estimate, 0.0)[0] < -5.0, max_steps=2000)
+    driver.run_until(lambda o: to_local(driver.position, estimate, 0.0)[0] < -3.0, max_steps=2000)
     out = driver.step(right=True)
     assert out.behaviour == "track_in" and not out.declared and out.new_command
     t = last_transition(driver.planner)
