@@ -187,6 +187,9 @@ def trajectory_figure(arrays, planner_log, summary, path, *, plume=None, title="
     lcdp_s = np.array([p["position_xy"] for p in planner_log.get("lcdp_s", [])]).reshape(-1, 2)
     if len(lcdp_s):
         ax.plot(lcdp_s[:, 0], lcdp_s[:, 1], "o", ms=5, mfc="red", mec="darkred", ls="none", label="LCDP-S")
+    forgets = np.array([p["position_xy"] for p in planner_log.get("forgets", [])]).reshape(-1, 2)
+    if len(forgets):
+        ax.plot(forgets[:, 0], forgets[:, 1], "P", ms=9, mfc="white", mec="k", ls="none", label="plume forgotten: re-mapped")
     true = summary["source_true"]
     ax.plot(*true, marker="*", ms=16, mfc="gold", mec="k", ls="none", label=f"true source ({true[0]:.0f}, {true[1]:.0f})")
     if summary.get("source_estimate") is not None:
@@ -221,6 +224,10 @@ def cl_dir_figure(planner_log, summary, path, *, title=""):
         t_end = summary.get("sim_time_s") or t[-1]
         ax.step(np.append(t, t_end), np.append(a, a[-1]), where="post", color="tab:green")
         ax.plot(t, a, "o", ms=3, color="tab:green")
+        for k, forget in enumerate(planner_log.get("forgets", [])):
+            ax.axvline(forget["time_s"], color="k", ls="--", lw=0.9, label="plume forgotten: re-mapped" if k == 0 else None)
+        if planner_log.get("forgets"):
+            ax.legend(loc="best", fontsize=7)
         ax.set_title(title or f"estimated centreline direction: {a[0]:.2f} deg by mapping, {a[-1]:.2f} deg at the end")
     else:
         ax.set_title(title or "no centreline estimate")

@@ -131,6 +131,14 @@ class PlannerConfig(_SharedPlannerFields):
     """theta_TL < 0: Track-In-to-Left offset from CL_dir (deg, paper/NED sign: world heading CL_dir + 25 deg)."""
     window_s: float = 5.0
     """s: length of the window of sensor comparisons (s), section IV."""
+    partial_window: str = "count"
+    """What the side test does before its window holds s f readings (paper silent on the first s
+    seconds after an activation, III.B: the vehicle "starts recording sensor readings ... for s
+    seconds", and once it "remains in these behaviors over s seconds" keeps the most recent s
+    seconds). 'count': the readings recorded so far are counted against the full window's
+    threshold [(s f)/p_T], so a decision needs more than 30 agreeing readings, 6.2 m of the
+    10 m Tr_s, whatever the fill; 'wait': no decision until the window is full. Measured on
+    seeds 0-19 of meander (MuJoCo vehicle): 'wait' succeeds 10 times, 'count' 16 (README)."""
     p_t: float = 50.0 / 30.0
     """p_T, 1 < p_T < 2: a side is decided when the count exceeds [(s f)/p_T] = 30 of 50 (section IV)."""
     n_fit: int = 4
@@ -156,6 +164,7 @@ class PlannerConfig(_SharedPlannerFields):
         check_range(self, "theta_tl_deg", self.theta_tl_deg, -90.0, 0.0, low_open=True, high_open=True)
         check_positive(self, "window_s", self.window_s)
         check_range(self, "p_t", self.p_t, 1.0, 2.0, low_open=True, high_open=True)
+        check_choice(self, "partial_window", self.partial_window, ("count", "wait"))
         check_int(self, "n_fit", self.n_fit, low=4)
         check_int(self, "n_d", self.n_d, low=2)
         check_positive(self, "d_d_m", self.d_d_m)

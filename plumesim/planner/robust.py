@@ -170,6 +170,7 @@ class RobustTrackIn(TrackIn):
             d_t_m=cfg.d_t_m,
             d_f_m=cfg.d_f_m,
             mapping_reentry_limit_m=cfg.mapping_reentry_limit_m,
+            partial_window=cfg.partial_window,
         )
 
     def _refit(self, ctx: PlannerContext):

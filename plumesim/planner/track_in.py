@@ -171,8 +171,10 @@ class TrackIn(_TrackInBase):
         d_t_m: float,
         d_f_m: float,
         mapping_reentry_limit_m: float,
+        partial_window: str = "count",
     ):
         super().__init__(d_t_m=d_t_m)
+        self.wait_for_full_window = partial_window == "wait"
         self.theta = {"right": math.radians(theta_tr_deg), "left": math.radians(theta_tl_deg)}
         self.window = SideWindow(window_samples)
         self.threshold = side_threshold(window_samples, p_t)
@@ -190,6 +192,7 @@ class TrackIn(_TrackInBase):
             d_t_m=cfg.d_t_m,
             d_f_m=cfg.d_f_m,
             mapping_reentry_limit_m=cfg.mapping_reentry_limit_m,
+            partial_window=cfg.partial_window,
         )
 
     def offset_rad(self, side: str) -> float:
@@ -220,10 +223,10 @@ class TrackIn(_TrackInBase):
             return lost
         side = ctx.sub_behaviour
         # Section III.B: in Right, C(S_L) > C(S_R) dominating means the right side was reached.
-        # The test is over "the most recent s seconds" once the vehicle "remains in these
-        # behaviors over s seconds": a part-filled window (the first s f - 1 readings after an
-        # activation) decides nothing, so every decision rests on a trajectory of Tr_s = v s.
-        if not self.window.full:
+        # The window holds the most recent s f readings; before it is full (the first s seconds
+        # after an activation) it counts what it has against the same threshold, or decides
+        # nothing (PlannerConfig.partial_window).
+        if self.wait_for_full_window and not self.window.full:
             return self._replan(ctx)
         count = self.window.left_greater if side == "right" else self.window.right_greater
         if count > self.threshold:

@@ -90,10 +90,7 @@ def test_one_straight_mission_declares_within_5_m_using_every_behaviour():
     assert summary["t_declared_s"] < 800.0
 
 
-# Dynamic seed 1 was this test's seed until the paper's strategy was mended (issue 11): with the
-# side test waiting for a full window it now ends as one of dual's far-off false declarations
-# (284 m, the failure mode dual_robust addresses); seed 2 is the next seed.
-@pytest.mark.parametrize("scenario, seed", [("meander", 0), ("dynamic", 2)])
+@pytest.mark.parametrize("scenario, seed", [("meander", 0), ("dynamic", 1)])
 def test_one_mission_in_the_meandering_and_the_dynamic_plume(scenario, seed):
     summary, recorder = run_kinematic_mission(scenario, "dual", seed=seed)
     assert summary["success"] and summary["error_m"] < 5.0 and summary["t_declared_s"] < 1000.0

@@ -202,16 +202,29 @@ def test_mapping_that_never_re_enters_goes_back_to_find_plume(driver_for):
 # --- Track-In-to-Right / -Left: the side test and refits (section III.B) --------------------
 
 
-def test_side_test_decides_only_on_a_full_window_of_fifty(driver_for):
-    # III.B: the counts are taken over "the most recent s seconds" once the vehicle has
-    # remained in the sub-behaviour over s seconds; a part-filled window decides nothing.
-    driver = driver_for(known_cl_planner())
+def test_side_test_can_wait_for_a_full_window_of_fifty(driver_for):
+    # PlannerConfig.partial_window='wait': a part-filled window decides nothing.
+    driver = driver_for(known_cl_planner(partial_window="wait"))
     assert into_track_in(driver).sub_behaviour == "right"
     outs = driver.run(49, left=True, right=True, c_left=0.9, c_right=0.5)
     assert not any(o.new_command for o in outs)  # 49 > 30, but only 49 of the s f = 50 readings
     out = driver.step(left=True, right=True, c_left=0.9, c_right=0.5)
     assert (out.sub_behaviour, out.new_command) == ("left", True)
     assert "50 of 50 > 30" in driver.planner.log.sub_transitions[-1]["reason"]
+
+
+def test_a_part_filled_window_counts_against_the_full_windows_threshold(driver_for):
+    # The default: the first 30 readings after an activation cannot decide (30 is not > 30),
+    # the 31st agreeing one does, 6.2 m into the 10 m Tr_s.
+    driver = driver_for(known_cl_planner())
+    assert into_track_in(driver).sub_behaviour == "right"
+    outs = driver.run(30, left=True, right=True, c_left=0.9, c_right=0.5)
+    assert not any(o.new_command for o in outs)
+    out = driver.step(left=True, right=True, c_left=0.9, c_right=0.5)
+    assert (out.sub_behaviour, out.new_command) == ("left", True)
+    assert "31 of 31 > 30" in driver.planner.log.sub_transitions[-1]["reason"]
+    with pytest.raises(ConfigError, match="PlannerConfig.partial_window = 'half'"):
+        PlannerConfig(partial_window="half")
 
 
 def test_side_test_switches_above_thirty_of_fifty_not_at_thirty(driver_for):
@@ -417,7 +430,7 @@ def test_detections_and_lt_points_are_where_the_sensors_are(driver_for):
     assert lcdp == pytest.approx(port_xy, abs=1e-9)
     assert math.dist(lcdp, nav_xy) == pytest.approx(math.hypot(0.58, 0.1), abs=1e-9)
     assert driver.step(left=True, right=True).sub_behaviour == "left"  # Track-Out meets the plume: Track-In again
-    driver.run(50, left=True, right=True, c_left=0.5, c_right=0.9)
+    driver.run(31, left=True, right=True, c_left=0.5, c_right=0.9)
     left_xy, right_xy = driver.sensors_xy
     switch = driver.planner.log.lt_points[-1]
     assert switch["kind"] == "switch"

@@ -67,7 +67,7 @@ def test_track_in_zigzags_across_the_centreline(gaussian_plume):
 def test_the_whole_dual_strategy_with_mapping_declares(gaussian_plume):
     planner = make_planner("dual")
     summary = fly(planner, gaussian_plume()).summary()
-    assert summary["declared"] and summary["error_m"] < 7.0  # as above (the side test waits for a full 5 s window)
+    assert summary["declared"] and summary["error_m"] < 4.0  # as above
     sources = [c["source"] for c in planner.log.cl_estimates]
     assert sources[0] == "mapping" and "switch" in sources
     assert set(planner.log.behaviours_used()) >= {"find_plume", "track_in", "track_out", "reacquire", "declare_source", "return"}
