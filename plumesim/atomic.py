@@ -1,15 +1,20 @@
-"""Writing files so that a reader never sees half of one: a temporary file beside the target, then a rename."""
+"""Writing files so that a reader never sees half of one: a temporary file beside the target, then a rename.
+
+:func:`staged_folder` does the same for a group of files (a mission's log, summary and figures):
+they are written into a hidden folder beside them and moved in only when all were written.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "write_json", "write_text"]
+__all__ = ["atomic_path", "staged_folder", "write_json", "write_text"]
 
 
 @contextlib.contextmanager
@@ -46,3 +51,27 @@ def write_json(path, obj, **dump_kwargs) -> Path:
     """Write ``obj`` as JSON to ``path`` atomically."""
     dump_kwargs.setdefault("indent", 2)
     return write_text(path, json.dumps(obj, **dump_kwargs) + "\n")
+
+
+@contextlib.contextmanager
+def staged_folder(out_dir) -> Iterator[Path]:
+    """Yield a hidden folder inside ``out_dir`` to write a group of files into; they appear together or not at all.
+
+    On success every file written there is moved into ``out_dir`` (replacing files of the same
+    names; renames need no space, so a full disk fails while writing, before any file moved); on
+    an error the folder is removed with what it held and ``out_dir`` is left as it was.
+    Sub-folders are not supported (a folder written there raises IsADirectoryError on moving).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=out_dir))
+    try:
+        yield stage
+        names = sorted(os.listdir(stage))
+        for name in names:
+            if (stage / name).is_dir():
+                raise IsADirectoryError(f"{stage / name}: staged_folder moves files only")
+        for name in names:
+            os.replace(stage / name, out_dir / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

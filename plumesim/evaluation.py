@@ -11,8 +11,12 @@ same runner runs on every backend, so a seed gives the same row whichever backen
 
 Rows are appended to a JSON-lines results file as missions finish (one line, flushed and
 fsynced, per mission), so an interrupted batch loses nothing: a rerun with the same file
-skips every mission already there. A mission that raises is recorded with its error and
-traceback; the batch goes on.
+skips every mission already done there (a row of a failed mission is retried). A mission that
+raises is recorded with its error and traceback; the batch goes on. A results file that is not
+one (a line in the middle that is no row, bytes that are no text) is refused with
+:class:`ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
+the file and raises :class:`ResultsWriteError`. Pool workers and Ray tasks do not outlive the
+batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
 """
 
 from __future__ import annotations
@@ -23,6 +27,9 @@ import json
 import math
 import multiprocessing
 import os
+import signal
+import sys
+import threading
 import time
 import traceback
 from collections import defaultdict
@@ -32,6 +39,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from plumesim.atomic import write_text
+from plumesim.config import SEED_MAX
 from plumesim.scenarios import scenario_order
 
 __all__ = [
@@ -40,7 +48,11 @@ __all__ = [
     "expand_batch",
     "parse_seeds",
     "parse_sweep",
+    "parse_sweeps",
+    "MAX_MISSIONS",
     "ResultsFile",
+    "ResultsFileError",
+    "ResultsWriteError",
     "run_batch",
     "wilson_interval",
     "summarize",
@@ -49,6 +61,10 @@ __all__ = [
 ]
 
 BACKENDS = ("local", "ray", "serial")
+MAX_MISSIONS = 100_000
+"""The most missions one batch may hold: its specs and rows are held in memory, and at the few
+seconds to minutes a mission takes, 100 000 missions are days of a many-core machine; a larger
+study is several batches (each its own --out, or the same one: rows are keyed by mission)."""
 _POOL_RESTARTS = 3
 
 
@@ -95,27 +111,35 @@ class MissionSpec:
         )
 
 
-def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive), in order, without repeats."""
-    seeds: list[int] = []
+def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
+    """Seeds from ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive), in order, without repeats.
+
+    Each seed is in [0, SEED_MAX] (plumesim.config.check_seed); more than ``max_count`` seeds
+    are refused before any list is built (``0-1000000000`` would not fit in memory).
+    """
+    ranges: list[tuple[int, int]] = []
+    count = 0
     for part in str(text).split(","):
         part = part.strip()
         if not part:
             continue
         try:
-            if "-" in part:
-                lo, hi = part.split("-", 1)
-                lo_i, hi_i = int(lo), int(hi)
-                if hi_i < lo_i:
-                    raise ValueError
-                seeds.extend(range(lo_i, hi_i + 1))
-            else:
-                seeds.append(int(part))
+            lo, sep, hi = part.partition("-")
+            lo_i = int(lo)
+            hi_i = int(hi) if sep else lo_i
+            if hi_i < lo_i:
+                raise ValueError
         except ValueError:
-            raise ValueError(f"seeds = {text!r}: part {part!r} is not N or N-M with N <= M") from None
-    if not seeds:
+            raise ValueError(f"seeds = {text!r}: part {part!r} is not N or N-M with 0 <= N <= M") from None
+        if lo_i < 0 or hi_i > SEED_MAX:
+            raise ValueError(f"seeds = {text!r}: part {part!r}: each seed must be in [0, {SEED_MAX}]")
+        count += hi_i - lo_i + 1
+        if count > max_count:
+            raise ValueError(f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions)")
+        ranges.append((lo_i, hi_i))
+    if not ranges:
         raise ValueError(f"seeds = {text!r}: no seeds given (expected e.g. 0-99 or 0,3,5)")
-    return list(dict.fromkeys(seeds))
+    return list(dict.fromkeys(seed for lo, hi in ranges for seed in range(lo, hi + 1)))
 
 
 def _parse_value(text: str) -> Any:
@@ -126,7 +150,10 @@ def _parse_value(text: str) -> Any:
 
 
 def parse_sweep(text: str) -> tuple[str, list[Any]]:
-    """A ``--set`` argument ``"planner.theta_tr_deg=15,25,35"`` as ``("planner.theta_tr_deg", [15, 25, 35])``."""
+    """A ``--set`` argument ``"planner.theta_tr_deg=15,25,35"`` as ``("planner.theta_tr_deg", [15, 25, 35])``.
+
+    A value that is not JSON stays a string (``sensor.kind=gaussian``); a value given twice is refused.
+    """
     if "=" not in text:
         raise ValueError(f"--set {text!r}: expected PATH=V1[,V2...], e.g. planner.theta_tr_deg=15,25,35")
     path, values = text.split("=", 1)
@@ -136,7 +163,24 @@ def parse_sweep(text: str) -> tuple[str, list[Any]]:
     parsed = [_parse_value(v.strip()) for v in values.split(",") if v.strip()]
     if not parsed:
         raise ValueError(f"--set {text!r}: no values after '='")
+    seen = set()
+    for value in parsed:
+        tag = json.dumps(value, sort_keys=True)
+        if tag in seen:
+            raise ValueError(f"--set {text!r}: the value {value!r} is given twice")
+        seen.add(tag)
     return path, parsed
+
+
+def parse_sweeps(texts: Iterable[str]) -> dict[str, list[Any]]:
+    """Every ``--set`` of a batch as ``{path: values}``; the same path given twice is refused."""
+    sweeps: dict[str, list[Any]] = {}
+    for text in texts:
+        path, values = parse_sweep(text)
+        if path in sweeps:
+            raise ValueError(f"--set {text!r}: {path} is already set (give all its values in one --set {path}=V1,V2,...)")
+        sweeps[path] = values
+    return sweeps
 
 
 def expand_batch(
@@ -146,7 +190,11 @@ def expand_batch(
     sweeps: Mapping[str, Sequence[Any]] | None = None,
     vehicle: str = "mujoco",
 ) -> list[MissionSpec]:
-    """Every combination of tasks, strategies, sweep values and seeds, as mission specs."""
+    """Every combination of tasks, strategies, sweep values and seeds, as mission specs (at most :data:`MAX_MISSIONS`)."""
+    total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
+    if total > MAX_MISSIONS:
+        raise ValueError(f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most "
+                         f"{MAX_MISSIONS} (see MAX_MISSIONS); split it into several batches")  # fmt: skip
     combos: list[tuple[tuple[str, Any], ...]] = [()]
     for path, values in (sweeps or {}).items():
         combos = [c + ((path, v),) for c in combos for v in values]
@@ -159,47 +207,123 @@ def expand_batch(
     ]
 
 
+class ResultsFileError(ValueError):
+    """A results file that is not one (a line in the middle that is no row, bytes that are no text): one line saying where."""
+
+
+class ResultsWriteError(OSError):
+    """A row could not be appended whole (a full disk, ...): the file was cut back to its whole rows."""
+
+
+_ROW_FIELDS = ("key", "task", "strategy", "seed", "status")
+
+
 class ResultsFile:
     """A JSON-lines file of mission rows, appended as missions finish.
 
-    On opening, a trailing line cut short by an interrupted write is dropped (the file is
-    rewritten without it through a temporary file), so the file always holds whole rows.
+    On opening, a trailing line cut short by an interrupted write is dropped and rows repeated
+    for the same mission are counted once (the last row that ran to the end, else the last one):
+    the file is rewritten through a temporary file and :attr:`repairs` says what was dropped. A
+    line before the last that is not a row, or bytes that are not UTF-8 text, raise
+    :class:`ResultsFileError` naming the line: the file is left as it is (it may not be ours).
     """
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
-        self.rows: list[dict] = []
+        self._rows: dict[str, dict] = {}
+        self.repairs: list[str] = []
         if self.path.exists():
             self._load()
 
+    @property
+    def rows(self) -> list[dict]:
+        """One row per mission (its latest), in the order the rows were written."""
+        return list(self._rows.values())
+
     def _load(self) -> None:
-        text = self.path.read_text()
-        lines = text.splitlines()
-        good: list[str] = []
-        for i, line in enumerate(lines):
-            if not line.strip():
+        if self.path.is_dir():
+            raise ResultsFileError(f"{self.path}: is a folder, not a results file")
+        data = self.path.read_bytes()
+        lines = data.split(b"\n")
+        if lines and lines[-1] == b"":
+            lines.pop()  # the file ends with a newline
+        kept: list[bytes] = []
+        rows = 0
+        for i, raw in enumerate(lines):
+            if not raw.strip():
                 continue
+            last = i == len(lines) - 1
             try:
-                self.rows.append(json.loads(line))
-                good.append(line)
-            except json.JSONDecodeError:
-                if i != len(lines) - 1:
-                    raise ValueError(f"{self.path}: line {i + 1} is not JSON (only a cut-off last line is repaired)")
-        if good != [ln for ln in lines if ln.strip()] or (text and not text.endswith("\n")):
-            write_text(self.path, "".join(line + "\n" for line in good))
+                row = self._parse(raw, i + 1)
+            except ResultsFileError:
+                if last:  # a write cut short: the only damage a crash can do
+                    self.repairs.append(f"{self.path}: dropped a cut-off last line ({len(raw)} bytes)")
+                    continue
+                raise
+            rows += 1
+            key = row["key"]
+            old = self._rows.pop(key, None)
+            if old is not None and old.get("status") == "ok" and row.get("status") != "ok":
+                row = old  # a failed retry does not hide a mission that ran
+            self._rows[key] = row
+            kept.append(raw)
+        repeated = rows - len(self._rows)
+        if repeated:
+            self.repairs.append(f"{self.path}: {repeated} repeated row(s) of the same mission counted once (the last that ran)")
+        if self.repairs or (data and not data.endswith(b"\n")):
+            write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=_json_default) + "\n" for r in self._rows.values()))
+
+    def _parse(self, raw: bytes, number: int) -> dict:
+        where = f"{self.path}: line {number}"
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ResultsFileError(f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
+                                   "of plumesim.evaluation; remove the line or use another --out") from None  # fmt: skip
+        try:
+            row = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ResultsFileError(f"{where} is not JSON ({exc.msg}): {text[:40]!r}; only a cut-off last line is "
+                                   "repaired: remove the line or use another --out") from None  # fmt: skip
+        missing = [f for f in _ROW_FIELDS if not isinstance(row, dict) or f not in row]
+        if missing or not isinstance(row["key"], str):
+            raise ResultsFileError(f"{where} is not a mission row (no {', '.join(missing) or 'string key'}): "
+                                   f"{text[:40]!r}; remove the line or use another --out")  # fmt: skip
+        return row
 
     @property
     def done_keys(self) -> set[str]:
-        return {row["key"] for row in self.rows if "key" in row}
+        """The missions that ran to the end (a failed mission's row does not count: a rerun retries it)."""
+        return {key for key, row in self._rows.items() if row.get("status") == "ok"}
+
+    @property
+    def failed_keys(self) -> set[str]:
+        return {key for key, row in self._rows.items() if row.get("status") != "ok"}
 
     def append(self, row: dict) -> None:
-        line = json.dumps(row, separators=(",", ":"), default=_json_default) + "\n"
+        """Append ``row`` as one line, flushed and fsynced; a write that fails is cut back off (ResultsWriteError)."""
+        data = (json.dumps(row, separators=(",", ":"), default=_json_default) + "\n").encode()
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.path, "a") as fh:
-            fh.write(line)
-            fh.flush()
-            os.fsync(fh.fileno())
-        self.rows.append(json.loads(line))
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        size = os.fstat(fd).st_size
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        except OSError as exc:
+            try:
+                os.ftruncate(fd, size)  # no cut line left behind
+            except OSError:
+                pass
+            raise ResultsWriteError(exc.errno, f"{self.path}: the row of {row.get('key')} could not be written "
+                                    f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
+                                    "a rerun resumes from them") from exc  # fmt: skip
+        finally:
+            os.close(fd)
+        key = row["key"]
+        self._rows.pop(key, None)
+        self._rows[key] = json.loads(data)
 
 
 def _json_default(obj):
@@ -237,18 +361,26 @@ def run_batch(
     workers: int | None = None,
     address: str | None = None,
     progress: bool = True,
+    say: Callable[[str], None] | None = None,
 ) -> list[dict]:
-    """Run every spec not already in the results file; returns all rows of the batch.
+    """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
 
-    ``runner`` must be picklable (a module-level function or a ``functools.partial`` of
-    one) for the ``local`` and ``ray`` backends.
+    Missions whose rows in the file are errors are run again (``say``, if given, is told how
+    many, and what a repair of the file dropped). ``runner`` must be picklable (a module-level
+    function or a ``functools.partial`` of one) for the ``local`` and ``ray`` backends.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
     specs = list(dict.fromkeys(specs))
     results = ResultsFile(results_path)
-    done = results.done_keys
+    done, failed = results.done_keys, results.failed_keys
     pending = [s for s in specs if s.key not in done]
+    retried = sum(s.key in failed for s in pending)
+    if say is not None:
+        for note in results.repairs:
+            say(note)
+        if retried:
+            say(f"{results.path}: retrying {retried} mission(s) that failed in an earlier run")
     workers = workers or os.cpu_count() or 1
 
     bar = _progress(total=len(specs), initial=len(specs) - len(pending), enabled=progress)
@@ -275,26 +407,76 @@ def run_batch(
     return [row for row in results.rows if row.get("key") in wanted]
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the batch's process is gone, however it died.
+
+    On Linux the kernel sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG); everywhere a
+    daemon thread also polls the parent's pid once a second (and covers the race of a parent that
+    died before the prctl).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)  # the parent is gone: nobody will read this worker's rows
+
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now (an interrupted batch resumes from its file)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.join(timeout=5)
+
+
 def _run_local(pending, runner, workers, record) -> None:
-    """A process pool; a pool broken by a dying worker is rebuilt and the unfinished missions resubmitted."""
+    """A process pool; a pool broken by a dying worker is rebuilt and the unfinished missions resubmitted.
+
+    A failure to record a row (a full disk) or Ctrl-C stops the pool at once instead of waiting
+    for the batch's remaining missions.
+    """
     remaining = {s.key: s for s in pending}
     context = multiprocessing.get_context("spawn")  # no inherited numba/MuJoCo/GL state
     for attempt in range(_POOL_RESTARTS + 1):
         if not remaining:
             return
+        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context,
+                                      initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
         try:
-            with cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context) as pool:
-                futures = {pool.submit(_run_one, runner, s.to_dict()): k for k, s in remaining.items()}
-                for fut in cf.as_completed(futures):
-                    row = fut.result()
-                    remaining.pop(futures[fut])
-                    record(row)
+            futures = {pool.submit(_run_one, runner, s.to_dict()): k for k, s in remaining.items()}
+            for fut in cf.as_completed(futures):
+                row = fut.result()
+                remaining.pop(futures[fut])
+                record(row)
         except cf.process.BrokenProcessPool:
+            pool.shutdown(wait=True)
             if attempt == _POOL_RESTARTS:
                 for key, spec in list(remaining.items()):
                     record({"key": key, **spec.to_dict(), "status": "error",
                             "error": "worker process died (the pool broke repeatedly)"})
                 return
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        else:
+            pool.shutdown(wait=True)
 
 
 def _run_ray(pending, runner, workers, address, record) -> None:
@@ -308,6 +490,7 @@ def _run_ray(pending, runner, workers, address, record) -> None:
             ray.init(address=address, log_to_driver=False)
         else:
             ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
+    refs = []
     try:
         remote = ray.remote(_run_one)
         runner_ref = ray.put(runner)
@@ -315,9 +498,21 @@ def _run_ray(pending, runner, workers, address, record) -> None:
         while refs:
             ready, refs = ray.wait(refs, num_returns=1)
             record(ray.get(ready[0]))
+    except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
+        _cancel_ray(ray, refs)
+        raise
     finally:
         if started_here:
             ray.shutdown()
+
+
+def _cancel_ray(ray, refs) -> None:
+    """Cancel every unfinished Ray task (force: a mission in numba code does not see a KeyboardInterrupt)."""
+    for ref in refs:
+        try:
+            ray.cancel(ref, force=True)
+        except Exception:  # noqa: BLE001 - a task that finished meanwhile cannot be cancelled; nothing to do
+            pass
 
 
 class _NoBar:

@@ -28,6 +28,9 @@ from plumesim.geometry import wrap_angle
 __all__ = [
     "MANEUVERS",
     "DEFAULT_DURATION_S",
+    "MIN_DURATION_S",
+    "MAX_DURATION_S",
+    "USES",
     "LAW_FIN_LIMIT_RAD",
     "ZIGZAG_SWITCH_RAD",
     "pitch_hold",
@@ -40,6 +43,13 @@ __all__ = [
 
 MANEUVERS = ("speed", "turn", "zigzag", "dive")
 DEFAULT_DURATION_S = {"speed": 60.0, "turn": 120.0, "zigzag": 60.0, "dive": 30.0}
+MIN_DURATION_S = 1.0
+"""The shortest trial: its figures are means over its last second (speed) or more."""
+MAX_DURATION_S = 3600.0
+"""The longest trial: each settles within a few minutes, and the record grows with every
+control step (an hour is 36 000 steps, about a minute and a half of wall time on one core)."""
+USES = {"speed": (), "turn": ("rudder_deg",), "zigzag": ("rudder_deg",), "dive": ("pitch_ref_deg",)}
+"""The optional settings each trial uses; giving another is refused (it would be silently ignored)."""
 LAW_FIN_LIMIT_RAD = math.radians(15.0)
 ZIGZAG_SWITCH_RAD = math.radians(20.0)
 RECORD_FIELDS = ("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r", "delta_r", "delta_s")
@@ -104,9 +114,21 @@ def run_maneuver(
     config = config or VehicleConfig()
     if thrust_n > config.max_thrust_n:
         raise ValueError(f"thrust_n = {thrust_n!r}: must be <= VehicleConfig.max_thrust_n = {config.max_thrust_n}")
+    for name, value in (("rudder_deg", rudder_deg), ("pitch_ref_deg", pitch_ref_deg)):
+        if value is None:
+            continue
+        if name not in USES[kind]:
+            users = [k for k, used in USES.items() if name in used]
+            who = f"the {users[0]} trial does" if len(users) == 1 else f"the {' and '.join(users)} trials do"
+            raise ValueError(f"{name} = {value!r}: the {kind} trial does not use it ({who})")
+        if not math.isfinite(value):
+            raise ValueError(f"{name} = {value!r}: must be a finite angle in degrees")
+    if pitch_ref_deg is not None and not -90.0 < pitch_ref_deg < 90.0:
+        raise ValueError(f"pitch_ref_deg = {pitch_ref_deg!r}: must be in (-90, 90) degrees")
     duration_s = DEFAULT_DURATION_S[kind] if duration_s is None else float(duration_s)
-    if not duration_s > 0:
-        raise ValueError(f"duration_s = {duration_s!r}: must be > 0")
+    if not MIN_DURATION_S <= duration_s <= MAX_DURATION_S:
+        raise ValueError(f"duration_s = {duration_s!r}: must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s "
+                         "(the figures need a second; an hour is far past where every trial settles)")  # fmt: skip
     max_fin = math.radians(config.max_fin_deg)
     default_rudder = {"turn": 10.0, "zigzag": 20.0}.get(kind, 0.0)
     rudder = math.radians(default_rudder if rudder_deg is None else rudder_deg)

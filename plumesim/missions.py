@@ -15,11 +15,11 @@ from typing import Callable
 
 import numpy as np
 
-from plumesim.atomic import write_json
+from plumesim.atomic import staged_folder, write_json
 from plumesim.mission_log import MissionRecorder
 from plumesim.plots import mission_figures
 
-__all__ = ["run_mission", "write_mission_outputs"]
+__all__ = ["MISSION_OUTPUTS", "run_mission", "write_mission_outputs"]
 
 StepObserver = Callable[[object, object, object], None]
 """``on_step(env, time_step, policy)``, called after every control step (rendering hooks in here)."""
@@ -70,11 +70,20 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
 
 
 def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None) -> list[Path]:
-    """The mission's log (``mission.npz``), summary (``summary.json``) and the paper's figures, in ``out_dir``."""
+    """The mission's log (``mission.npz``), summary (``summary.json``) and the paper's figures, in ``out_dir``.
+
+    They appear together or not at all (:func:`plumesim.atomic.staged_folder`): a full disk
+    leaves ``out_dir`` as it was and raises the OSError.
+    """
     out_dir = Path(out_dir)
-    paths = [Path(recorder.save_npz(out_dir / "mission.npz")), write_json(out_dir / "summary.json", _jsonable(recorder.summary()))]
-    paths += mission_figures(recorder, out_dir, plume=plume)
-    return paths
+    with staged_folder(out_dir) as stage:
+        paths = [Path(recorder.save_npz(stage / "mission.npz")), write_json(stage / "summary.json", _jsonable(recorder.summary()))]
+        paths += mission_figures(recorder, stage, plume=plume)
+    return [out_dir / p.name for p in paths]
+
+
+MISSION_OUTPUTS = ("mission.npz", "summary.json", "trajectory.png", "trajectory_source.png", "cl_dir.png", "heading.png")
+"""The files :func:`write_mission_outputs` writes (the scripts check they can be written before flying)."""
 
 
 def _jsonable(obj):

@@ -25,6 +25,8 @@ __all__ = [
     "RenderBackendError",
     "select_backend",
     "current_backend",
+    "check_backend_name",
+    "import_renderers",
     "probe_backend",
     "open_renderer",
 ]
@@ -84,6 +86,39 @@ def select_backend(default: str = DEFAULT_BACKEND) -> str:
     return os.environ.setdefault("MUJOCO_GL", default)
 
 
+OFFSCREEN_BACKENDS = ("egl", "osmesa")
+"""The values of MUJOCO_GL that render without a display."""
+
+NO_RENDERING = ("disable", "disabled", "off", "false", "0")
+"""dm_control's and MuJoCo's values for "no OpenGL at all": a script that never renders may run with them."""
+
+
+def check_backend_name(*, renders: bool = True) -> str:
+    """Raise :class:`RenderBackendError` unless MuJoCo and dm_control can be imported with ``MUJOCO_GL`` as set.
+
+    Imports nothing: it checks the value (dm_control takes it exactly, in lower case, so
+    ``EGL`` or `` egl`` fails at import), and that ``egl`` / ``osmesa`` find their library. It
+    does not start a context (:func:`probe_backend` does). ``renders=False`` (a script that never
+    renders) also accepts :data:`NO_RENDERING`; with ``renders=True`` those are refused.
+    """
+    raw = os.environ.get("MUJOCO_GL")
+    if raw is None:
+        return "glfw"
+    usable = ("egl", "osmesa", "glfw") + (() if renders else NO_RENDERING)
+    if raw not in usable:
+        if raw in NO_RENDERING:
+            reason = "it switches rendering off; a script that renders needs egl, osmesa or glfw"
+        else:
+            near = raw.strip().lower()
+            hint = f" (they read it exactly as written: did you mean {near!r}?)" if near in usable else ""
+            reason = f"not a value MuJoCo and dm_control accept{hint}; use one of {', '.join(usable)}"
+        raise RenderBackendError(raw, reason)
+    library = _LIBRARY.get(raw)
+    if library is not None and ctypes.util.find_library(library) is None:
+        raise RenderBackendError(raw, f"lib{library} was not found")
+    return raw
+
+
 def current_backend() -> str:
     """The backend MuJoCo uses in this process ('' reads as MuJoCo's default, glfw)."""
     return os.environ.get("MUJOCO_GL", "").strip().lower() or "glfw"
@@ -100,6 +135,20 @@ def _reason(backend: str, exc: BaseException) -> str:
     else:
         text = f"{type(exc).__name__}: {text}"
     return text
+
+
+def import_renderers() -> None:
+    """Import MuJoCo's and dm_control's OpenGL modules, or raise :class:`RenderBackendError`.
+
+    dm_control opens its EGL display when it is imported (``MUJOCO_EGL_DEVICE_ID`` out of range
+    fails there), so a script that builds dm_control tasks calls this before importing them.
+    """
+    _import_mujoco()
+    backend = current_backend()
+    try:
+        import dm_control._render  # noqa: F401
+    except (RuntimeError, ImportError, OSError, AttributeError) as exc:
+        raise RenderBackendError(backend, _reason(backend, exc)) from None
 
 
 def _import_mujoco():

@@ -17,12 +17,16 @@ A spec's overrides are dotted paths ``section.field`` applied to the mission's c
 
 :func:`mujoco_runner` needs the environment factory (``tasks.load``) as an argument, since
 plumesim never imports ``tasks``: bind it with ``functools.partial(mujoco_runner,
-make_env=tasks.load)``, which pickles for the process pool and Ray.
+make_env=tasks.load)``, which pickles for the process pool and Ray. :func:`check_specs` builds
+every config a batch's missions will use, without flying, so a bad override (an unknown field,
+a wrong type, a value out of range) is refused once, before the batch starts.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 from typing import Any, Callable, Mapping
 
 from plumesim.config import AutopilotConfig, ConfigError, GuidanceConfig
@@ -37,20 +41,69 @@ __all__ = [
     "planner_config_for",
     "mujoco_runner",
     "kinematic_runner",
+    "check_specs",
 ]
 
 SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "vehicle", "guidance", "autopilot")
 
 
+def _check_type(config, section: str, field: str, value):
+    """``value`` for ``config.field`` if it has the field's type (a list for a tuple), else a ConfigError."""
+    current = getattr(config, field)
+    name = f"{section}.{field}"
+    is_number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(name, value, "must be true or false")
+    elif isinstance(current, numbers.Integral):
+        if not (is_number and float(value).is_integer()):
+            raise ConfigError(name, value, "must be an integer")
+        value = int(value)
+    elif isinstance(current, numbers.Real):
+        if not is_number or (math.isfinite(current) and not math.isfinite(value)):
+            raise ConfigError(name, value, "must be a finite number")
+        value = float(value)
+    elif isinstance(current, str):
+        if not isinstance(value, str):
+            raise ConfigError(name, value, "must be a string")
+    elif isinstance(current, tuple):
+        if not isinstance(value, (list, tuple)) or (current and len(value) != len(current)) or any(
+            isinstance(c, numbers.Real) and not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v))
+            for c, v in zip(current, value)
+        ):
+            raise ConfigError(name, value, f"must be a list of {len(current)} finite values, like {list(current)}")
+        value = tuple(value)
+    elif dataclasses.is_dataclass(current):
+        raise ConfigError(name, value, f"is a {type(current).__name__}: set its fields one by one")
+    elif current is None:
+        hint = str(next(f.type for f in dataclasses.fields(config) if f.name == field))
+        if value is not None and ("float" in hint or "int" in hint) and not (is_number and math.isfinite(value)):
+            raise ConfigError(name, value, "must be a finite number or null")
+    return value
+
+
 def apply_overrides(config, changes: Mapping[str, Any], section: str):
-    """``config`` (a dataclass) with ``changes`` {field: value} applied; unknown fields raise ConfigError."""
+    """``config`` (a dataclass) with ``changes`` {field: value} applied.
+
+    Raises ConfigError (naming ``section.field``) for an unknown field, a value of another type
+    than the field's (a number for a number, true/false for a flag, a list for a tuple, ...),
+    and, through the config's own validation, a value out of range.
+    """
     if not changes:
         return config
     known = {f.name for f in dataclasses.fields(config)}
+    checked = {}
     for field, value in changes.items():
         if field not in known:
             raise ConfigError(f"{section}.{field}", value, f"is not a field of {type(config).__name__} (fields: {', '.join(sorted(known))})")
-    return dataclasses.replace(config, **{k: tuple(v) if isinstance(v, list) else v for k, v in changes.items()})
+        checked[field] = _check_type(config, section, field, value)
+    try:
+        return dataclasses.replace(config, **checked)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:  # a validation that met a value it did not expect
+        field, value = next(iter(checked.items())) if len(checked) == 1 else (", ".join(checked), tuple(checked.values()))
+        raise ConfigError(f"{section}.{field}", value, f"refused by {type(config).__name__} ({exc})") from None
 
 
 def split_overrides(overrides) -> dict[str, dict[str, Any]]:
@@ -82,44 +135,85 @@ def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]])
     return apply_overrides(base, sections.get("planner", {}), "planner")
 
 
-def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
-    """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
-    from plumesim.missions import run_mission
-    from plumesim.policy import PlannerPolicy
-
+def _mujoco_configs(spec) -> dict[str, Any]:
+    """What :func:`mujoco_runner` builds from a spec before it makes the environment."""
     sections = split_overrides(spec.overrides)
     vehicle = dict(sections["vehicle"])
     hydrodynamics = vehicle.pop("hydrodynamics", "prestero")
     if vehicle:
         raise ConfigError("overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only")
-    scenario = scenario_for(spec.task, sections)
-    env = make_env(spec.task, seed=spec.seed, scenario=scenario, hydrodynamics=hydrodynamics)
+    from plumesim.config import HYDRODYNAMICS_MODELS, check_choice
+
+    check_choice("vehicle", "hydrodynamics", hydrodynamics, HYDRODYNAMICS_MODELS)
+    return {
+        "scenario": scenario_for(spec.task, sections),
+        "hydrodynamics": hydrodynamics,
+        "planner": planner_config_for(spec.strategy, sections),
+        "guidance": apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
+        "autopilot": apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
+    }
+
+
+def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
+    """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
+    from plumesim.missions import run_mission
+    from plumesim.policy import PlannerPolicy
+
+    configs = _mujoco_configs(spec)
+    env = make_env(spec.task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"])
     policy = PlannerPolicy(
         spec.strategy,
-        planner_config_for(spec.strategy, sections),
-        guidance_config=apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
-        autopilot_config=apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
+        configs["planner"],
+        guidance_config=configs["guidance"],
+        autopilot_config=configs["autopilot"],
         control_timestep_s=env.control_timestep(),
     )
     summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
     return summary
 
 
-def kinematic_runner(spec) -> dict:
-    """One mission of the kinematic harness's point vehicle (plumesim.kinematic), the same plume and sensors."""
-    from plumesim.kinematic import KinematicVehicleConfig, run_kinematic_mission
+def _kinematic_configs(spec) -> dict[str, Any]:
+    """What :func:`kinematic_runner` builds from a spec before it flies."""
+    from plumesim.kinematic import KinematicVehicleConfig
 
     sections = split_overrides(spec.overrides)
     if sections["autopilot"]:
         raise ConfigError("overrides", sorted(f"autopilot.{k}" for k in sections["autopilot"]), "the point vehicle has no autopilots")
     scenario = scenario_for(spec.task, sections)
-    vehicle = apply_overrides(KinematicVehicleConfig(speed_mps=scenario.speed_mps), sections["vehicle"], "vehicle")
+    return {
+        "scenario": scenario,
+        "planner": planner_config_for(spec.strategy, sections),
+        "vehicle": apply_overrides(KinematicVehicleConfig(speed_mps=scenario.speed_mps), sections["vehicle"], "vehicle"),
+        "guidance": apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
+    }
+
+
+def kinematic_runner(spec) -> dict:
+    """One mission of the kinematic harness's point vehicle (plumesim.kinematic), the same plume and sensors."""
+    from plumesim.kinematic import run_kinematic_mission
+
+    configs = _kinematic_configs(spec)
     summary, _ = run_kinematic_mission(
-        scenario,
+        configs["scenario"],
         spec.strategy,
         spec.seed,
-        planner_config=planner_config_for(spec.strategy, sections),
-        vehicle_config=vehicle,
-        guidance_config=apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
+        planner_config=configs["planner"],
+        vehicle_config=configs["vehicle"],
+        guidance_config=configs["guidance"],
     )
     return summary
+
+
+def check_specs(specs) -> None:
+    """Build every config the specs' missions will use, without flying: a bad override raises its ConfigError.
+
+    Each distinct (task, strategy, vehicle, overrides) is built once, so a batch of many seeds
+    costs no more than its combinations.
+    """
+    seen = set()
+    for spec in specs:
+        kind = (spec.task, spec.strategy, spec.vehicle, spec.overrides)
+        if kind in seen:
+            continue
+        seen.add(kind)
+        (_kinematic_configs if spec.vehicle == "kinematic" else _mujoco_configs)(spec)

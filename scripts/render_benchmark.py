@@ -4,28 +4,29 @@ Flies the straight mission (dual strategy, seed 0) to --fly-to seconds (default 
 the plume), then times every view at 640 x 480 and the composite at three sizes, with and
 without the plume, and the H.264 encoder; prints the figures as one JSON object
 (plumesim.benchmarks.render). GL_RENDERER is in the output: llvmpipe is software rendering.
-Exit code 3 when the OpenGL backend cannot start.
+Exit code 0 when the figures were printed, 2 on bad arguments (checked before anything flies),
+3 when the OpenGL backend cannot start (MUJOCO_GL unusable, no EGL).
 """
 
-import argparse
 import json
 import sys
 
-from plumesim.render_backend import RenderBackendError, probe_backend, select_backend
+from plumesim import cli  # imports no MuJoCo
 
-select_backend()  # MUJOCO_GL=egl unless set; before anything imports MuJoCo
+cli.exit_on_bad_backend(renders=True)  # MUJOCO_GL=egl unless set; checked (and started) before anything imports MuJoCo
+
+from plumesim.scenarios import get_scenario  # noqa: E402
+
+MAX_FLY_TO_S = get_scenario("straight").time_limit_s
+"""The straight mission's time limit: the mission ends there, so a later --fly-to has nothing to fly to."""
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="5 frames per case instead of 15")
-    parser.add_argument("--fly-to", type=float, default=200.0, help="simulated time to fly to before timing (s)")
+    parser.add_argument("--fly-to", type=cli.number(ge=0.0, le=MAX_FLY_TO_S, why="seconds; the straight mission's time limit"),
+                        default=200.0, help="simulated time to fly to before timing (s)")  # fmt: skip
     args = parser.parse_args(argv)
-    try:
-        probe_backend()
-    except RenderBackendError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
 
     import tasks
     from plumesim.benchmarks.render import frame_rates

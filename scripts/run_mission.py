@@ -4,45 +4,51 @@
 
 Prints a short account, or with --json a last line holding the mission summary as one JSON
 object. With --out it writes the log (mission.npz), summary.json and the paper's figures
-(trajectory over the plume, estimated centreline direction, heading). Exit code 0 when the
-mission ran (whatever its outcome), 2 on bad arguments.
+(trajectory over the plume, estimated centreline direction, heading), all together or none.
+Every argument and --out are checked before the mission flies. Exit code 0 when the mission
+ran (whatever its outcome), 2 on bad arguments or an --out that cannot be written, 3 when
+MUJOCO_GL is unusable, 4 when the outputs could not be written (a full disk: none was left).
 """
 
-import argparse
 import json
 import sys
-from pathlib import Path
 
-from plumesim.render_backend import select_backend  # imports no MuJoCo
+from plumesim import cli  # imports no MuJoCo
 
-select_backend()  # MUJOCO_GL=egl unless set; before MuJoCo is imported
+cli.exit_on_bad_backend(renders=False)  # MUJOCO_GL=egl unless set; checked before MuJoCo is imported
 
 import tasks  # noqa: E402
-from plumesim.missions import run_mission, write_mission_outputs  # noqa: E402
+from plumesim.config import HYDRODYNAMICS_MODELS  # noqa: E402
+from plumesim.missions import MISSION_OUTPUTS, run_mission, write_mission_outputs  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
 from plumesim.policy import PlannerPolicy  # noqa: E402
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
     parser.add_argument("--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--time-limit-s", type=float, default=None, help="default: the task's (1800 s)")
-    parser.add_argument("--hydrodynamics", choices=("prestero", "mujoco"), default="prestero")
-    parser.add_argument("--out", type=Path, default=None, help="folder for the log, summary and figures")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
+    parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
+    parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
+    parser.add_argument("--out", type=cli.output_path, default=None, help="folder for the log, summary and figures")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on the last line")
     args = parser.parse_args(argv)
-    if args.seed < 0:
-        parser.error(f"--seed {args.seed}: must be >= 0")
-    if args.time_limit_s is not None and not args.time_limit_s > 0:
-        parser.error(f"--time-limit-s {args.time_limit_s}: must be > 0")
+    if args.out is not None:
+        try:
+            cli.check_output_dir("--out", args.out, files=MISSION_OUTPUTS)
+        except cli.UsageError as err:
+            parser.fail(err)
 
     env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics)
     policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
     summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed)
     if args.out is not None:
-        for path in write_mission_outputs(recorder, args.out, plume=env.physics.plume):
+        try:
+            paths = write_mission_outputs(recorder, args.out, plume=env.physics.plume)
+        except OSError as err:
+            return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
+        for path in paths:
             print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
     if args.json:
         print(json.dumps(summary))

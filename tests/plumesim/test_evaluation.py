@@ -66,15 +66,21 @@ def test_expand_batch_is_the_full_product_with_canonical_keys():
     assert a.key == b.key and MissionSpec.from_dict(a.to_dict()) == a
 
 
+def _row(key, status="ok"):
+    return {"key": key, "task": "straight", "strategy": "dual", "seed": 0, "status": status}
+
+
 def test_results_file_repairs_a_cut_off_last_line(tmp_path):
     path = tmp_path / "results.jsonl"
-    path.write_text(json.dumps({"key": "a"}) + "\n" + '{"key": "b", "succ')
+    line_a = json.dumps(_row("a"), separators=(",", ":")) + "\n"
+    path.write_text(line_a + '{"key": "b", "succ')
     results = ResultsFile(path)
     assert results.done_keys == {"a"}
-    assert path.read_text() == json.dumps({"key": "a"}) + "\n"
-    results.append({"key": "c"})
+    assert results.repairs == [f"{path}: dropped a cut-off last line (18 bytes)"]
+    assert path.read_text() == line_a
+    results.append(_row("c"))
     assert ResultsFile(path).done_keys == {"a", "c"}
-    path.write_text('{"key": "a"}\nnot json\n{"key": "b"}\n')
+    path.write_text(line_a + "not json\n" + json.dumps(_row("b")) + "\n")
     with pytest.raises(ValueError, match="line 2 is not JSON"):
         ResultsFile(path)
 

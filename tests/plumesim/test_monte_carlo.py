@@ -91,7 +91,7 @@ def test_bad_arguments_exit_2(tmp_path):
         (["--tasks", "circle"], "--tasks 'circle': each must be one of straight, meander, dynamic"),
         (["--seeds", "9-3"], "part '9-3' is not N or N-M"),
         (["--set", "theta"], "expected PATH=V1"),
-        (["--workers", "0"], "--workers 0: must be >= 1"),
+        (["--workers", "0"], "--workers: 0: must be an integer >= 1"),
     ):
         proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), *args], capture_output=True, text=True)
         assert proc.returncode == 2 and message in proc.stderr, proc.stderr

@@ -221,7 +221,7 @@ def _script(*args, env=None):
         # An EGL device that cannot exist: MuJoCo's EGL backend refuses it before touching a driver.
         ({"MUJOCO_GL": "egl", "MUJOCO_EGL_DEVICE_ID": "9999"}, "MUJOCO_EGL_DEVICE_ID environment variable must be an integer"),
         ({"MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "glx"}, "PYOPENGL_PLATFORM"),
-        ({"MUJOCO_GL": "nonsense"}, "invalid value for environment variable MUJOCO_GL"),
+        ({"MUJOCO_GL": "nonsense"}, "not a value MuJoCo and dm_control accept"),
     ],
 )
 def test_bad_backend_gives_a_clear_error(tmp_path, variables, reason):
@@ -287,7 +287,7 @@ def test_script_rejects_bad_arguments():
     proc = _script("--width", "641")
     assert proc.returncode == 2 and "RenderConfig.width_px = 641: must be even" in proc.stderr
     proc = _script("--out", "video.avi")
-    assert proc.returncode == 2 and "--out video.avi: must end in .mp4" in proc.stderr
+    assert proc.returncode == 2 and "--out 'video.avi': must end in .mp4" in proc.stderr
 
 
 def test_rendering_is_not_on_the_mission_path():

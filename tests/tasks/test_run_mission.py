@@ -34,4 +34,4 @@ def test_bad_arguments_exit_2():
     proc = _run("--task", "circle")
     assert proc.returncode == 2 and "invalid choice: 'circle'" in proc.stderr
     proc = _run("--seed", "-4")
-    assert proc.returncode == 2 and "--seed -4: must be >= 0" in proc.stderr
+    assert proc.returncode == 2 and "--seed: -4: must be an integer seed in [0, 4294967295]" in proc.stderr
