@@ -12,7 +12,8 @@ the option, the value and what is allowed), and checks every output path with
   was flown or written;
 - ``3``: the OpenGL backend named by ``MUJOCO_GL`` cannot be used (:func:`require_backend`);
 - ``4``: an output could not be written once the work had started (a full disk, ...): what the
-  script says names it; nothing half-written is left behind.
+  script says names it; nothing half-written is left behind;
+- ``130``: ``monte_carlo.py``: interrupted (Ctrl-C); its workers were stopped, a rerun resumes.
 
 This module imports no MuJoCo: the scripts call :func:`require_backend` before anything does.
 """
@@ -35,6 +36,7 @@ __all__ = [
     "EXIT_USAGE",
     "EXIT_BACKEND",
     "EXIT_WRITE",
+    "EXIT_INTERRUPTED",
     "UsageError",
     "ArgumentParser",
     "seed",
@@ -55,6 +57,7 @@ EXIT_FAILED_RUNS = 1
 EXIT_USAGE = 2
 EXIT_BACKEND = 3
 EXIT_WRITE = 4
+EXIT_INTERRUPTED = 130
 
 
 class UsageError(ValueError):

@@ -438,11 +438,12 @@ def _die_with_parent(parent_pid: int) -> None:
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
     """Cancel what has not started and end the workers now (an interrupted batch resumes from its file)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
     pool.shutdown(wait=False, cancel_futures=True)
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    for proc in processes:
         if proc.is_alive():
             proc.terminate()
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+    for proc in processes:
         proc.join(timeout=5)
 
 

@@ -11,7 +11,8 @@ batch resumes); then OUT/summary.md, summary.json and the plots are written and 
 printed. A batch holds at most 100000 missions. Exit code 0 when every mission ran, 1 when some
 failed (their errors are in the rows), 2 on bad arguments, an unwritable OUT or a results file
 that is not one, 3 when MUJOCO_GL is unusable, 4 when an output could not be written during the
-batch (a full disk: the results file keeps whole rows only, a rerun resumes).
+batch (a full disk: the results file keeps whole rows only, a rerun resumes), 130 when
+interrupted (Ctrl-C: the workers are stopped, a rerun resumes).
 """
 
 import functools
@@ -113,6 +114,8 @@ def main(argv=None) -> int:
                 print(f"wrote {path}")
     except OSError as err:  # a full disk: results.jsonl keeps whole rows (ResultsWriteError), the reports are atomic
         return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
+    except KeyboardInterrupt:  # the workers were stopped (run_batch); the rows written so far stay
+        return cli.fail(cli.EXIT_INTERRUPTED, f"interrupted: {results_path} keeps the missions that finished; a rerun resumes")
     failed = [r for r in rows if r.get("status") != "ok"]
     for row in failed:
         print(f"failed: {row['key']}: {row['error']}", file=sys.stderr)

@@ -1,0 +1,150 @@
+"""The results file of a batch: foreign lines refused, repeats counted once, failed rows retried, no cut line on a full disk."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from plumesim.evaluation import ResultsFile, ResultsFileError, expand_batch, run_batch, summarize
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "scripts" / "monte_carlo.py"
+KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
+             "--set", "scenario.time_limit_s=60", "--set", "scenario.spin_up_s=30"]  # fmt: skip
+
+
+def _line(key, status="ok", **extra):
+    row = {"key": key, "task": "straight", "strategy": "dual", "seed": 0, "status": status, **extra}
+    return json.dumps(row, separators=(",", ":")) + "\n"
+
+
+@pytest.mark.parametrize(
+    ("middle", "message"),
+    [
+        (b"not json at all\n", "line 2 is not JSON"),
+        (b'{"task": "straight", "status": "ok"}\n', "line 2 is not a mission row (no key, strategy, seed)"),
+        (b'["a", "list"]\n', "line 2 is not a mission row"),
+        (b'{"key": 3, "task": "s", "strategy": "d", "seed": 0, "status": "ok"}\n', "line 2 is not a mission row (no string key)"),
+        (b"\x89PNG\r\n\x1a\x00\xff\xfe\n", "line 2 holds bytes that are not UTF-8 text"),
+    ],
+)
+def test_a_foreign_line_in_the_middle_is_refused_and_the_file_left_alone(tmp_path, middle, message):
+    path = tmp_path / "results.jsonl"
+    data = _line("a").encode() + middle + _line("b").encode()
+    path.write_bytes(data)
+    with pytest.raises(ResultsFileError, match=re.escape(message)):
+        ResultsFile(path)
+    assert path.read_bytes() == data
+
+
+@pytest.mark.parametrize("middle", [b"not json at all\n", b"\xff\xfe\x00binary\n", b'{"no": "key"}\n'])
+def test_the_script_refuses_a_foreign_results_file_before_flying(tmp_path, middle):
+    path = tmp_path / "results.jsonl"
+    data = _line("a").encode() + middle + _line("b").encode()
+    path.write_bytes(data)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0", *KINEMATIC],
+                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}: line 2 "), proc.stderr
+    assert "remove the line or use another --out" in lines[0] and "Traceback" not in proc.stderr
+    assert path.read_bytes() == data and sorted(p.name for p in tmp_path.iterdir()) == ["results.jsonl"]
+
+
+def test_a_cut_last_line_with_binary_bytes_is_dropped_and_said(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_bytes(_line("a").encode() + b'{"key": "b", "\xe2\x82')  # cut inside a UTF-8 character
+    results = ResultsFile(path)
+    assert [r["key"] for r in results.rows] == ["a"] and results.repairs == [f"{path}: dropped a cut-off last line (16 bytes)"]
+    assert path.read_text() == _line("a")
+
+
+def test_repeated_rows_are_counted_once_and_the_file_compacted(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text(_line("a", success=True) + _line("b", "error") + _line("a", success=True) + _line("b", success=False)
+                    + _line("c", success=True) + _line("c", "error"))  # fmt: skip
+    results = ResultsFile(path)
+    assert sorted(r["key"] for r in results.rows) == ["a", "b", "c"]
+    assert results.repairs == [f"{path}: 3 repeated row(s) of the same mission counted once (the last that ran)"]
+    assert results.done_keys == {"a", "b", "c"}  # c's later error does not hide the mission that ran
+    assert [s["n"] for s in summarize(results.rows)] == [3]
+    assert len(path.read_text().splitlines()) == 3 and ResultsFile(path).repairs == []
+
+
+def test_a_rerun_retries_the_failed_missions_and_says_how_many(tmp_path):
+    path = tmp_path / "r.jsonl"
+    specs = expand_batch(["straight"], ["dual"], range(4))
+    broken = {1, 3}
+    calls = []
+
+    def runner(spec):
+        calls.append(spec.seed)
+        if spec.seed in broken:
+            raise RuntimeError(f"seed {spec.seed} breaks")
+        return {"declared": False, "success": False}
+
+    first = run_batch(specs, path, runner, backend="serial", progress=False)
+    assert sorted(r["seed"] for r in first if r["status"] == "error") == [1, 3]
+    broken.clear()
+    notes = []
+    rows = run_batch(specs, path, runner, backend="serial", progress=False, say=notes.append)
+    assert calls == [0, 1, 2, 3, 1, 3]  # only the failed ones ran again
+    assert notes == [f"{path}: retrying 2 mission(s) that failed in an earlier run"]
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    assert len(ResultsFile(path).rows) == 4
+
+
+_FULL_DISK = """
+import json, resource, signal, sys
+from plumesim.evaluation import ResultsFile, ResultsWriteError
+path = sys.argv[1]
+results = ResultsFile(path)
+size = len(open(path, "rb").read())
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (size + 40, resource.RLIM_INFINITY))  # the disk is full after 40 more bytes
+row = {"key": "z", "task": "straight", "strategy": "dual", "seed": 9, "status": "ok", "pad": "x" * 200}
+try:
+    results.append(row)
+except ResultsWriteError as exc:
+    print(exc.strerror)
+"""
+
+
+def test_a_full_disk_leaves_no_cut_line(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text(_line("a") + _line("b"))
+    before = path.read_bytes()
+    proc = subprocess.run([sys.executable, "-c", _FULL_DISK, str(path)], capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert f"{path}: the row of z could not be written (File too large); the file keeps its 2 whole rows" in proc.stdout
+    assert path.read_bytes() == before  # what was written of the row was cut back off
+    assert ResultsFile(path).repairs == []
+
+
+def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
+    out = tmp_path / "out"
+    first = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0", *KINEMATIC], capture_output=True,
+                           text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    path = out / "results.jsonl"
+    before = path.read_bytes()
+    limit = len(before) + 100  # room for less than one more row
+
+    def full_disk():
+        import resource
+        import signal
+
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, resource.RLIM_INFINITY))
+
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0-2", *KINEMATIC], capture_output=True,
+                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)}, preexec_fn=full_disk)  # fmt: skip
+    assert proc.returncode == 4, proc.stderr
+    assert f"error: {path}: the row of " in proc.stderr and "could not be written (File too large)" in proc.stderr, proc.stderr
+    assert "a rerun resumes from them; nothing half-written was left behind" in proc.stderr and "Traceback" not in proc.stderr
+    assert path.read_bytes() == before

@@ -1,0 +1,131 @@
+"""Faults survived: a mission's outputs appear together or not at all; a batch's workers do not outlive it."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+_WRITE = """
+import resource, signal, sys
+from plumesim.kinematic import run_kinematic_mission
+from plumesim.missions import write_mission_outputs
+from plumesim.scenarios import get_scenario
+import dataclasses
+scenario = dataclasses.replace(get_scenario("straight"), time_limit_s=60.0, spin_up_s=30.0)
+summary, recorder = run_kinematic_mission(scenario, "dual", 0)
+limit = int(sys.argv[2])
+if limit:
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, resource.RLIM_INFINITY))  # a disk with room for small files only
+try:
+    for path in write_mission_outputs(recorder, sys.argv[1], plume=None):
+        print(path.name)
+except OSError as exc:
+    print("OSError", exc.strerror)
+"""
+
+
+@pytest.mark.parametrize("limit", [0, 20_000])
+def test_a_missions_outputs_appear_together_or_not_at_all(tmp_path, limit):
+    from plumesim.missions import MISSION_OUTPUTS
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("the user's")
+    proc = subprocess.run([sys.executable, "-c", _WRITE, str(out), str(limit)], capture_output=True, text=True, timeout=120, env=ENV)
+    assert proc.returncode == 0, proc.stderr
+    names = sorted(p.name for p in out.iterdir())
+    if limit:
+        assert proc.stdout.strip() == "OSError File too large", proc.stdout
+        assert names == ["keep.txt"]  # not the small summary.json alone, and no staging folder left
+    else:
+        assert sorted(proc.stdout.split()) == sorted(MISSION_OUTPUTS)
+        assert names == sorted(MISSION_OUTPUTS + ("keep.txt",))
+
+
+def _workers(pid):
+    """Process ids of a process's multiprocessing pool workers."""
+    try:
+        children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except FileNotFoundError:
+        return []
+    workers = []
+    for child in children:
+        try:
+            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes():
+                workers.append(int(child))
+        except FileNotFoundError:
+            pass
+    return workers
+
+
+def _alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state not in ("Z", "X")  # a zombie has exited; only its parent (now init) has not reaped it yet
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGINT])
+def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
+    # Missions of a few minutes of simulated time each: without the parent-death watch the workers fly on for tens of seconds.
+    command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
+               "--seeds", "0-3", "--backend", "local", "--workers", "2", "--out", str(tmp_path), "--no-plots",
+               "--set", "scenario.time_limit_s=600", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    workers = []
+    try:
+        t0 = time.time()
+        while len(_workers(proc.pid)) < 2:
+            assert proc.poll() is None, proc.communicate()
+            assert time.time() - t0 < 60, "no pool workers started"
+            time.sleep(0.1)
+        workers = _workers(proc.pid)
+        time.sleep(3.0)  # the workers are flying their missions
+        assert all(_alive(w) for w in workers)
+        proc.send_signal(signum)
+        t_signal = time.time()
+        while any(_alive(w) for w in workers) and time.time() - t_signal < 10:
+            time.sleep(0.1)
+        assert not any(_alive(w) for w in workers), f"workers still alive {time.time() - t_signal:.0f} s after the signal"
+        if signum == signal.SIGINT:
+            _, stderr = proc.communicate(timeout=30)
+            assert proc.returncode == 130, stderr
+            assert stderr.strip().endswith("keeps the missions that finished; a rerun resumes"), stderr
+            assert "Traceback" not in stderr
+    finally:
+        for w in workers:  # survivors hold the pipes open: end them before reading
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate(timeout=30)
+
+
+@pytest.mark.slow
+def test_ray_tasks_are_cancelled_on_sigint(tmp_path):
+    ray = pytest.importorskip("ray", reason="the Ray backend needs the cluster extra (make test-all installs it)")
+    del ray
+    command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
+               "--seeds", "0-3", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
+               "--set", "scenario.time_limit_s=600", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    time.sleep(30.0)  # Ray starts and its workers begin the missions
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    results = tmp_path / "results.jsonl"
+    assert not results.exists() or len(results.read_text().splitlines()) < 4
+    t0 = time.time()
+    while subprocess.run(["pgrep", "-f", "ray::_run_one"], capture_output=True).returncode == 0:  # a task still running
+        assert time.time() - t0 < 15, "Ray tasks still running after the interrupt"
+        time.sleep(0.5)
