@@ -98,9 +98,11 @@ def main(argv=None) -> int:
         parser.fail(f"--set: {err}")
     results_path = args.out / "results.jsonl"
     try:
-        ResultsFile(results_path)  # refuse a file that is not ours before anything runs (run_batch reports repairs)
+        results = ResultsFile(results_path)  # refuse a file that is not ours before anything runs
     except ResultsFileError as err:
         return cli.fail(cli.EXIT_USAGE, str(err))
+    for note in results.repairs:  # a cut-off last line dropped, repeated rows counted once
+        print(note, file=sys.stderr)
 
     runner = kinematic_runner if args.vehicle == "kinematic" else functools.partial(mujoco_runner, make_env=tasks.load)
     t0 = time.perf_counter()

@@ -148,3 +148,19 @@ def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
     assert f"error: {path}: the row of " in proc.stderr and "could not be written (File too large)" in proc.stderr, proc.stderr
     assert "a rerun resumes from them; nothing half-written was left behind" in proc.stderr and "Traceback" not in proc.stderr
     assert path.read_bytes() == before
+
+
+def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
+    from plumesim.evaluation import MissionSpec
+
+    overrides = (("scenario.spin_up_s", 30), ("scenario.time_limit_s", 60))
+    spec = MissionSpec(task="straight", strategy="dual", seed=0, vehicle="kinematic", overrides=overrides)
+    path = tmp_path / "results.jsonl"
+    path.write_text(json.dumps({"key": spec.key, **spec.to_dict(), "status": "error", "error": "RuntimeError: earlier"}) + "\n")
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0-1", *KINEMATIC],
+                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert f"{path}: retrying 1 mission(s) that failed in an earlier run" in proc.stderr
+    assert "2 missions (0 failed)" in proc.stdout
+    rows = ResultsFile(path).rows
+    assert sorted(r["seed"] for r in rows) == [0, 1] and all(r["status"] == "ok" for r in rows)
