@@ -77,8 +77,10 @@ def _check_type(config, section: str, field: str, value):
         raise ConfigError(name, value, f"is a {type(current).__name__}: set its fields one by one")
     elif current is None:
         hint = str(next(f.type for f in dataclasses.fields(config) if f.name == field))
-        if value is not None and ("float" in hint or "int" in hint) and not (is_number and math.isfinite(value)):
+        if value is not None and ("float" in hint or "int" in hint) and "tuple" not in hint and not (is_number and math.isfinite(value)):
             raise ConfigError(name, value, "must be a finite number or null")
+        if isinstance(value, list):
+            value = tuple(value)  # the configs hold tuples
     return value
 
 

@@ -271,7 +271,6 @@ def test_demo_survives_an_unusable_mujoco_gl_at_import(tmp_path, value):
     assert "--seed: -1: must be an integer seed" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.slow
 def test_demo_skips_its_video_when_mujoco_gl_is_unusable(tmp_path):
     out = tmp_path / "demo"
     proc = _run("demo", "--out", str(out), env={"MUJOCO_GL": "foo"}, timeout=900)
