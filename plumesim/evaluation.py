@@ -62,9 +62,11 @@ __all__ = [
 
 BACKENDS = ("local", "ray", "serial")
 MAX_MISSIONS = 100_000
-"""The most missions one batch may hold: its specs and rows are held in memory, and at the few
-seconds to minutes a mission takes, 100 000 missions are days of a many-core machine; a larger
-study is several batches (each its own --out, or the same one: rows are keyed by mission)."""
+"""The most missions one batch may hold: its specs and rows are held in memory, and 100 000
+missions are about 4 CPU-days (the 600-mission batch of the README took 3.5 core-seconds a
+mission); a larger study is several batches (each its own --out, or the same one: rows are
+keyed by mission)."""
+_WHY_MAX = "its missions are held in memory, and 100000 take about 4 CPU-days: split a larger study into batches"
 _POOL_RESTARTS = 3
 
 
@@ -135,7 +137,7 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
             raise ValueError(f"seeds = {text!r}: part {part!r}: each seed must be in [0, {SEED_MAX}]")
         count += hi_i - lo_i + 1
         if count > max_count:
-            raise ValueError(f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions)")
+            raise ValueError(f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions: {_WHY_MAX})")
         ranges.append((lo_i, hi_i))
     if not ranges:
         raise ValueError(f"seeds = {text!r}: no seeds given (expected e.g. 0-99 or 0,3,5)")
@@ -194,7 +196,7 @@ def expand_batch(
     total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
     if total > MAX_MISSIONS:
         raise ValueError(f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most "
-                         f"{MAX_MISSIONS} (see MAX_MISSIONS); split it into several batches")  # fmt: skip
+                         f"{MAX_MISSIONS} ({_WHY_MAX})")  # fmt: skip
     combos: list[tuple[tuple[str, Any], ...]] = [()]
     for path, values in (sweeps or {}).items():
         combos = [c + ((path, v),) for c in combos for v in values]

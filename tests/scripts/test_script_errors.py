@@ -140,12 +140,12 @@ CASES = {
         (["dive", "--thrust-n", "3.9", "--rudder-deg", "5"], "--rudder-deg 5.0: the dive trial does not use it"),
     ],
     "monte_carlo": FOLDER_CASES + [
-        (["--seeds", "0-1000000000"], "seeds = '0-1000000000': more than 100000 seeds (a batch holds at most 100000 missions)"),
+        (["--seeds", "0-1000000000"], "seeds = '0-1000000000': more than 100000 seeds (a batch holds at most 100000 missions: its missions are held in memory, and 100000 take about 4 CPU-days"),
         (["--seeds", f"0-{SEED_MAX + 1}"], f"each seed must be in [0, {SEED_MAX}]"),
         (["--seeds", "-3"], "part '-3' is not N or N-M with 0 <= N <= M"),
         (["--seeds", "0-9999", "--tasks", "straight,meander,dynamic", "--strategies", "dual,flow", "--set", "planner.theta_tr_deg=10,20,30,40,50,60,70,80"],
          "the batch holds 480000 missions (tasks x strategies x seeds x --set values): at most 100000"),  # fmt: skip
-        (["--seeds", "0-99999", "--strategies", "dual,flow", "--tasks", "straight"], "the batch holds 200000 missions"),
+        (["--seeds", "0-99999", "--strategies", "dual,flow", "--tasks", "straight"], "the batch holds 200000 missions (tasks x strategies x seeds x --set values): at most 100000 (its missions are held in memory"),
         (["--set", "planner.bogus=1"], "--set: planner.bogus = 1: is not a field of PlannerConfig"),
         (["--set", "wing.span=2"], "--set: overrides = 'wing.span': must be section.field with a section in planner, sensor"),
         (["--set", "planner.theta_tr_deg=abc"], "--set: planner.theta_tr_deg = 'abc': must be a finite number"),
