@@ -75,12 +75,13 @@ def _alive(pid):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGINT])
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
 def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
-    # Missions of a few minutes of simulated time each: without the parent-death watch the workers fly on for tens of seconds.
+    # Missions that never detect (a threshold no reading reaches) fly their whole 1800 s, tens of seconds of wall time:
+    # without the parent-death watch the workers fly on that long after the batch died.
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
                "--seeds", "0-3", "--backend", "local", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "scenario.time_limit_s=600", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60"]  # fmt: skip
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     workers = []
     try:
@@ -94,7 +95,7 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
         assert all(_alive(w) for w in workers)
         proc.send_signal(signum)
         t_signal = time.time()
-        while any(_alive(w) for w in workers) and time.time() - t_signal < 10:
+        while any(_alive(w) for w in workers) and time.time() - t_signal < 5:
             time.sleep(0.1)
         assert not any(_alive(w) for w in workers), f"workers still alive {time.time() - t_signal:.0f} s after the signal"
         if signum == signal.SIGINT:
