@@ -16,6 +16,7 @@ interrupted (Ctrl-C: the workers are stopped, a rerun resumes).
 """
 
 import functools
+import importlib.util
 import sys
 import time
 
@@ -84,6 +85,8 @@ def main(argv=None) -> int:
             sweeps,
             vehicle=args.vehicle,
         )
+        if args.backend == "ray" and importlib.util.find_spec("ray") is None:
+            raise cli.UsageError("--backend", "ray", "needs Ray, which is not installed: pip install 'plumesim[cluster]'")
         if args.address is not None and args.backend != "ray":
             raise cli.UsageError("--address", args.address, f"is used by --backend ray only (this batch runs on {args.backend})")
         if args.workers is not None and args.backend == "serial":

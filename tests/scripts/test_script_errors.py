@@ -180,6 +180,12 @@ def test_bad_argument_is_refused_before_anything_runs(capsys, monkeypatch, place
     assert message in line, line
 
 
+@pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed here")
+def test_the_ray_backend_without_ray_is_refused_before_the_batch(capsys, monkeypatch, tmp_path):
+    line = _refused(capsys, monkeypatch, tmp_path, "monte_carlo", ["--backend", "ray", "--out", "r"])
+    assert "--backend 'ray': needs Ray, which is not installed: pip install 'plumesim[cluster]'" in line, line
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder (the /proc cases cover it)")
 @pytest.mark.parametrize(("name", "argv"), [("run_mission", ["--out", "ro/out"]), ("monte_carlo", ["--out", "ro"]),
                                             ("render_video", ["--out", "ro/x.mp4"]), ("demo", ["--out", "ro/sub/deeper"])])  # fmt: skip
