@@ -107,6 +107,8 @@ class PlannerContext:
 
         self.find_toward_xy: tuple[float, float] | None = None
         """Where the next Find-Plume leg should head first (dual_robust's re-mapping); None: sign(eta)."""
+        self.find_y_window: tuple[float, float] | None = None
+        """The y interval within which Find-Plume's legs reverse until the next detection (re-mapping); None: the area."""
         self.centreline_xy: tuple[float, float] | None = None
         """A point of the latest centreline fit (the fitted points' centroid); None before a fit."""
 

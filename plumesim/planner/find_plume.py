@@ -56,7 +56,8 @@ class FindPlume(Behaviour):
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         if ctx.find_toward_xy is not None:
-            # dual_robust's re-mapping: the first leg heads across the flow toward the plume just left.
+            # dual_robust's re-mapping: the legs head across the flow toward the plume just left and
+            # reverse within ctx.find_y_window of it, instead of running to the area's edges.
             target_y = ctx.find_toward_xy[1]
             ctx.find_toward_xy = None
             ctx.find_sign = 1 if target_y >= inp.position_xy[1] else -1
@@ -67,12 +68,18 @@ class FindPlume(Behaviour):
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         x, y = inp.position_xy
         if inp.detected:
+            ctx.find_y_window = None
             ctx.find_heading_rad = self._command_dir
             ctx.cross_to = None  # Track-In takes its cross direction from this leg
             side = "both" if inp.detect_left and inp.detect_right else ("left" if inp.detect_left else "right")
             return Result(outcome="detected", reason=f"chemical detected by the {side} sensor(s)")
         reasons = []
-        if y >= self.y_max or y <= self.y_min:
+        if ctx.find_y_window is not None:
+            low, high = ctx.find_y_window
+            if (y >= high and ctx.find_sign > 0) or (y <= low and ctx.find_sign < 0):
+                ctx.find_sign = -ctx.find_sign
+                reasons.append("reached the edge of the re-mapping search: leg reversed")
+        elif y >= self.y_max or y <= self.y_min:
             sign = self._eta_sign(y, ctx.find_sign)
             if sign != ctx.find_sign:
                 ctx.find_sign = sign

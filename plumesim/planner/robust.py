@@ -19,7 +19,9 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    compact cluster is only a candidate: the vehicle flies a verification leg across the plume
    ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
    means the source lies further up (section III.E: "no plume exists up flow" of the source):
-   the LCDP-S are dropped and Track-In goes on from there; a clean leg declares.
+   Track-In goes on from there; a clean leg declares. A candidate outside the operational area,
+   or under a CL_dir more than ``max_cl_offset_deg`` from the assumed up-flow, is refused (the
+   latter re-maps the plume).
 4. **An estimate from all the evidence, with a radius**
    (:func:`~plumesim.planner.estimation.source_estimate_robust`): the up-flow tip of the cloud of
    detections around the cluster along the plume, the mid-range of the detections just
@@ -33,21 +35,23 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
 behaviour         outcome           next            rule
 ================  ================  ==============  ============================================
 track_in          wrong_cl_dir      find_plume      2: same-side losses; plume forgotten
+declare_source    wrong_cl_dir      find_plume      3: CL_dir far from up-flow; plume forgotten
 declare_source    candidate         verify          3: a compact cluster, estimate and radius
 declare_source    not_declared      track_in        III.E / 3: tracking goes on
 verify            confirmed         return          3: no plume up-flow: declared
-verify            refuted           track_in        3: plume up-flow: LCDP-S dropped
+verify            refuted           track_in        3: plume up-flow: tracking goes on
 ================  ================  ==============  ============================================
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
-from plumesim.config import ConfigError, check_int, check_nonnegative, check_positive, config
-from plumesim.geometry import from_local, signed_offset, to_local
+from plumesim.config import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
+from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
 from plumesim.guidance import PolygonCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
@@ -70,6 +74,7 @@ ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
     **{k: v for k, v in DUAL_TRANSITIONS.items() if k[0] != DECLARE_SOURCE},
     (TRACK_IN, "wrong_cl_dir"): FIND_PLUME,
     (DECLARE_SOURCE, "candidate"): VERIFY,
+    (DECLARE_SOURCE, "wrong_cl_dir"): FIND_PLUME,
     (DECLARE_SOURCE, "not_declared"): TRACK_IN,
     (VERIFY, "confirmed"): RETURN,
     (VERIFY, "refuted"): TRACK_IN,
@@ -86,12 +91,24 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 1: fit n + 1 points with half-weighted ends (False: the n points of eq. 3, equally weighted)."""
     fit_min_span_m: float = 20.0
     """Rule 1: the fitted points must span this far along the plume (m), two zigzag legs' advance; 0 turns the guard off."""
-    remap_after_losses: int = 3
+    remap_after_losses: int = 4
     """Rule 2: Track-In losses in a row, each without a side switch and all on one side, that prove CL_dir wrong."""
     remap_side_margin_m: float = 3.0
     """Rule 2: an LCDP counts as on one side when it is this far from the estimated centreline (m):
     twice the detectable plume's half-width near the source, where losses past the source are
     on the centreline."""
+    remap_ignore_near_lcdp_s_m: float = 10.0
+    """Rule 2: losses within this distance of an LCDP-S do not count (m): near the source the plume
+    is left past its end, not through a side, and the centreline fitted tens of metres down-flow
+    may pass a few metres off; a wrong CL_dir at a plume edge is the verification leg's to catch."""
+    remap_search_half_width_m: float = 60.0
+    """Rule 2: after forgetting, Find-Plume's legs reverse this far to either side of the last LCDP
+    (m), not at the area's edges 250 m away: the plume was just there."""
+    max_cl_offset_deg: float = 60.0
+    """Rule 3: a candidate is refused, and the plume re-mapped, when CL_dir is more than this far
+    from the assumed up-flow direction f_dir + 180 deg (deg): the paper's runs declared at small
+    angles of 0.8, -24.4 and -33.5 deg, and near a source "the plume centerline will be parallel
+    with the flow direction" (III.E). A candidate outside the operational area is refused too."""
     max_cluster_lateral_m: float = 10.0
     """Rule 3: the N_D LCDP-S may spread this much across the plume (m): the plume near the
     source is a few metres wide, its far edges tens of metres apart."""
@@ -128,6 +145,9 @@ class RobustPlannerConfig(PlannerConfig):
         check_nonnegative(self, "fit_min_span_m", self.fit_min_span_m)
         check_int(self, "remap_after_losses", self.remap_after_losses, low=1)
         check_positive(self, "remap_side_margin_m", self.remap_side_margin_m)
+        check_nonnegative(self, "remap_ignore_near_lcdp_s_m", self.remap_ignore_near_lcdp_s_m)
+        check_positive(self, "remap_search_half_width_m", self.remap_search_half_width_m)
+        check_range(self, "max_cl_offset_deg", self.max_cl_offset_deg, 0.0, 90.0, low_open=True)
         check_positive(self, "max_cluster_lateral_m", self.max_cluster_lateral_m)
         check_positive(self, "verify_upflow_m", self.verify_upflow_m)
         check_positive(self, "verify_half_width_m", self.verify_half_width_m)
@@ -139,32 +159,28 @@ class RobustPlannerConfig(PlannerConfig):
         check_nonnegative(self, "radius_per_m", self.radius_per_m)
 
 
+def _remap(ctx: PlannerContext, toward_xy, reason: str, half_width_m: float) -> None:
+    """Rule 2's recovery: forget the plume (as III.D does) and search back across the flow toward ``toward_xy``."""
+    ctx.forget_plume(reason)
+    ctx.find_toward_xy = toward_xy
+    ctx.find_y_window = (toward_xy[1] - half_width_m, toward_xy[1] + half_width_m)
+
+
+def _upflow_offset_rad(ctx: PlannerContext) -> float:
+    """How far CL_dir is from the assumed up-flow direction f_dir + 180 deg (rad, in [0, pi])."""
+    return abs(wrap_angle(ctx.reference_dir_rad - ctx.flow_dir_rad - math.pi))
+
+
 class RobustTrackIn(TrackIn):
     """Track-In with rule 1's fit and rule 2's watch on switchless same-side losses."""
 
     outcomes = ("lost", "mapping_failed", "wrong_cl_dir")
 
-    def __init__(self, *, fit_balanced: bool, fit_min_span_m: float, remap_after_losses: int, remap_side_margin_m: float, **kwargs):
-        super().__init__(**kwargs)
-        self.fit_balanced = bool(fit_balanced)
-        self.fit_min_span_m = float(fit_min_span_m)
-        self.remap_after_losses = int(remap_after_losses)
-        self.remap_side_margin_m = float(remap_side_margin_m)
-        self._switches = 0
-        self.loss_sides: list[str] = []
-        """The side of the centreline of each switchless loss since the last switch or mapping."""
-
-    @classmethod
-    def from_config(cls, cfg: RobustPlannerConfig) -> "RobustTrackIn":
-        base = TrackIn.from_config(cfg)
-        return cls(
-            fit_balanced=cfg.fit_balanced,
-            fit_min_span_m=cfg.fit_min_span_m,
-            remap_after_losses=cfg.remap_after_losses,
-            remap_side_margin_m=cfg.remap_side_margin_m,
+    def __init__(self, cfg: RobustPlannerConfig):
+        super().__init__(
             theta_tr_deg=cfg.theta_tr_deg,
             theta_tl_deg=cfg.theta_tl_deg,
-            window_samples=base.window.size,
+            window_samples=cfg.window_samples,
             p_t=cfg.p_t,
             n_fit=cfg.n_fit,
             d_t_m=cfg.d_t_m,
@@ -172,11 +188,19 @@ class RobustTrackIn(TrackIn):
             mapping_reentry_limit_m=cfg.mapping_reentry_limit_m,
             partial_window=cfg.partial_window,
         )
+        self.cfg = cfg
+        self._switches = 0
+        self.loss_sides: list[str] = []
+        """The side of the centreline of each switchless loss since the last switch or mapping."""
 
     def _refit(self, ctx: PlannerContext):
-        return fit_centreline_balanced(
-            ctx.lt_points, self.n_fit, ctx.reference_dir_rad, self.fit_min_span_m, balanced=self.fit_balanced
+        fit = fit_centreline_balanced(
+            ctx.lt_points, self.n_fit, ctx.reference_dir_rad, self.cfg.fit_min_span_m, balanced=self.cfg.fit_balanced
         )
+        if fit.ok and math.cos(fit.cl_dir_rad - ctx.flow_dir_rad - math.pi) < 0.0:
+            # A line has two directions: CL_dir takes the up-flow one, as eq. 4 does by construction.
+            fit = dataclasses.replace(fit, direction_rad=wrap_angle(fit.cl_dir_rad + math.pi))
+        return fit
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         self._switches = 0
@@ -193,26 +217,30 @@ class RobustTrackIn(TrackIn):
         result = super()._lost(ctx)
         if result is None or ctx.sub_behaviour == "mapping" or self._switches:
             return result
+        cfg = self.cfg
         lcdp = ctx.lcdps[-1]
+        if any(math.dist(lcdp, p) <= cfg.remap_ignore_near_lcdp_s_m for p in ctx.lcdp_s):
+            return result
         anchor = ctx.centreline_xy if ctx.centreline_xy is not None else lcdp
         offset = signed_offset(lcdp, anchor, ctx.reference_dir_rad)
-        side = "left" if offset > self.remap_side_margin_m else ("right" if offset < -self.remap_side_margin_m else "centre")
+        margin = cfg.remap_side_margin_m
+        side = "left" if offset > margin else ("right" if offset < -margin else "centre")
         self.loss_sides.append(side)
-        recent = self.loss_sides[-self.remap_after_losses :]
-        if len(recent) < self.remap_after_losses or recent[0] == "centre" or len(set(recent)) != 1:
+        recent = self.loss_sides[-cfg.remap_after_losses :]
+        if len(recent) < cfg.remap_after_losses or recent[0] == "centre" or len(set(recent)) != 1:
             return result
-        reason = f"{self.remap_after_losses} losses without a side switch, all {side} of the centreline: CL_dir is wrong"
-        ctx.forget_plume(reason)
-        ctx.find_toward_xy = lcdp
+        reason = f"{cfg.remap_after_losses} losses without a side switch, all {side} of the centreline: CL_dir is wrong"
+        _remap(ctx, lcdp, reason, cfg.remap_search_half_width_m)
         self.loss_sides = []
         return Result(outcome="wrong_cl_dir", reason=reason)
 
 
 class GuardedDeclareSource(Behaviour):
-    """Rule 3's first half: the paper's cluster (N_D within D_D along the plume), compact across it too."""
+    """Rule 3's first half: the paper's cluster (N_D within D_D along the plume), compact across it
+    too, inside the area and under a plausible CL_dir."""
 
     name = DECLARE_SOURCE
-    outcomes = ("candidate", "not_declared")
+    outcomes = ("candidate", "not_declared", "wrong_cl_dir")
 
     def __init__(self, cfg: RobustPlannerConfig):
         self.cfg = cfg
@@ -224,6 +252,11 @@ class GuardedDeclareSource(Behaviour):
         if not cluster.ok:
             return Result(outcome="not_declared", reason=f"{len(points)} LCDP-S: {cluster.status}")
         chosen = tuple(points[i] for i in cluster.indices)
+        offset_deg = math.degrees(_upflow_offset_rad(ctx))
+        if offset_deg > cfg.max_cl_offset_deg:
+            reason = f"CL_dir {offset_deg:.0f} deg from the assumed up-flow > {cfg.max_cl_offset_deg:g} deg: not a source, CL_dir is wrong"
+            _remap(ctx, chosen[0], reason, cfg.remap_search_half_width_m)
+            return Result(outcome="wrong_cl_dir", reason=reason)
         lateral = to_local(np.asarray(chosen), chosen[0], local_frame_axis(ctx.reference_dir_rad))[:, 1]
         spread = float(lateral.max() - lateral.min())
         if spread > cfg.max_cluster_lateral_m:
@@ -242,8 +275,10 @@ class GuardedDeclareSource(Behaviour):
         )
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
-        ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
         x, y = estimate.xy
+        if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
+            return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
+        ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
         return Result(outcome="candidate", reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
@@ -287,13 +322,14 @@ class Verify(Behaviour):
         if inp.detected:
             x_local = to_local(np.asarray(inp.detection_xy), estimate, local_frame_axis(ctx.reference_dir_rad))[0]
             if x_local < -self.margin_m:
-                dropped = len(ctx.lcdp_s)
-                ctx.lcdp_s = []
+                # The plume goes on up-flow: the candidate is not the source. The LCDP-S stay (a
+                # cluster further up will include them), the next candidate's tip will be up-flow
+                # of this detection, which joins the evidence.
                 ctx.candidate = None
                 ctx.cross_to = side_of_line(inp.detection_xy, estimate, ctx.reference_dir_rad)
                 return Result(
                     outcome="refuted",
-                    reason=f"plume {-x_local:.1f} m up-flow of the candidate: {dropped} LCDP-S dropped, Track-In-to-{ctx.cross_to.title()}",
+                    reason=f"plume {-x_local:.1f} m up-flow of the candidate: Track-In-to-{ctx.cross_to.title()}",
                 )
         travelled = ctx.travelled_since(self._mark)
         past_end = math.cos(self._leg_dir) * (inp.position_xy[0] - self._end_xy[0]) + math.sin(self._leg_dir) * (
@@ -330,7 +366,7 @@ class RobustDualPlanner(DualSensorPlanner):
     def _build(self) -> Coordinator:
         cfg = self.config
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
-        track_in, track_out = RobustTrackIn.from_config(cfg), TrackOut(d_o_m=cfg.d_o_m)
+        track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
         declare = GuardedDeclareSource(cfg)
         verify = Verify(upflow_m=cfg.verify_upflow_m, half_width_m=cfg.verify_half_width_m, margin_m=cfg.verify_margin_m, estimator=cfg.source_estimator)
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]

@@ -26,40 +26,52 @@ def test_the_robust_table_is_checked_and_named():
 # --- rule 2: a wrong CL_dir is spotted by switchless losses on one side, and the plume re-mapped ---
 
 
-def lose_at_offset(driver, offset_m):
-    """Detect once ``offset_m`` to the port side of the estimated centreline (teleported there), then lose the plume."""
+def spot_at_offset(driver, offset_m):
+    """The point abreast of the vehicle ``offset_m`` to the port side of the estimated centreline."""
     ctx = driver.planner.context
     pos = driver.position
     e = signed_offset(pos, ctx.centreline_xy, ctx.reference_dir_rad)
     port = np.array([-math.sin(ctx.reference_dir_rad), math.cos(ctx.reference_dir_rad)])
-    spot = pos + (offset_m - e) * port
+    return pos + (offset_m - e) * port
+
+
+def lose_at_offset(driver, offset_m, spot=None):
+    """Detect once ``offset_m`` to the port side of the estimated centreline (teleported there), then lose the plume."""
+    spot = spot_at_offset(driver, offset_m) if spot is None else spot
     driver.step(left=True, position=spot)
     out = driver.run_until(lambda o: o.behaviour != "track_in", max_steps=200)
     return tuple(spot), out
 
 
-def test_three_switchless_losses_on_one_side_forget_the_plume_and_map_it_again(driver_for):
+def test_four_switchless_losses_on_one_side_forget_the_plume_and_map_it_again(driver_for):
     driver = driver_for(make_planner("dual_robust"))
     assert mapped(driver).sub_behaviour == "right"
     ctx = driver.planner.context
-    for k in range(3):
+    for k in range(4):
         spot, out = lose_at_offset(driver, 8.0)
-        if k < 2:
+        if k < 3:
             assert out.behaviour == "track_out"
             driver.step(left=True)  # Track-Out meets the plume again: Track-In, no side switch
     t = last_transition(driver.planner)
     assert (t["source"], t["target"], t["outcome"]) == ("track_in", "find_plume", "wrong_cl_dir")
     assert ctx.reference_dir_rad is None and ctx.lt_points == [] and ctx.lcdp_s == []
-    assert driver.planner.log.forgets[-1]["reason"].startswith("3 losses without a side switch, all left")
-    # Find-Plume heads back across the flow toward the plume just left, not by sign(eta).
+    assert driver.planner.log.forgets[-1]["reason"].startswith("4 losses without a side switch, all left")
+    # Find-Plume heads back across the flow toward the plume just left, not by sign(eta), and
+    # reverses 60 m to either side of it instead of at the area's edges.
+    lcdp_y = ctx.lcdps[-1][1]
     direction = out.command.direction_rad
-    assert math.copysign(1.0, math.sin(direction)) == math.copysign(1.0, ctx.lcdps[-1][1] - driver.position[1])
+    assert math.copysign(1.0, math.sin(direction)) == math.copysign(1.0, lcdp_y - driver.position[1])
+    assert ctx.find_y_window == pytest.approx((lcdp_y - 60.0, lcdp_y + 60.0))
+    sign = math.copysign(1.0, math.sin(direction))
+    out = driver.run_until(lambda o: o.new_command, max_steps=2000)
+    assert out.behaviour == "find_plume" and math.copysign(1.0, math.sin(out.command.direction_rad)) == -sign
+    assert abs(driver.position[1] - lcdp_y) == pytest.approx(60.0, abs=0.5)
     out = driver.step(left=True)
     assert (out.behaviour, out.sub_behaviour) == ("track_in", "mapping")
     assert len(driver.planner.log.mappings) == 2
 
 
-@pytest.mark.parametrize("offsets", [(8.0, -8.0, 8.0), (8.0, 1.0, 8.0)])
+@pytest.mark.parametrize("offsets", [(8.0, -8.0, 8.0, 8.0), (8.0, 1.0, 8.0, 8.0)])
 def test_losses_on_both_sides_or_on_the_centreline_keep_cl_dir(driver_for, offsets):
     driver = driver_for(make_planner("dual_robust"))
     mapped(driver)
@@ -73,11 +85,11 @@ def test_losses_on_both_sides_or_on_the_centreline_keep_cl_dir(driver_for, offse
 def test_a_side_switch_clears_the_count_of_losses(driver_for):
     driver = driver_for(make_planner("dual_robust"))
     mapped(driver)
-    for _ in range(2):
+    for _ in range(3):
         lose_at_offset(driver, 8.0)
         driver.step(left=True)
     track_in = driver.planner.coordinator.behaviours["track_in"]
-    assert track_in.loss_sides == ["left", "left"]
+    assert track_in.loss_sides == ["left", "left", "left"]
     high_left = driver.out.sub_behaviour == "right"
     driver.run(50, left=True, right=True, c_left=0.9 if high_left else 0.1, c_right=0.1 if high_left else 0.9)
     assert track_in.loss_sides == []
@@ -123,6 +135,20 @@ def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(dri
     assert last_transition(driver.planner)["outcome"] == "confirmed"
 
 
+def test_losses_near_an_lcdp_s_do_not_count(driver_for):
+    # Near the source the plume is left past its end; a centreline fitted down-flow may pass off it.
+    driver = driver_for(make_planner("dual_robust"))
+    mapped(driver)
+    ctx = driver.planner.context
+    for _ in range(4):
+        spot = spot_at_offset(driver, 8.0)
+        ctx.lcdp_s.append(tuple(spot + (3.0, 0.0)))  # an LCDP-S 3 m from where the plume will be lost
+        _, out = lose_at_offset(driver, 8.0, spot)
+        assert out.behaviour == "track_out"
+        driver.step(left=True)
+    assert driver.planner.coordinator.behaviours["track_in"].loss_sides == []
+
+
 def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_for):
     driver = driver_for(known_cl_robust())
     to_candidate(driver)
@@ -134,7 +160,35 @@ def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_f
     assert out.behaviour == "track_in" and not out.declared and out.new_command
     t = last_transition(driver.planner)
     assert (t["source"], t["target"], t["outcome"]) == ("verify", "track_in", "refuted")
-    assert driver.planner.context.lcdp_s == [] and driver.planner.log.declaration is None
+    assert len(driver.planner.context.lcdp_s) == 4 and driver.planner.log.declaration is None
+    assert driver.planner.context.candidate is None
+
+
+def test_a_candidate_under_a_cl_dir_far_from_up_flow_re_maps_the_plume(driver_for):
+    # CL_dir 70 deg from the assumed up-flow (180 deg): a plume edge, not a source.
+    driver = driver_for(RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=110.0)))
+    into_track_in(driver)
+    ctx = driver.planner.context
+    ctx.lcdp_s.extend(COMPACT)
+    out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
+    assert out.outcome == "wrong_cl_dir" and "70 deg from the assumed up-flow > 60 deg" in out.reason
+    assert ctx.lcdp_s == [] and ctx.reference_dir_rad == pytest.approx(math.radians(110.0))  # back to the prior
+
+
+def test_a_candidate_outside_the_area_is_refused(driver_for):
+    driver = driver_for(known_cl_robust())
+    into_track_in(driver)
+    ctx = driver.planner.context
+    ctx.lcdp_s.extend([(-8.0, 2.0), (-10.0, 1.0), (-9.0, 0.0), (-7.0, -1.0)])
+    out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
+    assert out.outcome == "not_declared" and "outside the operational area" in out.reason
+
+
+def _input(driver):
+    from plumesim.planner import PlannerInput
+
+    return PlannerInput(time_s=driver.time_s, position_xy=tuple(driver.position), heading_rad=0.0, c_left=0.0, c_right=0.0,
+                        detect_left=False, detect_right=False)  # fmt: skip
 
 
 def test_robust_config_names_bad_values():
