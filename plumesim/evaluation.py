@@ -40,7 +40,7 @@ import numpy as np
 
 from plumesim.atomic import write_text
 from plumesim.config import SEED_MAX
-from plumesim.scenarios import scenario_order
+from plumesim.scenarios import get_scenario, scenario_order
 
 __all__ = [
     "MissionSpec",
@@ -568,11 +568,18 @@ def _normal_quantile(p: float) -> float:
     return 0.5 * (lo + hi)
 
 
+FAR_OFF_M = 10.0
+"""A declaration farther than this from the true source is "far off" (issue 11): twice the success radius."""
+
+
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
     mean, median, 90th-percentile and worst localisation error and mean time to declaration (over
-    declared missions), mean time to the first detection (over missions with one; these two None
-    when there are none), and the count of missions that failed with an error (not counted in ``n``)."""
+    declared missions), the mean error over the successes, the declarations farther than
+    ``FAR_OFF_M`` (``far_off``), the share of stated radii that hold the true source
+    (``radius_coverage``, None where no radius is stated), mean time to the first detection (over
+    missions with one; these None when there are none), and the count of missions that failed
+    with an error (not counted in ``n``)."""
     groups: dict[tuple, list] = defaultdict(list)
     for row in rows:
         overrides = tuple(sorted((row.get("overrides") or {}).items()))
@@ -587,6 +594,9 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
         times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
         first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
+        success_errors = np.array([r["error_m"] for r in ok if r.get("success")], dtype=float)
+        radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
+        stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
         lo, hi = wilson_interval(k, n)
         out.append({
             "task": task,
@@ -603,6 +613,9 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
             "error_median_m": float(np.median(errors)) if errors.size else None,
             "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
             "error_max_m": float(errors.max()) if errors.size else None,
+            "error_mean_success_m": float(success_errors.mean()) if success_errors.size else None,
+            "far_off": int(np.sum(errors > FAR_OFF_M)),
+            "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
             "t_declared_mean_s": float(times.mean()) if times.size else None,
             "t_first_detection_mean_s": float(first.mean()) if first.size else None,
             "failed_runs": len(members) - n,
@@ -613,9 +626,10 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
 def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
     """The summary as a Markdown table."""
     header = (
-        "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | p90 error (m) "
-        "| worst error (m) | mean t_declared (s) | mean t_first_detection (s) | failed runs |\n"
-        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+        "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | mean error of successes (m) "
+        "| p90 error (m) | worst error (m) | far off (> 10 m) | radius coverage | mean t_declared (s) "
+        "| mean t_first_detection (s) | failed runs |\n"
+        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
     )
 
     def f(x, fmt="{:.1f}"):
@@ -628,7 +642,8 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
             f"| {s['task']} | {s['strategy']} | {s['vehicle']} | {ov} | {s['n']} | "
             f"{s['successes']}/{s['n']} ({f(None if s['success_rate'] is None else 100 * s['success_rate'], '{:.0f}')} %) | "
             f"{f(100 * s['ci95_low'], '{:.0f}')}-{f(100 * s['ci95_high'], '{:.0f}')} % | "
-            f"{f(s['error_mean_m'])} | {f(s['error_p90_m'])} | {f(s['error_max_m'])} | "
+            f"{f(s['error_mean_m'])} | {f(s['error_mean_success_m'])} | {f(s['error_p90_m'])} | {f(s['error_max_m'])} | "
+            f"{s['far_off']} | {f(None if s['radius_coverage'] is None else 100 * s['radius_coverage'], '{:.0f} %')} | "
             f"{f(s['t_declared_mean_s'], '{:.0f}')} | {f(s['t_first_detection_mean_s'])} | {s['failed_runs']} |"
         )
     return header + "\n".join(lines) + "\n"
@@ -647,9 +662,61 @@ def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence
     out_dir = Path(out_dir)
     summary = summarize(rows)
     paths = [write_text(out_dir / "summary.md", summary_markdown(summary)), write_json(out_dir / "summary.json", summary)]
+    estimators = paper_estimators(rows)
+    if estimators:
+        paths.append(write_text(out_dir / "estimators.md", paper_estimators_markdown(estimators)))
     plain = [s for s in summary if not s["overrides"]] or summary
     paths.append(plots.success_rate_figure(plain, out_dir / "success_rate.png"))
     paths.append(plots.distributions_figure(list(rows), out_dir / "distributions.png"))
     for parameter in sweeps:
         paths.append(plots.sweep_figure(summary, parameter, out_dir / f"sweep_{parameter.replace('.', '_')}.png"))
     return paths
+
+
+def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
+    """Section III.E's two source estimates recomputed from each declaration's evidence, per task and strategy.
+
+    Every declared row whose evidence holds the declaring LCDP-S and CL_dir (the ``dual`` and
+    ``dual_robust`` strategies) is re-estimated with each of ``SOURCE_ESTIMATORS`` (eq. 5-6 and
+    the most-left LCDP-S): the declaration's timing is the rule's, only the estimate differs, so
+    both are measured on the same missions without flying them again.
+    """
+    from plumesim.planner.estimation import SOURCE_ESTIMATORS
+
+    groups: dict[tuple, list] = defaultdict(list)
+    for row in rows:
+        evidence = row.get("evidence") or {}
+        if row.get("status") == "ok" and evidence.get("lcdp_s_used") and evidence.get("cl_dir_deg") is not None:
+            groups[(row["task"], row["strategy"], tuple(sorted((row.get("overrides") or {}).items())))].append(row)
+    out = []
+    for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
+        n = sum(1 for r in rows if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy)
+                and tuple(sorted((r.get("overrides") or {}).items())) == overrides)  # fmt: skip
+        for name, estimator in SOURCE_ESTIMATORS.items():
+            errors = []
+            for r in members:
+                est = estimator(r["evidence"]["lcdp_s_used"], math.radians(r["evidence"]["cl_dir_deg"]))
+                errors.append(math.dist(est.xy, r["source_true"]))
+            errors = np.array(errors)
+            wins = errors <= get_scenario(task).success_radius_m
+            out.append({
+                "task": task, "strategy": strategy, "overrides": dict(overrides), "estimator": name, "n": n,
+                "declared": len(members), "successes": int(wins.sum()),
+                "error_mean_m": float(errors.mean()), "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
+                "error_max_m": float(errors.max()),
+            })  # fmt: skip
+    return out
+
+
+def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
+    """:func:`paper_estimators` as a Markdown table."""
+    lines = [
+        "| task | strategy | overrides | estimator (III.E) | success | mean error (m) | mean error of successes (m) | worst error (m) |",
+        "| --- | --- | --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for s in table:
+        ov = ", ".join(f"{k}={v}" for k, v in s["overrides"].items()) or "-"
+        mean_s = "-" if s["error_mean_success_m"] is None else f"{s['error_mean_success_m']:.2f}"
+        lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
+                     f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"

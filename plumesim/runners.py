@@ -169,7 +169,7 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
         guidance_config=configs["guidance"],
         autopilot_config=configs["autopilot"],
         control_timestep_s=env.control_timestep(),
-        sensor_config=scenario.chem_sensor,
+        sensor_config=configs["scenario"].chem_sensor,
     )
     summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
     return summary

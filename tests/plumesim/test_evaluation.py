@@ -1,6 +1,7 @@
 """Monte Carlo machinery: specs, seeds, results file, statistics (missions themselves: test_monte_carlo)."""
 
 import json
+import math
 
 import pytest
 
@@ -126,3 +127,35 @@ def test_summary_lists_tasks_in_the_papers_order():
         for task in ("dynamic", "custom", "straight", "meander")
     ]
     assert [s["task"] for s in summarize(rows)] == ["straight", "meander", "dynamic", "custom"]
+
+
+def _summary_row(seed, error, *, strategy="dual", radius=None, points=None, cl=180.0):
+    declared = error is not None
+    return {
+        "key": f"straight/{strategy}/{seed}", "task": "straight", "strategy": strategy, "seed": seed, "status": "ok",
+        "overrides": {}, "declared": declared, "success": declared and error <= 5.0, "error_m": error,
+        "source_true": [50.0, 0.0], "t_declared_s": 600.0 if declared else None, "t_first_detection_s": 120.0,
+        "evidence": {"radius_m": radius, "lcdp_s_used": points, "cl_dir_deg": cl if points else None},
+    }  # fmt: skip
+
+
+def test_summary_counts_far_off_declarations_and_the_radius_coverage():
+    from plumesim.evaluation import summarize
+
+    rows = [_summary_row(0, 1.0, radius=2.0), _summary_row(1, 3.0, radius=2.0), _summary_row(2, 12.0, radius=3.0), _summary_row(3, None), _summary_row(4, 4.0, radius=5.0)]
+    (s,) = summarize(rows)
+    assert (s["successes"], s["declared"], s["far_off"]) == (3, 4, 1)
+    assert s["radius_coverage"] == pytest.approx(2 / 4)  # 1.0 <= 2 and 4.0 <= 5; 3.0 > 2, 12 > 3
+    assert s["error_mean_success_m"] == pytest.approx((1.0 + 3.0 + 4.0) / 3)
+    assert summarize([_summary_row(0, 1.0)])[0]["radius_coverage"] is None  # no radius stated: no coverage
+
+
+def test_paper_estimators_recomputes_both_estimates_from_the_evidence():
+    from plumesim.evaluation import paper_estimators
+
+    points = [[53.0, 4.0], [50.5, 3.0], [52.0, -4.0], [51.0, 0.0]]  # eq. 6: y = 0; most left: (50.5, 3.0)
+    rows = [_summary_row(0, 2.5, points=points), _summary_row(1, None)]
+    table = {r["estimator"]: r for r in paper_estimators(rows)}
+    assert table["eq56"]["error_mean_m"] == pytest.approx(0.5) and table["eq56"]["successes"] == 1
+    assert table["most_left"]["error_mean_m"] == pytest.approx(math.hypot(0.5, 3.0))
+    assert table["eq56"]["n"] == 2 and table["eq56"]["declared"] == 1
