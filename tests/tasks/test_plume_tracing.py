@@ -28,9 +28,10 @@ def _random_actions(env, rng, n):
     return [rng.uniform(low, high) for _ in range(n)]
 
 
-def test_all_tasks_are_the_papers_three():
-    assert tasks.ALL_TASKS == ("straight", "meander", "dynamic")
-    with pytest.raises(ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic'"):
+def test_all_tasks_are_the_papers_three_and_the_stress_test():
+    assert tasks.ALL_TASKS == ("straight", "meander", "dynamic", "dynamic_strong")
+    assert tasks.SUITE.tagged("paper").keys() == {"straight", "meander", "dynamic"}
+    with pytest.raises(ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic', 'dynamic_strong'"):
         tasks.load("swim")
 
 
