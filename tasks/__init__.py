@@ -19,7 +19,7 @@ from plumesim.config import SEED_MAX, check_seed
 from tasks import plume_tracing
 from tasks.plume_tracing import SUITE
 
-__all__ = ["ALL_TASKS", "SUITE", "load", "plume_tracing"]
+__all__ = ["ALL_TASKS", "SUITE", "load", "make_gym", "plume_tracing"]
 
 ALL_TASKS = tuple(SUITE.keys())
 
@@ -39,3 +39,15 @@ def load(task_name: str, seed: int | None = None, **task_kwargs):
     if task_name not in SUITE:
         raise ValueError(f"task_name = {task_name!r}: must be one of {', '.join(map(repr, ALL_TASKS))}")
     return SUITE[task_name](random=seed, **task_kwargs)
+
+
+def make_gym(task_name: str, seed: int | None = None, render_mode: str | None = None, render_config=None, **task_kwargs):
+    """The Gymnasium environment of ``task_name`` (plumesim.gym.PlumeTracingGym over :func:`load`).
+
+    The entry point of the ids ``import plumesim.gym`` registers (``gymnasium.make("plumesim/Straight-v0")``);
+    ``seed`` seeds the first episode when ``reset`` is given none.
+    """
+    from plumesim.gym import PlumeTracingGym, check_render_mode
+
+    check_render_mode(render_mode)  # before the environment is built
+    return PlumeTracingGym(load(task_name, seed=seed, **task_kwargs), render_mode=render_mode, render_config=render_config)

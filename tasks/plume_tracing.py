@@ -301,6 +301,13 @@ class PlumeTracing(base.Task):
             plume.spin_up(scn.spin_up_s)
         return FieldSet(flow, plume)
 
+    def reseed(self, seed) -> None:
+        """Make the next reset the first episode of ``seed``: the episode ``tasks.load(name, seed=seed)``
+        flies first (later resets then go on as that environment's would)."""
+        _check_seed_arg("seed", seed)
+        self.seed = int(seed)
+        self._episode = 0
+
     def initialize_episode(self, physics: Physics) -> None:
         scn = self.scenario
         seed = episode_seed(self.seed, self._episode)
