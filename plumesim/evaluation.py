@@ -443,7 +443,7 @@ def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence
     some, all), ``distributions.png`` (error and time to declaration) and one
     ``sweep_<parameter>.png`` per swept parameter.
     """
-    from plumesim import plots
+    from plumesim import plots, tables
     from plumesim.atomic import write_json
 
     out_dir = Path(out_dir)
@@ -454,4 +454,5 @@ def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence
     paths.append(plots.distributions_figure(list(rows), out_dir / "distributions.png"))
     for parameter in sweeps:
         paths.append(plots.sweep_figure(summary, parameter, out_dir / f"sweep_{parameter.replace('.', '_')}.png"))
+    paths += tables.write_results_tables(rows, out_dir)  # results.csv (and .parquet): plumesim.tables
     return paths
