@@ -1,0 +1,481 @@
+"""Fields read from files: a gridded current and a gridded concentration movie (extra ``data``).
+
+Other people's plumes and currents (a DNS or experimental concentration movie, a pompy or GADEN
+run, an ocean model's currents) fly through the field protocol of :mod:`plumesim.fields` like the
+built-in fields, so every strategy can fly in them::
+
+    from plumesim.gridded import GriddedCurrent, GriddedPlume
+    env = tasks.load("straight", plume=GriddedPlume.open("plume.nc"), flow=GriddedCurrent.open("plume.nc"))
+
+The file (NetCDF through xarray, or a Zarr store: a path ending in ``.zarr`` or a folder)
+holds, CF style:
+
+- coordinates ``x``, ``y`` (required), ``z`` and ``time`` (optional: a field without them is the
+  same at every depth / at every time), found by name, by the CF ``axis`` attribute (X, Y, Z, T) or
+  by ``standard_name`` (projection_x_coordinate, ...); each strictly monotonic, in ``m`` (x, y, z:
+  world metres, z up; ``positive = "down"`` marks a depth axis, which is negated) and ``s``
+  (time: ``s``, ``seconds``, ``minutes``, ``hours``, or ``seconds since ...``, read as offsets);
+- a concentration ``c`` (or ``concentration``, or the ``variable`` named) in ``g m-3`` (also
+  ``kg m-3``, ``mg m-3``: converted to g m-3);
+- a current ``u``, ``v`` and optionally ``w`` (or the CF standard names
+  ``eastward_sea_water_velocity``, ``northward_sea_water_velocity``, ``upward_sea_water_velocity``)
+  in ``m s-1`` (also ``m/s``, ``cm s-1``), on the same grid.
+
+A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
+monotonic raises ``ValueError`` naming the variable and what is expected, before any work.
+
+Interpolation: multilinear in x, y, z and linear in time, inside numba
+(:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
+zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
+(as ``plumesim.flow.FlowGrid`` does). Time: mission time t reads the file at ``start_time_s + t``
+(default the file's first time); past the file's last time the last frame holds
+(``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises (``"error"``).
+Nothing in a file is random: ``reset(rng)`` only restarts the clock.
+
+:func:`export_fields` writes any plume and current (the built-in ones included) to this format by
+sampling them on a grid over a time span; :func:`export_scenario` does it for a scenario's plume
+(so a user can see the format, and the round trip is a test).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from plumesim._gridded_kernels import interpolate
+from plumesim.atomic import atomic_path
+from plumesim.fields import as_points
+
+__all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "export_scenario", "OUTSIDE_TIME"]
+
+OUTSIDE_TIME = ("hold", "loop", "error")
+
+_AXES = {
+    "x": ({"x"}, "X", {"projection_x_coordinate"}),
+    "y": ({"y"}, "Y", {"projection_y_coordinate"}),
+    "z": ({"z"}, "Z", {"height", "depth", "altitude", "height_above_reference_ellipsoid"}),
+    "time": ({"time", "t"}, "T", {"time"}),
+}
+_LENGTH = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0}
+_TIME = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "min": 60.0, "minute": 60.0, "minutes": 60.0,
+         "h": 3600.0, "hour": 3600.0, "hours": 3600.0}  # fmt: skip
+_VELOCITY = {"ms-1": 1.0, "m/s": 1.0, "cms-1": 0.01, "cm/s": 0.01}
+_CONCENTRATION = {"gm-3": 1.0, "g/m3": 1.0, "kgm-3": 1e3, "kg/m3": 1e3, "mgm-3": 1e-3, "mg/m3": 1e-3}
+_CURRENT_NAMES = {
+    "u": ("u", {"eastward_sea_water_velocity", "x_sea_water_velocity"}),
+    "v": ("v", {"northward_sea_water_velocity", "y_sea_water_velocity"}),
+    "w": ("w", {"upward_sea_water_velocity", "z_sea_water_velocity"}),
+}
+
+
+def _norm_units(units) -> str:
+    return str(units).strip().replace(" ", "").replace("**", "").replace("^", "").replace(".", "").lower()
+
+
+def _xarray():
+    try:
+        import xarray as xr
+    except ImportError as exc:
+        raise ImportError(f"plumesim.gridded reads and writes files through xarray: pip install 'plumesim[data]' ({exc})") from exc
+    return xr
+
+
+# ---------------------------------------------------------------------------------- the grid
+class _Grid:
+    """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
+
+    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s):
+        if outside_time not in OUTSIDE_TIME:
+            raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
+        axes = {}
+        data = np.asarray(data, dtype=np.float64)
+        for k, (label, values) in enumerate((("time", t), ("z", z), ("y", y), ("x", x))):
+            a = np.atleast_1d(np.asarray([0.0] if values is None else values, dtype=np.float64))
+            if a.ndim != 1 or not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: coordinate {label} must be a finite 1-D array, got shape {a.shape}")
+            if len(a) > 1:
+                steps = np.diff(a)
+                if np.all(steps < 0):  # decreasing: flip the axis and the data along it
+                    a = a[::-1]
+                    data = np.flip(data, axis=1 + k)
+                elif not np.all(steps > 0):
+                    raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
+            axes[label] = np.ascontiguousarray(a)
+        shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
+        if data.shape[1:] != shape:
+            raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
+        bad = ~np.isfinite(data)
+        if bad.any():
+            raise ValueError(f"{name}: {int(bad.sum())} value(s) are not finite (NaN or inf): a field must be defined on its whole grid")
+        self.name = name
+        self.data = np.ascontiguousarray(data)
+        self.data.flags.writeable = False
+        self.x, self.y, self.z, self.times = axes["x"], axes["y"], axes["z"], axes["time"]
+        self.outside_zero = bool(outside_zero)
+        self.outside_time = outside_time
+        start = float(self.times[0]) if start_time_s is None else float(start_time_s)
+        if not math.isfinite(start):
+            raise ValueError(f"{name}: start_time_s = {start_time_s!r}: must be finite")
+        self.start_time_s = start
+
+    def frames(self, mission_time_s: float) -> tuple[int, int, float]:
+        """The two frames around file time ``start_time_s + mission_time_s`` and the weight of the second."""
+        t = self.times
+        ft = self.start_time_s + float(mission_time_s)
+        if len(t) == 1:
+            return 0, 0, 0.0
+        if ft < t[0] or ft > t[-1]:
+            if self.outside_time == "error":
+                raise ValueError(
+                    f"{self.name}: time {ft:g} s is outside the file's [{t[0]:g}, {t[-1]:g}] s "
+                    f"(outside_time='error'; 'hold' holds the edge frame, 'loop' restarts the movie)"
+                )
+            if self.outside_time == "loop":
+                ft = t[0] + (ft - t[0]) % (t[-1] - t[0])
+            else:
+                ft = min(max(ft, t[0]), t[-1])
+        i = int(np.clip(np.searchsorted(t, ft, side="right") - 1, 0, len(t) - 2))
+        return i, i + 1, float((ft - t[i]) / (t[i + 1] - t[i]))
+
+    def at(self, points, mission_time_s: float) -> np.ndarray:
+        pts = as_points(points)
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("points must be finite")
+        t0, t1, tw = self.frames(mission_time_s)
+        out = np.empty((len(pts), self.data.shape[0]))
+        interpolate(self.data, self.x, self.y, self.z, t0, t1, tw, pts, self.outside_zero, out)
+        return out
+
+    @property
+    def bounds(self) -> dict:
+        return {a: (float(v[0]), float(v[-1])) for a, v in (("x", self.x), ("y", self.y), ("z", self.z), ("time", self.times))}
+
+
+class _GriddedField:
+    _grid: _Grid
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Restart the clock at mission time 0 (a file draws nothing)."""
+        self.time = 0.0
+
+    def step(self, t: float | None = None, dt: float = 0.0) -> None:
+        """Mission time becomes ``t + dt`` (the host clock at the end of the step)."""
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt >= 0):
+            raise ValueError(f"dt = {dt!r}: must be finite and >= 0")
+        self.time = (self.time if t is None else float(t)) + dt
+
+    @property
+    def grid_bounds(self) -> dict:
+        """The grid's extent: ``{'x': (x0, x1), 'y': ..., 'z': ..., 'time': (t0, t1)}`` (m, s)."""
+        return self._grid.bounds
+
+    @property
+    def start_time_s(self) -> float:
+        return self._grid.start_time_s
+
+
+class GriddedPlume(_GriddedField):
+    """A concentration movie ``c[time, z, y, x]`` (g m-3) as a plume field (see the module docstring).
+
+    ``z`` and ``t`` may be None (one level / one frame: the same at every depth / time); ``c`` may
+    then have fewer dimensions, in the order (time, z, y, x) of those given.
+    """
+
+    def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
+                 name: str = "c"):  # fmt: skip
+        c = np.asarray(c, dtype=np.float64)
+        shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
+        if c.size != math.prod(shape):
+            raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
+        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t,
+                           outside_zero=True, outside_time=outside_time, start_time_s=start_time_s)  # fmt: skip
+        self.time = 0.0
+
+    @classmethod
+    def open(cls, path, *, variable: str | None = None, engine: str | None = None, start_time_s: float | None = None,
+             outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
+        """Read the concentration of a NetCDF file or Zarr store (module docstring); ``variable``
+        names it (default ``c`` or ``concentration``)."""
+        with _open(path, engine) as ds:
+            name = variable if variable is not None else next((n for n in ("c", "concentration") if n in ds.data_vars), None)
+            if name is None or name not in ds.data_vars:
+                raise ValueError(
+                    f"{path}: no concentration variable {variable or 'c'!r} (found {', '.join(map(repr, ds.data_vars)) or 'none'}): "
+                    "pass variable=NAME, its units g m-3 (or kg m-3, mg m-3)"
+                )
+            values, coords = _read_variable(ds, name, _CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
+        return cls(values, coords["x"], coords["y"], coords["z"], coords["time"], start_time_s=start_time_s,
+                   outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
+
+    def sample(self, points) -> np.ndarray:
+        """Concentration (g m-3) at ``points`` at the current mission time; zero outside the grid."""
+        return self._grid.at(points, self.time)[:, 0]
+
+    def __repr__(self) -> str:
+        return f"GriddedPlume({self._grid.name}, grid={self._grid.data.shape[1:]}, time={self.time:.1f} s)"
+
+
+class GriddedCurrent(_GriddedField):
+    """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring)."""
+
+    def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
+                 outside_time: str = "hold", name: str = "u,v,w"):  # fmt: skip
+        shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
+        comps = []
+        for label, comp in (("u", u), ("v", v), ("w", w)):
+            arr = np.zeros(shape) if comp is None else np.asarray(comp, dtype=np.float64)
+            if arr.size != math.prod(shape):
+                raise ValueError(f"{name}: {label} has shape {arr.shape}: expected {shape} (time, z, y, x)")
+            comps.append(arr.reshape(shape))
+        self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
+                           start_time_s=start_time_s)  # fmt: skip
+        self.time = 0.0
+
+    @classmethod
+    def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
+             names: dict | None = None) -> "GriddedCurrent":  # fmt: skip
+        """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
+        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store."""
+        names = dict(names or {})
+        with _open(path, engine) as ds:
+            found, coords = {}, None
+            for comp, (default, standard) in _CURRENT_NAMES.items():
+                name = names.get(comp) or _find_variable(ds, default, standard)
+                if name is None:
+                    if comp == "w":
+                        continue
+                    raise ValueError(
+                        f"{path}: no current component {comp!r} (a variable {names.get(comp, default)!r} or with standard_name "
+                        f"{' / '.join(sorted(standard))}; found {', '.join(map(repr, ds.data_vars)) or 'none'}), units m s-1"
+                    )
+                values, c = _read_variable(ds, name, _VELOCITY, "m s-1 (or m/s, cm s-1)")
+                if coords is not None and not all(_same(c[a], coords[a]) for a in c):
+                    raise ValueError(f"{path}: {name} is not on the grid of the other current components")
+                found[comp], coords = values, c
+        return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
+                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}")  # fmt: skip
+
+    def sample(self, points) -> np.ndarray:
+        """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
+        return self._grid.at(points, self.time)
+
+    def __repr__(self) -> str:
+        return f"GriddedCurrent({self._grid.name}, grid={self._grid.data.shape[2:]}, time={self.time:.1f} s)"
+
+
+# ----------------------------------------------------------------------------- reading files
+class _open:
+    def __init__(self, path, engine):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"{self.path}: no such file or Zarr store")
+        self.engine = engine
+
+    def __enter__(self):
+        xr = _xarray()
+        if self.path.is_dir() or self.path.suffix == ".zarr":
+            self.ds = xr.open_zarr(self.path, decode_times=False)
+        else:
+            self.ds = xr.open_dataset(self.path, engine=self.engine, decode_times=False)
+        return self.ds
+
+    def __exit__(self, *exc):
+        self.ds.close()
+
+
+def _same(a, b) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
+
+
+def _find_variable(ds, name, standard_names):
+    if name in ds.data_vars:
+        return name
+    for n, var in ds.data_vars.items():
+        if var.attrs.get("standard_name") in standard_names:
+            return n
+    return None
+
+
+def _axis_of(ds, dim: str):
+    """Which of x, y, z, time the dimension ``dim`` is (name, CF axis or standard_name), or None."""
+    attrs = ds[dim].attrs if dim in ds.variables else {}
+    for axis, (names, cf_axis, standard) in _AXES.items():
+        if dim.lower() in names or str(attrs.get("axis", "")).upper() == cf_axis or attrs.get("standard_name") in standard:
+            return axis
+    return None
+
+
+def _units_factor(label: str, units, table: dict, expected: str) -> float:
+    if units is None:
+        raise ValueError(f"{label} has no units attribute: must be {expected}")
+    key = _norm_units(units)
+    if label.endswith("coordinate time") and " since " in str(units):
+        key = _norm_units(str(units).split(" since ")[0])
+    if key not in table:
+        raise ValueError(f"{label} has units {units!r}: must be {expected}")
+    return table[key]
+
+
+def _read_variable(ds, name: str, unit_table: dict, expected_units: str):
+    """``name``'s values as (time, z, y, x) float64 in the project's units, and its coordinates."""
+    var = ds[name]
+    factor = _units_factor(f"variable {name!r}", var.attrs.get("units"), unit_table, expected_units)
+    mapping = {}
+    for dim in var.dims:
+        axis = _axis_of(ds, dim)
+        if axis is None:
+            hint = " (longitude / latitude grids: project them to metres first)" if dim.lower() in ("lon", "lat", "longitude", "latitude") else ""
+            raise ValueError(
+                f"variable {name!r} has dimension {dim!r}, none of x, y, z, time (by name, CF axis attribute X/Y/Z/T "
+                f"or standard_name){hint}"
+            )
+        if axis in mapping.values():
+            raise ValueError(f"variable {name!r} has two {axis} dimensions")
+        mapping[dim] = axis
+    for axis in ("x", "y"):
+        if axis not in mapping.values():
+            raise ValueError(f"variable {name!r} has no {axis} dimension (dims {tuple(var.dims)}): expected (time, z, y, x), z and time optional")
+    coords = {"x": None, "y": None, "z": None, "time": None}
+    for dim, axis in mapping.items():
+        if dim not in ds.variables:
+            raise ValueError(f"variable {name!r}: dimension {dim!r} has no coordinate values")
+        c = ds[dim]
+        label = f"coordinate {axis}" if dim == axis else f"coordinate {axis} ({dim!r})"
+        if axis == "time":
+            f = _units_factor(f"coordinate time ({dim!r})" if dim != "time" else "coordinate time", c.attrs.get("units"),
+                              _TIME, "s (seconds; also minutes, hours, or 'seconds since ...')")  # fmt: skip
+        else:
+            f = _units_factor(label, c.attrs.get("units"), _LENGTH, "m")
+        values = np.asarray(c.values, dtype=np.float64) * f
+        if axis == "z":
+            positive = str(c.attrs.get("positive", "up")).lower()
+            if positive not in ("up", "down"):
+                raise ValueError(f"{label} has positive = {positive!r}: must be 'up' (height, z up) or 'down' (depth)")
+            if positive == "down":
+                values = -values
+        coords[axis] = values
+    order = [d for axis in ("time", "z", "y", "x") for d, a in mapping.items() if a == axis]
+    values = np.asarray(var.transpose(*order).values, dtype=np.float64) * factor
+    shape = tuple(1 if coords[a] is None else len(coords[a]) for a in ("time", "z", "y", "x"))
+    return values.reshape(shape), coords
+
+
+# ----------------------------------------------------------------------------- writing files
+def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32,
+                  attrs: dict | None = None) -> Path:  # fmt: skip
+    """Sample ``plume`` (``sample(points)``, g m-3) and ``flow`` (m s-1; default ``plume.flow``) on
+    the grid ``x`` x ``y`` x ``z`` (m) at ``times_s`` (s, increasing; the first is now), stepping
+    them in between in steps of at most ``step_s``, and write them in the format of this module:
+    NetCDF (``.nc``) or Zarr (``.zarr``), atomically. ``dtype`` is the stored type (float32 keeps
+    files small; float64 keeps every bit). The fields are advanced: pass ones you no longer need."""
+    xr = _xarray()
+    flow = getattr(plume, "flow", None) if flow is None else flow
+    if flow is None:
+        raise ValueError("flow = None and the plume has no .flow: pass the current to export")
+    axes = {}
+    for label, values in (("x", x), ("y", y), ("z", z), ("times_s", times_s)):
+        a = np.atleast_1d(np.asarray(values, dtype=np.float64))
+        if a.ndim != 1 or len(a) == 0 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
+            raise ValueError(f"{label} = {values!r}: must be finite, strictly increasing, at least one value")
+        axes[label] = a
+    if not (math.isfinite(step_s) and step_s > 0):
+        raise ValueError(f"step_s = {step_s!r}: must be finite and > 0")
+    xs, ys, zs, ts = axes["x"], axes["y"], axes["z"], axes["times_s"]
+    suffix = Path(path).suffix
+    if suffix not in (".nc", ".zarr"):
+        raise ValueError(f"path = {os.fspath(path)!r}: must end in .nc (NetCDF) or .zarr (Zarr)")
+    zz, yy, xx = np.meshgrid(zs, ys, xs, indexing="ij")
+    nodes = np.c_[xx.ravel(), yy.ravel(), zz.ravel()]
+    shape = (len(ts), len(zs), len(ys), len(xs))
+    c = np.empty(shape)
+    uvw = np.empty((3, *shape))
+    plume_moves_flow = getattr(plume, "flow", None) is flow
+    clock = 0.0
+    for k, t in enumerate(ts):
+        if k:
+            span = t - ts[k - 1]
+            n = max(1, math.ceil(span / step_s - 1e-9))
+            for _ in range(n):
+                if not plume_moves_flow:
+                    flow.step(t=clock, dt=span / n)
+                plume.step(t=clock, dt=span / n)
+                clock += span / n
+        c[k] = np.asarray(plume.sample(nodes), dtype=float).reshape(shape[1:])
+        velocity = np.asarray(flow.sample(nodes), dtype=float)
+        for i in range(3):
+            uvw[i, k] = velocity[:, i].reshape(shape[1:])
+    dims = ("time", "z", "y", "x")
+    ds = xr.Dataset(
+        {
+            "c": (dims, c.astype(dtype), {"units": "g m-3", "long_name": "tracer concentration (what a sensor reads)"}),
+            "u": (dims, uvw[0].astype(dtype), {"units": "m s-1", "standard_name": "eastward_sea_water_velocity"}),
+            "v": (dims, uvw[1].astype(dtype), {"units": "m s-1", "standard_name": "northward_sea_water_velocity"}),
+            "w": (dims, uvw[2].astype(dtype), {"units": "m s-1", "standard_name": "upward_sea_water_velocity"}),
+        },
+        coords={
+            "time": ("time", ts, {"units": "s", "axis": "T", "standard_name": "time", "long_name": "time from the start of the mission"}),
+            "z": ("z", zs, {"units": "m", "axis": "Z", "positive": "up", "standard_name": "height", "long_name": "height above the surface (z = 0)"}),
+            "y": ("y", ys, {"units": "m", "axis": "Y", "standard_name": "projection_y_coordinate"}),
+            "x": ("x", xs, {"units": "m", "axis": "X", "standard_name": "projection_x_coordinate"}),
+        },
+        attrs={"Conventions": "CF-1.8", "source": "plumesim (plumesim.gridded.export_fields)", **(attrs or {})},
+    )
+    return _write_dataset(ds, Path(path))
+
+
+def _write_dataset(ds, path: Path) -> Path:
+    if path.suffix == ".zarr":
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", suffix=".zarr", dir=path.parent))
+        try:
+            ds.to_zarr(tmp, mode="w")
+            if path.exists():
+                shutil.rmtree(path)
+            os.replace(tmp, path)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return path
+    try:  # NetCDF4 through h5netcdf (and h5py); else NetCDF3 through scipy
+        import h5netcdf  # noqa: F401
+        import h5py  # noqa: F401
+
+        engine = "h5netcdf"
+    except ImportError:
+        engine = "scipy"
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine=engine)
+    return path
+
+
+def export_scenario(path, scenario="straight", seed: int = 0, *, x=None, y=None, z=None, duration_s: float = 300.0,
+                    interval_s: float = 5.0, dtype=np.float32) -> Path:  # fmt: skip
+    """A scenario's plume and current (``plumesim.scenarios``, spun up as a mission's are) sampled every
+    ``interval_s`` for ``duration_s`` on a grid (default: x over the area every 10 m, y within 100 m
+    of the source every 5 m, the mission depth) and written by :func:`export_fields`."""
+    from plumesim.config import check_seed
+    from plumesim.scenarios import Scenario, get_scenario
+
+    scn = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
+    check_seed("export_scenario", "seed", seed)
+    if not (math.isfinite(duration_s) and duration_s >= 0):
+        raise ValueError(f"duration_s = {duration_s!r}: must be finite and >= 0")
+    if not (math.isfinite(interval_s) and interval_s > 0):
+        raise ValueError(f"interval_s = {interval_s!r}: must be finite and > 0")
+    sx, sy = scn.source_xy
+    x = np.arange(scn.area_x_m[0], scn.area_x_m[1] + 1e-9, 10.0) if x is None else x
+    y = np.arange(sy - 100.0, sy + 100.0 + 1e-9, 5.0) if y is None else y
+    z = (-scn.depth_m,) if z is None else z
+    times = np.arange(0.0, duration_s + 1e-9, interval_s)
+    plume = scn.build_plume(seed)
+    meta = {"scenario": scn.name, "seed": int(seed), "spin_up_s": float(scn.spin_up_s),
+            "source_xyz_m": list(map(float, scn.plume.source))}  # fmt: skip
+    return export_fields(path, plume, plume.flow, x=x, y=y, z=z, times_s=times, step_s=scn.plume.update_interval_s,
+                         dtype=dtype, attrs={k: (str(v) if isinstance(v, list) else v) for k, v in meta.items()})  # fmt: skip
+
