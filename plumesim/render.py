@@ -34,7 +34,7 @@ from plumesim.render_backend import GLInfo, gl_strings, open_renderer, probe_bac
 from plumesim.render_hud import HudState, Panel, draw_hud
 from plumesim.render_scene import MAX_LT_POINTS, MissionTrace, SceneDecorator, centreline_of
 
-__all__ = ["MissionRenderer", "layout", "hud_state", "MissionTrace"]
+__all__ = ["MissionRenderer", "layout", "hud_state", "MissionTrace", "scene_decorator"]
 
 _FLAG = mujoco.mjtRndFlag
 FOG_START_M = 30.0
@@ -122,6 +122,29 @@ def hud_state(env, time_step, policy, *, speedup: float, title: str = "") -> Hud
     )
 
 
+def scene_decorator(env, config: RenderConfig) -> SceneDecorator:
+    """The :class:`SceneDecorator` of an environment's mission: its true source, success radius,
+    sensing radius, depth and area (the frames' and the interactive viewer's, plumesim.viewer)."""
+    physics = env.physics
+    sensor = _sensor_config(env)
+    plume_cfg = getattr(getattr(physics, "plume", None), "config", None)
+    source = getattr(plume_cfg, "source", None)
+    if source is None:
+        sx, sy = _task_attr(env, "source_xy", (0.0, 0.0))
+        source = (sx, sy, -10.0)
+    sensing = None if sensor is None else sensor.sensing_radius_m
+    scenario = _task_attr(env, "scenario")
+    depth = float(getattr(scenario, "depth_m", -float(source[2])))
+    return SceneDecorator(
+        config,
+        source_xyz=source,
+        success_radius_m=_task_attr(env, "success_radius_m", 5.0),
+        sensing_radius_m=sensing,
+        depth_m=depth,
+        area_xy=(getattr(scenario, "area_x_m", (0.0, 500.0)), getattr(scenario, "area_y_m", (-250.0, 250.0))),
+    )
+
+
 class MissionRenderer:
     """Frames of a plume-tracing environment (see the module docstring).
 
@@ -135,24 +158,9 @@ class MissionRenderer:
         self.gl_info: GLInfo = probe_backend()
         physics = env.physics
         self.panels = layout(cfg)
-        sensor = _sensor_config(env)
-        plume_cfg = getattr(getattr(physics, "plume", None), "config", None)
-        source = getattr(plume_cfg, "source", None)
-        if source is None:
-            sx, sy = _task_attr(env, "source_xy", (0.0, 0.0))
-            source = (sx, sy, -10.0)
-        sensing = None if sensor is None else sensor.sensing_radius_m
-        scenario = _task_attr(env, "scenario")
-        depth = float(getattr(scenario, "depth_m", -float(source[2])))
+        self.decorator = scene_decorator(env, cfg)
+        depth = -self.decorator.marker_z
         self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth)
-        self.decorator = SceneDecorator(
-            cfg,
-            source_xyz=source,
-            success_radius_m=_task_attr(env, "success_radius_m", 5.0),
-            sensing_radius_m=sensing,
-            depth_m=depth,
-            area_xy=(getattr(scenario, "area_x_m", (0.0, 500.0)), getattr(scenario, "area_y_m", (-250.0, 250.0))),
-        )
         # Room for every decoration at its cap: particles, the trail and its casing, detections, L_T points, the rest.
         n_particles = max(cfg.max_particles_overview, cfg.max_particles_local)
         n_decor = n_particles + 2 * (cfg.trail_max_points + 1) + cfg.max_detections + MAX_LT_POINTS + MAX_OTHER_MARKERS
