@@ -131,7 +131,7 @@ class PlumeTracingGym(gymnasium.Env):
     def _info(self) -> dict:
         task = self.task
         return {
-            "time_s": float(self.physics.data.time),
+            "time_s": round(float(self.physics.data.time), 6),  # as the observation's time
             "end_reason": task.end_reason,
             "end_detail": task.end_detail,
             "declared_xy": task.declared_xy,

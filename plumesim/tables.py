@@ -238,7 +238,9 @@ def mission_steps(source) -> tuple[dict[str, np.ndarray], dict[str, Any] | None]
     else:
         raise TypeError(f"source = {source!r}: must be a MissionRecorder, a load_npz dict or the path of a mission .npz")
     columns: dict[str, np.ndarray] = {}
-    for name, values in arrays.items():
+    names_in_order = [n for n in STEP_COLUMNS if n in arrays] + [n for n in arrays if n not in STEP_COLUMNS]
+    for name in names_in_order:
+        values = arrays[name]
         if name in ("planner_log", "summary"):
             continue
         values = np.asarray(values)

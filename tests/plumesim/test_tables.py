@@ -123,6 +123,7 @@ def test_mission_log_exports_per_step_to_parquet(tmp_path):
         frame = pd.read_parquet(path)
         arrays = rec.arrays()
         assert len(frame) == 5
+        assert list(frame.columns) == [c for cols in tables.STEP_COLUMNS.values() for c in cols]
         np.testing.assert_array_equal(frame["x_m"], arrays["position_xy"][:, 0])
         np.testing.assert_array_equal(frame["y_m"], arrays["position_xy"][:, 1])
         np.testing.assert_array_equal(frame["velocity_z_mps"], arrays["velocity_xyz"][:, 2])
