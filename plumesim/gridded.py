@@ -49,7 +49,7 @@ import numpy as np
 
 from plumesim._gridded_kernels import interpolate
 from plumesim.atomic import atomic_path
-from plumesim.fields import as_points
+from plumesim.fields import as_points, check_field
 
 __all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "export_scenario", "OUTSIDE_TIME"]
 
@@ -390,6 +390,8 @@ def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: 
     suffix = Path(path).suffix
     if suffix not in (".nc", ".zarr"):
         raise ValueError(f"path = {os.fspath(path)!r}: must end in .nc (NetCDF) or .zarr (Zarr)")
+    check_field("plume", plume)
+    check_field("flow", flow)
     zz, yy, xx = np.meshgrid(zs, ys, xs, indexing="ij")
     nodes = np.c_[xx.ravel(), yy.ravel(), zz.ravel()]
     shape = (len(ts), len(zs), len(ys), len(xs))

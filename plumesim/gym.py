@@ -23,7 +23,8 @@
   wrapper would reseed ``task.random``, which these tasks do not read). ``reset()`` without a seed
   goes on to the environment's next episode (``[s, 1]``, ``[s, 2]``, ...), deterministically.
 - ``render()`` (``render_mode="rgb_array"``) draws the frame of ``plumesim.render.MissionRenderer``
-  at ``render_config``'s size (default 640 x 360, the composite view; off-screen, ``MUJOCO_GL=egl``).
+  at ``render_config``'s size (default 640 x 360, the composite view; off-screen, ``MUJOCO_GL=egl``),
+  with the HUD unless ``RenderConfig(hud=False)`` (below about 480 px wide the HUD covers the frame).
 
 The layering of the project holds (plumesim never imports ``tasks``): the ids point at the entry
 point ``tasks:make_gym``, which Gymnasium imports when an id is made; :class:`PlumeTracingGym`
@@ -36,9 +37,13 @@ A dm_env policy (``plumesim.policy.PlannerPolicy``) flies through the adapter wi
 from __future__ import annotations
 
 import dm_env
-import gymnasium
 import numpy as np
-from gymnasium import spaces
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as exc:  # the extra is not installed
+    raise ImportError(f"plumesim.gym needs gymnasium: pip install 'plumesim[gym]' ({exc})") from exc
 
 from plumesim.config import RenderConfig
 from plumesim.scenarios import SCENARIOS

@@ -196,6 +196,8 @@ def test_export_checks_its_arguments(tmp_path):
         export_fields(tmp_path / "f.txt", None, object(), x=[0, 1], y=[0, 1], times_s=[0])
     with pytest.raises(ValueError, match="times_s = .*strictly increasing"):
         export_fields(tmp_path / "f.nc", None, object(), x=[0, 1], y=[0, 1], times_s=[1, 0])
+    with pytest.raises(TypeError, match="plume = None: must implement the field protocol"):
+        export_fields(tmp_path / "f.nc", None, object(), x=[0, 1], y=[0, 1], times_s=[0])
     with pytest.raises(ValueError, match="duration_s = -1"):
         export_scenario(tmp_path / "f.nc", scn, 0, duration_s=-1)
     assert list(tmp_path.iterdir()) == []

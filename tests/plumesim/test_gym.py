@@ -102,6 +102,12 @@ def test_terminated_on_a_declaration_truncated_at_the_time_limit_and_on_leaving(
     assert "left the operational area" in info["end_detail"]
 
 
+def test_a_seed_out_of_range_is_refused():
+    env = gym.make("plumesim/Straight-v0", scenario=quick(), time_limit=1.0)
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=2**32)
+
+
 def test_bad_render_mode_is_refused_before_the_environment_is_built(monkeypatch):
     built = []
     monkeypatch.setattr(tasks, "load", lambda *a, **k: built.append(1))

@@ -26,6 +26,14 @@ def batch(tmp_path_factory):
     return out, rows, paths
 
 
+def _has_pyarrow():
+    try:
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def _read_csv(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
@@ -40,7 +48,8 @@ def test_flatten_row():
 
 def test_batch_writes_csv_and_parquet_beside_the_jsonl(batch):
     out, rows, paths = batch
-    assert out / "results.csv" in paths and out / "results.parquet" in paths
+    assert out / "results.csv" in paths
+    assert (out / "results.parquet" in paths) == _has_pyarrow()
     assert (out / "results.jsonl").exists()
     table = _read_csv(out / "results.csv")
     assert len(table) == 3 == len(rows)
