@@ -214,7 +214,10 @@ class GriddedPlume(_GriddedField):
                    outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
 
     def sample(self, points) -> np.ndarray:
-        """Concentration (g m-3) at ``points`` at the current mission time; zero outside the grid."""
+        """Concentration (g m-3) at ``points`` at the current mission time; zero outside the grid.
+
+        A point value: the plume has no ``concentration(points, radius)``, so a sensor's
+        ``SensorConfig.sensing_radius_m`` does not apply (the grid's resolution is the averaging)."""
         return self._grid.at(points, self.time)[:, 0]
 
     def __repr__(self) -> str:

@@ -46,7 +46,12 @@ except ImportError as exc:  # the extra is not installed
     raise ImportError(f"plumesim.gym needs gymnasium: pip install 'plumesim[gym]' ({exc})") from exc
 
 from plumesim.config import RenderConfig
+from plumesim.render_backend import select_backend
 from plumesim.scenarios import SCENARIOS
+
+# Frames are off-screen: MUJOCO_GL=egl unless the user chose a backend (effective when this module is
+# imported before MuJoCo, as ``import plumesim.gym`` before ``gymnasium.make`` is).
+select_backend()
 
 __all__ = ["GYM_IDS", "PlumeTracingGym", "dm_time_step", "gym_id", "observation_space", "action_space"]
 
