@@ -42,7 +42,6 @@ __all__ = [
     "lcdp_s_rule",
     "Cluster",
     "upflow_cluster",
-    "compact_upflow_cluster",
     "SourceEstimate",
     "source_estimate_eq56",
     "source_estimate_most_upflow",
@@ -338,36 +337,6 @@ def upflow_cluster(points_xy, cl_dir_rad: float, n: int, span_m: float) -> Clust
     if not span_scaled < span_m / scale:
         return Cluster(status=NOT_CLUSTERED)
     return Cluster(status=OK, indices=tuple(int(i) for i in order), span_m=span_scaled * scale)
-
-
-def compact_upflow_cluster(points_xy, cl_dir_rad: float, n: int, span_m: float, lateral_m: float) -> Cluster:
-    """dual_robust's cluster: the most up-flow ``n`` points that lie within ``span_m`` along the plume
-    and ``lateral_m`` across it, whichever point anchors them.
-
-    The paper's rule (:func:`upflow_cluster`) anchors the cluster at the most-left point; one
-    stale LCDP-S up-flow of the rest (left where a moving plume was minutes earlier) then blocks
-    every declaration. Here each point in turn, most up-flow first, anchors a window
-    ``[x, x + span_m)`` along and ``+-lateral_m`` across; the first window that holds ``n`` points
-    gives the cluster (its ``n`` most up-flow points, anchor first). With every point inside the
-    first window this is the paper's cluster, compact across the plume too.
-    """
-    if n < 1:
-        raise ValueError(f"n = {n!r}: must be >= 1")
-    pts = _as_xy(points_xy)
-    if len(pts) < n:
-        return Cluster(status=NOT_ENOUGH_POINTS)
-    (scaled,), scale = _scaled(pts)
-    local = to_local(scaled, (0.0, 0.0), local_frame_axis(cl_dir_rad))
-    order = np.argsort(local[:, 0], kind="stable")
-    span, lateral = span_m / scale, lateral_m / scale
-    for k, anchor in enumerate(order):
-        x0, y0 = local[anchor]
-        rest = order[k:]
-        inside = rest[(local[rest, 0] - x0 < span) & (np.abs(local[rest, 1] - y0) <= lateral)]
-        if len(inside) >= n:
-            chosen = inside[:n]
-            return Cluster(status=OK, indices=tuple(int(i) for i in chosen), span_m=float(local[chosen[-1], 0] - x0) * scale)
-    return Cluster(status=NOT_CLUSTERED)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,9 +15,8 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    as section III.D does after N_R rectangles) and Find-Plume crosses back toward the last
    LCDP, so that the next detection maps the plume anew (III.B).
 3. **A declaration guard.** The N_D LCDP-S of section III.E must also be compact across the
-   plume (``max_cluster_lateral_m``): LCDP-S strung along a plume edge are not a source; the most
-   up-flow compact cluster counts, whichever LCDP-S anchors it, so that one stale LCDP-S left by
-   a moving plume does not block every declaration. A compact cluster is only a candidate: the vehicle flies a verification leg across the plume
+   plume (``max_cluster_lateral_m``): LCDP-S strung along a plume edge are not a source. A
+   compact cluster is only a candidate: the vehicle flies a verification leg across the plume
    ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
    means the source lies further up (section III.E: "no plume exists up flow" of the source):
    Track-In goes on from there; a clean leg declares. A candidate outside the operational area,
@@ -58,11 +57,11 @@ from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import (
     SOURCE_ESTIMATORS,
-    compact_upflow_cluster,
     fit_centreline_balanced,
     local_frame_axis,
     side_of_line,
     source_estimate_robust,
+    upflow_cluster,
 )
 from plumesim.planner.fsm import DUAL_TRANSITIONS, Coordinator, DualSensorPlanner
 from plumesim.planner.track_in import TrackIn
@@ -110,17 +109,16 @@ class RobustPlannerConfig(PlannerConfig):
     from the assumed up-flow direction f_dir + 180 deg (deg): the paper's runs declared at small
     angles of 0.8, -24.4 and -33.5 deg, and near a source "the plume centerline will be parallel
     with the flow direction" (III.E). A candidate outside the operational area is refused too."""
-    max_cluster_lateral_m: float = 5.0
-    """Rule 3: the N_D LCDP-S may lie this far to either side of the cluster's anchor, across the
-    plume (m): the detectable plume near the source is about 5 m wide, its far edges tens of metres
-    apart (``compact_upflow_cluster``: the most up-flow compact cluster, whichever LCDP-S anchors it)."""
+    max_cluster_lateral_m: float = 10.0
+    """Rule 3: the N_D LCDP-S may spread this much across the plume (m): the plume near the
+    source is a few metres wide, its far edges tens of metres apart."""
     verify_upflow_m: float = 4.0
     """Rule 3: how far up-flow of the candidate the verification leg crosses the plume (m): past
     the 1.5 m that the source's own puffs reach up-flow of it, short of the 4-8 m down-flow at
     which LCDP-S gathered in a pass that never reached the source lie."""
-    verify_half_width_m: float = 10.0
-    """Rule 3: the leg's half-length across the plume (m): twice the detectable width near the
-    source, and it also crosses a plume whose true axis is 60 deg off CL_dir (4 m tan 60 deg = 7 m)."""
+    verify_half_width_m: float = 15.0
+    """Rule 3: the leg's half-length across the plume (m): it also crosses a plume whose true
+    axis is 60 deg off CL_dir 8 m up-flow (8 m tan 60 deg = 14 m)."""
     verify_margin_m: float = 2.0
     """Rule 3: a detection refutes the candidate only this far up-flow of it (m): the leg itself
     is ``verify_upflow_m`` up-flow, the approach to it passes over the candidate."""
@@ -250,7 +248,7 @@ class GuardedDeclareSource(Behaviour):
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         cfg = self.cfg
         points = ctx.lcdp_s
-        cluster = compact_upflow_cluster(points, ctx.reference_dir_rad, cfg.n_d, cfg.d_d_m, cfg.max_cluster_lateral_m)
+        cluster = upflow_cluster(points, ctx.reference_dir_rad, cfg.n_d, cfg.d_d_m)
         if not cluster.ok:
             return Result(outcome="not_declared", reason=f"{len(points)} LCDP-S: {cluster.status}")
         chosen = tuple(points[i] for i in cluster.indices)
@@ -261,6 +259,10 @@ class GuardedDeclareSource(Behaviour):
             return Result(outcome="wrong_cl_dir", reason=reason)
         lateral = to_local(np.asarray(chosen), chosen[0], local_frame_axis(ctx.reference_dir_rad))[:, 1]
         spread = float(lateral.max() - lateral.min())
+        if spread > cfg.max_cluster_lateral_m:
+            return Result(
+                outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
+            )
         estimate, radius = source_estimate_robust(
             chosen,
             ctx.detections,

@@ -240,13 +240,7 @@ def test_property_eq56_estimate_lies_in_the_local_bounding_box(points, cl):
 # --- dual_robust's estimators (plumesim.planner.robust, rules 1 and 4) ----------------------
 
 from plumesim.geometry import wrap_angle  # noqa: E402
-from plumesim.planner.estimation import (  # noqa: E402
-    SHORT,
-    SourceEstimate,
-    compact_upflow_cluster,
-    fit_centreline_balanced,
-    source_estimate_robust,
-)
+from plumesim.planner.estimation import SHORT, SourceEstimate, fit_centreline_balanced, source_estimate_robust  # noqa: E402
 
 
 def zigzag(n, spacing_m=10.0, amplitude_m=5.0, direction_rad=math.pi, origin=(100.0, 0.0)):
@@ -344,24 +338,3 @@ def test_property_robust_estimate_is_finite_or_says_why(points, detections, cl):
     est, radius = source_estimate_robust(points, detections, cl, **ROBUST)
     assert est.status in (OK, NOT_ENOUGH_POINTS, OUT_OF_RANGE)
     assert (est.xy is not None and all(map(math.isfinite, est.xy)) and math.isfinite(radius)) if est.ok else radius is None
-
-
-def test_compact_cluster_skips_a_stale_up_flow_point_and_points_off_to_the_side():
-    # Plume along -x: local x = world x. A stale LCDP-S 30 m up-flow, one 9 m to the side.
-    points = [(20.0, 0.0), (52.0, 9.0), (51.0, 1.0), (53.0, -1.0), (55.0, 0.5), (58.0, 2.0)]
-    assert upflow_cluster(points, math.pi, 4, 20.0).status == NOT_CLUSTERED  # the paper's rule is blocked
-    cluster = compact_upflow_cluster(points, math.pi, 4, 20.0, 5.0)
-    assert cluster.ok and cluster.indices == (2, 3, 4, 5) and cluster.span_m == pytest.approx(7.0)
-    assert compact_upflow_cluster(points, math.pi, 4, 20.0, 10.0).indices == (2, 1, 3, 4)  # wider: the side point joins
-    everything_close = [(51.0, 1.0), (53.0, -1.0), (52.0, 0.0), (54.0, 0.5)]
-    assert compact_upflow_cluster(everything_close, math.pi, 4, 20.0, 5.0).indices == upflow_cluster(everything_close, math.pi, 4, 20.0).indices
-    assert compact_upflow_cluster(points[:3], math.pi, 4, 20.0, 5.0).status == NOT_ENOUGH_POINTS
-
-
-@settings(max_examples=300, deadline=None)
-@given(points=points_lists, cl=finite, n=st.integers(min_value=1, max_value=5), span=st.floats(1e-3, 1e3), lateral=st.floats(0, 1e3))
-def test_property_compact_cluster_is_a_cluster_or_says_why(points, cl, n, span, lateral):
-    cluster = compact_upflow_cluster(points, cl, n, span, lateral)
-    assert cluster.status in (OK, NOT_CLUSTERED, NOT_ENOUGH_POINTS)
-    if cluster.ok:
-        assert len(set(cluster.indices)) == n and 0.0 <= cluster.span_m < span * (1 + 1e-9)

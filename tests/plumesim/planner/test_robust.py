@@ -113,7 +113,7 @@ def test_an_lcdp_s_cluster_spread_across_the_plume_is_not_declared(driver_for):
     driver = driver_for(known_cl_robust())
     out = to_candidate(driver, [(53.0, 6.0), (50.0, -6.0), (52.0, 0.0), (51.0, 1.0)])  # 12 m across
     assert out.behaviour == "track_in" and not out.declared
-    assert "4 LCDP-S: not_clustered" in last_transition(driver.planner)["reason"]
+    assert "spread 12.0 m across the plume > 10 m" in last_transition(driver.planner)["reason"]
 
 
 def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(driver_for):
@@ -126,7 +126,7 @@ def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(dri
     # of those within 5 m down-flow of it, (2 + -1) / 2.
     assert estimate == pytest.approx((50.0, 0.5))
     leg = to_local(np.array(out.command.vertices_xy[1:]), estimate, 0.0)  # local x down the plume (+x)
-    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([-10.0, 10.0])
+    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([-15.0, 15.0])
     out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
     assert out.behaviour == "return" and out.declared and out.source_estimate_xy == pytest.approx(estimate)
     declaration = driver.planner.log.declaration
