@@ -16,12 +16,13 @@ $(VENV)/.installed-base: pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
+# The tests cover the optional adapters too (Gymnasium, tables, gridded fields): the suite installs their extras.
 $(VENV)/.installed-dev: pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet -e '.[dev,gym,data]'
 	touch $@ $(VENV)/.installed-base
 
 $(VENV)/.installed-all: pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[dev,cluster]'
+	$(PY) -m pip install --quiet -e '.[dev,gym,data,cluster]'
 	touch $@ $(VENV)/.installed-dev $(VENV)/.installed-base
 
 demo: $(VENV)/.installed-base

@@ -235,3 +235,23 @@ def test_a_nose_offset_the_mjcf_does_not_have_is_refused():
     moved = dataclasses.replace(base, chem_sensor=dataclasses.replace(base.chem_sensor, nose_offset_m=0.3))
     with pytest.raises(ValueError, match=r"SensorConfig\.nose_offset_m = 0\.3: must be 0\.58 m for the MuJoCo REMUS 100"):
         tasks.load("straight", seed=0, scenario=moved)
+
+
+# Issue 11's targets for dual_robust over seeds 0-99 (at least 99 % within 5 m on straight, 97 % on
+# meander and dynamic, 90 % on dynamic_strong; at most one of the 400 farther than 10 m; mean error
+# of the successes at most 1.5 m on each task), scaled to ten seeds by rounding: 10, 10, 10 and 9
+# of 10, no far-off declaration, the same mean error.
+ROBUST_TARGETS = [("straight", 10), ("meander", 10), ("dynamic", 10), ("dynamic_strong", 9)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, needed", ROBUST_TARGETS)
+def test_dual_robust_over_ten_seeds(name, needed):
+    summaries = []
+    for seed in range(10):
+        env = tasks.load(name, seed=seed)
+        summaries.append(run_mission(env, PlannerPolicy("dual_robust"), task=name, strategy="dual_robust", seed=seed)[0])
+    successes = [s for s in summaries if s["success"]]
+    assert len(successes) >= needed, [(s["seed"], s["error_m"]) for s in summaries]
+    assert not [s for s in summaries if s["declared"] and s["error_m"] > 10.0]
+    assert np.mean([s["error_m"] for s in successes]) <= 1.5
