@@ -665,6 +665,9 @@ def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence
     estimators = paper_estimators(rows)
     if estimators:
         paths.append(write_text(out_dir / "estimators.md", paper_estimators_markdown(estimators)))
+    paired = paired_times(rows)
+    if paired:
+        paths.append(write_text(out_dir / "paired.md", paired_times_markdown(paired)))
     plain = [s for s in summary if not s["overrides"]] or summary
     paths.append(plots.success_rate_figure(plain, out_dir / "success_rate.png"))
     paths.append(plots.distributions_figure(list(rows), out_dir / "distributions.png"))
@@ -720,4 +723,43 @@ def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
         mean_s = "-" if s["error_mean_success_m"] is None else f"{s['error_mean_success_m']:.2f}"
         lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
                      f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def paired_times(rows: Iterable[Mapping[str, Any]], baseline: str = "dual") -> list[dict]:
+    """Each strategy against ``baseline`` on the same tasks and seeds (no overrides): the seeds both
+    declared, the mean time to declaration of each over those, their ratio, and the seeds each
+    succeeded on that the other did not."""
+    plain = [r for r in rows if r.get("status") == "ok" and not r.get("overrides")]
+    base = {(r["task"], r["seed"]): r for r in plain if r["strategy"] == baseline}
+    groups: dict[tuple, list] = defaultdict(list)
+    for r in plain:
+        if r["strategy"] != baseline and (r["task"], r["seed"]) in base:
+            groups[(r["task"], r["strategy"])].append((r, base[(r["task"], r["seed"])]))
+    out = []
+    for (task, strategy), pairs in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), kv[0][1])):
+        both = [(a, b) for a, b in pairs if a.get("declared") and b.get("declared")]
+        t_a = float(np.mean([a["t_declared_s"] for a, _ in both])) if both else None
+        t_b = float(np.mean([b["t_declared_s"] for _, b in both])) if both else None
+        out.append({
+            "task": task, "strategy": strategy, "baseline": baseline, "n": len(pairs), "both_declared": len(both),
+            "t_declared_mean_s": t_a, "baseline_t_declared_mean_s": t_b, "time_ratio": t_a / t_b if both else None,
+            "only_strategy_succeeded": sum(bool(a.get("success")) and not b.get("success") for a, b in pairs),
+            "only_baseline_succeeded": sum(bool(b.get("success")) and not a.get("success") for a, b in pairs),
+        })  # fmt: skip
+    return out
+
+
+def paired_times_markdown(table: Sequence[Mapping[str, Any]]) -> str:
+    """:func:`paired_times` as a Markdown table."""
+    lines = [
+        "| task | strategy | baseline | seeds | both declared | mean t_declared (s) | baseline's (s) | ratio | only it succeeded | only the baseline succeeded |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for s in table:
+        t = "- | - | -"
+        if s["time_ratio"] is not None:
+            t = f"{s['t_declared_mean_s']:.0f} | {s['baseline_t_declared_mean_s']:.0f} | {s['time_ratio']:.3f}"
+        lines.append(f"| {s['task']} | {s['strategy']} | {s['baseline']} | {s['n']} | {s['both_declared']} | {t} | "
+                     f"{s['only_strategy_succeeded']} | {s['only_baseline_succeeded']} |")  # fmt: skip
     return "\n".join(lines) + "\n"

@@ -159,3 +159,14 @@ def test_paper_estimators_recomputes_both_estimates_from_the_evidence():
     assert table["eq56"]["error_mean_m"] == pytest.approx(0.5) and table["eq56"]["successes"] == 1
     assert table["most_left"]["error_mean_m"] == pytest.approx(math.hypot(0.5, 3.0))
     assert table["eq56"]["n"] == 2 and table["eq56"]["declared"] == 1
+
+
+def test_paired_times_compare_a_strategy_with_dual_on_the_same_seeds():
+    from plumesim.evaluation import paired_times
+
+    dual = [_summary_row(0, 1.0), _summary_row(1, 6.0), _summary_row(2, None)]
+    robust = [dict(_summary_row(s, e, strategy="dual_robust"), t_declared_s=t) for s, e, t in [(0, 1.0, 660.0), (1, 2.0, 700.0), (2, 3.0, 800.0)]]
+    (row,) = paired_times(dual + robust)
+    assert (row["n"], row["both_declared"]) == (3, 2)
+    assert row["time_ratio"] == pytest.approx((660.0 + 700.0) / 2 / 600.0)
+    assert (row["only_strategy_succeeded"], row["only_baseline_succeeded"]) == (2, 0)
