@@ -47,6 +47,17 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
+def json_default(obj):
+    """``json.dumps(..., default=json_default)``: NumPy scalars and arrays as plain numbers and lists."""
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
 def write_json(path, obj, **dump_kwargs) -> Path:
     """Write ``obj`` as JSON to ``path`` atomically."""
     dump_kwargs.setdefault("indent", 2)

@@ -38,7 +38,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from plumesim.atomic import write_text
+from plumesim.atomic import json_default, write_text
 from plumesim.config import SEED_MAX
 from plumesim.scenarios import get_scenario, scenario_order
 
@@ -273,7 +273,7 @@ class ResultsFile:
         if repeated:
             self.repairs.append(f"{self.path}: {repeated} repeated row(s) of the same mission counted once (the last that ran)")
         if self.repairs or (data and not data.endswith(b"\n")):
-            write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=_json_default) + "\n" for r in self._rows.values()))
+            write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=json_default) + "\n" for r in self._rows.values()))
 
     def _parse(self, raw: bytes, number: int) -> dict:
         where = f"{self.path}: line {number}"
@@ -304,7 +304,7 @@ class ResultsFile:
 
     def append(self, row: dict) -> None:
         """Append ``row`` as one line, flushed and fsynced; a write that fails is cut back off (ResultsWriteError)."""
-        data = (json.dumps(row, separators=(",", ":"), default=_json_default) + "\n").encode()
+        data = (json.dumps(row, separators=(",", ":"), default=json_default) + "\n").encode()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
         size = os.fstat(fd).st_size
@@ -326,14 +326,6 @@ class ResultsFile:
         key = row["key"]
         self._rows.pop(key, None)
         self._rows[key] = json.loads(data)
-
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
 
 
 def _run_one(runner: Callable[[MissionSpec], dict], spec_dict: dict) -> dict:
@@ -594,7 +586,7 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
         times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
         first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
-        success_errors = np.array([r["error_m"] for r in ok if r.get("success")], dtype=float)
+        success_errors = np.array([r["error_m"] for r in ok if r.get("success") and r.get("error_m") is not None], dtype=float)
         radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
         stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
         lo, hi = wilson_interval(k, n)

@@ -27,7 +27,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from plumesim.atomic import atomic_path
+from plumesim.atomic import atomic_path, json_default
 
 __all__ = [
     "COLUMNS",
@@ -121,16 +121,8 @@ def _scalar(value):
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, (list, tuple, np.ndarray)):
-        return json.dumps(np.asarray(value).tolist() if isinstance(value, np.ndarray) else value, default=_json_default)
+        return json.dumps(np.asarray(value).tolist() if isinstance(value, np.ndarray) else value, default=json_default)
     return value
-
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
 
 
 def flatten_row(row: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -272,5 +264,5 @@ def write_mission_parquet(source, path) -> Path:
         unit = column_unit(name)
         fields.append(pa.field(name, array.type, metadata=None if unit is None else {"unit": unit}))
         arrays.append(array)
-    meta = {} if summary is None else {"summary": json.dumps(summary, default=_json_default)}
+    meta = {} if summary is None else {"summary": json.dumps(summary, default=json_default)}
     return _write_parquet(pa, pq, fields, arrays, path, meta)

@@ -177,17 +177,7 @@ class RobustTrackIn(TrackIn):
     outcomes = ("lost", "mapping_failed", "wrong_cl_dir")
 
     def __init__(self, cfg: RobustPlannerConfig):
-        super().__init__(
-            theta_tr_deg=cfg.theta_tr_deg,
-            theta_tl_deg=cfg.theta_tl_deg,
-            window_samples=cfg.window_samples,
-            p_t=cfg.p_t,
-            n_fit=cfg.n_fit,
-            d_t_m=cfg.d_t_m,
-            d_f_m=cfg.d_f_m,
-            mapping_reentry_limit_m=cfg.mapping_reentry_limit_m,
-            partial_window=cfg.partial_window,
-        )
+        super().__init__(**TrackIn.config_kwargs(cfg))
         self.cfg = cfg
         self._switches = 0
         self.loss_sides: list[str] = []

@@ -183,7 +183,12 @@ class TrackIn(_TrackInBase):
 
     @classmethod
     def from_config(cls, cfg) -> "TrackIn":
-        return cls(
+        return cls(**cls.config_kwargs(cfg))
+
+    @staticmethod
+    def config_kwargs(cfg) -> dict:
+        """The constructor's arguments from a PlannerConfig."""
+        return dict(
             theta_tr_deg=cfg.theta_tr_deg,
             theta_tl_deg=cfg.theta_tl_deg,
             window_samples=cfg.window_samples,
