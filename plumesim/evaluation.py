@@ -230,8 +230,10 @@ class ResultsFile:
     :class:`ResultsFileError` naming the line: the file is left as it is (it may not be ours).
     """
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, *, repair: bool = True):
         self.path = Path(path)
+        self.repair = repair
+        """Whether a repair (a cut-off last line dropped, repeats compacted) is written back; False only reads."""
         self._rows: dict[str, dict] = {}
         self.repairs: list[str] = []
         if self.path.exists():
@@ -272,7 +274,7 @@ class ResultsFile:
         repeated = rows - len(self._rows)
         if repeated:
             self.repairs.append(f"{self.path}: {repeated} repeated row(s) of the same mission counted once (the last that ran)")
-        if self.repairs or (data and not data.endswith(b"\n")):
+        if self.repair and (self.repairs or (data and not data.endswith(b"\n"))):
             write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=json_default) + "\n" for r in self._rows.values()))
 
     def _parse(self, raw: bytes, number: int) -> dict:
