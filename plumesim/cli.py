@@ -28,7 +28,7 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
 
-from plumesim.config import SEED_MAX
+from plumesim.validation import SEED_MAX
 
 __all__ = [
     "EXIT_OK",
@@ -99,7 +99,7 @@ def describe_write_error(err: OSError) -> str:
 
 
 def seed(text: str) -> int:
-    """An argparse type: an integer seed in [0, SEED_MAX] (plumesim.config.check_seed's range)."""
+    """An argparse type: an integer seed in [0, SEED_MAX] (plumesim.validation.check_seed's range)."""
     try:
         value = int(text)
     except ValueError:
@@ -236,10 +236,10 @@ def require_backend(*, renders: bool, dm_control: bool = True) -> str | None:
     dm_control's "no rendering" values (``disable``, ``off``), which ``renders=False`` accepts.
     ``dm_control=False`` (a script that uses MuJoCo only) skips the import of dm_control's renderer.
     Returns None when usable, else the message of
-    :class:`~plumesim.render_backend.RenderBackendError`; a script that cannot go on without it
+    :class:`~plumesim.render.backend.RenderBackendError`; a script that cannot go on without it
     prints ``error: <message>`` and exits 3 (:data:`EXIT_BACKEND`).
     """
-    from plumesim.render_backend import RenderBackendError, check_backend_name, import_renderers, probe_backend, select_backend
+    from plumesim.render.backend import RenderBackendError, check_backend_name, import_renderers, probe_backend, select_backend
 
     select_backend()
     try:

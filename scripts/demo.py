@@ -27,13 +27,15 @@ if _VIDEO_PROBLEM is not None:
 
 import tasks  # noqa: E402
 from plumesim.atomic import staged_folder  # noqa: E402
-from plumesim.config import ConfigError, RenderConfig, VideoConfig  # noqa: E402
-from plumesim.missions import MISSION_OUTPUTS, run_mission, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.outputs import MISSION_OUTPUTS, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.plots import plume_figure  # noqa: E402
+from plumesim.mission.missions import run_mission  # noqa: E402
+from plumesim.mission.policy import PlannerPolicy  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.plots import plume_figure  # noqa: E402
-from plumesim.policy import PlannerPolicy  # noqa: E402
-from plumesim.render_backend import probe_backend  # noqa: E402
-from plumesim.video import MissionVideo  # noqa: E402
+from plumesim.render.backend import probe_backend  # noqa: E402
+from plumesim.render.config import RenderConfig, VideoConfig  # noqa: E402
+from plumesim.render.video import MissionVideo  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
 
 VIDEO_SPEEDUP = 24.0
 VIDEO_FPS = 15.0
@@ -73,7 +75,7 @@ def main(argv=None) -> int:
         print(probe_backend().describe(), flush=True)  # started once at import (cached)
 
     env = tasks.load(args.task, seed=args.seed)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     result = None
     try:
         with staged_folder(args.out) as stage:  # the log, figures and video appear together, or none

@@ -2,7 +2,7 @@
 
 ``python scripts/maneuver.py {speed,turn,zigzag,dive} --thrust-n T [--rudder-deg D]
 [--pitch-ref-deg P] [--duration SECONDS] [--hydrodynamics prestero|mujoco] --json``
-(the laws are in plumesim.maneuvers). --rudder-deg is for turn and zigzag, --pitch-ref-deg for
+(the laws are in plumesim.vehicle.maneuvers). --rudder-deg is for turn and zigzag, --pitch-ref-deg for
 dive: giving one to a trial that does not use it is refused. Every value is checked before the
 trial runs. Exit code 0 when the trial ran, 2 on bad arguments, 3 when MUJOCO_GL is unusable.
 """
@@ -14,8 +14,9 @@ from plumesim import cli  # imports no MuJoCo
 
 cli.exit_on_bad_backend(renders=False, dm_control=False)  # MUJOCO_GL=egl unless set; checked before MuJoCo is imported
 
-from plumesim.config import HYDRODYNAMICS_MODELS, ConfigError, VehicleConfig  # noqa: E402
-from plumesim.maneuvers import MANEUVERS, MAX_DURATION_S, MIN_DURATION_S, USES, maneuver_report  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
+from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig  # noqa: E402
+from plumesim.vehicle.maneuvers import MANEUVERS, MAX_DURATION_S, MIN_DURATION_S, USES, maneuver_report  # noqa: E402
 
 _OPTIONS = {"rudder_deg": "--rudder-deg", "pitch_ref_deg": "--pitch-ref-deg"}
 

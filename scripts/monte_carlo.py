@@ -25,21 +25,19 @@ from plumesim import cli  # imports no MuJoCo
 cli.exit_on_bad_backend(renders=False)  # MUJOCO_GL=egl unless set; checked before MuJoCo is imported (workers inherit it)
 
 import tasks  # noqa: E402
-from plumesim.config import ConfigError  # noqa: E402
-from plumesim.evaluation import (  # noqa: E402
+from plumesim.evaluation.batch import (  # noqa: E402
     BACKENDS,
-    ResultsFile,
-    ResultsFileError,
     expand_batch,
     parse_seeds,
     parse_sweeps,
     run_batch,
-    summarize,
-    summary_markdown,
-    write_report,
 )
+from plumesim.evaluation.reports import summary_markdown, write_report  # noqa: E402
+from plumesim.evaluation.results import ResultsFile, ResultsFileError  # noqa: E402
+from plumesim.evaluation.statistics import summarize  # noqa: E402
+from plumesim.mission.runners import check_specs, kinematic_runner, mujoco_runner  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.runners import check_specs, kinematic_runner, mujoco_runner  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
 
 MAX_WORKERS = 256
 """Each worker is a process with its own MuJoCo model and plume; more than this is a typo, not a machine."""

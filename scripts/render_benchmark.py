@@ -15,7 +15,7 @@ from plumesim import cli  # imports no MuJoCo
 
 cli.exit_on_bad_backend(renders=True)  # MUJOCO_GL=egl unless set; checked (and started) before anything imports MuJoCo
 
-from plumesim.scenarios import get_scenario  # noqa: E402
+from plumesim.mission.scenarios import get_scenario  # noqa: E402
 
 MAX_FLY_TO_S = get_scenario("straight").time_limit_s
 """The straight mission's time limit: the mission ends there, so a later --fly-to has nothing to fly to."""
@@ -30,7 +30,7 @@ def main(argv=None) -> int:
 
     import tasks
     from plumesim.benchmarks.render import frame_rates
-    from plumesim.policy import PlannerPolicy
+    from plumesim.mission.policy import PlannerPolicy
 
     env = tasks.load("straight", seed=0)
     figures = frame_rates(env, PlannerPolicy("dual"), fly_to_s=args.fly_to, repeats=5 if args.quick else 15)

@@ -23,9 +23,10 @@ from plumesim import cli  # imports no MuJoCo
 cli.exit_on_bad_backend(renders=True)  # MUJOCO_GL=egl unless set; checked (and started) before anything imports MuJoCo
 
 import tasks  # noqa: E402
-from plumesim.config import RENDER_VIEWS, ConfigError, RenderConfig, VideoConfig  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.render_backend import RenderBackendError, probe_backend  # noqa: E402
+from plumesim.render.backend import RenderBackendError, probe_backend  # noqa: E402
+from plumesim.render.config import RENDER_VIEWS, RenderConfig, VideoConfig  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
 
 _OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "speedup": "--speedup", "start_s": "--start",
             "duration_s": "--duration", "hold_end_s": "--hold", "crf": "--crf"}  # fmt: skip
@@ -69,13 +70,13 @@ def main(argv=None) -> int:
 
     print(probe_backend().describe(), flush=True)  # started once at import (cached)
 
-    from plumesim.missions import run_mission
-    from plumesim.policy import PlannerPolicy
-    from plumesim.video import MissionVideo, NoFrameError
+    from plumesim.mission.missions import run_mission
+    from plumesim.mission.policy import PlannerPolicy
+    from plumesim.render.video import MissionVideo, NoFrameError
 
     time_limit = None if args.duration is None else args.start + args.duration + 0.05
     env = tasks.load(args.task, seed=args.seed, time_limit=time_limit)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     video = MissionVideo(out, render_config=render_config, video_config=video_config, frames_dir=args.frames,
                          progress=not args.no_progress, title=f"{args.task} / {args.strategy} / seed {args.seed}",
                          sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s)  # fmt: skip

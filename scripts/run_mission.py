@@ -18,10 +18,11 @@ from plumesim import cli  # imports no MuJoCo
 cli.exit_on_bad_backend(renders=False)  # MUJOCO_GL=egl unless set; checked before MuJoCo is imported
 
 import tasks  # noqa: E402
-from plumesim.config import HYDRODYNAMICS_MODELS  # noqa: E402
-from plumesim.missions import MISSION_OUTPUTS, run_mission, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.outputs import MISSION_OUTPUTS, write_mission_outputs  # noqa: E402
+from plumesim.mission.missions import run_mission  # noqa: E402
+from plumesim.mission.policy import PlannerPolicy  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.policy import PlannerPolicy  # noqa: E402
+from plumesim.vehicle.config import HYDRODYNAMICS_MODELS  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
             parser.fail(err)
 
     env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed)
     if args.out is not None:
         try:

@@ -7,15 +7,15 @@
 ``tasks.ALL_TASKS`` names the tasks: the seed paper's three scenarios, ``straight``,
 ``meander`` and ``dynamic``, and the stress test ``dynamic_strong`` (the dynamic scenario at
 its preset's full amplitude). Keyword arguments go to the task: ``time_limit`` (s), ``flow``
-and ``plume`` (any object implementing plumesim.fields.Field, in place of the built-in
+and ``plume`` (any object implementing plumesim.fields.protocol.Field, in place of the built-in
 fields), ``hydrodynamics`` ('prestero' or 'mujoco'), ``scenario`` (a
-plumesim.scenarios.Scenario replacing the named one's values), ``max_current_mps`` (the
+plumesim.mission.scenarios.Scenario replacing the named one's values), ``max_current_mps`` (the
 fastest current a field may give, 10 m/s) and ``environment_kwargs``.
 """
 
 import numpy as np
 
-from plumesim.config import SEED_MAX, check_seed
+from plumesim.validation import SEED_MAX, check_seed
 from tasks import plume_tracing
 from tasks.plume_tracing import SUITE
 

@@ -1,7 +1,7 @@
 """The plume-tracing domain: a REMUS 100 finds a chemical plume, traces it and declares its source.
 
 dm_control suite style. The tasks are the three scenarios of the seed paper's section IV
-(Tian, Li and Zhang 2015), defined as data in :mod:`plumesim.scenarios`:
+(Tian, Li and Zhang 2015), defined as data in :mod:`plumesim.mission.scenarios`:
 
 - ``straight``: a uniform steady current along +x and a turbulent straight plume (Figs. 5-7);
 - ``meander``: a meandering plume, static once developed (Figs. 8-9);
@@ -10,9 +10,9 @@ dm_control suite style. The tasks are the three scenarios of the seed paper's se
 All share the paper's set-up: area [0, 500] x [-250, 250] m, source (50, 0) m of 1 m diameter at
 10 m depth, start at (500, -250) m, 0.1 s control step, and a time limit of 1800 s.
 
-The :class:`Physics` hosts the environmental fields as plug-ins (plumesim.fields): the current
+The :class:`Physics` hosts the environmental fields as plug-ins (plumesim.fields.protocol): the current
 and the plume advance on the physics clock after each control step; the hydrodynamics
-(plumesim.hydrodynamics) act before every physics substep with the current at the vehicle; the
+(plumesim.vehicle.hydrodynamics) act before every physics substep with the current at the vehicle; the
 two chemical sensors sample the plume at the MJCF sites ``chem_left`` / ``chem_right`` at 10 Hz.
 Any object implementing the field protocol may replace the built-in current or plume
 (``tasks.load("straight", plume=my_field)``).
@@ -42,7 +42,7 @@ limit truncates it (discount 1), and so does leaving the operational area by mor
 scenario's ``area_margin_m`` (100 m by default). ``task.end_reason`` says why an episode ended:
 ``'declared'``, ``'left_area'`` (``task.end_detail`` gives where) or None (the time limit, or not ended).
 
-The water surface is z = 0 (depth = -z); the vehicle floats there (plumesim.hydrodynamics,
+The water surface is z = 0 (depth = -z); the vehicle floats there (plumesim.vehicle.hydrodynamics,
 the free surface). The fields are checked where the physics reads them: a current sample must
 be a finite (1, 3) velocity no faster than ``max_current_mps`` (10 m/s by default), a plume
 sample one finite concentration per sensor; anything else raises ``ValueError`` naming the field.
@@ -61,18 +61,19 @@ from dm_control.suite import base
 from dm_control.utils import containers
 from dm_env import specs
 
-from plumesim import vehicle as remus
-from plumesim.config import HYDRODYNAMICS_MODELS, SEED_MAX, ConfigError, check_positive, check_seed
-from plumesim.fields import CheckedPlume, Field, FieldSet, check_current_sample, check_field
-from plumesim.hydrodynamics import make_hydrodynamics
+from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
+from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
-from plumesim.sensors import ChemicalSensorPair
+from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
+from plumesim.vehicle import remus100 as remus
+from plumesim.vehicle.config import CONTROL_PERIOD_S, HYDRODYNAMICS_MODELS, SENSOR_SEPARATION_M
+from plumesim.vehicle.hydrodynamics import make_hydrodynamics
+from plumesim.vehicle.sensors import ChemicalSensorPair
 
 __all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed"]
 
-CONTROL_TIMESTEP_S = 0.1
-"""The paper's planning and control cycle (section IV)."""
+CONTROL_TIMESTEP_S = CONTROL_PERIOD_S
+"""The paper's planning and control cycle (section IV), plumesim.vehicle.config.CONTROL_PERIOD_S."""
 REWARD_DISTANCE_SCALE_M = 100.0
 N_ACTUATORS = 3
 ACTUATORS = ("propeller", "rudder", "stern_planes")
@@ -80,7 +81,7 @@ ACTUATORS = ("propeller", "rudder", "stern_planes")
 SUITE = containers.TaggedTasks()
 
 
-def get_model_and_assets(sensor_separation_m: float = 0.2, hydrodynamics: str = "prestero"):
+def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydrodynamics: str = "prestero"):
     """The scene MJCF (vehicle, seabed, light, cameras) and its mesh assets."""
     return remus.get_model_xml_and_assets(sensor_separation_m=sensor_separation_m, hydrodynamics=hydrodynamics, scene=True)
 
@@ -89,7 +90,7 @@ def episode_seed(seed: int, episode: int):
     """The seed of an environment's ``episode``-th reset: ``seed`` itself first, then ``[seed, episode]``.
 
     So episode 0 of seed N flies exactly the plume, flow and sensor noise of the kinematic
-    harness's seed N (both read plumesim.scenarios).
+    harness's seed N (both read plumesim.mission.scenarios).
     """
     return seed if episode == 0 else [seed, episode]
 
@@ -98,7 +99,7 @@ class Physics(mujoco.Physics):
     """The REMUS 100 in its environmental fields.
 
     The small named accessors below are the only code that reads the vehicle's state
-    (through :class:`plumesim.vehicle.Remus100Accessors`, which resolves the named indices once).
+    (through :class:`plumesim.vehicle.remus100.Remus100Accessors`, which resolves the named indices once).
     Until :meth:`host` gives it fields, the vehicle is in still, clean water.
     """
 
@@ -237,7 +238,7 @@ class PlumeTracing(base.Task):
     """Find the plume, trace it to its source and declare the source (one of the scenarios).
 
     Args:
-        scenario: a :class:`plumesim.scenarios.Scenario` (its plume, sensors, area, start, limits).
+        scenario: a :class:`plumesim.mission.scenarios.Scenario` (its plume, sensors, area, start, limits).
         flow: a current field replacing the scenario's (field protocol); None for the scenario's.
         plume: a plume field replacing the scenario's (field protocol, ``sample(points)`` gives
             concentrations); None for the scenario's Lagrangian plume. User fields are reset
@@ -251,7 +252,7 @@ class PlumeTracing(base.Task):
     def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None,
                  max_current_mps: float = MAX_CURRENT_MPS):  # fmt: skip
         if not isinstance(scenario, Scenario):
-            raise TypeError(f"scenario = {scenario!r}: must be a plumesim.scenarios.Scenario")
+            raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario")
         check_field("flow", flow, optional=True)
         check_field("plume", plume, optional=True)
         if random is None:
@@ -404,7 +405,7 @@ def _check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, ma
     if hydrodynamics not in HYDRODYNAMICS_MODELS:
         raise ConfigError("tasks.load.hydrodynamics", hydrodynamics, "must be 'prestero' or 'mujoco'")
     if scenario is not None and not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario = {scenario!r}: must be a plumesim.scenarios.Scenario (or None)")
+        raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
     if isinstance(max_current_mps, bool) or not isinstance(max_current_mps, (int, float, np.integer, np.floating)):
         raise TypeError(f"max_current_mps = {max_current_mps!r}: must be a number (m/s)")
     check_positive("tasks.load", "max_current_mps", max_current_mps)

@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 _PROBE = """
 import json, mujoco, plumesim, plumesim.assets as a
-from plumesim.vehicle import Remus100Sim, build_model
+from plumesim.vehicle.remus100 import Remus100Sim, build_model
 m = build_model(scene=True)
 sim = Remus100Sim()
 sim.reset(speed_mps=2.0)

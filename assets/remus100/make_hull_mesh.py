@@ -1,7 +1,7 @@
 """Write ``remus100_hull.obj``: the REMUS 100 hull as a Myring body of revolution.
 
 Run from anywhere: ``python assets/remus100/make_hull_mesh.py``. The profile is
-``plumesim.hull.myring_radius``, Prestero (2001), section 2.2 and table 2.1 (Myring 1976): nose r(x) = d/2 (1 - ((x + a_off - a)/a)^2)^(1/n) for
+``plumesim.vehicle.hull.myring_radius``, Prestero (2001), section 2.2 and table 2.1 (Myring 1976): nose r(x) = d/2 (1 - ((x + a_off - a)/a)^2)^(1/n) for
 0 <= x <= a - a_off, a cylinder of diameter d up to l_f, and the tail
 r(x) = d/2 - (3d/(2c^2) - tan(theta)/c) (x - l_f)^2 + (d/c^3 - tan(theta)/c^2) (x - l_f)^3,
 with x measured aft from the nose tip; the truncated nose and tail (offsets a_off, c_off) give
@@ -17,9 +17,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-# The profile lives in plumesim.hull (shared with the free surface of the hydrodynamics).
+# The profile lives in plumesim.vehicle.hull (shared with the free surface of the hydrodynamics).
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from plumesim.hull import CB_FROM_NOSE, DIAMETER, LENGTH, myring_radius  # noqa: E402
+from plumesim.vehicle.hull import CB_FROM_NOSE, DIAMETER, LENGTH, myring_radius  # noqa: E402
 
 
 def hull_obj(n_stations: int = 48, n_around: int = 24) -> str:

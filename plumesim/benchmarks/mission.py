@@ -22,8 +22,8 @@ TASKS = ("straight", "meander", "dynamic")
 def run(quick: bool = False, make_env=None) -> dict:
     if make_env is None:
         raise ValueError("the mission benchmark needs make_env (tasks.load): run it through scripts/benchmark.py")
-    from plumesim.missions import run_mission
-    from plumesim.policy import PlannerPolicy
+    from plumesim.mission.missions import run_mission
+    from plumesim.mission.policy import PlannerPolicy
 
     seeds = (0,) if quick else (0, 1, 2)
     threads = numba.get_num_threads()

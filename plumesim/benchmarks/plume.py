@@ -5,7 +5,7 @@ the mission scenarios' spin-up and per-control-step cost.
 Each step figure is the median over several repeats of the mean time of five back-to-back
 ``LagrangianPlume.step(0.1)`` calls from the same state: a developed-looking plume of N particles spread from the source down the
 operational area, in the meandering current. The NumPy backend runs the same step (same random
-words, same arithmetic: ``plumesim._plume_reference``) through the same code path.
+words, same arithmetic: ``plumesim.fields._plume_reference``) through the same code path.
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ import time
 import numba
 import numpy as np
 
-from plumesim.config import MeanderingFlowConfig, PlumeConfig
-from plumesim.flow import MeanderingFlow
-from plumesim.plume import LagrangianPlume, plume_for_scenario
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.flow import MeanderingFlow
+from plumesim.fields.plume import LagrangianPlume, developed_plume
 
 __all__ = ["run"]
 
@@ -117,9 +117,10 @@ def _mission_step_figures(repeats: int, all_threads: int) -> dict:
     previous = numba.get_num_threads()
     try:
         for label, min_particles in (("default", PlumeConfig().parallel_min_particles), ("forced_parallel", 0)):
-            plume = plume_for_scenario(
-                "dynamic", seed=0, spin_up_s=1200.0, dt=1.0, config=PlumeConfig(parallel_min_particles=min_particles)
-            )
+            plume = developed_plume(
+                flow_config=MeanderingFlowConfig.dynamic(), seed=0, spin_up_s=1200.0, dt=1.0,
+                config=PlumeConfig(parallel_min_particles=min_particles),
+            )  # fmt: skip
             numba.set_num_threads(all_threads)
             samples = []
             for _ in range(repeats):
@@ -136,16 +137,16 @@ def _mission_step_figures(repeats: int, all_threads: int) -> dict:
 
 
 def _scenario_figures(repeats: int, mission_s: float) -> dict:
-    """The mission scenarios' plumes (``plumesim.scenarios``): spin-up time, and the plume's cost per control step.
+    """The mission scenarios' plumes (``plumesim.mission.scenarios``): spin-up time, and the plume's cost per control step.
 
     Per control step: the fields' step of 0.1 s (``FieldSet.step``, as the missions call it: the
     particles move every ``update_interval_s``) plus the two sensors' 10 Hz reading, the sensors
     crossing the plume back and forth near x = 440 m (where a mission meets it), averaged over
     ``mission_s`` of mission time; medians over ``repeats`` seeds.
     """
-    from plumesim.fields import FieldSet
-    from plumesim.scenarios import SCENARIOS
-    from plumesim.sensors import ChemicalSensorPair
+    from plumesim.fields.protocol import FieldSet
+    from plumesim.mission.scenarios import SCENARIOS
+    from plumesim.vehicle.sensors import ChemicalSensorPair
 
     out = {}
     steps = int(round(mission_s / DT_S))
@@ -180,9 +181,9 @@ _CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
 import numpy as np
-from plumesim.config import MeanderingFlowConfig, PlumeConfig
-from plumesim.flow import MeanderingFlow
-from plumesim.plume import LagrangianPlume
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.flow import MeanderingFlow
+from plumesim.fields.plume import LagrangianPlume
 t_import = time.perf_counter() - t0
 n = int(sys.argv[1])
 flow = MeanderingFlow(MeanderingFlowConfig.meander(), seed=1)

@@ -7,7 +7,7 @@ frames, each after one more 0.1 s control step, so that particles and vehicle mo
 - ``gl``: GL_VENDOR / GL_RENDERER / GL_VERSION of the context that drew them (llvmpipe is
   Mesa's software rasterizer on the CPU, not a GPU);
 - ``views``: for each case (view and size, plume drawn or not) ``frame_ms`` and
-  ``frames_per_s`` of :meth:`plumesim.render.MissionRenderer.render`, everything a video
+  ``frames_per_s`` of :meth:`plumesim.render.renderer.MissionRenderer.render`, everything a video
   frame costs but the encoder (particle choice and colours, scene, OpenGL, read-back, HUD);
 - ``encode``: milliseconds per frame that ``libx264`` takes at the default settings;
 - ``trace_step_us``: what the video observer costs a control step on which no frame is due.
@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from plumesim.config import RenderConfig, VideoConfig
+from plumesim.render.config import RenderConfig, VideoConfig
 
 __all__ = ["frame_rates", "CASES"]
 
@@ -66,8 +66,8 @@ def frame_rates(env, policy, *, fly_to_s: float = 200.0, repeats: int = 15, case
 
     See the module docstring for the figures.
     """
-    from plumesim.render import MissionRenderer, hud_state
-    from plumesim.render_scene import MissionTrace
+    from plumesim.render.renderer import MissionRenderer, hud_state
+    from plumesim.render.scene import MissionTrace
 
     figures: dict = {"views": {}}
     flight = _Flight(env, policy, MissionTrace())
@@ -98,8 +98,8 @@ def frame_rates(env, policy, *, fly_to_s: float = 200.0, repeats: int = 15, case
 
 def _encode_ms(env, policy, flight: _Flight, n: int) -> dict:
     """libx264's time per frame for real frames (composite, 1280 x 720, default crf and preset)."""
-    from plumesim.render import MissionRenderer, hud_state
-    from plumesim.video import h264_writer
+    from plumesim.render.renderer import MissionRenderer, hud_state
+    from plumesim.render.video import h264_writer
 
     cfg = RenderConfig()
     vcfg = VideoConfig()

@@ -16,8 +16,8 @@ import mujoco
 import numpy as np
 
 from plumesim.benchmarks import median_time
-from plumesim.config import VehicleConfig
-from plumesim.vehicle import Remus100Sim, build_model
+from plumesim.vehicle.config import VehicleConfig
+from plumesim.vehicle.remus100 import Remus100Sim, build_model
 
 
 def _cruising_sim(hydrodynamics: str = "prestero") -> Remus100Sim:

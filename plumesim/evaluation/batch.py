@@ -2,7 +2,7 @@
 
 A batch is the product tasks x strategies x seeds x parameter overrides; each mission is
 one unit of work, described by a :class:`MissionSpec` and run by a *runner*, a picklable
-callable ``runner(spec) -> dict`` (the mission summary; see ``plumesim.missions``). The
+callable ``runner(spec) -> dict`` (the mission summary; see ``plumesim.mission.missions``). The
 same runner runs on every backend, so a seed gives the same row whichever backend ran it:
 
 - ``serial``: in this process, one after another (for debugging);
@@ -14,8 +14,8 @@ fsynced, per mission), so an interrupted batch loses nothing: a rerun with the s
 skips every mission already done there (a row of a failed mission is retried). A mission that
 raises is recorded with its error and traceback; the batch goes on. A results file that is not
 one (a line in the middle that is no row, bytes that are no text) is refused with
-:class:`ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
-the file and raises :class:`ResultsWriteError`. Pool workers and Ray tasks do not outlive the
+:class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
+the file and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Pool workers and Ray tasks do not outlive the
 batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
 """
 
@@ -32,15 +32,10 @@ import sys
 import threading
 import time
 import traceback
-from collections import defaultdict
-from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-import numpy as np
-
-from plumesim.atomic import write_text
-from plumesim.config import SEED_MAX
-from plumesim.scenarios import get_scenario, scenario_order
+from plumesim.evaluation.results import ResultsFile
+from plumesim.validation import SEED_MAX
 
 __all__ = [
     "MissionSpec",
@@ -50,14 +45,7 @@ __all__ = [
     "parse_sweep",
     "parse_sweeps",
     "MAX_MISSIONS",
-    "ResultsFile",
-    "ResultsFileError",
-    "ResultsWriteError",
     "run_batch",
-    "wilson_interval",
-    "summarize",
-    "summary_markdown",
-    "write_report",
 ]
 
 BACKENDS = ("local", "ray", "serial")
@@ -116,7 +104,7 @@ class MissionSpec:
 def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
     """Seeds from ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive), in order, without repeats.
 
-    Each seed is in [0, SEED_MAX] (plumesim.config.check_seed); more than ``max_count`` seeds
+    Each seed is in [0, SEED_MAX] (plumesim.validation.check_seed); more than ``max_count`` seeds
     are refused before any list is built (``0-1000000000`` would not fit in memory).
     """
     ranges: list[tuple[int, int]] = []
@@ -207,133 +195,6 @@ def expand_batch(
         for combo in combos
         for seed in seeds
     ]
-
-
-class ResultsFileError(ValueError):
-    """A results file that is not one (a line in the middle that is no row, bytes that are no text): one line saying where."""
-
-
-class ResultsWriteError(OSError):
-    """A row could not be appended whole (a full disk, ...): the file was cut back to its whole rows."""
-
-
-_ROW_FIELDS = ("key", "task", "strategy", "seed", "status")
-
-
-class ResultsFile:
-    """A JSON-lines file of mission rows, appended as missions finish.
-
-    On opening, a trailing line cut short by an interrupted write is dropped and rows repeated
-    for the same mission are counted once (the last row that ran to the end, else the last one):
-    the file is rewritten through a temporary file and :attr:`repairs` says what was dropped. A
-    line before the last that is not a row, or bytes that are not UTF-8 text, raise
-    :class:`ResultsFileError` naming the line: the file is left as it is (it may not be ours).
-    """
-
-    def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)
-        self._rows: dict[str, dict] = {}
-        self.repairs: list[str] = []
-        if self.path.exists():
-            self._load()
-
-    @property
-    def rows(self) -> list[dict]:
-        """One row per mission (its latest), in the order the rows were written."""
-        return list(self._rows.values())
-
-    def _load(self) -> None:
-        if self.path.is_dir():
-            raise ResultsFileError(f"{self.path}: is a folder, not a results file")
-        data = self.path.read_bytes()
-        lines = data.split(b"\n")
-        if lines and lines[-1] == b"":
-            lines.pop()  # the file ends with a newline
-        kept: list[bytes] = []
-        rows = 0
-        for i, raw in enumerate(lines):
-            if not raw.strip():
-                continue
-            last = i == len(lines) - 1
-            try:
-                row = self._parse(raw, i + 1)
-            except ResultsFileError:
-                if last:  # a write cut short: the only damage a crash can do
-                    self.repairs.append(f"{self.path}: dropped a cut-off last line ({len(raw)} bytes)")
-                    continue
-                raise
-            rows += 1
-            key = row["key"]
-            old = self._rows.pop(key, None)
-            if old is not None and old.get("status") == "ok" and row.get("status") != "ok":
-                row = old  # a failed retry does not hide a mission that ran
-            self._rows[key] = row
-            kept.append(raw)
-        repeated = rows - len(self._rows)
-        if repeated:
-            self.repairs.append(f"{self.path}: {repeated} repeated row(s) of the same mission counted once (the last that ran)")
-        if self.repairs or (data and not data.endswith(b"\n")):
-            write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=_json_default) + "\n" for r in self._rows.values()))
-
-    def _parse(self, raw: bytes, number: int) -> dict:
-        where = f"{self.path}: line {number}"
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise ResultsFileError(f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
-                                   "of plumesim.evaluation; remove the line or use another --out") from None  # fmt: skip
-        try:
-            row = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ResultsFileError(f"{where} is not JSON ({exc.msg}): {text[:40]!r}; only a cut-off last line is "
-                                   "repaired: remove the line or use another --out") from None  # fmt: skip
-        missing = [f for f in _ROW_FIELDS if not isinstance(row, dict) or f not in row]
-        if missing or not isinstance(row["key"], str):
-            raise ResultsFileError(f"{where} is not a mission row (no {', '.join(missing) or 'string key'}): "
-                                   f"{text[:40]!r}; remove the line or use another --out")  # fmt: skip
-        return row
-
-    @property
-    def done_keys(self) -> set[str]:
-        """The missions that ran to the end (a failed mission's row does not count: a rerun retries it)."""
-        return {key for key, row in self._rows.items() if row.get("status") == "ok"}
-
-    @property
-    def failed_keys(self) -> set[str]:
-        return {key for key, row in self._rows.items() if row.get("status") != "ok"}
-
-    def append(self, row: dict) -> None:
-        """Append ``row`` as one line, flushed and fsynced; a write that fails is cut back off (ResultsWriteError)."""
-        data = (json.dumps(row, separators=(",", ":"), default=_json_default) + "\n").encode()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
-        size = os.fstat(fd).st_size
-        try:
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view):]
-            os.fsync(fd)
-        except OSError as exc:
-            try:
-                os.ftruncate(fd, size)  # no cut line left behind
-            except OSError:
-                pass
-            raise ResultsWriteError(exc.errno, f"{self.path}: the row of {row.get('key')} could not be written "
-                                    f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
-                                    "a rerun resumes from them") from exc  # fmt: skip
-        finally:
-            os.close(fd)
-        key = row["key"]
-        self._rows.pop(key, None)
-        self._rows[key] = json.loads(data)
-
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
 
 
 def _run_one(runner: Callable[[MissionSpec], dict], spec_dict: dict) -> dict:
@@ -535,188 +396,3 @@ def _progress(total: int, initial: int, enabled: bool):
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, unit="mission", dynamic_ncols=True)
-
-
-# --------------------------------------------------------------------------------------
-# Summary statistics
-# --------------------------------------------------------------------------------------
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (Wilson 1927); ``(0, 1)`` when ``n`` is 0."""
-    if n < 0 or not 0 <= successes <= n:
-        raise ValueError(f"successes = {successes}, n = {n}: need 0 <= successes <= n")
-    if n == 0:
-        return 0.0, 1.0
-    z = _normal_quantile(0.5 + confidence / 2.0)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def _normal_quantile(p: float) -> float:
-    """Inverse standard normal CDF by bisection on erf (exact to ~1e-12; no SciPy needed)."""
-    lo, hi = -10.0, 10.0
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if 0.5 * (1 + math.erf(mid / math.sqrt(2))) < p:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-FAR_OFF_M = 10.0
-"""A declaration farther than this from the true source is "far off" (issue 11): twice the success radius."""
-
-
-def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
-    """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
-    mean, median, 90th-percentile and worst localisation error and mean time to declaration (over
-    declared missions), the mean error over the successes, the declarations farther than
-    ``FAR_OFF_M`` (``far_off``), the share of stated radii that hold the true source
-    (``radius_coverage``, None where no radius is stated), mean time to the first detection (over
-    missions with one; these None when there are none), and the count of missions that failed
-    with an error (not counted in ``n``)."""
-    groups: dict[tuple, list] = defaultdict(list)
-    for row in rows:
-        overrides = tuple(sorted((row.get("overrides") or {}).items()))
-        groups[(row["task"], row["strategy"], row.get("vehicle", "mujoco"), overrides)].append(row)
-    out = []
-    by_task = lambda kv: (scenario_order(kv[0][0]), str(kv[0]))  # noqa: E731
-    for (task, strategy, vehicle, overrides), members in sorted(groups.items(), key=by_task):
-        ok = [r for r in members if r.get("status") == "ok"]
-        n = len(ok)
-        k = sum(bool(r.get("success")) for r in ok)
-        declared = [r for r in ok if r.get("declared")]
-        errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
-        times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
-        first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
-        success_errors = np.array([r["error_m"] for r in ok if r.get("success")], dtype=float)
-        radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
-        stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
-        lo, hi = wilson_interval(k, n)
-        out.append({
-            "task": task,
-            "strategy": strategy,
-            "vehicle": vehicle,
-            "overrides": dict(overrides),
-            "n": n,
-            "successes": k,
-            "success_rate": k / n if n else None,
-            "ci95_low": lo,
-            "ci95_high": hi,
-            "declared": len(declared),
-            "error_mean_m": float(errors.mean()) if errors.size else None,
-            "error_median_m": float(np.median(errors)) if errors.size else None,
-            "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
-            "error_max_m": float(errors.max()) if errors.size else None,
-            "error_mean_success_m": float(success_errors.mean()) if success_errors.size else None,
-            "far_off": int(np.sum(errors > FAR_OFF_M)),
-            "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
-            "t_declared_mean_s": float(times.mean()) if times.size else None,
-            "t_first_detection_mean_s": float(first.mean()) if first.size else None,
-            "failed_runs": len(members) - n,
-        })
-    return out
-
-
-def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
-    """The summary as a Markdown table."""
-    header = (
-        "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | mean error of successes (m) "
-        "| p90 error (m) | worst error (m) | far off (> 10 m) | radius coverage | mean t_declared (s) "
-        "| mean t_first_detection (s) | failed runs |\n"
-        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
-    )
-
-    def f(x, fmt="{:.1f}"):
-        return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
-
-    lines = []
-    for s in summary:
-        ov = ", ".join(f"{k}={v}" for k, v in s["overrides"].items()) or "-"
-        lines.append(
-            f"| {s['task']} | {s['strategy']} | {s['vehicle']} | {ov} | {s['n']} | "
-            f"{s['successes']}/{s['n']} ({f(None if s['success_rate'] is None else 100 * s['success_rate'], '{:.0f}')} %) | "
-            f"{f(100 * s['ci95_low'], '{:.0f}')}-{f(100 * s['ci95_high'], '{:.0f}')} % | "
-            f"{f(s['error_mean_m'])} | {f(s['error_mean_success_m'])} | {f(s['error_p90_m'])} | {f(s['error_max_m'])} | "
-            f"{s['far_off']} | {f(None if s['radius_coverage'] is None else 100 * s['radius_coverage'], '{:.0f} %')} | "
-            f"{f(s['t_declared_mean_s'], '{:.0f}')} | {f(s['t_first_detection_mean_s'])} | {s['failed_runs']} |"
-        )
-    return header + "\n".join(lines) + "\n"
-
-
-def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence[str] = ()) -> list[Path]:
-    """The batch's summary as ``summary.md`` and ``summary.json`` and its plots, in ``out_dir``.
-
-    Plots: ``success_rate.png`` (per task and strategy, without overrides or, if every row has
-    some, all), ``distributions.png`` (error and time to declaration) and one
-    ``sweep_<parameter>.png`` per swept parameter.
-    """
-    from plumesim import plots
-    from plumesim.atomic import write_json
-
-    out_dir = Path(out_dir)
-    summary = summarize(rows)
-    paths = [write_text(out_dir / "summary.md", summary_markdown(summary)), write_json(out_dir / "summary.json", summary)]
-    estimators = paper_estimators(rows)
-    if estimators:
-        paths.append(write_text(out_dir / "estimators.md", paper_estimators_markdown(estimators)))
-    plain = [s for s in summary if not s["overrides"]] or summary
-    paths.append(plots.success_rate_figure(plain, out_dir / "success_rate.png"))
-    paths.append(plots.distributions_figure(list(rows), out_dir / "distributions.png"))
-    for parameter in sweeps:
-        paths.append(plots.sweep_figure(summary, parameter, out_dir / f"sweep_{parameter.replace('.', '_')}.png"))
-    return paths
-
-
-def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
-    """Section III.E's two source estimates recomputed from each declaration's evidence, per task and strategy.
-
-    Every declared row whose evidence holds the declaring LCDP-S and CL_dir (the ``dual`` and
-    ``dual_robust`` strategies) is re-estimated with each of ``SOURCE_ESTIMATORS`` (eq. 5-6 and
-    the most-left LCDP-S): the declaration's timing is the rule's, only the estimate differs, so
-    both are measured on the same missions without flying them again.
-    """
-    from plumesim.planner.estimation import SOURCE_ESTIMATORS
-
-    groups: dict[tuple, list] = defaultdict(list)
-    for row in rows:
-        evidence = row.get("evidence") or {}
-        if row.get("status") == "ok" and evidence.get("lcdp_s_used") and evidence.get("cl_dir_deg") is not None:
-            groups[(row["task"], row["strategy"], tuple(sorted((row.get("overrides") or {}).items())))].append(row)
-    out = []
-    for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
-        n = sum(1 for r in rows if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy)
-                and tuple(sorted((r.get("overrides") or {}).items())) == overrides)  # fmt: skip
-        for name, estimator in SOURCE_ESTIMATORS.items():
-            errors = []
-            for r in members:
-                est = estimator(r["evidence"]["lcdp_s_used"], math.radians(r["evidence"]["cl_dir_deg"]))
-                errors.append(math.dist(est.xy, r["source_true"]))
-            errors = np.array(errors)
-            wins = errors <= get_scenario(task).success_radius_m
-            out.append({
-                "task": task, "strategy": strategy, "overrides": dict(overrides), "estimator": name, "n": n,
-                "declared": len(members), "successes": int(wins.sum()),
-                "error_mean_m": float(errors.mean()), "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
-                "error_max_m": float(errors.max()),
-            })  # fmt: skip
-    return out
-
-
-def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
-    """:func:`paper_estimators` as a Markdown table."""
-    lines = [
-        "| task | strategy | overrides | estimator (III.E) | success | mean error (m) | mean error of successes (m) | worst error (m) |",
-        "| --- | --- | --- | --- | ---: | ---: | ---: | ---: |",
-    ]
-    for s in table:
-        ov = ", ".join(f"{k}={v}" for k, v in s["overrides"].items()) or "-"
-        mean_s = "-" if s["error_mean_success_m"] is None else f"{s['error_mean_success_m']:.2f}"
-        lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
-                     f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |")  # fmt: skip
-    return "\n".join(lines) + "\n"

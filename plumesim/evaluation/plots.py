@@ -24,11 +24,11 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from plumesim.atomic import atomic_path  # noqa: E402
-from plumesim.scenarios import scenario_order  # noqa: E402
+from plumesim.mission.log import BEHAVIOUR_COLOURS  # noqa: E402
+from plumesim.mission.scenarios import scenario_order  # noqa: E402
 
 __all__ = [
     "OPERATIONAL_AREA",
-    "BEHAVIOUR_COLOURS",
     "save_figure",
     "plot_plume_plan",
     "plot_plume_side",
@@ -139,18 +139,6 @@ def plume_figure(plume, path, *, title: str = "", depth_band_m=None):
         fig.colorbar(side, ax=ax_side, label="tracer (g/m$^3$), mean over y")
     ax_plan.set_title(title or f"Lagrangian plume at t = {plume.time:.0f} s, {plume.n_particles} particles")
     return _save_and_close(fig, path)
-
-
-BEHAVIOUR_COLOURS = {
-    "find_plume": "tab:gray",
-    "track_in": "tab:green",
-    "track_out": "tab:orange",
-    "reacquire": "tab:purple",
-    "declare_source": "tab:red",
-    "verify": "gold",
-    "return": "tab:blue",
-}
-"""One colour per planner behaviour, shared by the figures and the videos."""
 
 
 def _behaviour_segments(ax, xy, behaviours, lw=1.2):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim._flow_kernels import bilinear_at
+from plumesim.fields._flow_kernels import bilinear_at
 
 __all__ = [
     "CHUNK",

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from plumesim._flow_kernels import sample_grid_reference
-from plumesim._plume_kernels import _M1, _M2, _S27, _S30, _S31, CELL_OFFSET, GAMMA
+from plumesim.fields._flow_kernels import sample_grid_reference
+from plumesim.fields._plume_kernels import _M1, _M2, _S27, _S30, _S31, CELL_OFFSET, GAMMA
 
 __all__ = [
     "step_reference",
@@ -54,7 +54,7 @@ def _rise_reference(age: np.ndarray, rise) -> np.ndarray:
 def step_reference(pos, age, dt, amp, grid, pvel, box, max_age, rise, reflect, key, inv_h):
     """One step of every particle in ``pos`` (n, 3): returns new (pos, age, cell, alive mask).
 
-    ``grid`` is a :class:`plumesim.flow.FlowGrid` or ``None`` (then ``pvel`` holds each
+    ``grid`` is a :class:`plumesim.fields.flow.FlowGrid` or ``None`` (then ``pvel`` holds each
     particle's current); the other arguments are those of ``step_particles``.
     """
     n = len(pos)

@@ -1,6 +1,6 @@
 """Ocean current fields: uniform and steady, meandering (Farrell et al. 2002), and frozen snapshots.
 
-Every current implements the field protocol of :mod:`plumesim.fields` (``reset(rng)``,
+Every current implements the field protocol of :mod:`plumesim.fields.protocol` (``reset(rng)``,
 ``step(t=..., dt=...)``, ``sample(points) -> (n, 3)`` m/s in the world frame). The currents
 here also offer a *fast path*: ``grid()`` returns a :class:`FlowGrid`, the gridded velocity
 that the plume kernel interpolates inside numba without a Python call per particle. A
@@ -15,9 +15,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plumesim._flow_kernels import advance_interior, sample_grid
-from plumesim.config import ConfigError, MeanderingFlowConfig, check_positive, check_vector
-from plumesim.fields import as_points
+from plumesim.fields._flow_kernels import advance_interior, sample_grid
+from plumesim.fields.config import MeanderingFlowConfig
+from plumesim.fields.protocol import as_points
+from plumesim.validation import ConfigError, check_positive, check_vector
 
 __all__ = [
     "FlowGrid",
@@ -25,12 +26,8 @@ __all__ = [
     "MeanderingFlow",
     "FrozenFlow",
     "ColouredNoise",
-    "SCENARIOS",
-    "flow_for_scenario",
+    "current_from_config",
 ]
-
-SCENARIOS = ("straight", "meander", "dynamic", "dynamic_strong")
-"""The paper's three plumes (section IV): straight (uniform steady flow), meandering (static), dynamic."""
 
 
 class FlowGrid(NamedTuple):
@@ -280,21 +277,13 @@ class MeanderingFlow:
         return FrozenFlow(self.grid())
 
 
-def flow_for_scenario(name: str, *, seed=None, speed_mps: float = 0.5, config: MeanderingFlowConfig | None = None):
-    """The current of one of the paper's scenarios (:data:`SCENARIOS`).
-
-    ``'straight'``: uniform steady flow of ``speed_mps`` along +x (Figs. 5-7); ``'meander'``: the
-    :meth:`MeanderingFlowConfig.meander` current (the paper freezes this plume: see
-    ``LagrangianPlume.freeze``); ``'dynamic'``: the :meth:`MeanderingFlowConfig.dynamic` current.
-    The meandering presets have a mean of ``speed_mps`` along +x; ``config``, when given, is
-    used for them instead (with its own mean).
+def current_from_config(config: MeanderingFlowConfig | None, *, seed=None, speed_mps: float = 0.5):
+    """A current described as data: ``None`` is the uniform steady flow of ``speed_mps`` along +x
+    (the paper's straight plume, Figs. 5-7); a :class:`MeanderingFlowConfig` is that meandering
+    current (with its own mean, ``speed_mps`` then does not apply), seeded with ``seed``.
     """
-    if name not in SCENARIOS:
-        raise ConfigError("scenario", name, f"must be one of {', '.join(map(repr, SCENARIOS))}")
-    if name == "straight":
-        if config is not None:
-            raise ConfigError("flow_for_scenario.config", config, "must be None for 'straight' (a uniform current)")
-        return UniformFlow((speed_mps, 0.0, 0.0))
     if config is None:
-        config = MeanderingFlowConfig.preset(name, mean_velocity_mps=(speed_mps, 0.0))
+        return UniformFlow((speed_mps, 0.0, 0.0))
+    if not isinstance(config, MeanderingFlowConfig):
+        raise ConfigError("current_from_config.config", config, "must be None (uniform flow) or a MeanderingFlowConfig")
     return MeanderingFlow(config, seed=seed)

@@ -37,12 +37,13 @@ import warnings
 import numba
 import numpy as np
 
-from plumesim import _plume_kernels as K
-from plumesim import _plume_reference as R
-from plumesim.config import PlumeConfig, check_choice
-from plumesim.fields import as_points, check_field
+from plumesim.fields import _plume_kernels as K
+from plumesim.fields import _plume_reference as R
+from plumesim.fields.config import PlumeConfig
+from plumesim.fields.protocol import as_points, check_field
+from plumesim.validation import check_choice
 
-__all__ = ["LagrangianPlume", "PlumeCapacityWarning", "plume_for_scenario", "puff_normaliser"]
+__all__ = ["LagrangianPlume", "PlumeCapacityWarning", "developed_plume", "puff_normaliser"]
 
 
 class PlumeCapacityWarning(RuntimeWarning):
@@ -56,7 +57,7 @@ def _next_pow2(n: int) -> int:
 class LagrangianPlume:
     """A 3-D Lagrangian particle plume in a current (field protocol: ``reset``, ``step``, ``sample``).
 
-    ``flow`` is any current (see :mod:`plumesim.flow`); one with ``grid()`` is interpolated
+    ``flow`` is any current (see :mod:`plumesim.fields.flow`); one with ``grid()`` is interpolated
     inside the kernel, any other is sampled once per step. The plume advances the flow it was
     built with (in :meth:`step` and :meth:`spin_up`: the particles move with the current at the
     start of the step, then the current advances) and exposes it as ``plume.flow``;
@@ -352,8 +353,7 @@ def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
     return (2.0 * math.pi) ** 1.5 * sigma_m**3 * inside
 
 
-def plume_for_scenario(
-    name: str,
+def developed_plume(
     *,
     seed=None,
     config: PlumeConfig | None = None,
@@ -362,25 +362,25 @@ def plume_for_scenario(
     current_mps: float = 0.5,
     flow_config=None,
     flow=None,
+    freeze: bool = False,
 ):
-    """A developed plume of one of the paper's scenarios (``plumesim.flow.SCENARIOS``), ready for a mission.
+    """A plume spun up for ``spin_up_s`` in steps of ``dt``, ready for a mission.
 
-    The current is ``flow_for_scenario(name, speed_mps=current_mps, config=flow_config)``. The
-    flow and the plume get their own child streams of ``seed``; the plume is spun up for
-    ``spin_up_s`` in steps of ``dt``. The ``'meander'`` plume is then frozen: the paper's
-    meandering run uses a static plume (section IV, Fig. 8). ``flow``, when given, is any
-    current field to use instead (``current_mps`` and ``flow_config`` then do not apply); it is
-    reset with the flow's stream.
+    The current is ``current_from_config(flow_config, speed_mps=current_mps)`` (None: uniform
+    flow of ``current_mps`` along +x). The flow and the plume get their own child streams of
+    ``seed``. ``freeze`` freezes the plume after its spin-up (the paper's meandering run uses a
+    static plume, section IV, Fig. 8). ``flow``, when given, is any current field to use instead
+    (``current_mps`` and ``flow_config`` then do not apply); it is reset with the flow's stream.
     """
-    from plumesim.flow import flow_for_scenario
+    from plumesim.fields.flow import current_from_config
 
     flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
     if flow is None:
-        flow = flow_for_scenario(name, seed=flow_seq, speed_mps=current_mps, config=flow_config)
+        flow = current_from_config(flow_config, seed=flow_seq, speed_mps=current_mps)
     else:
         flow.reset(np.random.default_rng(flow_seq))
     plume = LagrangianPlume(config if config is not None else PlumeConfig(), flow, seed=plume_seq)
     plume.spin_up(spin_up_s, dt=dt)
-    if name == "meander":
+    if freeze:
         plume.freeze()
     return plume

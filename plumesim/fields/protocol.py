@@ -1,7 +1,7 @@
 """The environmental field protocol, and how a host holds and steps its fields.
 
 A *field* is anything defined over the water that evolves on the simulation clock: an
-ocean current (``plumesim.flow``) or a chemical plume (``plumesim.plume``). A host (the
+ocean current (``plumesim.fields.flow``) or a chemical plume (``plumesim.fields.plume``). A host (the
 dm_control Physics, the kinematic harness) owns one :class:`FieldSet` and advances it
 on its own clock; a user can plug in any object that implements :class:`Field`.
 

@@ -23,36 +23,12 @@ import math
 
 import numpy as np
 
-from plumesim.config import AutopilotConfig, VehicleConfig
 from plumesim.geometry import wrap_angle
+from plumesim.gnc.config import AutopilotConfig
+from plumesim.vehicle.config import VehicleConfig
+from plumesim.vehicle.state import NavState
 
-__all__ = ["NavState", "ActuatorCommand", "Autopilot"]
-
-
-@dataclasses.dataclass(frozen=True)
-class NavState:
-    """What the vehicle's navigation tells the autopilots and guidance (world frame, z up)."""
-
-    position_xyz: np.ndarray
-    """CB position (m)."""
-    heading_rad: float
-    """Heading, counter-clockwise from +x (rad)."""
-    pitch_rad: float
-    """Pitch, positive nose up (rad)."""
-    roll_rad: float
-    """Roll, positive starboard down (rad)."""
-    depth_m: float
-    """Depth below the surface (m)."""
-    speed_mps: float
-    """Forward speed through the water (m/s)."""
-    yaw_rate_rad_s: float
-    """Turn rate, counter-clockwise positive (rad/s)."""
-    pitch_rate_rad_s: float
-    """Pitch rate, nose-up positive (rad/s)."""
-    course_rad: float
-    """Direction of movement over ground, CCW from +x (rad)."""
-    ground_speed_mps: float
-    """Horizontal speed over ground (m/s)."""
+__all__ = ["ActuatorCommand", "Autopilot"]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -28,8 +28,8 @@ from typing import Union
 
 import numpy as np
 
-from plumesim.config import GuidanceConfig
 from plumesim.geometry import along_offset, signed_offset, wrap_angle
+from plumesim.gnc.config import GuidanceConfig
 
 __all__ = [
     "LineCommand",

@@ -7,9 +7,9 @@ vehicle is kinematic. Each 0.1 s control step (the paper's planning and control 
 1. the two chemical sensors sample the plume at their positions (10 Hz);
 2. the planner steps on time, navigation position and heading, the readings and flags
    (and, for the baseline, a flow-sensor measurement of the current at the vehicle);
-3. a new command goes to :class:`~plumesim.guidance.LineOfSightGuidance`, which gives the
+3. a new command goes to :class:`~plumesim.gnc.guidance.LineOfSightGuidance`, which gives the
    heading reference;
-4. the step is recorded (:class:`~plumesim.mission_log.MissionRecorder`);
+4. the step is recorded (:class:`~plumesim.mission.log.MissionRecorder`);
 5. the vehicle turns toward the reference and moves at its speed through the water plus the
    local current (it drifts with the current, as a real vehicle does);
 6. the current and the plume advance by the step.
@@ -32,15 +32,17 @@ from typing import Callable
 
 import numpy as np
 
-from plumesim.config import AutopilotConfig, SensorConfig, check_int, check_positive, config
-from plumesim.fields import FieldSet
+from plumesim.fields.protocol import FieldSet
 from plumesim.geometry import wrap_angle
-from plumesim.guidance import GuidanceConfig, LineOfSightGuidance
-from plumesim.mission_log import MissionRecorder
+from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
+from plumesim.gnc.guidance import LineOfSightGuidance
+from plumesim.mission.log import MissionRecorder
+from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
-from plumesim.scenarios import Scenario, get_scenario, scenario_streams
-from plumesim.sensors import ChemicalSensorPair, sensor_points
+from plumesim.validation import check_int, check_positive, config
+from plumesim.vehicle.config import CONTROL_PERIOD_S, SensorConfig
+from plumesim.vehicle.sensors import ChemicalSensorPair, sensor_points
 
 __all__ = ["KinematicVehicleConfig", "KinematicVehicle", "fly_mission", "run_kinematic_mission"]
 
@@ -85,7 +87,7 @@ class KinematicVehicle:
     def sensor_points(self, sensor_config: SensorConfig | None = None) -> np.ndarray:
         """World positions (2, 3) of the PORT (left) and starboard (right) sensors on the nose.
 
-        The same geometry as the MJCF sites ``chem_left`` / ``chem_right`` (``plumesim.sensors.sensor_points``).
+        The same geometry as the MJCF sites ``chem_left`` / ``chem_right`` (``plumesim.vehicle.sensors.sensor_points``).
         """
         return sensor_points(self.position_xyz, self.heading_rad, sensor_config)
 
@@ -126,7 +128,7 @@ def fly_mission(
     measure_flow: Callable[[np.ndarray], tuple[float, float]] | None = None,
     sensor_config: SensorConfig | None = None,
     time_limit_s: float = 1800.0,
-    dt_s: float = 0.1,
+    dt_s: float = CONTROL_PERIOD_S,
     stop_on_declaration: bool = True,
     wall_start_s: float | None = None,
 ) -> MissionRecorder:
@@ -198,12 +200,12 @@ def run_kinematic_mission(
     *,
     vehicle_config: KinematicVehicleConfig | None = None,
     guidance_config: GuidanceConfig | None = None,
-    dt_s: float = 0.1,
+    dt_s: float = CONTROL_PERIOD_S,
 ) -> tuple[dict, MissionRecorder]:
     """One whole mission with the point vehicle: ``(summary, recorder)``.
 
-    The plume of ``scenario`` (a name of :data:`plumesim.scenarios.SCENARIOS` or a
-    :class:`~plumesim.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
+    The plume of ``scenario`` (a name of :data:`plumesim.mission.scenarios.SCENARIOS` or a
+    :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
     at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
     (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
     paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
@@ -214,7 +216,7 @@ def run_kinematic_mission(
     scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
     check_int("run_kinematic_mission", "seed", seed, low=0)
     limit = scn.time_limit_s if time_limit_s is None else time_limit_s
-    planner = make_planner(strategy, planner_config)
+    planner = make_planner(strategy, planner_config_for_scenario(scn, strategy, planner_config))
     plume = scn.build_plume(seed)
     fields = FieldSet(plume.flow, plume)
     chem_stream, flow_stream = scenario_streams(seed)

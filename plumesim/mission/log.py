@@ -1,6 +1,6 @@
 """The mission recorder: one row per control step, the planner's log, and the mission summary.
 
-Both hosts, the kinematic harness (``plumesim.kinematic``) and the MuJoCo missions of the
+Both hosts, the kinematic harness (``plumesim.mission.kinematic``) and the MuJoCo missions of the
 dm_control tasks, record through :class:`MissionRecorder`, so that Monte Carlo batches
 compare like with like. ``summary()`` is the mission JSON (issue 5, section 2);
 ``save_npz(path)`` writes the arrays, the planner log and the summary to one ``.npz``
@@ -20,7 +20,8 @@ import numpy as np
 from plumesim.atomic import atomic_path
 from plumesim.planner.types import BEHAVIOURS, PlannerLog
 
-__all__ = ["MissionRecorder", "SUMMARY_KEYS", "load_npz"]
+__all__ = [
+    "BEHAVIOUR_COLOURS","MissionRecorder", "SUMMARY_KEYS", "load_npz"]
 
 SUMMARY_KEYS = (
     "task",
@@ -44,6 +45,19 @@ SUMMARY_KEYS = (
 
 _FLOAT_COLUMNS = ("time_s", "heading_rad", "depth_m", "c_left", "c_right")
 _BOOL_COLUMNS = ("detect_left", "detect_right")
+
+
+BEHAVIOUR_COLOURS = {
+    "find_plume": "tab:gray",
+    "track_in": "tab:green",
+    "track_out": "tab:orange",
+    "reacquire": "tab:purple",
+    "declare_source": "tab:red",
+    "verify": "gold",
+    "return": "tab:blue",
+}
+"""One colour per planner behaviour, shared by the figures and the videos."""
+
 
 
 class MissionRecorder:

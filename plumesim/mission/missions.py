@@ -1,25 +1,21 @@
 """One plume-tracing mission in the dm_control environment, its record and its outputs.
 
-:func:`run_mission` flies a policy (``plumesim.policy.PlannerPolicy``) through an environment of
+:func:`run_mission` flies a policy (``plumesim.mission.policy.PlannerPolicy``) through an environment of
 the ``tasks`` domain until the declaration or the time limit, recording every control step in
-a :class:`~plumesim.mission_log.MissionRecorder` (the same recorder as the kinematic harness,
+a :class:`~plumesim.mission.log.MissionRecorder` (the same recorder as the kinematic harness,
 so both give the same summary). The environment is an argument: plumesim never imports
-``tasks`` (DESIGN.md); ``scripts/run_mission.py`` builds it with ``tasks.load``.
+``tasks`` (DESIGN.md); ``scripts/run_mission.py`` builds it with ``tasks.load``. Its files and
+figures are written by :func:`plumesim.evaluation.outputs.write_mission_outputs`.
 """
 
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import Callable
 
-import numpy as np
+from plumesim.mission.log import MissionRecorder
 
-from plumesim.atomic import staged_folder, write_json
-from plumesim.mission_log import MissionRecorder
-from plumesim.plots import mission_figures
-
-__all__ = ["MISSION_OUTPUTS", "run_mission", "write_mission_outputs"]
+__all__ = ["run_mission"]
 
 StepObserver = Callable[[object, object, object], None]
 """``on_step(env, time_step, policy)``, called after every control step (rendering hooks in here)."""
@@ -72,30 +68,3 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
         end_reason=f"{reason}: {detail}" if detail else reason,
     )
     return recorder.summary(), recorder
-
-
-def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None) -> list[Path]:
-    """The mission's log (``mission.npz``), summary (``summary.json``) and the paper's figures, in ``out_dir``.
-
-    They appear together or not at all (:func:`plumesim.atomic.staged_folder`): a full disk
-    leaves ``out_dir`` as it was and raises the OSError.
-    """
-    out_dir = Path(out_dir)
-    with staged_folder(out_dir) as stage:
-        paths = [Path(recorder.save_npz(stage / "mission.npz")), write_json(stage / "summary.json", _jsonable(recorder.summary()))]
-        paths += mission_figures(recorder, stage, plume=plume)
-    return [out_dir / p.name for p in paths]
-
-
-MISSION_OUTPUTS = ("mission.npz", "summary.json", "trajectory.png", "trajectory_source.png", "cl_dir.png", "heading.png")
-"""The files :func:`write_mission_outputs` writes (the scripts check they can be written before flying)."""
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj

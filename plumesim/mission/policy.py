@@ -16,11 +16,14 @@ import math
 
 import numpy as np
 
-from plumesim.config import AutopilotConfig, GuidanceConfig, SensorConfig, VehicleConfig
-from plumesim.control import Autopilot, NavState
-from plumesim.guidance import GuidanceOutput, LineOfSightGuidance
+from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
+from plumesim.gnc.control import Autopilot
+from plumesim.gnc.guidance import GuidanceOutput, LineOfSightGuidance
+from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario
 from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
-from plumesim.sensors import sensor_points
+from plumesim.vehicle.config import SensorConfig, VehicleConfig
+from plumesim.vehicle.sensors import sensor_points
+from plumesim.vehicle.state import NavState
 
 __all__ = ["PlannerPolicy", "nav_from_observation"]
 
@@ -51,10 +54,14 @@ class PlannerPolicy:
         strategy: one of plumesim.planner.STRATEGIES: 'dual' (Tian et al. 2015), 'dual_robust'
             (past the paper, plumesim.planner.robust) or 'flow' (Li et al. 2006).
         planner_config: the planner's config (PlannerConfig / FlowMothConfig), default the paper's.
-        control_timestep_s: the environment's control step (the paper's 0.1 s).
+        control_timestep_s: the environment's control step (``env.control_timestep()``),
+            default the vehicle's control period (VehicleConfig.control_period_s, the paper's 0.1 s).
         sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
-            sensors' positions are computed from the navigation pose, as a vehicle does; pass
-            the task's own (``env.task.scenario.chem_sensor``) when it is not the default.
+            sensors' positions are computed from the navigation pose, as a vehicle does;
+            default the scenario's (``scenario.chem_sensor``).
+        scenario: the mission's scenario (``env.task.scenario``): the planner's area, speed
+            and depth are taken from it (plumesim.mission.scenarios.planner_config_for_scenario),
+            and its chemical sensors' mounting; default the ``straight`` scenario's values.
     """
 
     def __init__(
@@ -65,19 +72,26 @@ class PlannerPolicy:
         guidance_config: GuidanceConfig | None = None,
         autopilot_config: AutopilotConfig | None = None,
         vehicle_config: VehicleConfig | None = None,
-        control_timestep_s: float = 0.1,
+        control_timestep_s: float | None = None,
         sensor_config: SensorConfig | None = None,
+        scenario: Scenario | None = None,
     ):
         if strategy not in STRATEGIES:
             raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+        if scenario is not None and not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
+        scenario = scenario if scenario is not None else get_scenario("straight")
+        if control_timestep_s is None:
+            control_timestep_s = (vehicle_config or VehicleConfig()).control_period_s
         if not (math.isfinite(control_timestep_s) and control_timestep_s > 0):
             raise ValueError(f"control_timestep_s = {control_timestep_s!r}: must be finite and > 0")
         self.strategy = strategy
-        self.planner = make_planner(strategy, planner_config)
+        self.scenario = scenario
+        self.planner = make_planner(strategy, planner_config_for_scenario(scenario, strategy, planner_config))
         self.guidance = LineOfSightGuidance(guidance_config)
         self.autopilot = Autopilot(autopilot_config, vehicle_config)
         self.dt = float(control_timestep_s)
-        self.sensor_config = sensor_config if sensor_config is not None else SensorConfig()
+        self.sensor_config = sensor_config if sensor_config is not None else scenario.chem_sensor
         self.reset()
 
     def reset(self) -> None:

@@ -1,4 +1,4 @@
-"""Monte Carlo runners: one mission from a :class:`~plumesim.evaluation.MissionSpec`, with its overrides.
+"""Monte Carlo runners: one mission from a :class:`~plumesim.evaluation.batch.MissionSpec`, with its overrides.
 
 A spec's overrides are dotted paths ``section.field`` applied to the mission's configs:
 
@@ -30,9 +30,10 @@ import math
 import numbers
 from typing import Any, Callable, Mapping
 
-from plumesim.config import AutopilotConfig, ConfigError, GuidanceConfig
+from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
+from plumesim.mission.scenarios import MISSION_FIELDS, Scenario, get_scenario, planner_config_for_scenario
 from plumesim.planner import config_class
-from plumesim.scenarios import Scenario, get_scenario
+from plumesim.validation import ConfigError
 
 __all__ = [
     "SECTIONS",
@@ -132,9 +133,14 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]]) -> Scenar
     return apply_overrides(scn, sections.get("scenario", {}), "scenario")
 
 
-def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]]):
-    """The strategy's planner config with the ``planner`` overrides applied."""
-    return apply_overrides(config_class(strategy)(), sections.get("planner", {}), "planner")
+def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]], scenario: Scenario):
+    """The strategy's planner config with the ``planner`` overrides applied and the mission's area,
+    speed and depth from ``scenario`` (an override of those is refused: they are ``scenario.*``)."""
+    changes = sections.get("planner", {})
+    for name in MISSION_FIELDS:
+        if name in changes:
+            raise ConfigError(f"planner.{name}", changes[name], f"is the scenario's: set scenario.{name} instead")
+    return planner_config_for_scenario(scenario, strategy, apply_overrides(config_class(strategy)(), changes, "planner"))
 
 
 def _mujoco_configs(spec) -> dict[str, Any]:
@@ -144,13 +150,15 @@ def _mujoco_configs(spec) -> dict[str, Any]:
     hydrodynamics = vehicle.pop("hydrodynamics", "prestero")
     if vehicle:
         raise ConfigError("overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only")
-    from plumesim.config import HYDRODYNAMICS_MODELS, check_choice
+    from plumesim.validation import check_choice
+    from plumesim.vehicle.config import HYDRODYNAMICS_MODELS
 
     check_choice("vehicle", "hydrodynamics", hydrodynamics, HYDRODYNAMICS_MODELS)
+    scenario = scenario_for(spec.task, sections)
     return {
-        "scenario": scenario_for(spec.task, sections),
+        "scenario": scenario,
         "hydrodynamics": hydrodynamics,
-        "planner": planner_config_for(spec.strategy, sections),
+        "planner": planner_config_for(spec.strategy, sections, scenario),
         "guidance": apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
         "autopilot": apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
     }
@@ -158,8 +166,8 @@ def _mujoco_configs(spec) -> dict[str, Any]:
 
 def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
     """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
-    from plumesim.missions import run_mission
-    from plumesim.policy import PlannerPolicy
+    from plumesim.mission.missions import run_mission
+    from plumesim.mission.policy import PlannerPolicy
 
     configs = _mujoco_configs(spec)
     env = make_env(spec.task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"])
@@ -169,7 +177,7 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
         guidance_config=configs["guidance"],
         autopilot_config=configs["autopilot"],
         control_timestep_s=env.control_timestep(),
-        sensor_config=configs["scenario"].chem_sensor,
+        scenario=configs["scenario"],
     )
     summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
     return summary
@@ -177,7 +185,7 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
 
 def _kinematic_configs(spec) -> dict[str, Any]:
     """What :func:`kinematic_runner` builds from a spec before it flies."""
-    from plumesim.kinematic import KinematicVehicleConfig
+    from plumesim.mission.kinematic import KinematicVehicleConfig
 
     sections = split_overrides(spec.overrides)
     if sections["autopilot"]:
@@ -185,15 +193,15 @@ def _kinematic_configs(spec) -> dict[str, Any]:
     scenario = scenario_for(spec.task, sections)
     return {
         "scenario": scenario,
-        "planner": planner_config_for(spec.strategy, sections),
+        "planner": planner_config_for(spec.strategy, sections, scenario),
         "vehicle": apply_overrides(KinematicVehicleConfig(speed_mps=scenario.speed_mps), sections["vehicle"], "vehicle"),
         "guidance": apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
     }
 
 
 def kinematic_runner(spec) -> dict:
-    """One mission of the kinematic harness's point vehicle (plumesim.kinematic), the same plume and sensors."""
-    from plumesim.kinematic import run_kinematic_mission
+    """One mission of the kinematic harness's point vehicle (plumesim.mission.kinematic), the same plume and sensors."""
+    from plumesim.mission.kinematic import run_kinematic_mission
 
     configs = _kinematic_configs(spec)
     summary, _ = run_kinematic_mission(

@@ -1,8 +1,9 @@
 """The mission scenarios as data: one small table of config objects (seed paper, section IV).
 
 A :class:`Scenario` says everything a host needs to set a mission up: the operational area,
-the start, speed and depth, which current and plume (by the name ``plumesim.plume.plume_for_scenario``
-knows, with this scenario's current, :class:`~plumesim.config.PlumeConfig` and spin-up), the
+the start, speed and depth, the current (``flow``: None for a uniform current, or a
+:class:`~plumesim.fields.config.MeanderingFlowConfig`), the plume (its
+:class:`~plumesim.fields.config.PlumeConfig`, spin-up and whether it is frozen after it), the
 chemical sensors, the baseline's flow sensor and the time limit. The kinematic harness and the
 MuJoCo missions read the same table, so both fly the same plume for a seed.
 
@@ -68,21 +69,22 @@ never frozen: the 3-in-10 case above, a stress test for strategies beyond the pa
 missions (the paper's tasks stay as they are).
 
 Seeds: ``SeedSequence(seed).spawn(4)`` gives the current and the plume (children 0 and 1, the
-streams ``plume_for_scenario(seed=seed)`` itself uses), the chemical sensors' noise (2) and the
+streams ``developed_plume(seed=seed)`` itself uses), the chemical sensors' noise (2) and the
 flow sensor's noise (3).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
-from plumesim.config import (
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.planner import config_class
+from plumesim.planner.config import FlowSensorConfig
+from plumesim.validation import (
     ConfigError,
-    MeanderingFlowConfig,
-    PlumeConfig,
-    SensorConfig,
     check_finite,
     check_interval,
     check_nonnegative,
@@ -90,12 +92,25 @@ from plumesim.config import (
     check_range,
     check_vector,
 )
-from plumesim.planner.config import FlowSensorConfig
+from plumesim.vehicle.config import PresteroConfig, SensorConfig, VehicleConfig
 
-__all__ = ["Scenario", "SCENARIOS", "get_scenario", "scenario_streams", "MAX_SPEED_MPS", "MAX_CURRENT_MPS"]
+__all__ = [
+    "Scenario",
+    "SCENARIOS",
+    "MISSION_FIELDS",
+    "get_scenario",
+    "planner_config_for_scenario",
+    "scenario_streams",
+    "MAX_SPEED_MPS",
+    "MAX_CURRENT_MPS",
+]
 
-MAX_SPEED_MPS = 2.57
-"""The REMUS 100's top speed through the water (5 kn; VehicleConfig.max_thrust_n = Xuu 2.57^2)."""
+MAX_SPEED_MPS = round(math.sqrt(VehicleConfig().max_thrust_n / -PresteroConfig().Xuu), 2)
+"""The REMUS 100's top speed through the water (m/s): full thrust against the axial drag,
+sqrt(VehicleConfig.max_thrust_n / -PresteroConfig.Xuu) = sqrt(10.7 / 1.62) = 2.57 m/s (5 kn), to the cm/s."""
+MISSION_FIELDS = ("area_x_m", "area_y_m", "speed_mps", "depth_m")
+"""The mission's quantities a planner config repeats: the hosts take them from the scenario
+(:func:`planner_config_for_scenario`), so the scenario is their one source."""
 MAX_CURRENT_MPS = 10.0
 """The fastest current a scenario (or a user's current field, tasks/plume_tracing.py) may have (m/s):
 the strongest tidal races reach about 5 m/s."""
@@ -106,7 +121,7 @@ class Scenario:
     """One mission set-up (section IV)."""
 
     name: str
-    """Also the name of the current and plume preset of ``plume_for_scenario``."""
+    """A label (logs, results, reports): nothing is decided by it; a copy under another name flies the same."""
     area_x_m: tuple[float, float] = (0.0, 500.0)
     area_y_m: tuple[float, float] = (-250.0, 250.0)
     start_xy: tuple[float, float] = (500.0, -250.0)
@@ -116,14 +131,18 @@ class Scenario:
     speed_mps: float = 2.0
     depth_m: float = 10.0
     current_mps: float = 0.5
-    """Mean current along +x (m/s): the uniform current of 'straight', the mean of the meandering presets."""
+    """Mean current along +x (m/s) of the uniform current (``flow`` None); a meandering ``flow`` has its own mean."""
     flow: MeanderingFlowConfig | None = None
-    """The meandering current of 'meander' / 'dynamic' (None: the preset of that name at ``current_mps``)."""
+    """The current: None is a uniform steady current of ``current_mps`` along +x; a
+    :class:`MeanderingFlowConfig` is that meandering current."""
     plume: PlumeConfig = PlumeConfig()
     chem_sensor: SensorConfig = SensorConfig()
     flow_sensor: FlowSensorConfig = FlowSensorConfig()
     spin_up_s: float = 1200.0
     """Development time of the plume before t = 0 (s)."""
+    freeze_after_spin_up: bool = False
+    """Freeze the plume (particles and current) after its spin-up: the paper's meandering run uses
+    a static plume (section IV, Fig. 8)."""
     time_limit_s: float = 1800.0
     success_radius_m: float = 5.0
     """A declaration within this distance of the true source is a success (issue 5)."""
@@ -164,6 +183,8 @@ class Scenario:
             )  # fmt: skip
         check_range(self, "current_mps", self.current_mps, 0.0, MAX_CURRENT_MPS)
         check_nonnegative(self, "spin_up_s", self.spin_up_s)
+        if not isinstance(self.freeze_after_spin_up, bool):
+            raise ConfigError("Scenario.freeze_after_spin_up", self.freeze_after_spin_up, "must be True or False")
         check_positive(self, "time_limit_s", self.time_limit_s)
         check_positive(self, "success_radius_m", self.success_radius_m)
         check_nonnegative(self, "area_margin_m", self.area_margin_m)
@@ -181,18 +202,25 @@ class Scenario:
 
     def build_flow(self, seed):
         """This scenario's current (its speed and meandering config) for ``seed``, not yet stepped."""
-        from plumesim.flow import flow_for_scenario
+        from plumesim.fields.flow import current_from_config
 
-        return flow_for_scenario(self.name, seed=seed, speed_mps=self.current_mps, config=self.flow)
+        return current_from_config(self.flow, seed=seed, speed_mps=self.current_mps)
 
     def build_plume(self, seed, flow=None):
         """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current."""
-        from plumesim.plume import plume_for_scenario
+        from plumesim.fields.plume import developed_plume
 
-        return plume_for_scenario(
-            self.name, seed=seed, config=self.plume, spin_up_s=self.spin_up_s, current_mps=self.current_mps,
-            flow_config=self.flow, flow=flow,
+        return developed_plume(
+            seed=seed, config=self.plume, spin_up_s=self.spin_up_s, current_mps=self.current_mps,
+            flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up,
         )  # fmt: skip
+
+
+def planner_config_for_scenario(scenario: Scenario, strategy: str, config=None):
+    """The planner config of ``strategy`` (``config``, default its class's) with the mission's
+    area, speed and depth (:data:`MISSION_FIELDS`) taken from ``scenario``."""
+    cfg = config if config is not None else config_class(strategy)()
+    return dataclasses.replace(cfg, **{name: getattr(scenario, name) for name in MISSION_FIELDS})
 
 
 def scenario_streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
@@ -213,7 +241,11 @@ _SENSORS = SensorConfig(threshold_gpm3=1e-3)
 SCENARIOS: dict[str, Scenario] = {
     "straight": Scenario(name="straight", plume=PlumeConfig(**_PLUME), chem_sensor=_SENSORS),
     "meander": Scenario(
-        name="meander", flow=MeanderingFlowConfig.meander(), plume=PlumeConfig(**_PLUME), chem_sensor=_SENSORS
+        name="meander",
+        flow=MeanderingFlowConfig.meander(),
+        plume=PlumeConfig(**_PLUME),
+        chem_sensor=_SENSORS,
+        freeze_after_spin_up=True,
     ),
     "dynamic": Scenario(
         name="dynamic",

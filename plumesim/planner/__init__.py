@@ -3,9 +3,9 @@ flow-sensor baseline of Li et al. (2006), and ``dual_robust``, a dual-sensor str
 paper (plumesim.planner.robust).
 
 Both are called every 0.1 s with a :class:`PlannerInput` and answer a :class:`PlannerOutput`
-whose ``command`` (a :class:`~plumesim.guidance.LineCommand` or
-:class:`~plumesim.guidance.PolygonCommand`) the host hands to
-:class:`~plumesim.guidance.LineOfSightGuidance` when ``new_command`` is set::
+whose ``command`` (a :class:`~plumesim.gnc.guidance.LineCommand` or
+:class:`~plumesim.gnc.guidance.PolygonCommand`) the host hands to
+:class:`~plumesim.gnc.guidance.LineOfSightGuidance` when ``new_command`` is set::
 
     planner = make_planner("dual")
     out = planner.step(PlannerInput(time_s=0.0, position_xy=(500.0, -250.0), heading_rad=0.0,

@@ -18,7 +18,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from plumesim.config import (
+from plumesim.planner.estimation import SOURCE_ESTIMATORS
+from plumesim.validation import (
     ConfigError,
     check_choice,
     check_int,
@@ -29,8 +30,6 @@ from plumesim.config import (
     check_vector,
     config,
 )
-
-from plumesim.planner.estimation import SOURCE_ESTIMATORS
 
 __all__ = ["PlannerConfig", "FlowMothConfig", "FlowSensorConfig"]
 

@@ -16,7 +16,7 @@ import dataclasses
 import math
 
 from plumesim.geometry import wrap_angle
-from plumesim.guidance import GuidanceCommand, LineCommand
+from plumesim.gnc.guidance import GuidanceCommand, LineCommand
 from plumesim.planner.types import PlannerInput, PlannerLog
 
 __all__ = ["Result", "STAY", "Behaviour", "PlannerContext", "toward", "opposite", "cross_side"]

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
-from plumesim.guidance import GuidanceCommand
+from plumesim.gnc.guidance import GuidanceCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import Behaviour, PlannerContext
 from plumesim.planner.declare_source import DeclareSource, LcdpSClusterRule, Return

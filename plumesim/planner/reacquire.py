@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from plumesim.geometry import from_local, to_local
-from plumesim.guidance import PolygonCommand
+from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import lcdp_s_rule, local_frame_axis, side_of_line
 from plumesim.planner.types import REACQUIRE, PlannerInput

@@ -51,9 +51,8 @@ import math
 
 import numpy as np
 
-from plumesim.config import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
 from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
-from plumesim.guidance import PolygonCommand
+from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import (
@@ -68,6 +67,7 @@ from plumesim.planner.fsm import DUAL_TRANSITIONS, Coordinator, DualSensorPlanne
 from plumesim.planner.track_in import TrackIn
 from plumesim.planner.track_out import TrackOut
 from plumesim.planner.types import DECLARE_SOURCE, FIND_PLUME, RETURN, TRACK_IN, VERIFY, PlannerInput
+from plumesim.validation import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
 
 __all__ = ["RobustPlannerConfig", "RobustDualPlanner", "ROBUST_TRANSITIONS"]
 
@@ -131,7 +131,7 @@ class RobustPlannerConfig(PlannerConfig):
     near the source is narrow there, wider further down (5 m measured best of 3, 5, 8, 12)."""
     plume_width_m: float = 5.0
     """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
-    puffs' 1.5 m reach on each side (plumesim.scenarios)."""
+    puffs' 1.5 m reach on each side (plumesim.mission.scenarios)."""
     radius_base_m: float = 2.0
     """Rule 4: the stated radius of an estimate whose band saw the whole plume width (m)."""
     radius_per_m: float = 1.0

@@ -12,7 +12,7 @@ import dataclasses
 import math
 from typing import Any
 
-from plumesim.guidance import GuidanceCommand, LineCommand, PolygonCommand
+from plumesim.gnc.guidance import GuidanceCommand, LineCommand, PolygonCommand
 
 __all__ = [
     "FIND_PLUME",
@@ -63,7 +63,7 @@ class PlannerInput:
     ``position_xy`` is the navigation position (world m, the vehicle's reference point), from
     which the planner integrates the distances it flies (D_F, D_T, D_O, the rectangle laps);
     ``left_xy`` / ``right_xy`` are where the two sensors are (world m), computed by the host from
-    the navigation pose and the sensors' known mounting (``plumesim.sensors.sensor_points``):
+    the navigation pose and the sensors' known mounting (``plumesim.vehicle.sensors.sensor_points``):
     detections, LCDPs, boundary points and L_T points are recorded there, at the nose
     (``detection_xy``, ``nose_xy``); without them the navigation position stands in.
     ``c_left`` is the PORT sensor S_L, ``c_right`` the starboard sensor S_R; ``flow_xy`` is the

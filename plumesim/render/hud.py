@@ -1,7 +1,7 @@
 """The heads-up display of a mission video, drawn with Pillow over the rendered frame.
 
 It shows what a viewer needs to follow the planner: the simulated time and the speed-up, the
-active behaviour (in its trail colour, plumesim.plots.BEHAVIOUR_COLOURS) and Track-In's
+active behaviour (in its trail colour, plumesim.mission.log.BEHAVIOUR_COLOURS) and Track-In's
 sub-behaviour, the two chemical sensors' readings as log-scale bars with the detection
 threshold, the estimated centreline direction CL_dir (eq. 4), the distance to the true source,
 the particles' colour scale (the bars' scale), the behaviour colour key, the view names, and
@@ -19,8 +19,8 @@ from matplotlib import font_manager
 from matplotlib.colors import to_rgb
 from PIL import Image, ImageDraw, ImageFont
 
-from plumesim.plots import BEHAVIOUR_COLOURS
-from plumesim.render_scene import colour_lut, log_fraction
+from plumesim.mission.log import BEHAVIOUR_COLOURS
+from plumesim.render.scene import colour_lut, log_fraction
 
 __all__ = ["HudState", "Panel", "draw_hud", "BEHAVIOUR_LABELS"]
 

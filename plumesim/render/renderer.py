@@ -2,15 +2,15 @@
 
 :class:`MissionRenderer` draws frames of an environment of the ``tasks`` domain (any dm_control
 environment whose physics has the ``tasks.plume_tracing.Physics`` accessors) through MuJoCo's
-off-screen context (``MUJOCO_GL=egl``; plumesim.render_backend starts it and explains a failure).
+off-screen context (``MUJOCO_GL=egl``; plumesim.render.backend starts it and explains a failure).
 A frame is one of the MJCF's cameras, ``chase``, ``topdown`` (both follow the vehicle) or
 ``overview`` (fixed, the whole area), or the default composite: the overview on the left, chase
 above top-down on the right. Into each view's scene it adds the plume particles, the trail and
-the markers (plumesim.render_scene, written through plumesim.render_geoms) and over the frame the HUD
-(plumesim.render_hud).
+the markers (plumesim.render.scene, written through plumesim.render.geoms) and over the frame the HUD
+(plumesim.render.hud).
 
 Rendering is off the mission path: a video is an ``on_step`` observer of
-``plumesim.missions.run_mission`` (plumesim.video.MissionVideo), and nothing here runs unless
+``plumesim.mission.missions.run_mission`` (plumesim.render.video.MissionVideo), and nothing here runs unless
 one is asked for. The renderer draws from a copy of the simulation's model, whose off-screen
 buffer, sphere tessellation, anti-aliasing and fog it may change without touching the physics.
 
@@ -29,10 +29,11 @@ import math
 import mujoco
 import numpy as np
 
-from plumesim.config import RenderConfig
-from plumesim.render_backend import GLInfo, gl_strings, open_renderer, probe_backend
-from plumesim.render_hud import HudState, Panel, draw_hud
-from plumesim.render_scene import MAX_LT_POINTS, MissionTrace, SceneDecorator, centreline_of
+from plumesim.render.backend import GLInfo, gl_strings, open_renderer, probe_backend
+from plumesim.render.config import RenderConfig
+from plumesim.render.hud import HudState, Panel, draw_hud
+from plumesim.render.interfaces import RenderedPolicy, RenderedTask
+from plumesim.render.scene import MAX_LT_POINTS, MissionTrace, SceneDecorator, centreline_of
 
 __all__ = ["MissionRenderer", "layout", "hud_state", "MissionTrace"]
 
@@ -56,7 +57,7 @@ def _make_orthographic(model, name: str, depth_m: float) -> None:
     """Make the downward camera ``name`` orthographic, showing what its perspective showed at the mission depth.
 
     An orthographic view from above is a true map: the trail and markers, drawn on a layer
-    above the plume (plumesim.render_scene.MAP_Z_M), lie exactly over the water they describe,
+    above the plume (plumesim.render.scene.MAP_Z_M), lie exactly over the water they describe,
     wherever they are in the view. Its height (MuJoCo's orthographic ``fovy``, in metres) is
     the perspective view's at the vehicle's depth: 2 d tan(fovy / 2) for a camera d above it
     (the overview, 640 m up, shows 538 m; the top-down view, 70 m up, 58 m). The MJCF keeps its
@@ -81,28 +82,23 @@ def layout(config: RenderConfig) -> list[Panel]:
     return [Panel("overview", 0, 0, h, h), Panel("chase", h, 0, w - h, top), Panel("topdown", h, top, w - h, h - top)]
 
 
-def _task_attr(env, name, default=None):
-    return getattr(getattr(env, "task", None), name, default)
+def hud_state(env, time_step, policy: RenderedPolicy, *, speedup: float, title: str = "") -> HudState:
+    """The HUD's values for the environment's current state (true source distance included: the HUD is for people).
 
-
-def _sensor_config(env):
-    scenario = _task_attr(env, "scenario")
-    return getattr(scenario, "chem_sensor", None)
-
-
-def hud_state(env, time_step, policy, *, speedup: float, title: str = "") -> HudState:
-    """The HUD's values for the environment's current state (true source distance included: the HUD is for people)."""
+    ``env.task`` is a :class:`~plumesim.render.interfaces.RenderedTask`.
+    """
+    task: RenderedTask = env.task
     obs = time_step.observation
-    out = getattr(policy, "last_output", None)
-    sensor = _sensor_config(env)
-    source_xy = _task_attr(env, "source_xy", (float("nan"), float("nan")))
+    out = policy.last_output
+    sensor = task.scenario.chem_sensor
+    source_xy = task.source_xy
     position = np.asarray(obs["position"], dtype=float)
-    declared = _task_attr(env, "declared_xy")
+    declared = task.declared_xy
     if declared is None and out is not None and out.declared:
         declared = out.source_estimate_xy
     error = None if declared is None else math.dist(declared, source_xy)
-    radius = _task_attr(env, "success_radius_m")
-    line = centreline_of(getattr(getattr(policy, "planner", None), "log", None))
+    radius = task.success_radius_m
+    line = centreline_of(policy.planner.log)
     return HudState(
         time_s=float(obs["time"][0]),
         speedup=float(speedup),
@@ -112,13 +108,13 @@ def hud_state(env, time_step, policy, *, speedup: float, title: str = "") -> Hud
         c_right=float(obs["chem_right"][0]),
         detect_left=bool(obs["chem_detected"][0] > 0.5),
         detect_right=bool(obs["chem_detected"][1] > 0.5),
-        threshold_gpm3=0.0 if sensor is None else float(sensor.threshold_gpm3),
+        threshold_gpm3=float(sensor.threshold_gpm3),
         cl_dir_deg=None if line is None else math.degrees(line[1]),
         distance_to_source_m=math.dist(position[:2], source_xy),
         title=title,
         declared_xy=None if declared is None else (float(declared[0]), float(declared[1])),
         declared_error_m=error,
-        declared_success=None if error is None or radius is None else error <= radius,
+        declared_success=None if error is None else error <= radius,
     )
 
 
@@ -135,23 +131,20 @@ class MissionRenderer:
         self.gl_info: GLInfo = probe_backend()
         physics = env.physics
         self.panels = layout(cfg)
-        sensor = _sensor_config(env)
-        plume_cfg = getattr(getattr(physics, "plume", None), "config", None)
-        source = getattr(plume_cfg, "source", None)
-        if source is None:
-            sx, sy = _task_attr(env, "source_xy", (0.0, 0.0))
-            source = (sx, sy, -10.0)
-        sensing = None if sensor is None else sensor.sensing_radius_m
-        scenario = _task_attr(env, "scenario")
-        depth = float(getattr(scenario, "depth_m", -float(source[2])))
+        task: RenderedTask = env.task
+        scenario = task.scenario
+        # The true source the task scores against (a user's plume field replaces the particles, not the source).
+        source = (*task.source_xy, float(scenario.plume.source[2]))
+        sensing = scenario.chem_sensor.sensing_radius_m
+        depth = float(scenario.depth_m)
         self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth)
         self.decorator = SceneDecorator(
             cfg,
             source_xyz=source,
-            success_radius_m=_task_attr(env, "success_radius_m", 5.0),
+            success_radius_m=task.success_radius_m,
             sensing_radius_m=sensing,
             depth_m=depth,
-            area_xy=(getattr(scenario, "area_x_m", (0.0, 500.0)), getattr(scenario, "area_y_m", (-250.0, 250.0))),
+            area_xy=(scenario.area_x_m, scenario.area_y_m),
         )
         # Room for every decoration at its cap: particles, the trail and its casing, detections, L_T points, the rest.
         n_particles = max(cfg.max_particles_overview, cfg.max_particles_local)
@@ -184,13 +177,13 @@ class MissionRenderer:
         m.vis.rgba.fog[:] = FOG_RGBA
         return m
 
-    def render(self, env, policy, trace: MissionTrace, *, hud: HudState | None = None) -> np.ndarray:
+    def render(self, env, policy: RenderedPolicy, trace: MissionTrace, *, hud: HudState | None = None) -> np.ndarray:
         """One frame (height, width, 3) uint8 of the environment's current state; ``hud`` overlays the HUD."""
         physics = env.physics
         cfg = self.config
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [p.view for p in self.panels])
-        planner_log = getattr(getattr(policy, "planner", None), "log", None)
-        declared = _task_attr(env, "declared_xy")
+        planner_log = policy.planner.log
+        declared = env.task.declared_xy
         frame = np.empty((cfg.height_px, cfg.width_px, 3), dtype=np.uint8)
         data = physics.data.ptr
         for p in self.panels:

@@ -4,7 +4,7 @@ The model itself (hull, turning propeller, moving fins, seabed) comes from ``mjv
 after it, :class:`SceneDecorator` appends user geoms to the ``mjvScene``: the plume's particles
 (a bounded, temporally stable subsample, coloured and sized by the concentration a sensor would
 read there, or by age), the vehicle's trail coloured by the planner behaviour
-(``plumesim.plots.BEHAVIOUR_COLOURS``), the detections, the centreline points L_T, the LCDP-S,
+(``plumesim.mission.log.BEHAVIOUR_COLOURS``), the detections, the centreline points L_T, the LCDP-S,
 the estimated centreline, the declared and the true source. Sizes are per view
 (:class:`ViewStyle`): what reads as a dot in the overview would hide the vehicle in the chase view.
 
@@ -21,10 +21,12 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import to_rgba
 
-from plumesim.config import RenderConfig
-from plumesim.plots import BEHAVIOUR_COLOURS
-from plumesim.render_geoms import GEOM, GeomWriter, SphereBlock
-from plumesim.sensors import sensed_concentration
+from plumesim.mission.log import BEHAVIOUR_COLOURS
+from plumesim.planner.types import PlannerLog
+from plumesim.render.config import RenderConfig
+from plumesim.render.geoms import GEOM, GeomWriter, SphereBlock
+from plumesim.render.interfaces import ParticlePlume
+from plumesim.vehicle.sensors import sensed_concentration
 
 __all__ = [
     "ViewStyle",
@@ -126,10 +128,9 @@ def particle_keys(plume_time_s: float, ages_s: np.ndarray) -> np.ndarray:
     return _splitmix64(release_us.view(np.uint64))
 
 
-def plume_particle_keys(plume) -> np.ndarray:
-    """:func:`particle_keys` of a plume's live particles, at the clock their ages hold for
-    (``ages_time_s`` where the plume has one, else ``time``)."""
-    return particle_keys(float(getattr(plume, "ages_time_s", plume.time)), np.asarray(plume.ages))
+def plume_particle_keys(plume: ParticlePlume) -> np.ndarray:
+    """:func:`particle_keys` of a plume's live particles, at the clock their ages hold for (``ages_time_s``)."""
+    return particle_keys(float(plume.ages_time_s), np.asarray(plume.ages))
 
 
 def stable_subsample(keys: np.ndarray, count: int, candidates: np.ndarray | None = None) -> np.ndarray:
@@ -231,14 +232,14 @@ class MissionTrace:
         return self._detections.points
 
 
-def centreline_of(planner_log) -> tuple[tuple[float, float], float] | None:
+def centreline_of(planner_log: PlannerLog) -> tuple[tuple[float, float], float] | None:
     """The latest centreline estimate as (a point on it, CL_dir in rad), or None before the first.
 
     Eq. 3 fits the most recent ``n_points`` of L_T, so the line passes through their centroid
     (plumesim.planner.estimation.fit_centreline); CL_dir (eq. 4) is the planner's reference
     direction after the fit, which the log records.
     """
-    estimates = getattr(planner_log, "cl_estimates", None)
+    estimates = planner_log.cl_estimates
     if not estimates:
         return None
     last = estimates[-1]
@@ -289,8 +290,10 @@ class SceneDecorator:
     def prepare_particles(self, plume, vehicle_xyz, views) -> None:
         """Pick and colour this frame's particles once for the ``views`` to be decorated (call before :meth:`decorate`)."""
         self._particles = {}
-        positions = getattr(plume, "positions", None)
-        if not self.config.draw_plume or positions is None or len(positions) == 0:
+        if not self.config.draw_plume or not isinstance(plume, ParticlePlume):
+            return
+        positions = plume.positions
+        if len(positions) == 0:
             return
         keys = plume_particle_keys(plume)
         cfg = self.config

@@ -9,7 +9,7 @@ control step, every frame due by the step's time is rendered (once per step: sev
 due within one 0.1 s step repeat it). The video ends on the mission's last state (with the
 declaration) when the episode ends inside the window, else on the last frame of the window
 (``duration_s``); that frame is held for ``hold_end_s``. Between frames the observer only
-records the vehicle's trail (plumesim.render_scene.MissionTrace). H.264 goes through
+records the vehicle's trail (plumesim.render.scene.MissionTrace). H.264 goes through
 imageio-ffmpeg's ffmpeg into a temporary file that is renamed at :meth:`MissionVideo.close`
 (plumesim.atomic); ``frames_dir`` writes the rendered frames as PNG stills, each atomically.
 """
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from plumesim.atomic import atomic_path
-from plumesim.config import RenderConfig, VideoConfig
+from plumesim.render.config import RenderConfig, VideoConfig
 
 __all__ = ["MissionVideo", "NoFrameError", "VideoResult", "h264_writer", "scheduled_frame_count"]
 
@@ -131,7 +131,7 @@ class MissionVideo:
             self._open(env)
         physics = env.physics
         obs = time_step.observation
-        out = getattr(policy, "last_output", None)
+        out = policy.last_output
         self._trace.record(
             physics.vehicle_position(),
             physics.heading(),
@@ -166,8 +166,8 @@ class MissionVideo:
             self._last_frame = frame
 
     def _open(self, env) -> None:
-        from plumesim.render import MissionRenderer  # MuJoCo's GL starts only when a video is made
-        from plumesim.render_scene import MissionTrace
+        from plumesim.render.renderer import MissionRenderer  # MuJoCo's GL starts only when a video is made
+        from plumesim.render.scene import MissionTrace
 
         self._wall_start = time.perf_counter()
         self._renderer = MissionRenderer(env, self.render_config)
@@ -187,7 +187,7 @@ class MissionVideo:
             self._bar = tqdm(total=total, unit="frame", desc="rendering", dynamic_ncols=True)
 
     def _render(self, env, time_step, policy, t: float) -> np.ndarray:
-        from plumesim.render import hud_state
+        from plumesim.render.renderer import hud_state
 
         start = time.perf_counter()
         hud = hud_state(env, time_step, policy, speedup=self.video_config.speedup, title=self.title)

@@ -1,6 +1,6 @@
 """Numba kernel: Prestero's (2001) REMUS 100 hydrodynamics as forces for MuJoCo.
 
-One call per physics step (plumesim.vehicle.PresteroHydrodynamics owns the arrays). The kernel
+One call per physics step (plumesim.vehicle.remus100.PresteroHydrodynamics owns the arrays). The kernel
 reads the hull's free-joint state from ``qpos``/``qvel``, the fin joint angles and the propeller
 command, takes the velocity relative to the local current, evaluates Prestero's 6-DOF model in
 his NED body frame (x forward, y starboard, z down, origin at the centre of buoyancy) and writes
@@ -16,7 +16,7 @@ and Coriolis forces), then reproduces nu_dot exactly (test_vehicle_hydrodynamics
 
 The free surface (z = 0, README "The sea surface"): Prestero's coefficients describe a hull deep
 in the water. Near the surface :func:`hull_submersion` cuts the hull into thin slices along its
-axis (plumesim.hull: the Myring profile of Prestero's table 2.1) and takes each slice's submerged
+axis (plumesim.vehicle.hull: the Myring profile of Prestero's table 2.1) and takes each slice's submerged
 part (a disc cut by the horizontal water line); the submerged volume fraction f and its centroid
 give the buoyancy f B, acting at that centroid, and f scales every hydrodynamic term (drag, lift,
 fin lift, the added-mass cross terms and the added mass itself: M = M_RB + f M_A). The thrust
@@ -32,8 +32,9 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
-__all__ = ["PARAM_NAMES", "INDEX_NAMES", "prestero_forces", "hull_submersion", "disc_fraction"]
+__all__ = ["PARAM_NAMES", "INDEX_NAMES", "pack_params", "prestero_forces", "hull_submersion", "disc_fraction"]
 
 #: Layout of the ``params`` array (SI units; coefficient names are Prestero's symbols).
 PARAM_NAMES = (
@@ -48,8 +49,80 @@ PARAM_NAMES = (
     "free_surface", "hull_reach_m", "propeller_x_m", "propeller_radius_m",
 )  # fmt: skip
 
+# Named positions in ``params`` (numba compiles these module-level ints in as constants).
+(
+    P_mass_kg,
+    P_weight_n,
+    P_buoyancy_n,
+    P_zg_m,
+    P_Ixx,
+    P_Iyy,
+    P_Izz,
+    P_Xuu,
+    P_Xwq,
+    P_Xqq,
+    P_Xvr,
+    P_Xrr,
+    P_Yvv,
+    P_Yrr,
+    P_Yuv,
+    P_Yur,
+    P_Ywp,
+    P_Ypq,
+    P_Yuudr,
+    P_Zww,
+    P_Zqq,
+    P_Zuw,
+    P_Zuq,
+    P_Zvp,
+    P_Zrp,
+    P_Zuuds,
+    P_Kpp,
+    P_Mww,
+    P_Mqq,
+    P_Muw,
+    P_Muq,
+    P_Mvp,
+    P_Mrp,
+    P_Muuds,
+    P_Nvv,
+    P_Nrr,
+    P_Nuv,
+    P_Nur,
+    P_Nwp,
+    P_Npq,
+    P_Nuudr,
+    P_max_thrust_n,
+    P_prop_roll_ratio_m,
+    P_free_surface,
+    P_hull_reach_m,
+    P_propeller_x_m,
+    P_propeller_radius_m,
+) = range(len(PARAM_NAMES))
+
+
 #: Layout of the ``index`` array: addresses in qpos/qvel/ctrl.
 INDEX_NAMES = ("root_qpos", "root_dof", "rudder_a", "rudder_b", "stern_a", "stern_b", "propeller_ctrl")
+I_ROOT_QPOS, I_ROOT_DOF, I_RUDDER_A, I_RUDDER_B, I_STERN_A, I_STERN_B, I_PROPELLER_CTRL = range(len(INDEX_NAMES))
+
+
+def pack_params(values) -> np.ndarray:
+    """The ``params`` array from ``{name: value}``: every name of PARAM_NAMES exactly once.
+
+    A missing or an unknown name (a misspelled coefficient) raises ValueError naming it, and a
+    value that is not a finite number raises too: the kernel never reads a silent NaN.
+    """
+    missing = [n for n in PARAM_NAMES if n not in values]
+    unknown = sorted(set(values) - set(PARAM_NAMES))
+    if missing or unknown:
+        raise ValueError(f"hydrodynamics params: missing {missing}, unknown {unknown}; the names are PARAM_NAMES")
+    out = np.empty(len(PARAM_NAMES), dtype=np.float64)
+    for i, name in enumerate(PARAM_NAMES):
+        value = values[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not math.isfinite(value):
+            raise ValueError(f"hydrodynamics params: {name} = {value!r}: must be a finite number")
+        out[i] = value
+    return out
 
 
 @numba.njit(cache=True, inline="always")
@@ -81,7 +154,7 @@ def hull_submersion(z_cb, axis_z, hull):
     its centroid relative to the whole hull's, for the CB at world height ``z_cb`` (the surface
     is z = 0) and the body x axis's world z component ``axis_z`` (sin(pitch)).
 
-    ``hull``: rows (x, r, w) of plumesim.hull.hull_stations. Fully submerged gives (1.0, 0.0)
+    ``hull``: rows (x, r, w) of plumesim.vehicle.hull.hull_stations. Fully submerged gives (1.0, 0.0)
     exactly; the centroid offset makes the buoyancy act at the CB then, as Prestero's does.
     """
     f = 0.0
@@ -139,14 +212,14 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
         minv: (6, 6) inverse of the full mass matrix M_RB + M_A (NED body, constant).
         madd: (6, 6) added-mass matrix M_A = -[Xudot ...] (NED body, constant).
         mrb: (6, 6) rigid-body mass matrix M_RB (NED body), for M_RB + f M_A at the surface.
-        hull: (n, 3) hull slices (plumesim.hull.hull_stations).  work: (7, 6) scratch.
+        hull: (n, 3) hull slices (plumesim.vehicle.hull.hull_stations).  work: (7, 6) scratch.
         qfrc_applied: MuJoCo's applied generalised force; the hull's six entries are overwritten.
         acc_ned: (6,) out: the full model's (udot, vdot, wdot, pdot, qdot, rdot) at this state.
         surface: (3,) out: the submerged hull fraction f, its centroid offset xb (m) and the
             propeller disc's submerged fraction.
     """
-    q0 = index[0]
-    d0 = index[1]
+    q0 = index[I_ROOT_QPOS]
+    d0 = index[I_ROOT_DOF]
     qw, qx, qy, qz = qpos[q0 + 3], qpos[q0 + 4], qpos[q0 + 5], qpos[q0 + 6]
     # Rotation body (x fwd, y left, z up) -> world (z up).
     r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
@@ -170,7 +243,7 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     cbz = r02 * cwx + r12 * cwy + r22 * cwz
 
     # MuJoCo body (x, y left, z up) -> Prestero NED body (x, y starboard, z down): flip y and z
-    # (the same conversion as plumesim.vehicle.to_ned).
+    # (the same conversion as plumesim.vehicle.remus100.to_ned).
     ua, va, wa = bx, -by, -bz  # absolute, for the rigid-body terms
     cx, cy, cz = cbx, -cby, -cbz  # current
     u, v, w = ua - cx, va - cy, wa - cz  # relative to the water, for the hydrodynamic terms
@@ -178,22 +251,22 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     # Gravity direction in NED body axes: (-sin theta, cos theta sin phi, cos theta cos phi).
     gx, gy, gz = -r20, r21, r22
 
-    dr = 0.5 * (qpos[index[2]] + qpos[index[3]])
-    ds = 0.5 * (qpos[index[4]] + qpos[index[5]])
-    c = ctrl[index[6]]
+    dr = 0.5 * (qpos[index[I_RUDDER_A]] + qpos[index[I_RUDDER_B]])
+    ds = 0.5 * (qpos[index[I_STERN_A]] + qpos[index[I_STERN_B]])
+    c = ctrl[index[I_PROPELLER_CTRL]]
     c = min(max(c, -1.0), 1.0)  # MuJoCo clamps a ctrllimited actuator the same way
 
-    m, W, B, zg = params[0], params[1], params[2], params[3]
-    Ixx, Iyy, Izz = params[4], params[5], params[6]
-    thrust = c * params[41]
-    kprop = params[42] * thrust
+    m, W, B, zg = params[P_mass_kg], params[P_weight_n], params[P_buoyancy_n], params[P_zg_m]
+    Ixx, Iyy, Izz = params[P_Ixx], params[P_Iyy], params[P_Izz]
+    thrust = c * params[P_max_thrust_n]
+    kprop = params[P_prop_roll_ratio_m] * thrust
 
     # The free surface: nothing changes while the hull's highest point is under water.
     fsub, xb, fprop = 1.0, 0.0, 1.0
     zcb = qpos[q0 + 2]
-    if params[43] > 0.0 and zcb + params[44] > 0.0:
+    if params[P_free_surface] > 0.0 and zcb + params[P_hull_reach_m] > 0.0:
         fsub, xb = hull_submersion(zcb, r20, hull)
-        fprop = disc_fraction(-(zcb + r20 * params[45]), params[46], r20)
+        fprop = disc_fraction(-(zcb + r20 * params[P_propeller_x_m]), params[P_propeller_radius_m], r20)
     surface[0], surface[1], surface[2] = fsub, xb, fprop
     partial = fsub < 1.0
     thrust_lost = 0.0
@@ -209,16 +282,16 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     uu = u * u
     # Near the surface the velocity terms scale with the submerged fraction and the buoyancy
     # f B acts at the submerged volume's centroid (xb, 0, 0): a moment (0, -xb Fz, xb Fy).
-    Xh = params[7] * u * abs(u) + params[8] * w * q + params[9] * q * q + params[10] * v * r + params[11] * r * r
-    Yh = (params[12] * v * abs(v) + params[13] * r * abs(r) + params[14] * u * v + params[15] * u * r
-          + params[16] * w * p + params[17] * p * q + params[18] * uu * dr)  # fmt: skip
-    Zh = (params[19] * w * abs(w) + params[20] * q * abs(q) + params[21] * u * w + params[22] * u * q
-          + params[23] * v * p + params[24] * r * p + params[25] * uu * ds)  # fmt: skip
-    Kh = params[26] * p * abs(p)
-    Mh = (params[27] * w * abs(w) + params[28] * q * abs(q) + params[29] * u * w + params[30] * u * q
-          + params[31] * v * p + params[32] * r * p + params[33] * uu * ds)  # fmt: skip
-    Nh = (params[34] * v * abs(v) + params[35] * r * abs(r) + params[36] * u * v + params[37] * u * r
-          + params[38] * w * p + params[39] * p * q + params[40] * uu * dr)  # fmt: skip
+    Xh = params[P_Xuu] * u * abs(u) + params[P_Xwq] * w * q + params[P_Xqq] * q * q + params[P_Xvr] * v * r + params[P_Xrr] * r * r
+    Yh = (params[P_Yvv] * v * abs(v) + params[P_Yrr] * r * abs(r) + params[P_Yuv] * u * v + params[P_Yur] * u * r
+          + params[P_Ywp] * w * p + params[P_Ypq] * p * q + params[P_Yuudr] * uu * dr)  # fmt: skip
+    Zh = (params[P_Zww] * w * abs(w) + params[P_Zqq] * q * abs(q) + params[P_Zuw] * u * w + params[P_Zuq] * u * q
+          + params[P_Zvp] * v * p + params[P_Zrp] * r * p + params[P_Zuuds] * uu * ds)  # fmt: skip
+    Kh = params[P_Kpp] * p * abs(p)
+    Mh = (params[P_Mww] * w * abs(w) + params[P_Mqq] * q * abs(q) + params[P_Muw] * u * w + params[P_Muq] * u * q
+          + params[P_Mvp] * v * p + params[P_Mrp] * r * p + params[P_Muuds] * uu * ds)  # fmt: skip
+    Nh = (params[P_Nvv] * v * abs(v) + params[P_Nrr] * r * abs(r) + params[P_Nuv] * u * v + params[P_Nur] * u * r
+          + params[P_Nwp] * w * p + params[P_Npq] * p * q + params[P_Nuudr] * uu * dr)  # fmt: skip
     if partial:
         Xh *= fsub
         Yh *= fsub

@@ -26,7 +26,7 @@ import math
 import mujoco
 import numpy as np
 
-from plumesim.config import MujocoFluidConfig, PresteroConfig
+from plumesim.vehicle.config import MujocoFluidConfig, PresteroConfig
 
 __all__ = ["fluid_wrench_body", "fit_mujoco_fluid"]
 
@@ -34,7 +34,7 @@ __all__ = ["fluid_wrench_body", "fit_mujoco_fluid"]
 def fluid_wrench_body(fluid: MujocoFluidConfig, velocity_body, angular_body=(0.0, 0.0, 0.0),
                       rudder_rad: float = 0.0) -> np.ndarray:  # fmt: skip
     """MuJoCo's fluid force and moment on the vehicle (body axes x fwd, y left, z up; about the CB)."""
-    from plumesim.vehicle import Remus100Accessors, build_model
+    from plumesim.vehicle.remus100 import Remus100Accessors, build_model
 
     model = build_model(hydrodynamics="mujoco", scene=False, fluid=fluid)
     model.opt.gravity[:] = 0.0

@@ -1,11 +1,11 @@
 """The vehicle's hydrodynamics as objects a host calls once per physics step.
 
-A host that owns ``(model, data)`` (plumesim.vehicle.Remus100Sim, the dm_control Physics)
+A host that owns ``(model, data)`` (plumesim.vehicle.remus100.Remus100Sim, the dm_control Physics)
 samples the current at the vehicle and calls ``hydro.apply(data, current_world_xyz)`` before
 every ``mj_step``. Two models share that interface:
 
 - :class:`PresteroHydrodynamics` (default): Prestero's (2001) 6-DOF model in a numba kernel
-  (plumesim._hydro_kernels), written into ``data.qfrc_applied``, with the added mass entering
+  (plumesim.vehicle._hydro_kernels), written into ``data.qfrc_applied``, with the added mass entering
   implicitly (see the kernel's docstring).
 - :class:`MujocoFluidHydrodynamics`: MuJoCo's own ellipsoid fluid model on the hull and fin
   geoms (fitted ``fluidcoef``, MujocoFluidConfig), the current through ``opt.wind``; the
@@ -17,14 +17,15 @@ Both also spin the propeller geom at the rpm of the commanded thrust (for the vi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
 import numpy as np
 
-from plumesim._hydro_kernels import PARAM_NAMES, hull_submersion, disc_fraction, prestero_forces
-from plumesim.hull import hull_stations
-from plumesim.config import MujocoFluidConfig, PresteroConfig, VehicleConfig
+from plumesim.vehicle._hydro_kernels import PARAM_NAMES, disc_fraction, hull_submersion, pack_params, prestero_forces
+from plumesim.vehicle.config import PresteroConfig, VehicleConfig
+from plumesim.vehicle.hull import hull_stations
 
 __all__ = [
     "FreeSurface",
@@ -102,7 +103,7 @@ class _PropellerSpin:
 class FreeSurface:
     """The sea surface z = 0 as the hydrodynamics see it: how much of the hull is under water.
 
-    The hull is Prestero's Myring body (plumesim.hull, table 2.1) cut into
+    The hull is Prestero's Myring body (plumesim.vehicle.hull, table 2.1) cut into
     ``PresteroConfig.hull_stations`` slices; each slice is a disc normal to the body axis, and
     the water line cuts it in a circular segment (``_hydro_kernels.disc_fraction``). Summed, they
     give the submerged volume fraction f and its centroid, so the buoyancy f B and its moment
@@ -136,7 +137,7 @@ class FreeSurface:
 
 
 class PresteroHydrodynamics:
-    """Prestero's REMUS 100 hydrodynamics for a MuJoCo model built by plumesim.vehicle.build_model.
+    """Prestero's REMUS 100 hydrodynamics for a MuJoCo model built by plumesim.vehicle.remus100.build_model.
 
     ``apply(data, current_world_xyz)`` overwrites the hull's six entries of ``data.qfrc_applied``
     (other entries are left to the host) and sets the propeller spin; call it before every
@@ -149,16 +150,17 @@ class PresteroHydrodynamics:
         self.vehicle = vehicle or VehicleConfig()
         cfg = self.config
         gravity = float(np.linalg.norm(model.opt.gravity))
-        values = {f: getattr(cfg, f, None) for f in PARAM_NAMES}
         self.surface = FreeSurface(model, cfg)
-        values.update(
+        derived = dict(
             weight_n=cfg.mass_kg * gravity,
             max_thrust_n=self.vehicle.max_thrust_n,
             free_surface=1.0 if cfg.free_surface else 0.0,
             hull_reach_m=self.surface.reach_m,
             propeller_x_m=self.surface.propeller_x_m,
         )
-        self.params = np.array([values[name] for name in PARAM_NAMES], dtype=np.float64)
+        # Every other name is a PresteroConfig field: one the config lacks is a KeyError here, never a NaN.
+        fields = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+        self.params = pack_params({name: derived[name] if name in derived else fields[name] for name in PARAM_NAMES})
         self.madd = np.ascontiguousarray(added_mass_matrix(cfg))
         self.mrb = np.ascontiguousarray(rigid_body_mass_matrix(cfg))
         self.minv = np.ascontiguousarray(np.linalg.inv(full_mass_matrix(cfg)))

@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from plumesim.config import VehicleConfig
 from plumesim.geometry import wrap_angle
+from plumesim.vehicle.config import PresteroConfig, VehicleConfig
 
 __all__ = [
     "MANEUVERS",
@@ -90,8 +90,8 @@ class ZigzagRudder:
 
 
 def initial_speed_mps(thrust_n: float) -> float:
-    """Steady speed of thrust ``thrust_n`` against Prestero's axial drag Xuu = -1.62 kg/m."""
-    return math.sqrt(thrust_n / 1.62)
+    """Steady speed of thrust ``thrust_n`` against Prestero's axial drag (PresteroConfig.Xuu = -1.62 kg/m)."""
+    return math.sqrt(thrust_n / -PresteroConfig.Xuu)
 
 
 def run_maneuver(
@@ -105,7 +105,7 @@ def run_maneuver(
     sim=None,
 ) -> dict[str, np.ndarray]:
     """Run one trial on the MuJoCo vehicle; returns the NED record (arrays named RECORD_FIELDS)."""
-    from plumesim.vehicle import Remus100Sim  # here, not at the top: vehicle imports nothing of this
+    from plumesim.vehicle.remus100 import Remus100Sim  # here, not at the top: vehicle imports nothing of this
 
     if kind not in MANEUVERS:
         raise ValueError(f"maneuver = {kind!r}: must be one of {', '.join(MANEUVERS)}")

@@ -26,14 +26,10 @@ import mujoco
 import numpy as np
 
 from plumesim.assets import asset_path
-from plumesim.config import MujocoFluidConfig, PresteroConfig, SensorConfig, VehicleConfig
-from plumesim.control import NavState
-from plumesim.fields import as_points
-from plumesim.hydrodynamics import (
-    MujocoFluidHydrodynamics,
-    PresteroHydrodynamics,
-    make_hydrodynamics,
-)
+from plumesim.fields.protocol import as_points
+from plumesim.vehicle.config import MujocoFluidConfig, PresteroConfig, SensorConfig, VehicleConfig
+from plumesim.vehicle.hydrodynamics import MujocoFluidHydrodynamics, PresteroHydrodynamics, make_hydrodynamics
+from plumesim.vehicle.state import NavState
 
 __all__ = [
     "to_ned",
@@ -256,7 +252,7 @@ class Remus100Accessors:
         self.model = model
         root = mujoco.mj_name2id(model, obj.mjOBJ_JOINT, "root")
         if root < 0:
-            raise ValueError("model has no joint 'root': not a REMUS 100 from plumesim.vehicle.build_model")
+            raise ValueError("model has no joint 'root': not a REMUS 100 from plumesim.vehicle.remus100.build_model")
         self.root_qpos = int(model.jnt_qposadr[root])
         self.root_dof = int(model.jnt_dofadr[root])
         self.fin_qpos = {j: int(model.jnt_qposadr[mujoco.mj_name2id(model, obj.mjOBJ_JOINT, j)]) for j in FIN_JOINTS}
@@ -390,7 +386,7 @@ class Remus100Sim:
     """The REMUS 100 alone in a current: ``reset(...)``, then ``step(ctrl)`` per control period.
 
     ``current`` is None (still water), a constant world velocity (3,), or a field with
-    ``sample(points)`` (plumesim.fields), sampled at the CB once per control step: a current
+    ``sample(points)`` (plumesim.fields.protocol), sampled at the CB once per control step: a current
     field varies over metres, the vehicle moves 0.2 m in a step. The field itself is stepped by
     its host, not here.
     """

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plumesim.config import SensorConfig
+from plumesim.vehicle.config import SensorConfig
 
 __all__ = ["SensorReading", "ChemicalSensorPair", "sensor_points", "sensed_concentration"]
 

@@ -2,15 +2,8 @@ import math
 
 import pytest
 
-from plumesim.config import (
-    ConfigError,
-    GuidanceConfig,
-    check_choice,
-    check_int,
-    check_interval,
-    check_range,
-    check_vector,
-)
+from plumesim.gnc.config import GuidanceConfig
+from plumesim.validation import ConfigError, check_choice, check_int, check_interval, check_range, check_vector
 
 
 def test_config_is_frozen_and_keyword_only():

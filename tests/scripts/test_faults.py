@@ -14,9 +14,9 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 _WRITE = """
 import resource, signal, sys
-from plumesim.kinematic import run_kinematic_mission
-from plumesim.missions import write_mission_outputs
-from plumesim.scenarios import get_scenario
+from plumesim.mission.kinematic import run_kinematic_mission
+from plumesim.evaluation.outputs import write_mission_outputs
+from plumesim.mission.scenarios import get_scenario
 import dataclasses
 scenario = dataclasses.replace(get_scenario("straight"), time_limit_s=60.0, spin_up_s=30.0)
 summary, recorder = run_kinematic_mission(scenario, "dual", 0)
@@ -34,7 +34,7 @@ except OSError as exc:
 
 @pytest.mark.parametrize("limit", [0, 20_000])
 def test_a_missions_outputs_appear_together_or_not_at_all(tmp_path, limit):
-    from plumesim.missions import MISSION_OUTPUTS
+    from plumesim.evaluation.outputs import MISSION_OUTPUTS
 
     out = tmp_path / "out"
     out.mkdir()

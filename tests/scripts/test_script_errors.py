@@ -44,13 +44,13 @@ def _no_flight(monkeypatch, module):
 
     import plumesim.benchmarks
     import plumesim.benchmarks.render
-    import plumesim.evaluation
-    import plumesim.maneuvers
-    import plumesim.missions
+    import plumesim.evaluation.batch
+    import plumesim.mission.missions
+    import plumesim.vehicle.maneuvers
     import tasks
 
-    for owner, name in ((tasks, "load"), (plumesim.missions, "run_mission"), (plumesim.evaluation, "run_batch"),
-                        (plumesim.maneuvers, "run_maneuver"), (plumesim.benchmarks, "run_suites"),
+    for owner, name in ((tasks, "load"), (plumesim.mission.missions, "run_mission"), (plumesim.evaluation.batch, "run_batch"),
+                        (plumesim.vehicle.maneuvers, "run_maneuver"), (plumesim.benchmarks, "run_suites"),
                         (plumesim.benchmarks.render, "frame_rates")):  # fmt: skip
         monkeypatch.setattr(owner, name, flew)
     for name in ("run_mission", "run_batch", "maneuver_report", "run_suites"):

@@ -9,11 +9,11 @@ import pytest
 from dm_env import StepType, specs
 
 import tasks
-from plumesim.flow import UniformFlow
-from plumesim.missions import run_mission
-from plumesim.control import Autopilot
-from plumesim.policy import PlannerPolicy, nav_from_observation
-from plumesim.scenarios import get_scenario
+from plumesim.fields.flow import UniformFlow
+from plumesim.gnc.control import Autopilot
+from plumesim.mission.missions import run_mission
+from plumesim.mission.policy import PlannerPolicy, nav_from_observation
+from plumesim.mission.scenarios import get_scenario
 
 
 def _quick(name, **changes):
@@ -235,3 +235,32 @@ def test_a_nose_offset_the_mjcf_does_not_have_is_refused():
     moved = dataclasses.replace(base, chem_sensor=dataclasses.replace(base.chem_sensor, nose_offset_m=0.3))
     with pytest.raises(ValueError, match=r"SensorConfig\.nose_offset_m = 0\.3: must be 0\.58 m for the MuJoCo REMUS 100"):
         tasks.load("straight", seed=0, scenario=moved)
+
+
+def test_a_renamed_scenario_loads_and_flies_as_the_original(seed):
+    """Scenarios are data: a copy under another name builds the same current and plume and flies the same."""
+    flights = {}
+    for name in ("meander", "renamed"):
+        scn = dataclasses.replace(_quick("meander"), name=name)
+        env = tasks.load("meander", seed=seed, scenario=scn, time_limit=20.0)
+        summary, recorder = run_mission(env, PlannerPolicy("dual", scenario=scn), task=name, strategy="dual", seed=seed)
+        assert env.physics.plume.frozen  # the scenario's freeze_after_spin_up, not its name
+        flights[name] = (recorder.arrays()["position_xy"], summary)
+    np.testing.assert_array_equal(flights["meander"][0], flights["renamed"][0])
+    assert len(flights["renamed"][0]) == 200 and flights["renamed"][1]["task"] == "renamed"
+    straight = dataclasses.replace(get_scenario("straight"), name="renamed", spin_up_s=60.0)
+    env = tasks.load("straight", seed=seed, scenario=straight, time_limit=1.0)
+    run_mission(env, PlannerPolicy("dual", scenario=straight), task="renamed", strategy="dual", seed=seed)
+    assert not env.physics.plume.frozen and isinstance(env.physics.plume.flow, UniformFlow)
+
+
+def test_the_scenarios_speed_depth_and_area_reach_the_planner(seed):
+    scn = dataclasses.replace(_quick("straight"), speed_mps=1.5, depth_m=6.0, area_x_m=(0.0, 520.0), area_y_m=(-260.0, 240.0))
+    env = tasks.load("straight", seed=seed, scenario=scn, time_limit=30.0)
+    policy = PlannerPolicy("dual", scenario=scn)
+    cfg = policy.planner.config
+    assert (cfg.speed_mps, cfg.depth_m, cfg.area_x_m, cfg.area_y_m) == (1.5, 6.0, (0.0, 520.0), (-260.0, 240.0))
+    run_mission(env, policy, task="straight", strategy="dual", seed=seed)
+    assert policy.guidance.command.speed_mps == 1.5 and policy.guidance.command.depth_m == 6.0
+    speed = float(env.task.get_observation(env.physics)["speed"][0])
+    assert abs(speed - 1.5) < 0.15  # the vehicle flies the scenario's speed (the default is 2.0)

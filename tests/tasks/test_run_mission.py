@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from plumesim.mission_log import SUMMARY_KEYS, load_npz
+from plumesim.mission.log import SUMMARY_KEYS, load_npz
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "run_mission.py"
 

@@ -3,16 +3,15 @@ as documented, user fields checked where the physics reads them, the area margin
 
 import dataclasses
 import math
-
 import types
 
 import numpy as np
 import pytest
 
 import tasks
-from plumesim.config import ConfigError
-from plumesim.flow import UniformFlow
-from plumesim.scenarios import get_scenario
+from plumesim.fields.flow import UniformFlow
+from plumesim.mission.scenarios import get_scenario
+from plumesim.validation import ConfigError
 from tasks import plume_tracing
 
 
@@ -35,7 +34,7 @@ def _quick(name="straight", **changes):
         (dict(time_limit="60"), TypeError, r"time_limit = '60': must be a number"),
         (dict(hydrodynamics=1), TypeError, r"hydrodynamics = 1: must be a str"),
         (dict(hydrodynamics="fluid"), ConfigError, r"hydrodynamics = 'fluid': must be 'prestero' or 'mujoco'"),
-        (dict(scenario="straight"), TypeError, r"scenario = 'straight': must be a plumesim.scenarios.Scenario"),
+        (dict(scenario="straight"), TypeError, r"scenario = 'straight': must be a plumesim.mission.scenarios.Scenario"),
         (dict(environment_kwargs=[("n_sub_steps", 2)]), TypeError, r"environment_kwargs = .*: must be a dict"),
         (dict(plume=np.zeros(3)), TypeError, r"plume = .*: must implement the field protocol"),
         (dict(flow="uniform"), TypeError, r"flow = 'uniform': must implement the field protocol"),
@@ -184,7 +183,7 @@ class _FullAhead:
 
 
 def test_the_mission_summary_says_why_it_ended():
-    from plumesim.missions import run_mission
+    from plumesim.mission.missions import run_mission
 
     env = tasks.load("straight", seed=0, scenario=_quick(start_heading_deg=-45.0, area_margin_m=5.0))
     summary, _ = run_mission(env, _FullAhead(), task="straight", strategy="dual", seed=0)

@@ -5,17 +5,10 @@ import math
 
 import pytest
 
-from plumesim.evaluation import (
-    MissionSpec,
-    ResultsFile,
-    expand_batch,
-    parse_seeds,
-    parse_sweep,
-    run_batch,
-    summarize,
-    summary_markdown,
-    wilson_interval,
-)
+from plumesim.evaluation.batch import MissionSpec, expand_batch, parse_seeds, parse_sweep, run_batch
+from plumesim.evaluation.reports import summary_markdown
+from plumesim.evaluation.results import ResultsFile
+from plumesim.evaluation.statistics import summarize, wilson_interval
 
 
 @pytest.mark.parametrize(
@@ -140,7 +133,7 @@ def _summary_row(seed, error, *, strategy="dual", radius=None, points=None, cl=1
 
 
 def test_summary_counts_far_off_declarations_and_the_radius_coverage():
-    from plumesim.evaluation import summarize
+    from plumesim.evaluation.statistics import summarize
 
     rows = [_summary_row(0, 1.0, radius=2.0), _summary_row(1, 3.0, radius=2.0), _summary_row(2, 12.0, radius=3.0), _summary_row(3, None), _summary_row(4, 4.0, radius=5.0)]
     (s,) = summarize(rows)
@@ -151,7 +144,7 @@ def test_summary_counts_far_off_declarations_and_the_radius_coverage():
 
 
 def test_paper_estimators_recomputes_both_estimates_from_the_evidence():
-    from plumesim.evaluation import paper_estimators
+    from plumesim.evaluation.statistics import paper_estimators
 
     points = [[53.0, 4.0], [50.5, 3.0], [52.0, -4.0], [51.0, 0.0]]  # eq. 6: y = 0; most left: (50.5, 3.0)
     rows = [_summary_row(0, 2.5, points=points), _summary_row(1, None)]

@@ -12,10 +12,11 @@ from pathlib import Path
 import pytest
 
 import tasks
-from plumesim.evaluation import MissionSpec, expand_batch, run_batch, summarize
-from plumesim.runners import mujoco_runner, split_overrides
+from plumesim.evaluation.batch import MissionSpec, expand_batch, run_batch
+from plumesim.evaluation.statistics import summarize
+from plumesim.mission.runners import mujoco_runner, split_overrides
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "monte_carlo.py"
+SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "monte_carlo.py"
 # Short missions of the real MuJoCo vehicle: a 60 s plume spin-up and a 40 s time limit.
 QUICK = ["--set", "scenario.time_limit_s=40", "--set", "scenario.spin_up_s=60"]
 

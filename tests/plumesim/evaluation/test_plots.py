@@ -4,10 +4,10 @@ import os
 
 import numpy as np
 
-from plumesim.config import PlumeConfig
-from plumesim.flow import UniformFlow
-from plumesim.plots import plume_figure
-from plumesim.plume import LagrangianPlume
+from plumesim.evaluation.plots import plume_figure
+from plumesim.fields.config import PlumeConfig
+from plumesim.fields.flow import UniformFlow
+from plumesim.fields.plume import LagrangianPlume
 
 
 def _png_size(path):
@@ -41,7 +41,7 @@ def test_plume_figure_of_an_empty_plume(tmp_path):
 
 def test_sweep_figure_draws_one_curve_per_value_of_a_second_sweep(tmp_path, monkeypatch):
     # regression: with two --set sweeps two rows shared an x value and sorting compared dicts (TypeError)
-    from plumesim import plots
+    from plumesim.evaluation import plots
 
     summary = [
         {"task": "dynamic", "strategy": "dual", "n": 10, "overrides": {"sensor.separation_m": sep, "planner.theta_tr_deg": th},

@@ -9,9 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from plumesim.evaluation import ResultsFile, ResultsFileError, expand_batch, run_batch, summarize
+from plumesim.evaluation.batch import expand_batch, run_batch
+from plumesim.evaluation.results import ResultsFile, ResultsFileError
+from plumesim.evaluation.statistics import summarize
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / "scripts" / "monte_carlo.py"
 KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
              "--set", "scenario.time_limit_s=60", "--set", "scenario.spin_up_s=30"]  # fmt: skip
@@ -100,7 +102,7 @@ def test_a_rerun_retries_the_failed_missions_and_says_how_many(tmp_path):
 
 _FULL_DISK = """
 import json, resource, signal, sys
-from plumesim.evaluation import ResultsFile, ResultsWriteError
+from plumesim.evaluation.results import ResultsFile, ResultsWriteError
 path = sys.argv[1]
 results = ResultsFile(path)
 size = len(open(path, "rb").read())
@@ -151,7 +153,7 @@ def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
 
 
 def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
-    from plumesim.evaluation import MissionSpec
+    from plumesim.evaluation.batch import MissionSpec
 
     overrides = (("scenario.spin_up_s", 30), ("scenario.time_limit_s", 60))
     spec = MissionSpec(task="straight", strategy="dual", seed=0, vehicle="kinematic", overrides=overrides)

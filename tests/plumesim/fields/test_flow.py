@@ -5,11 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from plumesim import _flow_kernels as FK
-from plumesim.config import ConfigError, MeanderingFlowConfig, PlumeConfig
-from plumesim.fields import Field, FieldSet
-from plumesim.flow import ColouredNoise, FlowGrid, FrozenFlow, MeanderingFlow, UniformFlow, flow_for_scenario
-from plumesim.plume import LagrangianPlume, plume_for_scenario
+from plumesim.fields import _flow_kernels as FK
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.flow import ColouredNoise, FlowGrid, FrozenFlow, MeanderingFlow, UniformFlow, current_from_config
+from plumesim.fields.plume import LagrangianPlume, developed_plume
+from plumesim.fields.protocol import Field, FieldSet
+from plumesim.validation import ConfigError
 
 # A small grid keeps these tests quick; the physics does not depend on the grid's extent.
 SMALL = dict(x_range_m=(-100.0, 300.0), y_range_m=(-150.0, 150.0), warm_up_s=200.0)
@@ -202,7 +203,7 @@ def test_a_plume_in_the_meandering_flow_meanders_more_with_distance(name):
     centre = []
     inside = []
     for seed in range(8):
-        plume = plume_for_scenario(name, seed=seed, spin_up_s=1100.0, dt=2.0)
+        plume = developed_plume(flow_config=MeanderingFlowConfig.preset(name), seed=seed, spin_up_s=1100.0, dt=2.0)
         pos = plume.positions
         centre.append([_centreline(pos, x) for x in xs])
         area = (pos[:, 0] >= 0) & (pos[:, 0] <= 500)
@@ -221,7 +222,7 @@ def test_the_dynamic_plume_moves_faster_than_the_meandering_one():
         moves = []
         for seed in range(6):
             flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
-            plume = LagrangianPlume(PlumeConfig(), flow_for_scenario(name, seed=flow_seq), seed=plume_seq)
+            plume = LagrangianPlume(PlumeConfig(), current_from_config(MeanderingFlowConfig.preset(name), seed=flow_seq), seed=plume_seq)
             plume.spin_up(800.0, dt=2.0)
             before = _centreline(plume.positions, 250.0)
             plume.spin_up(60.0, dt=1.0)
@@ -234,11 +235,13 @@ def _centreline(pos, x):
     return np.median(pos[np.abs(pos[:, 0] - x) < 5.0, 1])
 
 
-def test_the_straight_scenario_is_uniform_flow_and_unknown_scenarios_are_rejected():
-    flow = flow_for_scenario("straight", speed_mps=0.7)
+def test_no_config_is_uniform_flow_and_a_config_of_another_type_is_rejected():
+    flow = current_from_config(None, speed_mps=0.7)
     assert isinstance(flow, UniformFlow) and flow.velocity[0] == 0.7
-    with pytest.raises(ConfigError, match=r"scenario = 'wavy': must be one of 'straight', 'meander', 'dynamic'"):
-        flow_for_scenario("wavy")
+    meander = current_from_config(MeanderingFlowConfig.meander(), seed=1, speed_mps=0.7)
+    assert isinstance(meander, MeanderingFlow) and meander.config.mean_velocity_mps == (0.5, 0.0)
+    with pytest.raises(ConfigError, match=r"current_from_config.config = 'wavy': must be None \(uniform flow\) or a MeanderingFlowConfig"):
+        current_from_config("wavy")
 
 
 def test_presets_give_the_documented_noise_levels():

@@ -6,10 +6,11 @@ import warnings
 import numpy as np
 import pytest
 
-from plumesim.config import ConfigError, MeanderingFlowConfig, PlumeConfig
-from plumesim.fields import FieldSet
-from plumesim.flow import MeanderingFlow, UniformFlow
-from plumesim.plume import LagrangianPlume, PlumeCapacityWarning, plume_for_scenario
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.flow import MeanderingFlow, UniformFlow
+from plumesim.fields.plume import LagrangianPlume, PlumeCapacityWarning, developed_plume
+from plumesim.fields.protocol import FieldSet
+from plumesim.validation import ConfigError
 
 SMALL_FLOW = dict(x_range_m=(-100.0, 300.0), y_range_m=(-150.0, 150.0), warm_up_s=200.0)
 
@@ -303,9 +304,9 @@ def test_the_gaussian_kernel_shows_the_pair_which_side_the_centreline_is_on(rng,
 
 
 def test_scenario_plumes_reach_the_far_end_of_the_area_within_twenty_minutes():
-    plume = plume_for_scenario("straight", seed=3, spin_up_s=1200.0, dt=2.0)
-    assert plume.positions[:, 0].max() > 460.0
-    assert plume_for_scenario("meander", seed=3, spin_up_s=30.0).frozen
+    plume = developed_plume(seed=3, spin_up_s=1200.0, dt=2.0)
+    assert plume.positions[:, 0].max() > 460.0 and not plume.frozen
+    assert developed_plume(seed=3, spin_up_s=30.0, freeze=True).frozen
 
 
 def test_bad_arguments_are_rejected():

@@ -6,11 +6,11 @@ import numba
 import numpy as np
 import pytest
 
-from plumesim import _plume_kernels as K
-from plumesim import _plume_reference as R
-from plumesim.config import MeanderingFlowConfig, PlumeConfig
-from plumesim.flow import MeanderingFlow, UniformFlow
-from plumesim.plume import LagrangianPlume
+from plumesim.fields import _plume_kernels as K
+from plumesim.fields import _plume_reference as R
+from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.flow import MeanderingFlow, UniformFlow
+from plumesim.fields.plume import LagrangianPlume
 
 BOX = np.array([-50.0, 550.0, -300.0, 300.0, -30.0, 0.0])
 RISE = np.array([4.0 / 3.0 * 0.8, 2.0, 1.1, 6.0])  # (c43, z_v, a_v, height): a buoyant source

@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import AutopilotConfig, VehicleConfig
-from plumesim.control import Autopilot, NavState
 from plumesim.geometry import wrap_angle
-from plumesim.vehicle import Remus100Sim
+from plumesim.gnc.config import AutopilotConfig
+from plumesim.gnc.control import Autopilot
+from plumesim.vehicle.config import VehicleConfig
+from plumesim.vehicle.remus100 import Remus100Sim
+from plumesim.vehicle.state import NavState
 
 DT = 0.1
 

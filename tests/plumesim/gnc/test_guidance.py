@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from plumesim.geometry import signed_offset, wrap_angle
-from plumesim.guidance import LineCommand, LineOfSightGuidance, PolygonCommand
+from plumesim.gnc.guidance import LineCommand, LineOfSightGuidance, PolygonCommand
 
 
 def _fly(guidance, xy, heading, current, steps, dt=0.1, speed=2.0, max_rate=0.3):
@@ -35,7 +35,7 @@ def test_integral_los_cancels_a_cross_current():
 
 
 def test_proportional_los_leaves_a_steady_offset():
-    from plumesim.config import GuidanceConfig
+    from plumesim.gnc.config import GuidanceConfig
 
     g = LineOfSightGuidance(GuidanceConfig(kappa=0.0))
     g.set_command(LineCommand(start_xy=(0.0, 0.0), direction_rad=0.0))

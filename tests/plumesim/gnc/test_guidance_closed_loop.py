@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 
-from plumesim.control import Autopilot
 from plumesim.geometry import wrap_angle
-from plumesim.guidance import LineCommand, LineOfSightGuidance, PolygonCommand
-from plumesim.vehicle import Remus100Sim
+from plumesim.gnc.control import Autopilot
+from plumesim.gnc.guidance import LineCommand, LineOfSightGuidance, PolygonCommand
+from plumesim.vehicle.remus100 import Remus100Sim
 
 
 def _follow(sim, command, seconds):

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import SensorConfig
 from plumesim.geometry import signed_offset
-from plumesim.guidance import LineCommand, LineOfSightGuidance
-from plumesim.kinematic import KinematicVehicle, KinematicVehicleConfig
+from plumesim.gnc.guidance import LineCommand, LineOfSightGuidance
+from plumesim.mission.kinematic import KinematicVehicle, KinematicVehicleConfig
+from plumesim.vehicle.config import SensorConfig
 
 
 def vehicle(heading_deg=0.0, **kw):
@@ -68,11 +68,11 @@ def test_bad_vehicle_config():
         KinematicVehicleConfig(turning_diameter_m=0.0)
 
 
-# --- whole missions in the real Lagrangian plume (plumesim.plume) ------------------------------
+# --- whole missions in the real Lagrangian plume (plumesim.fields.plume) ------------------------------
 
-from plumesim.kinematic import run_kinematic_mission  # noqa: E402
-from plumesim.runners import kinematic_runner  # noqa: E402
-from plumesim.mission_log import SUMMARY_KEYS  # noqa: E402
+from plumesim.mission.kinematic import run_kinematic_mission  # noqa: E402
+from plumesim.mission.log import SUMMARY_KEYS  # noqa: E402
+from plumesim.mission.runners import kinematic_runner  # noqa: E402
 
 EVERY_BEHAVIOUR = {"find_plume", "track_in", "track_out", "reacquire", "declare_source", "return"}
 
@@ -123,7 +123,7 @@ def test_a_mission_is_the_same_for_the_same_seed():
 
 
 def test_the_monte_carlo_runner_applies_overrides():
-    from plumesim.evaluation import MissionSpec
+    from plumesim.evaluation.batch import MissionSpec
 
     with pytest.raises(ValueError, match="planner.bogus"):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("planner.bogus", 1),)))

@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from plumesim.mission_log import SUMMARY_KEYS, MissionRecorder, load_npz
+from plumesim.mission.log import SUMMARY_KEYS, MissionRecorder, load_npz
 from plumesim.planner.types import BEHAVIOURS, PlannerLog
 
 

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from plumesim.config import ConfigError
-from plumesim.flow import FrozenFlow, MeanderingFlow, UniformFlow
-from plumesim.scenarios import SCENARIOS, get_scenario, scenario_streams
+from plumesim.fields.flow import FrozenFlow, MeanderingFlow, UniformFlow
+from plumesim.mission.scenarios import SCENARIOS, get_scenario, scenario_streams
+from plumesim.validation import ConfigError
 
 
 @pytest.mark.parametrize("name", ["straight", "meander", "dynamic"])
@@ -98,3 +98,31 @@ def test_scenario_defaults_are_valid_and_the_outside_distance():
     # the seabed follows the plume's water column
     deep = dataclasses.replace(scn, plume=dataclasses.replace(scn.plume, domain=((-50.0, 550.0), (-300.0, 300.0), (-60.0, 0.0))))
     assert dataclasses.replace(deep, depth_m=50.0).depth_m == 50.0
+
+
+def test_the_planner_config_takes_the_missions_quantities_from_the_scenario():
+    from plumesim.mission.runners import planner_config_for, split_overrides
+    from plumesim.mission.scenarios import planner_config_for_scenario
+    from plumesim.planner import RobustPlannerConfig
+
+    scn = dataclasses.replace(SCENARIOS["straight"], speed_mps=1.2, depth_m=4.0, area_x_m=(-10.0, 520.0))
+    for strategy in ("dual", "dual_robust", "flow"):
+        cfg = planner_config_for_scenario(scn, strategy)
+        assert (cfg.speed_mps, cfg.depth_m, cfg.area_x_m, cfg.area_y_m) == (1.2, 4.0, (-10.0, 520.0), (-250.0, 250.0))
+    kept = planner_config_for_scenario(scn, "dual_robust", RobustPlannerConfig(theta_tr_deg=30.0))
+    assert kept.theta_tr_deg == 30.0 and kept.speed_mps == 1.2
+    sections = split_overrides({"planner.theta_tr_deg": 20.0})
+    assert planner_config_for("dual", sections, scn).depth_m == 4.0
+    with pytest.raises(ConfigError, match=r"planner.speed_mps = 1.5: is the scenario's: set scenario.speed_mps instead"):
+        planner_config_for("dual", split_overrides({"planner.speed_mps": 1.5}), scn)
+
+
+def test_the_speed_limit_is_full_thrust_against_the_drag_and_the_freeze_flag_is_checked():
+    from plumesim.mission.scenarios import MAX_SPEED_MPS
+    from plumesim.vehicle.config import PresteroConfig, VehicleConfig
+
+    assert MAX_SPEED_MPS == 2.57
+    assert -PresteroConfig().Xuu * MAX_SPEED_MPS**2 == pytest.approx(VehicleConfig().max_thrust_n, rel=1e-5)
+    with pytest.raises(ConfigError, match=r"Scenario.freeze_after_spin_up = 1: must be True or False"):
+        dataclasses.replace(SCENARIOS["straight"], freeze_after_spin_up=1)
+    assert SCENARIOS["meander"].freeze_after_spin_up and not SCENARIOS["dynamic"].freeze_after_spin_up

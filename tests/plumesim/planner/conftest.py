@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import SensorConfig
-from plumesim.guidance import LineCommand, PolygonCommand
+from plumesim.gnc.guidance import LineCommand, PolygonCommand
 from plumesim.planner import PlannerInput
-from plumesim.sensors import sensor_points
+from plumesim.vehicle.config import SensorConfig
+from plumesim.vehicle.sensors import sensor_points
 
 
 class Driver:

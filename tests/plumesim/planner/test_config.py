@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from plumesim.config import ConfigError
 from plumesim.planner import PlannerConfig
 from plumesim.planner.estimation import side_threshold
+from plumesim.validation import ConfigError
 
 
 def test_defaults_are_the_papers_numbers():

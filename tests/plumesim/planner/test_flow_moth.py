@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from plumesim.geometry import to_local
-from plumesim.guidance import PolygonCommand
+from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner import FLOW_TRANSITIONS, FlowMothConfig, FlowSensor, FlowSensorConfig, FlowSensorPlanner, PlannerInput
 
 

@@ -5,9 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import ConfigError
 from plumesim.geometry import to_local, wrap_angle
-from plumesim.guidance import LineCommand, PolygonCommand
+from plumesim.gnc.guidance import LineCommand, PolygonCommand
 from plumesim.planner import (
     DUAL_TRANSITIONS,
     Coordinator,
@@ -18,6 +17,7 @@ from plumesim.planner import (
 )
 from plumesim.planner.context import Behaviour
 from plumesim.planner.estimation import fit_centreline, source_estimate_eq56
+from plumesim.validation import ConfigError
 
 CL = math.pi  # a prior centreline pointing up-flow (-x), to test Track-In without mapping
 

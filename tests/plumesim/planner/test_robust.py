@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from plumesim.geometry import signed_offset, to_local
-from plumesim.guidance import PolygonCommand
+from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner import ROBUST_TRANSITIONS, PlannerConfig, RobustDualPlanner, RobustPlannerConfig, make_planner
 from tests.plumesim.planner.test_fsm import into_track_in, last_transition, lcdp_s_cycle, mapped
 
@@ -192,7 +192,7 @@ def _input(driver):
 
 
 def test_robust_config_names_bad_values():
-    from plumesim.config import ConfigError
+    from plumesim.validation import ConfigError
 
     with pytest.raises(ConfigError, match="RobustPlannerConfig.verify_half_width_m = -1.0"):
         RobustPlannerConfig(verify_half_width_m=-1.0)

@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.kinematic import KinematicVehicle, KinematicVehicleConfig, fly_mission
-from plumesim.mission_log import MissionRecorder
+from plumesim.mission.kinematic import KinematicVehicle, KinematicVehicleConfig, fly_mission
+from plumesim.mission.log import MissionRecorder
 from plumesim.planner import PlannerConfig, make_planner
 
 THRESHOLD = 0.02  # detection threshold on the synthetic concentration (1/m)

@@ -3,7 +3,7 @@
 import mujoco
 import numpy as np
 
-from plumesim.render_geoms import GeomWriter, SphereBlock
+from plumesim.render.geoms import GeomWriter, SphereBlock
 
 _SCENE_XML = "<mujoco><worldbody><geom type='box' size='1 1 1'/><geom type='sphere' size='0.5' pos='3 0 0'/></worldbody></mujoco>"
 

@@ -13,15 +13,16 @@ import pytest
 from PIL import Image
 
 import tasks
-from plumesim.config import ConfigError, RenderConfig, VideoConfig
-from plumesim.missions import run_mission
-from plumesim.policy import PlannerPolicy
-from plumesim.render import MissionRenderer, hud_state, layout
-from plumesim.render_backend import RenderBackendError, probe_backend
-from plumesim.render_hud import HudState, Panel, draw_hud
-from plumesim.video import MissionVideo
+from plumesim.mission.missions import run_mission
+from plumesim.mission.policy import PlannerPolicy
+from plumesim.render.backend import RenderBackendError, probe_backend
+from plumesim.render.config import RenderConfig, VideoConfig
+from plumesim.render.hud import HudState, Panel, draw_hud
+from plumesim.render.renderer import MissionRenderer, hud_state, layout
+from plumesim.render.video import MissionVideo
+from plumesim.validation import ConfigError
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / "scripts" / "render_video.py"
 
 # A small composite: overview 192 x 192 on the left, chase and top-down 128 x 96 on the right.
@@ -107,7 +108,7 @@ def test_plume_particles_reach_the_image_where_the_plume_is(clip):
     for draw in (True, False):
         cfg = RenderConfig(width_px=320, height_px=192, draw_plume=draw, hud=False, max_particles_overview=3000)
         with MissionRenderer(env, cfg) as renderer:
-            from plumesim.render_scene import MissionTrace
+            from plumesim.render.scene import MissionTrace
 
             frames[draw] = renderer.render(env, policy, MissionTrace(cfg)).astype(int)
             assert renderer.decorator.dropped_geoms == 0  # the scenes have room for every decoration
@@ -130,7 +131,7 @@ def test_chase_view_shows_particles_when_in_the_plume():
     env.physics.place_vehicle((300.0, 0.0, -10.0), math.pi, 2.0)  # on the centreline, heading up-flow
     env.physics.forward()
     policy = PlannerPolicy("dual")
-    from plumesim.render_scene import MissionTrace
+    from plumesim.render.scene import MissionTrace
 
     out = {}
     for draw in (True, False):
@@ -293,11 +294,11 @@ def test_script_rejects_bad_arguments():
 def test_rendering_is_not_on_the_mission_path():
     code = (
         "import sys, tasks\n"
-        "from plumesim.missions import run_mission\n"
-        "from plumesim.policy import PlannerPolicy\n"
+        "from plumesim.mission.missions import run_mission\n"
+        "from plumesim.mission.policy import PlannerPolicy\n"
         "env = tasks.load('straight', seed=1, time_limit=0.5)\n"
         "run_mission(env, PlannerPolicy('dual'), task='straight', strategy='dual', seed=1)\n"
-        "print(sorted(m for m in sys.modules if m.startswith(('plumesim.render', 'plumesim.video'))))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('plumesim.render')))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr

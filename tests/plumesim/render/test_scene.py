@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import RenderConfig
 from plumesim.planner.types import PlannerLog
-from plumesim.render_scene import (
+from plumesim.render.config import RenderConfig
+from plumesim.render.scene import (
     MissionTrace,
     centreline_of,
     colour_lut,
@@ -43,9 +43,9 @@ def test_particle_keys_follow_the_particle_not_its_index(rng):
 def test_a_real_plumes_keys_hold_between_its_moves_and_while_frozen():
     # regression: keys built from plume.time drifted on every 0.1 s step between the plume's
     # 0.5 s moves (and on every step of a frozen plume), so the video re-drew its subsample
-    from plumesim.config import PlumeConfig
-    from plumesim.flow import UniformFlow
-    from plumesim.plume import LagrangianPlume
+    from plumesim.fields.config import PlumeConfig
+    from plumesim.fields.flow import UniformFlow
+    from plumesim.fields.plume import LagrangianPlume
 
     plume = LagrangianPlume(PlumeConfig(release_rate=20.0, update_interval_s=0.5), UniformFlow((0.5, 0.0, 0.0)), seed=0)
     plume.spin_up(60.0)
@@ -135,10 +135,10 @@ def test_centreline_passes_through_the_fitted_points():
 
 @pytest.mark.parametrize("colour_by", ["concentration", "age"])
 def test_prepare_particles_colours_the_stable_subsample(colour_by):
-    from plumesim.config import PlumeConfig
-    from plumesim.flow import UniformFlow
-    from plumesim.plume import LagrangianPlume
-    from plumesim.render_scene import SceneDecorator, plume_particle_keys
+    from plumesim.fields.config import PlumeConfig
+    from plumesim.fields.flow import UniformFlow
+    from plumesim.fields.plume import LagrangianPlume
+    from plumesim.render.scene import SceneDecorator, plume_particle_keys
 
     plume = LagrangianPlume(PlumeConfig(release_rate=50.0), UniformFlow((0.5, 0.0, 0.0)), seed=1)
     plume.spin_up(200.0)

@@ -2,8 +2,8 @@
 
 import pytest
 
-from plumesim.config import VideoConfig
-from plumesim.video import MissionVideo, scheduled_frame_count
+from plumesim.render.config import VideoConfig
+from plumesim.render.video import MissionVideo, scheduled_frame_count
 
 
 def test_frames_fall_on_the_simulated_clock():

@@ -9,12 +9,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from plumesim.config import MujocoFluidConfig, PresteroConfig, VehicleConfig
-from plumesim.fluid_fit import fit_mujoco_fluid, fluid_wrench_body
-from plumesim.hydrodynamics import MujocoFluidHydrodynamics, PresteroHydrodynamics, propeller_speed_for_thrust
-from plumesim.vehicle import Remus100Sim, build_model, from_ned, quat_from_ned_euler, to_ned
+from plumesim.vehicle.config import MujocoFluidConfig, PresteroConfig, VehicleConfig
+from plumesim.vehicle.fluid_fit import fit_mujoco_fluid, fluid_wrench_body
+from plumesim.vehicle.hydrodynamics import MujocoFluidHydrodynamics, PresteroHydrodynamics, propeller_speed_for_thrust
+from plumesim.vehicle.remus100 import Remus100Sim, build_model, from_ned, quat_from_ned_euler, to_ned
 
-_spec = importlib.util.spec_from_file_location("prestero_rk4", Path(__file__).resolve().parents[1] / "oracle" / "prestero_rk4.py")
+_spec = importlib.util.spec_from_file_location("prestero_rk4", Path(__file__).resolve().parents[3] / "tests" / "oracle" / "prestero_rk4.py")
 oracle = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(oracle)
 
@@ -127,3 +127,20 @@ def test_mujoco_alternative_uses_the_fluid_model_and_the_wind():
     with pytest.raises(ValueError, match="opt.density > 0"):
         MujocoFluidHydrodynamics(build_model(scene=False))
     assert isinstance(Remus100Sim().hydrodynamics, PresteroHydrodynamics)
+
+
+def test_params_are_packed_by_name_and_a_misspelled_name_is_an_error():
+    from plumesim.vehicle import _hydro_kernels as HK
+
+    for i, name in enumerate(HK.PARAM_NAMES):
+        assert getattr(HK, f"P_{name}") == i
+    values = {name: float(i) for i, name in enumerate(HK.PARAM_NAMES)}
+    np.testing.assert_array_equal(HK.pack_params(values), np.arange(len(HK.PARAM_NAMES), dtype=float))
+    typo = dict(values)
+    typo["Xuuu"] = typo.pop("Xuu")
+    with pytest.raises(ValueError, match=r"missing \['Xuu'\], unknown \['Xuuu'\]"):
+        HK.pack_params(typo)
+    with pytest.raises(ValueError, match=r"Mqq = None: must be a finite number"):
+        HK.pack_params({**values, "Mqq": None})
+    with pytest.raises(ValueError, match=r"Zww = nan: must be a finite number"):
+        HK.pack_params({**values, "Zww": float("nan")})

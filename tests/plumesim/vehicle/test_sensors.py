@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from plumesim.config import ConfigError, PlumeConfig, SensorConfig
-from plumesim.flow import UniformFlow
-from plumesim.plume import LagrangianPlume
-from plumesim.sensors import ChemicalSensorPair, SensorReading, sensor_points
+from plumesim.fields.config import PlumeConfig
+from plumesim.fields.flow import UniformFlow
+from plumesim.fields.plume import LagrangianPlume
+from plumesim.validation import ConfigError
+from plumesim.vehicle.config import SensorConfig
+from plumesim.vehicle.sensors import ChemicalSensorPair, SensorReading, sensor_points
 
 MASS_G = 0.2  # 2 g/s over 10 particles/s
 
@@ -95,7 +97,9 @@ def test_sensor_pair_rejects_bad_arguments(plume):
     "kwargs, message",
     [
         (dict(rate_hz=0.0), r"SensorConfig\.rate_hz = 0\.0: must be > 0"),
-        (dict(separation_m=-0.2), r"SensorConfig\.separation_m = -0\.2: must be > 0"),
+        (dict(separation_m=-0.2), r"SensorConfig\.separation_m = -0\.2: must be in \[0\.01, 2\]"),
+        # the MJCF sites' limit too (VehicleConfig.sensor_separation_m): one range, SENSOR_SEPARATION_RANGE_M
+        (dict(separation_m=3.0), r"SensorConfig\.separation_m = 3\.0: must be in \[0\.01, 2\]"),
         (dict(nose_offset_m=math.inf), r"SensorConfig\.nose_offset_m = inf: must be finite"),
         (dict(sensing_radius_m=0.0), r"SensorConfig\.sensing_radius_m = 0\.0: must be > 0"),
         (dict(threshold_gpm3=-1.0), r"SensorConfig\.threshold_gpm3 = -1\.0: must be >= 0"),

@@ -10,11 +10,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from plumesim import hull
-from plumesim._hydro_kernels import disc_fraction, hull_submersion
-from plumesim.config import ConfigError, PresteroConfig, VehicleConfig
-from plumesim.hydrodynamics import added_mass_matrix, rigid_body_mass_matrix
-from plumesim.vehicle import Remus100Sim, quat_from_ned_euler, to_ned
+from plumesim.validation import ConfigError
+from plumesim.vehicle import hull
+from plumesim.vehicle._hydro_kernels import disc_fraction, hull_submersion
+from plumesim.vehicle.config import PresteroConfig, VehicleConfig
+from plumesim.vehicle.hydrodynamics import added_mass_matrix, rigid_body_mass_matrix
+from plumesim.vehicle.remus100 import Remus100Sim, quat_from_ned_euler, to_ned
 
 FULL_CLIMB = [1.0, 0.0, -1.0]  # full thrust, stern planes full rise (negative delta_s: nose up)
 

@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from plumesim.config import ConfigError, PresteroConfig, VehicleConfig
-from plumesim.vehicle import (
+from plumesim.validation import ConfigError
+from plumesim.vehicle.config import PresteroConfig, VehicleConfig
+from plumesim.vehicle.remus100 import (
     FIN_JOINTS,
     Remus100Accessors,
     Remus100Sim,
@@ -102,8 +103,8 @@ def test_chem_sites_port_and_starboard(separation_m, heading_deg):
     np.testing.assert_allclose(sim.data.site_xpos[sid], left, atol=1e-9)
     np.testing.assert_allclose(sim.vehicle.site_position(sim.data, "imu"), [100.0, -50.0, -10.0], atol=1e-12)
     # The kinematic harness's sensor model puts its sensors exactly where the MJCF sites are.
-    from plumesim.config import SensorConfig
-    from plumesim.sensors import sensor_points
+    from plumesim.vehicle.config import SensorConfig
+    from plumesim.vehicle.sensors import sensor_points
 
     kinematic = sensor_points((100.0, -50.0, -10.0), h, SensorConfig(separation_m=separation_m))
     np.testing.assert_allclose(kinematic, np.stack([left, right]), atol=1e-9)

@@ -1,0 +1,130 @@
+"""Statistics of a batch's rows: success rates with Wilson intervals, errors, times (:func:`summarize`),
+and section III.E's two source estimates recomputed from each declaration's evidence."""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from plumesim.mission.scenarios import get_scenario, scenario_order
+
+__all__ = ["FAR_OFF_M", "wilson_interval", "summarize", "paper_estimators"]
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (Wilson 1927); ``(0, 1)`` when ``n`` is 0."""
+    if n < 0 or not 0 <= successes <= n:
+        raise ValueError(f"successes = {successes}, n = {n}: need 0 <= successes <= n")
+    if n == 0:
+        return 0.0, 1.0
+    z = _normal_quantile(0.5 + confidence / 2.0)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _normal_quantile(p: float) -> float:
+    """Inverse standard normal CDF by bisection on erf (exact to ~1e-12; no SciPy needed)."""
+    lo, hi = -10.0, 10.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if 0.5 * (1 + math.erf(mid / math.sqrt(2))) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+FAR_OFF_M = 10.0
+"""A declaration farther than this from the true source is "far off" (issue 11): twice the success radius."""
+
+
+def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
+    """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
+    mean, median, 90th-percentile and worst localisation error and mean time to declaration (over
+    declared missions), the mean error over the successes, the declarations farther than
+    ``FAR_OFF_M`` (``far_off``), the share of stated radii that hold the true source
+    (``radius_coverage``, None where no radius is stated), mean time to the first detection (over
+    missions with one; these None when there are none), and the count of missions that failed
+    with an error (not counted in ``n``)."""
+    groups: dict[tuple, list] = defaultdict(list)
+    for row in rows:
+        overrides = tuple(sorted((row.get("overrides") or {}).items()))
+        groups[(row["task"], row["strategy"], row.get("vehicle", "mujoco"), overrides)].append(row)
+    out = []
+    by_task = lambda kv: (scenario_order(kv[0][0]), str(kv[0]))  # noqa: E731
+    for (task, strategy, vehicle, overrides), members in sorted(groups.items(), key=by_task):
+        ok = [r for r in members if r.get("status") == "ok"]
+        n = len(ok)
+        k = sum(bool(r.get("success")) for r in ok)
+        declared = [r for r in ok if r.get("declared")]
+        errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
+        times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
+        first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
+        success_errors = np.array([r["error_m"] for r in ok if r.get("success")], dtype=float)
+        radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
+        stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
+        lo, hi = wilson_interval(k, n)
+        out.append({
+            "task": task,
+            "strategy": strategy,
+            "vehicle": vehicle,
+            "overrides": dict(overrides),
+            "n": n,
+            "successes": k,
+            "success_rate": k / n if n else None,
+            "ci95_low": lo,
+            "ci95_high": hi,
+            "declared": len(declared),
+            "error_mean_m": float(errors.mean()) if errors.size else None,
+            "error_median_m": float(np.median(errors)) if errors.size else None,
+            "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
+            "error_max_m": float(errors.max()) if errors.size else None,
+            "error_mean_success_m": float(success_errors.mean()) if success_errors.size else None,
+            "far_off": int(np.sum(errors > FAR_OFF_M)),
+            "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
+            "t_declared_mean_s": float(times.mean()) if times.size else None,
+            "t_first_detection_mean_s": float(first.mean()) if first.size else None,
+            "failed_runs": len(members) - n,
+        })
+    return out
+
+
+def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
+    """Section III.E's two source estimates recomputed from each declaration's evidence, per task and strategy.
+
+    Every declared row whose evidence holds the declaring LCDP-S and CL_dir (the ``dual`` and
+    ``dual_robust`` strategies) is re-estimated with each of ``SOURCE_ESTIMATORS`` (eq. 5-6 and
+    the most-left LCDP-S): the declaration's timing is the rule's, only the estimate differs, so
+    both are measured on the same missions without flying them again.
+    """
+    from plumesim.planner.estimation import SOURCE_ESTIMATORS
+
+    groups: dict[tuple, list] = defaultdict(list)
+    for row in rows:
+        evidence = row.get("evidence") or {}
+        if row.get("status") == "ok" and evidence.get("lcdp_s_used") and evidence.get("cl_dir_deg") is not None:
+            groups[(row["task"], row["strategy"], tuple(sorted((row.get("overrides") or {}).items())))].append(row)
+    out = []
+    for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
+        n = sum(1 for r in rows if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy)
+                and tuple(sorted((r.get("overrides") or {}).items())) == overrides)  # fmt: skip
+        for name, estimator in SOURCE_ESTIMATORS.items():
+            errors = []
+            for r in members:
+                est = estimator(r["evidence"]["lcdp_s_used"], math.radians(r["evidence"]["cl_dir_deg"]))
+                errors.append(math.dist(est.xy, r["source_true"]))
+            errors = np.array(errors)
+            wins = errors <= get_scenario(task).success_radius_m
+            out.append({
+                "task": task, "strategy": strategy, "overrides": dict(overrides), "estimator": name, "n": n,
+                "declared": len(members), "successes": int(wins.sum()),
+                "error_mean_m": float(errors.mean()), "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
+                "error_max_m": float(errors.max()),
+            })  # fmt: skip
+    return out
