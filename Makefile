@@ -5,7 +5,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out/demo
 
-.PHONY: demo test test-all bench clean
+.PHONY: demo test test-all lint bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -27,10 +27,15 @@ $(VENV)/.installed-all: pyproject.toml | $(PY)
 demo: $(VENV)/.installed-base
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) scripts/demo.py --out $(OUT)
 
-test: $(VENV)/.installed-dev
+# ruff (settings in pyproject.toml) before the tests: lint, and the formatting left as ruff writes it.
+lint: $(VENV)/.installed-dev
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+test: lint
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
 
-test-all: $(VENV)/.installed-all
+test-all: $(VENV)/.installed-all lint
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -m ''
 
 bench: $(VENV)/.installed-base
