@@ -160,7 +160,9 @@ TIME_LIMIT_S = number(gt=0.0, le=MAX_TIME_LIMIT_S, why="seconds; at most a day, 
 def output_path(text: str) -> Path:
     """An argparse type for an output path: refuses ``''`` (which would write into the current folder)."""
     if not text.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: must name a file or folder (an empty path would write into the current folder)")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: must name a file or folder (an empty path would write into the current folder)"
+        )
     return Path(text)
 
 
@@ -212,7 +214,9 @@ def check_output_dir(option: str, path, files: Iterable[str] = ()) -> Path:
     ``files`` are the names the script will write there: each must not be a folder already.
     """
     if path is None or not str(path).strip():
-        raise UsageError(option, "" if path is None else str(path), "must name a folder (an empty path would write into the current folder)")
+        raise UsageError(
+            option, "" if path is None else str(path), "must name a folder (an empty path would write into the current folder)"
+        )
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UsageError(option, str(path), "is a file; a folder is needed there")

@@ -49,8 +49,15 @@ def main(argv=None) -> int:
     parser.add_argument("--strategy", choices=STRATEGIES, default="dual")
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
     parser.add_argument("--no-video", action="store_true", help="no mission video")
-    parser.add_argument("--video-speedup", type=cli.number(gt=0.0), default=None, help=f"simulated seconds per video second (default {VIDEO_SPEEDUP:g})")
-    parser.add_argument("--video-fps", type=cli.number(gt=0.0), default=None, help=f"video frames per second (default {VIDEO_FPS:g})")
+    parser.add_argument(
+        "--video-speedup",
+        type=cli.number(gt=0.0),
+        default=None,
+        help=f"simulated seconds per video second (default {VIDEO_SPEEDUP:g})",
+    )
+    parser.add_argument(
+        "--video-fps", type=cli.number(gt=0.0), default=None, help=f"video frames per second (default {VIDEO_FPS:g})"
+    )
     args = parser.parse_args(argv)
     video_config = None
     try:
@@ -84,9 +91,13 @@ def main(argv=None) -> int:
                 video = MissionVideo(stage / "mission.mp4", render_config=RenderConfig(width_px=960, height_px=540),
                                      video_config=video_config, title=f"{args.task} / {args.strategy} / seed {args.seed}")  # fmt: skip
             with video if video is not None else contextlib.nullcontext():  # an error removes the half-written video
-                summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video)
+                summary, recorder = run_mission(
+                    env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video
+                )
             paths = write_mission_outputs(recorder, stage, plume=env.physics.plume)
-            paths.append(plume_figure(env.physics.plume, stage / "plume.png", title=f"{args.task} plume at the end of the mission"))
+            paths.append(
+                plume_figure(env.physics.plume, stage / "plume.png", title=f"{args.task} plume at the end of the mission")
+            )
             if video is not None:
                 result = video.close()
                 paths.append(result.path)

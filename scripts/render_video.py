@@ -35,19 +35,34 @@ _OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "spe
 def main(argv=None) -> int:
     parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline")
+    parser.add_argument(
+        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
+    )
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
-    parser.add_argument("--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)")
+    parser.add_argument(
+        "--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)"
+    )
     parser.add_argument("--width", type=cli.number(kind=int), default=RenderConfig.width_px, help="frame width in px (even)")
     parser.add_argument("--height", type=cli.number(kind=int), default=RenderConfig.height_px, help="frame height in px (even)")
     parser.add_argument("--fps", type=cli.number(), default=VideoConfig.fps, help="video frames per second")
     parser.add_argument("--speedup", type=cli.number(), default=VideoConfig.speedup, help="simulated seconds per video second")
-    parser.add_argument("--start", type=cli.number(ge=0.0, lt=cli.MAX_TIME_LIMIT_S), default=0.0, help="simulated time of the first frame (s)")
+    parser.add_argument(
+        "--start", type=cli.number(ge=0.0, lt=cli.MAX_TIME_LIMIT_S), default=0.0, help="simulated time of the first frame (s)"
+    )
     parser.add_argument("--duration", type=cli.TIME_LIMIT_S, default=None, help="simulated seconds to show (default: to the end)")
     parser.add_argument("--camera", choices=RENDER_VIEWS, default=RenderConfig.view)
-    parser.add_argument("--frames", type=cli.output_path, default=None, metavar="DIR", help="also write the rendered frames as PNGs here")
-    parser.add_argument("--hold", type=cli.number(), default=VideoConfig.hold_end_s, help="seconds of video the last frame is held")
-    parser.add_argument("--crf", type=cli.number(kind=int), default=VideoConfig.crf, help=f"x264 quality: 0 lossless .. 51 worst (default {VideoConfig.crf})")
+    parser.add_argument(
+        "--frames", type=cli.output_path, default=None, metavar="DIR", help="also write the rendered frames as PNGs here"
+    )
+    parser.add_argument(
+        "--hold", type=cli.number(), default=VideoConfig.hold_end_s, help="seconds of video the last frame is held"
+    )
+    parser.add_argument(
+        "--crf",
+        type=cli.number(kind=int),
+        default=VideoConfig.crf,
+        help=f"x264 quality: 0 lossless .. 51 worst (default {VideoConfig.crf})",
+    )
     parser.add_argument("--no-plume", action="store_true", help="do not draw the plume's particles")
     parser.add_argument("--no-hud", action="store_true", help="no heads-up display")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -28,7 +28,9 @@ from plumesim.vehicle.config import HYDRODYNAMICS_MODELS  # noqa: E402
 def main(argv=None) -> int:
     parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline")
+    parser.add_argument(
+        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
+    )
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
@@ -64,8 +66,10 @@ def main(argv=None) -> int:
         first, where = summary["t_first_detection_s"], summary["first_detection_xy"]
         print(f"{args.task} / {args.strategy} / seed {args.seed}: {outcome}")
         print("first detection: " + ("none" if first is None else f"{first:.1f} s at ({where[0]:.1f}, {where[1]:.1f})"))
-        print(f"simulated {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s of wall time "
-              f"({summary['sim_time_s'] / summary['wall_time_s']:.0f}x real time), {summary['distance_m']:.0f} m travelled")
+        print(
+            f"simulated {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s of wall time "
+            f"({summary['sim_time_s'] / summary['wall_time_s']:.0f}x real time), {summary['distance_m']:.0f} m travelled"
+        )
     return 0
 
 

@@ -332,9 +332,7 @@ class PlumeTracing(base.Task):
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
         if action.shape != (N_ACTUATORS + 3,) or not np.all(np.isfinite(action)):
-            raise ValueError(
-                f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)"
-            )
+            raise ValueError(f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)")
         physics.set_actuators(np.clip(action[:N_ACTUATORS], -1.0, 1.0))
         if action[N_ACTUATORS] > 0.5 and self.declared_xy is None:
             self.declared_xy = (float(action[N_ACTUATORS + 1]), float(action[N_ACTUATORS + 2]))

@@ -59,7 +59,9 @@ def test_the_layer_check_sees_an_upward_import():
 
 @pytest.mark.parametrize("folder", ["plumesim", "tasks", "scripts"])
 def test_no_module_is_over_500_lines(folder):
-    long = [f"{p.relative_to(ROOT)}: {n}" for p in (ROOT / folder).rglob("*.py") if (n := len(p.read_text().splitlines())) > MAX_LINES]
+    long = [
+        f"{p.relative_to(ROOT)}: {n}" for p in (ROOT / folder).rglob("*.py") if (n := len(p.read_text().splitlines())) > MAX_LINES
+    ]
     assert not long, long
 
 

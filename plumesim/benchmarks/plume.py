@@ -130,7 +130,11 @@ def _mission_step_figures(repeats: int, all_threads: int) -> dict:
                     plume.concentration(SENSORS)
                 samples.append((time.perf_counter() - t0) / 100)
             per_step = statistics.median(samples)
-            out[label] = {"particles": plume.n_particles, "step_and_query_us": per_step * 1e6, "real_time_factor": DT_S / per_step}
+            out[label] = {
+                "particles": plume.n_particles,
+                "step_and_query_us": per_step * 1e6,
+                "real_time_factor": DT_S / per_step,
+            }
     finally:
         numba.set_num_threads(previous)
     return out

@@ -125,7 +125,9 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
             raise ValueError(f"seeds = {text!r}: part {part!r}: each seed must be in [0, {SEED_MAX}]")
         count += hi_i - lo_i + 1
         if count > max_count:
-            raise ValueError(f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions: {_WHY_MAX})")
+            raise ValueError(
+                f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions: {_WHY_MAX})"
+            )
         ranges.append((lo_i, hi_i))
     if not ranges:
         raise ValueError(f"seeds = {text!r}: no seeds given (expected e.g. 0-99 or 0,3,5)")
@@ -333,8 +335,14 @@ def _run_local(pending, runner, workers, record) -> None:
             pool.shutdown(wait=True)
             if attempt == _POOL_RESTARTS:
                 for key, spec in list(remaining.items()):
-                    record({"key": key, **spec.to_dict(), "status": "error",
-                            "error": "worker process died (the pool broke repeatedly)"})
+                    record(
+                        {
+                            "key": key,
+                            **spec.to_dict(),
+                            "status": "error",
+                            "error": "worker process died (the pool broke repeatedly)",
+                        }
+                    )
                 return
         except BaseException:
             _stop_pool(pool)

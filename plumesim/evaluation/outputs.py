@@ -21,7 +21,10 @@ def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None) -> 
     """
     out_dir = Path(out_dir)
     with staged_folder(out_dir) as stage:
-        paths = [Path(recorder.save_npz(stage / "mission.npz")), write_json(stage / "summary.json", _jsonable(recorder.summary()))]
+        paths = [
+            Path(recorder.save_npz(stage / "mission.npz")),
+            write_json(stage / "summary.json", _jsonable(recorder.summary())),
+        ]
         paths += mission_figures(recorder, stage, plume=plume)
     return [out_dir / p.name for p in paths]
 

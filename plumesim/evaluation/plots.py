@@ -249,8 +249,15 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
         result += f" at {summary['t_declared_s']:.0f} s, error {summary['error_m']:.1f} m"
     return [
         trajectory_figure(arrays, log, summary, out_dir / f"{prefix}trajectory.png", plume=plume, title=f"{name}: {result}"),
-        trajectory_figure(arrays, log, summary, out_dir / f"{prefix}trajectory_source.png", plume=plume,
-                          title=f"{name}: near the source", zoom=True),  # fmt: skip
+        trajectory_figure(
+            arrays,
+            log,
+            summary,
+            out_dir / f"{prefix}trajectory_source.png",
+            plume=plume,
+            title=f"{name}: near the source",
+            zoom=True,
+        ),  # fmt: skip
         cl_dir_figure(log, summary, out_dir / f"{prefix}cl_dir.png"),
         heading_figure(arrays, out_dir / f"{prefix}heading.png", title=f"{name}: heading"),
     ]

@@ -82,7 +82,10 @@ class ResultsFile:
         if repeated:
             self.repairs.append(f"{self.path}: {repeated} repeated row(s) of the same mission counted once (the last that ran)")
         if self.repairs or (data and not data.endswith(b"\n")):
-            write_text(self.path, "".join(json.dumps(r, separators=(",", ":"), default=_json_default) + "\n" for r in self._rows.values()))
+            write_text(
+                self.path,
+                "".join(json.dumps(r, separators=(",", ":"), default=_json_default) + "\n" for r in self._rows.values()),
+            )
 
     def _parse(self, raw: bytes, number: int) -> dict:
         where = f"{self.path}: line {number}"
@@ -120,7 +123,7 @@ class ResultsFile:
         try:
             view = memoryview(data)
             while view:
-                view = view[os.write(fd, view):]
+                view = view[os.write(fd, view) :]
             os.fsync(fd)
         except OSError as exc:
             try:

@@ -70,28 +70,30 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
         stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
         lo, hi = wilson_interval(k, n)
-        out.append({
-            "task": task,
-            "strategy": strategy,
-            "vehicle": vehicle,
-            "overrides": dict(overrides),
-            "n": n,
-            "successes": k,
-            "success_rate": k / n if n else None,
-            "ci95_low": lo,
-            "ci95_high": hi,
-            "declared": len(declared),
-            "error_mean_m": float(errors.mean()) if errors.size else None,
-            "error_median_m": float(np.median(errors)) if errors.size else None,
-            "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
-            "error_max_m": float(errors.max()) if errors.size else None,
-            "error_mean_success_m": float(success_errors.mean()) if success_errors.size else None,
-            "far_off": int(np.sum(errors > FAR_OFF_M)),
-            "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
-            "t_declared_mean_s": float(times.mean()) if times.size else None,
-            "t_first_detection_mean_s": float(first.mean()) if first.size else None,
-            "failed_runs": len(members) - n,
-        })
+        out.append(
+            {
+                "task": task,
+                "strategy": strategy,
+                "vehicle": vehicle,
+                "overrides": dict(overrides),
+                "n": n,
+                "successes": k,
+                "success_rate": k / n if n else None,
+                "ci95_low": lo,
+                "ci95_high": hi,
+                "declared": len(declared),
+                "error_mean_m": float(errors.mean()) if errors.size else None,
+                "error_median_m": float(np.median(errors)) if errors.size else None,
+                "error_p90_m": float(np.percentile(errors, 90)) if errors.size else None,
+                "error_max_m": float(errors.max()) if errors.size else None,
+                "error_mean_success_m": float(success_errors.mean()) if success_errors.size else None,
+                "far_off": int(np.sum(errors > FAR_OFF_M)),
+                "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
+                "t_declared_mean_s": float(times.mean()) if times.size else None,
+                "t_first_detection_mean_s": float(first.mean()) if first.size else None,
+                "failed_runs": len(members) - n,
+            }
+        )
     return out
 
 

@@ -173,4 +173,3 @@ def advance_interior_reference(old, dt, dx, dy, half_kx, half_ky):
         )
         new[ii, jj, c] = total + lap
     return new
-

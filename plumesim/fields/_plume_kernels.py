@@ -78,11 +78,7 @@ def _uniforms(key, counter):
 @numba.njit(cache=True, inline="always")
 def cell_hash(ix, iy, iz):
     """Hash of a cell: its three indices packed into 63 bits, then mixed (still unique per cell)."""
-    packed = (
-        np.uint64(ix + CELL_OFFSET)
-        | (np.uint64(iy + CELL_OFFSET) << _SH21)
-        | (np.uint64(iz + CELL_OFFSET) << _SH42)
-    )
+    packed = np.uint64(ix + CELL_OFFSET) | (np.uint64(iy + CELL_OFFSET) << _SH21) | (np.uint64(iz + CELL_OFFSET) << _SH42)
     return mix64(packed)
 
 
@@ -95,7 +91,9 @@ def _rise(age, rise):
 
 
 @numba.njit(cache=True, inline="always")
-def _step_chunk(c, pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count):
+def _step_chunk(
+    c, pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
+):
     """Move the particles of chunk c (see :func:`step_particles`)."""
     lo = c * CHUNK
     hi = min(n, lo + CHUNK)
@@ -140,7 +138,9 @@ def _check_lengths(pos, n, use_grid, pvel, removed_count):
 
 
 @numba.njit(cache=True, parallel=True)
-def step_particles(pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count):
+def step_particles(
+    pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
+):
     """Move the first ``n`` particles by one step of ``dt`` seconds, in parallel over fixed chunks.
 
     Each particle is advected by the current at its position (bilinear on ``velocity`` with
@@ -153,15 +153,57 @@ def step_particles(pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, b
     """
     _check_lengths(pos, n, use_grid, pvel, removed_count)
     for c in numba.prange((n + CHUNK - 1) // CHUNK):
-        _step_chunk(c, pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count)
+        _step_chunk(
+            c,
+            pos,
+            age,
+            cell,
+            n,
+            dt,
+            amp,
+            velocity,
+            grid,
+            pvel,
+            use_grid,
+            box,
+            max_age,
+            rise,
+            reflect,
+            key,
+            inv_h,
+            removed,
+            removed_count,
+        )
 
 
 @numba.njit(cache=True)
-def step_particles_serial(pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count):
+def step_particles_serial(
+    pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
+):
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
     _check_lengths(pos, n, use_grid, pvel, removed_count)
     for c in range((n + CHUNK - 1) // CHUNK):
-        _step_chunk(c, pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count)
+        _step_chunk(
+            c,
+            pos,
+            age,
+            cell,
+            n,
+            dt,
+            amp,
+            velocity,
+            grid,
+            pvel,
+            use_grid,
+            box,
+            max_age,
+            rise,
+            reflect,
+            key,
+            inv_h,
+            removed,
+            removed_count,
+        )
 
 
 @numba.njit(cache=True)
@@ -301,7 +343,9 @@ def _neighbour_sum(px, py, pz, radius, inv_two_sigma2, pos, cell, mask, starts, 
 def count_in_spheres(points, radius, pos, cell, mask, starts, order, inv_h, cell_box, out):
     """Number of particles within ``radius`` of each point (the top-hat sensing sphere), through the hash."""
     for p in range(points.shape[0]):
-        out[p] = int(_neighbour_sum(points[p, 0], points[p, 1], points[p, 2], radius, 0.0, pos, cell, mask, starts, order, inv_h, cell_box))
+        out[p] = int(
+            _neighbour_sum(points[p, 0], points[p, 1], points[p, 2], radius, 0.0, pos, cell, mask, starts, order, inv_h, cell_box)
+        )
 
 
 @numba.njit(cache=True)
@@ -313,4 +357,6 @@ def gaussian_puffs_at(points, sigma, cutoff, pos, cell, mask, starts, order, inv
     """
     inv_two_sigma2 = 0.5 / (sigma * sigma)
     for p in range(points.shape[0]):
-        out[p] = _neighbour_sum(points[p, 0], points[p, 1], points[p, 2], cutoff, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box)
+        out[p] = _neighbour_sum(
+            points[p, 0], points[p, 1], points[p, 2], cutoff, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box
+        )

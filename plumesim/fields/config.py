@@ -25,6 +25,7 @@ from plumesim.validation import (
 
 __all__ = ["MeanderingFlowConfig", "PlumeConfig"]
 
+
 @config
 class MeanderingFlowConfig:
     """A 2-D meandering current after Farrell, Murlis, Long, Li and Cardé (2002), section 3.
@@ -212,7 +213,9 @@ class PlumeConfig:
         radius = 0.5 * self.source_diameter
         if np.any(src - radius <= box[:, 0]) or np.any(src + radius >= box[:, 1]):
             raise ConfigError(
-                field_name(self, "source"), self.source, f"must lie inside domain {self.domain} with its diameter {radius * 2:g} m"
+                field_name(self, "source"),
+                self.source,
+                f"must lie inside domain {self.domain} with its diameter {radius * 2:g} m",
             )
         check_int(self, "max_particles", self.max_particles, 1, 2**31 - 1)
         check_positive(self, "max_age", self.max_age)

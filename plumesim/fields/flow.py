@@ -133,7 +133,7 @@ class ColouredNoise:
         self.std = self.gain * math.sqrt(self.bandwidth_radps / (4.0 * self.damping))
         self.correlation_time_s = 2.0 * self.damping / self.bandwidth_radps
         self._cov = np.diag([self.std**2, (self.std * self.bandwidth_radps) ** 2])
-        self._a = np.array([[0.0, 1.0], [-self.bandwidth_radps**2, -2.0 * self.damping * self.bandwidth_radps]])
+        self._a = np.array([[0.0, 1.0], [-(self.bandwidth_radps**2), -2.0 * self.damping * self.bandwidth_radps]])
         self._dt = None
         self.state = np.zeros((2, self.channels))
         self._rng = np.random.default_rng(0)

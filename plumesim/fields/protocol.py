@@ -54,7 +54,9 @@ def check_current_sample(name: str, field, values, n: int, max_speed_mps: float)
     """
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):
-        raise ValueError(f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n}, 3) velocities (m/s)")
+        raise ValueError(
+            f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n}, 3) velocities (m/s)"
+        )
     if n == 1:  # the hosts' case, one point: plain floats are 3x faster than array reductions
         x, y, z = arr[0].tolist()
         finite = math.isfinite(x) and math.isfinite(y) and math.isfinite(z)
@@ -78,7 +80,9 @@ def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
     detected", an inf not a detection, an ``(n, 1)`` or scalar answer no reading per point)."""
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n,):
-        raise ValueError(f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n},) concentrations")
+        raise ValueError(
+            f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n},) concentrations"
+        )
     if not np.isfinite(arr).all():
         raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: concentrations must be finite")
     return arr

@@ -12,6 +12,7 @@ from plumesim.vehicle.config import PresteroConfig
 
 __all__ = ["AutopilotConfig", "GuidanceConfig"]
 
+
 @config
 class AutopilotConfig:
     """Speed, heading and depth autopilots (plumesim.gnc.control.Autopilot); gains in SI, angles in rad.

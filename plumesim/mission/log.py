@@ -20,8 +20,7 @@ import numpy as np
 from plumesim.atomic import atomic_path
 from plumesim.planner.types import BEHAVIOURS, PlannerLog
 
-__all__ = [
-    "BEHAVIOUR_COLOURS","MissionRecorder", "SUMMARY_KEYS", "load_npz"]
+__all__ = ["BEHAVIOUR_COLOURS", "MissionRecorder", "SUMMARY_KEYS", "load_npz"]
 
 SUMMARY_KEYS = (
     "task",
@@ -57,7 +56,6 @@ BEHAVIOUR_COLOURS = {
     "return": "tab:blue",
 }
 """One colour per planner behaviour, shared by the figures and the videos."""
-
 
 
 class MissionRecorder:

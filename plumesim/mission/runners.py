@@ -69,9 +69,13 @@ def _check_type(config, section: str, field: str, value):
         if not isinstance(value, str):
             raise ConfigError(name, value, "must be a string")
     elif isinstance(current, tuple):
-        if not isinstance(value, (list, tuple)) or (current and len(value) != len(current)) or any(
-            isinstance(c, numbers.Real) and not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v))
-            for c, v in zip(current, value)
+        if (
+            not isinstance(value, (list, tuple))
+            or (current and len(value) != len(current))
+            or any(
+                isinstance(c, numbers.Real) and not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v))
+                for c, v in zip(current, value)
+            )
         ):
             raise ConfigError(name, value, f"must be a list of {len(current)} finite values, like {list(current)}")
         value = tuple(value)
@@ -79,7 +83,12 @@ def _check_type(config, section: str, field: str, value):
         raise ConfigError(name, value, f"is a {type(current).__name__}: set its fields one by one")
     elif current is None:
         hint = str(next(f.type for f in dataclasses.fields(config) if f.name == field))
-        if value is not None and ("float" in hint or "int" in hint) and "tuple" not in hint and not (is_number and math.isfinite(value)):
+        if (
+            value is not None
+            and ("float" in hint or "int" in hint)
+            and "tuple" not in hint
+            and not (is_number and math.isfinite(value))
+        ):
             raise ConfigError(name, value, "must be a finite number or null")
         if isinstance(value, list):
             value = tuple(value)  # the configs hold tuples
@@ -99,7 +108,9 @@ def apply_overrides(config, changes: Mapping[str, Any], section: str):
     checked = {}
     for field, value in changes.items():
         if field not in known:
-            raise ConfigError(f"{section}.{field}", value, f"is not a field of {type(config).__name__} (fields: {', '.join(sorted(known))})")
+            raise ConfigError(
+                f"{section}.{field}", value, f"is not a field of {type(config).__name__} (fields: {', '.join(sorted(known))})"
+            )
         checked[field] = _check_type(config, section, field, value)
     try:
         return dataclasses.replace(config, **checked)
@@ -149,7 +160,9 @@ def _mujoco_configs(spec) -> dict[str, Any]:
     vehicle = dict(sections["vehicle"])
     hydrodynamics = vehicle.pop("hydrodynamics", "prestero")
     if vehicle:
-        raise ConfigError("overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only")
+        raise ConfigError(
+            "overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only"
+        )
     from plumesim.validation import check_choice
     from plumesim.vehicle.config import HYDRODYNAMICS_MODELS
 
@@ -189,7 +202,9 @@ def _kinematic_configs(spec) -> dict[str, Any]:
 
     sections = split_overrides(spec.overrides)
     if sections["autopilot"]:
-        raise ConfigError("overrides", sorted(f"autopilot.{k}" for k in sections["autopilot"]), "the point vehicle has no autopilots")
+        raise ConfigError(
+            "overrides", sorted(f"autopilot.{k}" for k in sections["autopilot"]), "the point vehicle has no autopilots"
+        )
     scenario = scenario_for(spec.task, sections)
     return {
         "scenario": scenario,

@@ -128,7 +128,9 @@ class BasePlanner:
     def _new_context(self) -> PlannerContext:
         raise NotImplementedError
 
-    def _shared_behaviours(self, *, record_lcdp_s: bool, forget_on_exhausted: bool = False) -> tuple[FindPlume, Reacquire, Return]:
+    def _shared_behaviours(
+        self, *, record_lcdp_s: bool, forget_on_exhausted: bool = False
+    ) -> tuple[FindPlume, Reacquire, Return]:
         """Find-Plume, Reacquire-Plume and Return: one implementation for both strategies."""
         cfg = self.config
         find = FindPlume(

@@ -63,7 +63,9 @@ class Reacquire(Behaviour):
 
     name = REACQUIRE
 
-    def __init__(self, *, d_r_m: float, n_r: int, min_half_width_m: float, record_lcdp_s: bool, forget_on_exhausted: bool = False):
+    def __init__(
+        self, *, d_r_m: float, n_r: int, min_half_width_m: float, record_lcdp_s: bool, forget_on_exhausted: bool = False
+    ):
         self.d_r_m = float(d_r_m)
         self.forget_on_exhausted = bool(forget_on_exhausted)
         """Dual strategy (III.D): N_R laps without detection forget the plume (CL_dir, L_T, LCDP-S)."""
@@ -79,9 +81,7 @@ class Reacquire(Behaviour):
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         self._lcdp = ctx.lcdps[-1]
         self._reference = ctx.reference_dir_rad
-        vertices, perimeter = reacquire_rectangle(
-            self._lcdp, inp.position_xy, self._reference, self.d_r_m, self.min_half_width_m
-        )
+        vertices, perimeter = reacquire_rectangle(self._lcdp, inp.position_xy, self._reference, self.d_r_m, self.min_half_width_m)
         self._mark = ctx.mark()
         self._limit_m = self.n_r * perimeter
         command = PolygonCommand(vertices_xy=vertices, closed=True, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)

@@ -277,7 +277,10 @@ class GuardedDeclareSource(Behaviour):
         if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
         ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
-        return Result(outcome="candidate", reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})")
+        return Result(
+            outcome="candidate",
+            reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})",
+        )
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         raise RuntimeError("GuardedDeclareSource is instantaneous: it decides in enter()")
@@ -313,7 +316,9 @@ class Verify(Behaviour):
         self._limit_m = 3.0 * (approach + 2.0 * self.half_width_m)
         vertices = (inp.position_xy, start, end)
         command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
-        return Result(command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})")
+        return Result(
+            command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})"
+        )
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         estimate = ctx.candidate["estimate_xy"]
@@ -348,7 +353,9 @@ class Verify(Behaviour):
                 lcdp_s_all=ctx.lcdp_s,
             )
             x, y = cand["estimate_xy"]
-            return Result(outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
+            return Result(
+                outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m"
+            )
         return STAY
 
 
@@ -366,7 +373,11 @@ class RobustDualPlanner(DualSensorPlanner):
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
         declare = GuardedDeclareSource(cfg)
-        verify = Verify(upflow_m=cfg.verify_upflow_m, half_width_m=cfg.verify_half_width_m, margin_m=cfg.verify_margin_m, estimator=cfg.source_estimator)
+        verify = Verify(
+            upflow_m=cfg.verify_upflow_m,
+            half_width_m=cfg.verify_half_width_m,
+            margin_m=cfg.verify_margin_m,
+            estimator=cfg.source_estimator,
+        )
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
         return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)
-

@@ -102,7 +102,9 @@ class RenderConfig:
         check_choice(self, "view", self.view, RENDER_VIEWS)
         if self.view == "composite" and self.width_px < self.height_px + 16:
             raise ConfigError(
-                field_name(self, "width_px"), self.width_px, f"must be >= height_px + 16 = {self.height_px + 16} for the composite view"
+                field_name(self, "width_px"),
+                self.width_px,
+                f"must be >= height_px + 16 = {self.height_px + 16} for the composite view",
             )
         check_int(self, "max_particles_overview", self.max_particles_overview, 0, 100_000)
         check_int(self, "max_particles_local", self.max_particles_local, 0, 100_000)

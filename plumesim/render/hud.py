@@ -163,7 +163,12 @@ def draw_hud(frame: np.ndarray, panels: list[Panel], state: HudState, colour_ran
     _legend(image, draw, legend_box, s, pad, small, colour_range_gpm3, colour_by, age_range_s)
     for p in panels:
         if p is not main:
-            draw.text((p.x + pad + int(4 * s), p.y + pad + int(2 * s)), VIEW_LABELS.get(p.view, p.view), font=small, fill=(235, 235, 235))
+            draw.text(
+                (p.x + pad + int(4 * s), p.y + pad + int(2 * s)),
+                VIEW_LABELS.get(p.view, p.view),
+                font=small,
+                fill=(235, 235, 235),
+            )
     if state.title:
         tw = int(small.getlength(state.title))
         draw.text((main.x + main.width - pad - tw, main.y + pad), state.title, font=small, fill=(235, 235, 235))

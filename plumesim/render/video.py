@@ -225,7 +225,9 @@ class MissionVideo:
         if self._frames == 0:
             end = self._trace_time_s
             self.abort()
-            raise NoFrameError(f"no frame fell due: the mission ended at {end:.1f} s, before start_s = {self.video_config.start_s:g} s")
+            raise NoFrameError(
+                f"no frame fell due: the mission ended at {end:.1f} s, before start_s = {self.video_config.start_s:g} s"
+            )
         gl = self._renderer.gl_info.renderer
         try:
             if self._writer is not None:

@@ -282,7 +282,9 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     uu = u * u
     # Near the surface the velocity terms scale with the submerged fraction and the buoyancy
     # f B acts at the submerged volume's centroid (xb, 0, 0): a moment (0, -xb Fz, xb Fy).
-    Xh = params[P_Xuu] * u * abs(u) + params[P_Xwq] * w * q + params[P_Xqq] * q * q + params[P_Xvr] * v * r + params[P_Xrr] * r * r
+    Xh = (
+        params[P_Xuu] * u * abs(u) + params[P_Xwq] * w * q + params[P_Xqq] * q * q + params[P_Xvr] * v * r + params[P_Xrr] * r * r
+    )
     Yh = (params[P_Yvv] * v * abs(v) + params[P_Yrr] * r * abs(r) + params[P_Yuv] * u * v + params[P_Yur] * u * r
           + params[P_Ywp] * w * p + params[P_Ypq] * p * q + params[P_Yuudr] * uu * dr)  # fmt: skip
     Zh = (params[P_Zww] * w * abs(w) + params[P_Zqq] * q * abs(q) + params[P_Zuw] * u * w + params[P_Zuq] * u * q

@@ -80,7 +80,9 @@ class SensorConfig:
             check_positive(self, "saturation_gpm3", self.saturation_gpm3)
             if self.saturation_gpm3 <= self.threshold_gpm3:
                 raise ConfigError(
-                    field_name(self, "saturation_gpm3"), self.saturation_gpm3, f"must be > threshold_gpm3 = {self.threshold_gpm3!r}"
+                    field_name(self, "saturation_gpm3"),
+                    self.saturation_gpm3,
+                    f"must be > threshold_gpm3 = {self.threshold_gpm3!r}",
                 )
 
 

@@ -276,4 +276,3 @@ def make_hydrodynamics(model, kind: str = "prestero", config: PresteroConfig | N
     if kind == "mujoco":
         return MujocoFluidHydrodynamics(model, config, vehicle)
     raise ValueError(f"hydrodynamics = {kind!r}: must be 'prestero' or 'mujoco'")
-

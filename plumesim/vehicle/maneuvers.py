@@ -224,4 +224,3 @@ def maneuver_report(kind: str, thrust_n: float, **kwargs) -> dict:
             report[key] = kwargs[key]
     report.update(maneuver_metrics(kind, record))
     return report
-

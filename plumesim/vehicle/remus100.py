@@ -445,4 +445,3 @@ class Remus100Sim:
     def ned_state(self) -> np.ndarray:
         """Prestero's NED state, velocities relative to the water (see Remus100Accessors.ned_state)."""
         return self.vehicle.ned_state(self.data, self._current_now)
-

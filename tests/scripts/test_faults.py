@@ -39,7 +39,9 @@ def test_a_missions_outputs_appear_together_or_not_at_all(tmp_path, limit):
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("the user's")
-    proc = subprocess.run([sys.executable, "-c", _WRITE, str(out), str(limit)], capture_output=True, text=True, timeout=120, env=ENV)
+    proc = subprocess.run(
+        [sys.executable, "-c", _WRITE, str(out), str(limit)], capture_output=True, text=True, timeout=120, env=ENV
+    )
     assert proc.returncode == 0, proc.stderr
     names = sorted(p.name for p in out.iterdir())
     if limit:

@@ -98,21 +98,27 @@ SEED_CASES = [
     (["--seed", "1.5"], f"--seed: '1.5': must be an integer seed in [0, {SEED_MAX}]"),
 ]
 CASES = {
-    "run_mission": FOLDER_CASES + SEED_CASES + [
+    "run_mission": FOLDER_CASES
+    + SEED_CASES
+    + [
         ([f"--time-limit-s={value}"], f"--time-limit-s: {value}: must be a finite number > 0 and <= 86400")
         for value in ("nan", "inf", "-inf", "-5", "0", "1e9")
-    ] + [
+    ]
+    + [
         (["--out", "holds"], "--out 'holds': holds a folder 'summary.json' where the file summary.json is to be written"),
         (["--task", "circle"], "--task: invalid choice: 'circle'"),
     ],
-    "demo": FOLDER_CASES + SEED_CASES + [
+    "demo": FOLDER_CASES
+    + SEED_CASES
+    + [
         (["--no-video", "--video-fps", "10"], "--video-fps 10.0: is not used with --no-video"),
         (["--no-video", "--video-speedup", "5"], "--video-speedup 5.0: is not used with --no-video"),
         (["--video-fps", "nan"], "--video-fps: nan: must be a finite number > 0"),
         (["--video-fps", "1000"], "--video-fps: VideoConfig.fps = 1000.0: must be in [1, 240]"),
         (["--video-speedup=-inf"], "--video-speedup: -inf: must be a finite number > 0"),
     ],
-    "render_video": SEED_CASES + [
+    "render_video": SEED_CASES
+    + [
         (["--out", ""], "--out: '': must name a file or folder"),
         (["--out", "a_dir"], "--out 'a_dir': is a folder; a file is needed there"),
         (["--out", "a_file/x.mp4"], "--out 'a_file/x.mp4': is under"),
@@ -135,17 +141,41 @@ CASES = {
         (["speed", "--thrust-n", "3.9", "--duration", "inf"], "--duration: inf: must be a finite number >= 1 and <= 3600"),
         (["speed", "--thrust-n", "3.9", "--duration", "1e-9"], "--duration: 1e-9: must be a finite number >= 1 and <= 3600"),
         (["speed", "--thrust-n", "3.9", "--duration", "1e12"], "--duration: 1e12: must be a finite number >= 1 and <= 3600"),
-        (["speed", "--thrust-n", "3.9", "--rudder-deg", "5"], "--rudder-deg 5.0: the speed trial does not use it (the turn and zigzag trials do)"),
-        (["turn", "--thrust-n", "3.9", "--pitch-ref-deg", "5"], "--pitch-ref-deg 5.0: the turn trial does not use it (the dive trial does)"),
+        (
+            ["speed", "--thrust-n", "3.9", "--rudder-deg", "5"],
+            "--rudder-deg 5.0: the speed trial does not use it (the turn and zigzag trials do)",
+        ),
+        (
+            ["turn", "--thrust-n", "3.9", "--pitch-ref-deg", "5"],
+            "--pitch-ref-deg 5.0: the turn trial does not use it (the dive trial does)",
+        ),
         (["dive", "--thrust-n", "3.9", "--rudder-deg", "5"], "--rudder-deg 5.0: the dive trial does not use it"),
     ],
-    "monte_carlo": FOLDER_CASES + [
-        (["--seeds", "0-1000000000"], "seeds = '0-1000000000': more than 100000 seeds (a batch holds at most 100000 missions: its missions are held in memory, and 100000 take about 4 CPU-days"),
+    "monte_carlo": FOLDER_CASES
+    + [
+        (
+            ["--seeds", "0-1000000000"],
+            "seeds = '0-1000000000': more than 100000 seeds (a batch holds at most 100000 missions: its missions are held in memory, and 100000 take about 4 CPU-days",
+        ),
         (["--seeds", f"0-{SEED_MAX + 1}"], f"each seed must be in [0, {SEED_MAX}]"),
         (["--seeds", "-3"], "part '-3' is not N or N-M with 0 <= N <= M"),
-        (["--seeds", "0-9999", "--tasks", "straight,meander,dynamic", "--strategies", "dual,flow", "--set", "planner.theta_tr_deg=10,20,30,40,50,60,70,80"],
-         "the batch holds 480000 missions (tasks x strategies x seeds x --set values): at most 100000"),  # fmt: skip
-        (["--seeds", "0-99999", "--strategies", "dual,flow", "--tasks", "straight"], "the batch holds 200000 missions (tasks x strategies x seeds x --set values): at most 100000 (its missions are held in memory"),
+        (
+            [
+                "--seeds",
+                "0-9999",
+                "--tasks",
+                "straight,meander,dynamic",
+                "--strategies",
+                "dual,flow",
+                "--set",
+                "planner.theta_tr_deg=10,20,30,40,50,60,70,80",
+            ],
+            "the batch holds 480000 missions (tasks x strategies x seeds x --set values): at most 100000",
+        ),  # fmt: skip
+        (
+            ["--seeds", "0-99999", "--strategies", "dual,flow", "--tasks", "straight"],
+            "the batch holds 200000 missions (tasks x strategies x seeds x --set values): at most 100000 (its missions are held in memory",
+        ),
         (["--set", "planner.bogus=1"], "--set: planner.bogus = 1: is not a field of PlannerConfig"),
         (["--set", "wing.span=2"], "--set: overrides = 'wing.span': must be section.field with a section in planner, sensor"),
         (["--set", "planner.theta_tr_deg=abc"], "--set: planner.theta_tr_deg = 'abc': must be a finite number"),
@@ -167,8 +197,7 @@ CASES = {
         (["--only", ","], "--only ',': each must be one of"),
     ],
     "render_benchmark": [
-        (["--fly-to", value], f"--fly-to: {value}: must be a finite number >= 0 and <= 1800")
-        for value in ("nan", "-1", "1e9")
+        (["--fly-to", value], f"--fly-to: {value}: must be a finite number >= 0 and <= 1800") for value in ("nan", "-1", "1e9")
     ],
 }
 
@@ -238,7 +267,9 @@ _NO_OSMESA = ctypes.util.find_library("OSMesa") is None
 _GL_CASES = [
     ("foo", "not a value MuJoCo and dm_control accept"),
     ("EGL", "did you mean 'egl'?"),
-    pytest.param("osmesa", "libOSMesa was not found", marks=pytest.mark.skipif(not _NO_OSMESA, reason="libOSMesa is installed here")),
+    pytest.param(
+        "osmesa", "libOSMesa was not found", marks=pytest.mark.skipif(not _NO_OSMESA, reason="libOSMesa is installed here")
+    ),
 ]
 _NON_RENDERING = {"run_mission": [], "monte_carlo": ["--tasks", "straight", "--seeds", "0"],
                   "maneuver": ["speed", "--thrust-n", "3.9"], "benchmark": ["--only", "plume"]}  # fmt: skip

@@ -31,7 +31,9 @@ def _random_actions(env, rng, n):
 def test_all_tasks_are_the_papers_three_and_the_stress_test():
     assert tasks.ALL_TASKS == ("straight", "meander", "dynamic", "dynamic_strong")
     assert tasks.SUITE.tagged("paper").keys() == {"straight", "meander", "dynamic"}
-    with pytest.raises(ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic', 'dynamic_strong'"):
+    with pytest.raises(
+        ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic', 'dynamic_strong'"
+    ):
         tasks.load("swim")
 
 

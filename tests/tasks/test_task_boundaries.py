@@ -176,7 +176,9 @@ class _FullAhead:
         from plumesim.planner import PlannerLog, PlannerOutput
 
         self.planner = types.SimpleNamespace(log=PlannerLog())
-        self.last_output = PlannerOutput(command=None, new_command=False, behaviour="find_plume", declared=False, source_estimate_xy=None)
+        self.last_output = PlannerOutput(
+            command=None, new_command=False, behaviour="find_plume", declared=False, source_estimate_xy=None
+        )
 
     def __call__(self, time_step):
         return np.array([0.35, 0.0, 0.0, 0.0, 0.0, 0.0])

@@ -83,7 +83,13 @@ def _deterministic_runner(spec):
     if spec.seed == 3:
         raise RuntimeError("seed 3 breaks")
     error = 0.5 * spec.seed
-    return {"declared": True, "success": error < 1.2, "error_m": error, "t_declared_s": 100.0 + spec.seed, "t_first_detection_s": 10.0 * spec.seed}
+    return {
+        "declared": True,
+        "success": error < 1.2,
+        "error_m": error,
+        "t_declared_s": 100.0 + spec.seed,
+        "t_first_detection_s": 10.0 * spec.seed,
+    }
 
 
 def test_serial_batch_resumes_and_records_failures(tmp_path):
@@ -115,8 +121,17 @@ def test_unknown_backend_is_refused(tmp_path):
 
 def test_summary_lists_tasks_in_the_papers_order():
     rows = [
-        {"task": task, "strategy": "dual", "seed": 0, "status": "ok", "declared": True, "success": True, "error_m": 1.0,
-         "t_declared_s": 600.0, "t_first_detection_s": 120.0}
+        {
+            "task": task,
+            "strategy": "dual",
+            "seed": 0,
+            "status": "ok",
+            "declared": True,
+            "success": True,
+            "error_m": 1.0,
+            "t_declared_s": 600.0,
+            "t_first_detection_s": 120.0,
+        }
         for task in ("dynamic", "custom", "straight", "meander")
     ]
     assert [s["task"] for s in summarize(rows)] == ["straight", "meander", "dynamic", "custom"]
@@ -135,7 +150,13 @@ def _summary_row(seed, error, *, strategy="dual", radius=None, points=None, cl=1
 def test_summary_counts_far_off_declarations_and_the_radius_coverage():
     from plumesim.evaluation.statistics import summarize
 
-    rows = [_summary_row(0, 1.0, radius=2.0), _summary_row(1, 3.0, radius=2.0), _summary_row(2, 12.0, radius=3.0), _summary_row(3, None), _summary_row(4, 4.0, radius=5.0)]
+    rows = [
+        _summary_row(0, 1.0, radius=2.0),
+        _summary_row(1, 3.0, radius=2.0),
+        _summary_row(2, 12.0, radius=3.0),
+        _summary_row(3, None),
+        _summary_row(4, 4.0, radius=5.0),
+    ]
     (s,) = summarize(rows)
     assert (s["successes"], s["declared"], s["far_off"]) == (3, 4, 1)
     assert s["radius_coverage"] == pytest.approx(2 / 4)  # 1.0 <= 2 and 4.0 <= 5; 3.0 > 2, 12 > 3

@@ -100,7 +100,9 @@ def test_bad_arguments_exit_2(tmp_path):
 
 def test_overrides_reach_the_mission_and_unknown_ones_are_refused():
     runner = functools.partial(mujoco_runner, make_env=tasks.load)
-    spec = MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("scenario.time_limit_s", 5.0), ("scenario.spin_up_s", 10.0)))
+    spec = MissionSpec(
+        task="straight", strategy="dual", seed=0, overrides=(("scenario.time_limit_s", 5.0), ("scenario.spin_up_s", 10.0))
+    )
     assert runner(spec)["sim_time_s"] == pytest.approx(5.0)
     with pytest.raises(ValueError, match=r"planner\.bogus = 1: is not a field of PlannerConfig"):
         runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("planner.bogus", 1),)))

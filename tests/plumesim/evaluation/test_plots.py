@@ -44,9 +44,19 @@ def test_sweep_figure_draws_one_curve_per_value_of_a_second_sweep(tmp_path, monk
     from plumesim.evaluation import plots
 
     summary = [
-        {"task": "dynamic", "strategy": "dual", "n": 10, "overrides": {"sensor.separation_m": sep, "planner.theta_tr_deg": th},
-         "success_rate": 0.5 + sep / 10, "ci95_low": 0.3, "ci95_high": 0.8, "error_median_m": 2.0, "error_p90_m": 4.0}
-        for sep in (0.5, 0.1, 1.0) for th in (15, 35)
+        {
+            "task": "dynamic",
+            "strategy": "dual",
+            "n": 10,
+            "overrides": {"sensor.separation_m": sep, "planner.theta_tr_deg": th},
+            "success_rate": 0.5 + sep / 10,
+            "ci95_low": 0.3,
+            "ci95_high": 0.8,
+            "error_median_m": 2.0,
+            "error_p90_m": 4.0,
+        }
+        for sep in (0.5, 0.1, 1.0)
+        for th in (15, 35)
     ]
     figures = []
     monkeypatch.setattr(plots, "_save_and_close", lambda fig, path: figures.append(fig) or path)

@@ -222,7 +222,9 @@ def test_the_dynamic_plume_moves_faster_than_the_meandering_one():
         moves = []
         for seed in range(6):
             flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
-            plume = LagrangianPlume(PlumeConfig(), current_from_config(MeanderingFlowConfig.preset(name), seed=flow_seq), seed=plume_seq)
+            plume = LagrangianPlume(
+                PlumeConfig(), current_from_config(MeanderingFlowConfig.preset(name), seed=flow_seq), seed=plume_seq
+            )
             plume.spin_up(800.0, dt=2.0)
             before = _centreline(plume.positions, 250.0)
             plume.spin_up(60.0, dt=1.0)
@@ -240,7 +242,9 @@ def test_no_config_is_uniform_flow_and_a_config_of_another_type_is_rejected():
     assert isinstance(flow, UniformFlow) and flow.velocity[0] == 0.7
     meander = current_from_config(MeanderingFlowConfig.meander(), seed=1, speed_mps=0.7)
     assert isinstance(meander, MeanderingFlow) and meander.config.mean_velocity_mps == (0.5, 0.0)
-    with pytest.raises(ConfigError, match=r"current_from_config.config = 'wavy': must be None \(uniform flow\) or a MeanderingFlowConfig"):
+    with pytest.raises(
+        ConfigError, match=r"current_from_config.config = 'wavy': must be None \(uniform flow\) or a MeanderingFlowConfig"
+    ):
         current_from_config("wavy")
 
 

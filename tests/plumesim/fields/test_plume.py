@@ -293,7 +293,9 @@ def test_the_gaussian_kernel_shows_the_pair_which_side_the_centreline_is_on(rng,
     n = 60 * 200
     pos = np.column_stack([rng.uniform(270.0, 330.0, n), rng.normal(0.0, 4.5, n), rng.normal(-10.0, 3.2, n)])
     sphere = LagrangianPlume(PlumeConfig(release_rate=100.0), UniformFlow(), seed=0)
-    gaussian = LagrangianPlume(PlumeConfig(release_rate=100.0, sensing_kernel="gaussian", puff_sigma_m=1.0), UniformFlow(), seed=0)
+    gaussian = LagrangianPlume(
+        PlumeConfig(release_rate=100.0, sensing_kernel="gaussian", puff_sigma_m=1.0), UniformFlow(), seed=0
+    )
     for plume in (sphere, gaussian):
         plume.set_particles(pos)
     right, wrong, ties = _pair_statistics(gaussian, rng, y_m)
@@ -334,10 +336,19 @@ def test_bad_arguments_are_rejected():
         (dict(release_rate=0.0), r"PlumeConfig\.release_rate = 0\.0: must be > 0"),
         (dict(source_strength_gps=0.0), r"PlumeConfig\.source_strength_gps = 0\.0: must be > 0"),
         (dict(diffusivity=(0.1, -0.1, 0.0)), r"PlumeConfig\.diffusivity = \(0\.1, -0\.1, 0\.0\): must be >= 0 in every"),
-        (dict(domain=((0.0, 1.0), (0.0, 1.0))), r"PlumeConfig\.domain = .*: must be \(\(xmin, xmax\), \(ymin, ymax\), \(zmin, zmax\)\)"),
+        (
+            dict(domain=((0.0, 1.0), (0.0, 1.0))),
+            r"PlumeConfig\.domain = .*: must be \(\(xmin, xmax\), \(ymin, ymax\), \(zmin, zmax\)\)",
+        ),
         (dict(domain=((0.0, 1.0), (0.0, math.inf), (0.0, 1.0))), r"PlumeConfig\.domain = .*: must be finite"),
-        (dict(domain=((-50.0, 550.0), (300.0, -300.0), (-30.0, 0.0))), r"PlumeConfig\.domain = .*: y interval must have low < high"),
-        (dict(domain=((-50.0, 550.0), (-300.0, 300.0), (-30.0, -30.0))), r"PlumeConfig\.domain = .*: z interval must have low < high"),
+        (
+            dict(domain=((-50.0, 550.0), (300.0, -300.0), (-30.0, 0.0))),
+            r"PlumeConfig\.domain = .*: y interval must have low < high",
+        ),
+        (
+            dict(domain=((-50.0, 550.0), (-300.0, 300.0), (-30.0, -30.0))),
+            r"PlumeConfig\.domain = .*: z interval must have low < high",
+        ),
         (dict(source=(600.0, 0.0, -10.0)), r"PlumeConfig\.source = \(600\.0, 0\.0, -10\.0\): must lie inside domain"),
         (dict(source=(50.0, 0.0, -0.2)), r"PlumeConfig\.source = \(50\.0, 0\.0, -0\.2\): must lie inside domain .* diameter 1 m"),
         (dict(max_particles=0), r"PlumeConfig\.max_particles = 0: must be an integer in \[1, 2147483647\]"),

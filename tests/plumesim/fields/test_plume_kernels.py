@@ -39,7 +39,24 @@ def test_step_kernel_matches_numpy_reference(rng, use_grid, reflect, rise):
     counts = np.zeros((n + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
     gridp = np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy])
     K.step_particles(
-        k_pos, k_age, k_cell, n, 0.7, amp, grid.velocity, gridp, pvel, use_grid, BOX, 100.0, rise, reflect, key, inv_h, removed, counts
+        k_pos,
+        k_age,
+        k_cell,
+        n,
+        0.7,
+        amp,
+        grid.velocity,
+        gridp,
+        pvel,
+        use_grid,
+        BOX,
+        100.0,
+        rise,
+        reflect,
+        key,
+        inv_h,
+        removed,
+        counts,
     )
     np.testing.assert_allclose(k_pos, ref_pos, rtol=0, atol=1e-11)
     np.testing.assert_array_equal(k_age, ref_age)
@@ -139,7 +156,10 @@ def test_hash_query_matches_brute_force(rng):
         np.testing.assert_array_equal(plume.count_within(points, radius), expected)
         assert expected.max() > 10
     volume = 4 / 3 * math.pi * 0.8**3
-    np.testing.assert_allclose(plume.concentration(points), expected_conc := R.count_in_spheres_reference(points, 0.8, pos) * cfg.particle_mass_g / volume)
+    np.testing.assert_allclose(
+        plume.concentration(points),
+        expected_conc := R.count_in_spheres_reference(points, 0.8, pos) * cfg.particle_mass_g / volume,
+    )
     assert expected_conc.max() > 0
 
 
@@ -156,7 +176,17 @@ def test_gaussian_puff_kernel_matches_brute_force(rng, sigma, cutoffs):
     out = np.zeros(len(points))
     plume._ensure_hash()
     K.gaussian_puffs_at(
-        points, sigma, sigma * cutoffs, plume._pos, plume._cell, plume._mask, plume._starts, plume._order, plume._inv_h, plume._cell_box, out
+        points,
+        sigma,
+        sigma * cutoffs,
+        plume._pos,
+        plume._cell,
+        plume._mask,
+        plume._starts,
+        plume._order,
+        plume._inv_h,
+        plume._cell_box,
+        out,
     )
     np.testing.assert_allclose(out, weights, rtol=1e-12, atol=1e-300)
     assert weights.max() > 5.0 and weights[-2:].max() == 0.0

@@ -12,7 +12,9 @@ from plumesim.vehicle.config import SensorConfig
 
 
 def vehicle(heading_deg=0.0, **kw):
-    return KinematicVehicle(KinematicVehicleConfig(**kw), position_xy=(0.0, 0.0), heading_rad=math.radians(heading_deg), depth_m=10.0)
+    return KinematicVehicle(
+        KinematicVehicleConfig(**kw), position_xy=(0.0, 0.0), heading_rad=math.radians(heading_deg), depth_m=10.0
+    )
 
 
 def test_full_rudder_flies_the_turning_circle():
@@ -129,12 +131,17 @@ def test_the_monte_carlo_runner_applies_overrides():
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("planner.bogus", 1),)))
     with pytest.raises(ValueError, match="PlumeConfig.sensing_kernel = 'cube': must be one of 'sphere', 'gaussian'"):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("plume.sensing_kernel", "cube"),)))
-    with pytest.raises(ValueError, match="must be section.field with a section in planner, sensor, plume, flow_sensor, scenario, vehicle, guidance, autopilot"):
+    with pytest.raises(
+        ValueError,
+        match="must be section.field with a section in planner, sensor, plume, flow_sensor, scenario, vehicle, guidance, autopilot",
+    ):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("flow.noise_gain", 1.0),)))
     with pytest.raises(ValueError, match="scenario"):
         run_kinematic_mission("nowhere")
     # A steeper search (60 deg off up-flow) meets the plume later and farther up-flow.
-    spec = MissionSpec(task="straight", strategy="flow", seed=2, vehicle="kinematic", overrides=(("planner.find_offset_up_deg", 60.0),))
+    spec = MissionSpec(
+        task="straight", strategy="flow", seed=2, vehicle="kinematic", overrides=(("planner.find_offset_up_deg", 60.0),)
+    )
     steep = kinematic_runner(spec)
     plain, _ = run_kinematic_mission("straight", "flow", seed=2)
     assert steep["first_detection_xy"][0] < plain["first_detection_xy"][0] - 50.0

@@ -84,8 +84,16 @@ def test_bad_records_are_refused():
     recorder = make_recorder()
     with pytest.raises(ValueError, match="velocity_xyz"):
         recorder.record(
-            time_s=0, position_xy=(0, 0), heading_rad=0, velocity_xyz=(1, 2), depth_m=10, c_left=0, c_right=0,
-            detect_left=False, detect_right=False, behaviour="find_plume",
+            time_s=0,
+            position_xy=(0, 0),
+            heading_rad=0,
+            velocity_xyz=(1, 2),
+            depth_m=10,
+            c_left=0,
+            c_right=0,
+            detect_left=False,
+            detect_right=False,
+            behaviour="find_plume",
         )
     with pytest.raises(ValueError, match="success_radius_m"):
         MissionRecorder(task="t", strategy="dual", seed=0, source_true_xy=(0, 0), success_radius_m=0)

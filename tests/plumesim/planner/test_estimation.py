@@ -354,12 +354,17 @@ def test_compact_cluster_skips_a_stale_up_flow_point_and_points_off_to_the_side(
     assert cluster.ok and cluster.indices == (2, 3, 4, 5) and cluster.span_m == pytest.approx(7.0)
     assert compact_upflow_cluster(points, math.pi, 4, 20.0, 10.0).indices == (2, 1, 3, 4)  # wider: the side point joins
     everything_close = [(51.0, 1.0), (53.0, -1.0), (52.0, 0.0), (54.0, 0.5)]
-    assert compact_upflow_cluster(everything_close, math.pi, 4, 20.0, 5.0).indices == upflow_cluster(everything_close, math.pi, 4, 20.0).indices
+    assert (
+        compact_upflow_cluster(everything_close, math.pi, 4, 20.0, 5.0).indices
+        == upflow_cluster(everything_close, math.pi, 4, 20.0).indices
+    )
     assert compact_upflow_cluster(points[:3], math.pi, 4, 20.0, 5.0).status == NOT_ENOUGH_POINTS
 
 
 @settings(max_examples=300, deadline=None)
-@given(points=points_lists, cl=finite, n=st.integers(min_value=1, max_value=5), span=st.floats(1e-3, 1e3), lateral=st.floats(0, 1e3))
+@given(
+    points=points_lists, cl=finite, n=st.integers(min_value=1, max_value=5), span=st.floats(1e-3, 1e3), lateral=st.floats(0, 1e3)
+)
 def test_property_compact_cluster_is_a_cluster_or_says_why(points, cl, n, span, lateral):
     cluster = compact_upflow_cluster(points, cl, n, span, lateral)
     assert cluster.status in (OK, NOT_CLUSTERED, NOT_ENOUGH_POINTS)

@@ -40,7 +40,9 @@ def test_the_table_and_no_lcdp_s_outcome():
 def test_needs_a_flow_measurement():
     planner = FlowSensorPlanner()
     with pytest.raises(ValueError, match="flow_xy"):
-        planner.step(PlannerInput(time_s=0, position_xy=(0, 0), heading_rad=0, c_left=0, c_right=0, detect_left=0, detect_right=0))
+        planner.step(
+            PlannerInput(time_s=0, position_xy=(0, 0), heading_rad=0, c_left=0, c_right=0, detect_left=0, detect_right=0)
+        )
 
 
 def test_find_plume_searches_across_the_measured_flow(driver_for):

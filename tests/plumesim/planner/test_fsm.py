@@ -80,7 +80,9 @@ def test_make_planner_and_bad_input():
     planner = DualSensorPlanner()
     planner.step(PlannerInput(time_s=1.0, position_xy=(0, 0), heading_rad=0, c_left=0, c_right=0, detect_left=0, detect_right=0))
     with pytest.raises(ValueError, match="must not go back"):
-        planner.step(PlannerInput(time_s=0.5, position_xy=(0, 0), heading_rad=0, c_left=0, c_right=0, detect_left=0, detect_right=0))
+        planner.step(
+            PlannerInput(time_s=0.5, position_xy=(0, 0), heading_rad=0, c_left=0, c_right=0, detect_left=0, detect_right=0)
+        )
 
 
 # --- Find-Plume (sections II, III.A) ---------------------------------------------------------

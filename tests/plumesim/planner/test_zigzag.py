@@ -25,7 +25,9 @@ def fly(planner, plume, time_limit_s=1200.0):
         c = plume.sample(points)
         return float(c[0]), float(c[1]), bool(c[0] > THRESHOLD), bool(c[1] > THRESHOLD)
 
-    recorder = MissionRecorder(task="gaussian", strategy=planner.strategy, seed=None, source_true_xy=(50.0, 0.0), planner_log=planner.log)
+    recorder = MissionRecorder(
+        task="gaussian", strategy=planner.strategy, seed=None, source_true_xy=(50.0, 0.0), planner_log=planner.log
+    )
     current = np.array([0.3, 0.0, 0.0])
     fly_mission(
         planner=planner,

@@ -70,6 +70,7 @@ def test_decoded_frames_are_the_rendered_ones_in_order(clip):
     stills = sorted((out / "stills").glob("frame_*.png"))
     times = [float(p.stem.split("_t")[1].rstrip("s")) for p in stills]
     assert times[:13] == pytest.approx(np.arange(13) * 0.5)
+
     def psnr(frame, still_index):
         still = np.asarray(Image.open(stills[still_index])).astype(float)
         return 10 * math.log10(255.0**2 / np.mean((frame.astype(float) - still) ** 2))

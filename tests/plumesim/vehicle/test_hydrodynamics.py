@@ -14,7 +14,9 @@ from plumesim.vehicle.fluid_fit import fit_mujoco_fluid, fluid_wrench_body
 from plumesim.vehicle.hydrodynamics import MujocoFluidHydrodynamics, PresteroHydrodynamics, propeller_speed_for_thrust
 from plumesim.vehicle.remus100 import Remus100Sim, build_model, from_ned, quat_from_ned_euler, to_ned
 
-_spec = importlib.util.spec_from_file_location("prestero_rk4", Path(__file__).resolve().parents[3] / "tests" / "oracle" / "prestero_rk4.py")
+_spec = importlib.util.spec_from_file_location(
+    "prestero_rk4", Path(__file__).resolve().parents[3] / "tests" / "oracle" / "prestero_rk4.py"
+)
 oracle = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(oracle)
 

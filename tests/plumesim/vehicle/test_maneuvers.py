@@ -12,7 +12,9 @@ import pytest
 
 from plumesim.vehicle.maneuvers import DEFAULT_DURATION_S, maneuver_metrics, run_maneuver
 
-_spec = importlib.util.spec_from_file_location("prestero_rk4", Path(__file__).resolve().parents[3] / "tests" / "oracle" / "prestero_rk4.py")
+_spec = importlib.util.spec_from_file_location(
+    "prestero_rk4", Path(__file__).resolve().parents[3] / "tests" / "oracle" / "prestero_rk4.py"
+)
 oracle = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(oracle)
 
