@@ -218,8 +218,20 @@ class Scenario:
 
 def planner_config_for_scenario(scenario: Scenario, strategy: str, config=None):
     """The planner config of ``strategy`` (``config``, default its class's) with the mission's
-    area, speed and depth (:data:`MISSION_FIELDS`) taken from ``scenario``."""
-    cfg = config if config is not None else config_class(strategy)()
+    area, speed and depth (:data:`MISSION_FIELDS`) taken from ``scenario``.
+
+    A ``config`` that sets one of them to a value other than both the scenario's and its class's
+    default is refused (ConfigError naming the field): the scenario is their one source.
+    """
+    cls = config_class(strategy)
+    cfg = config if config is not None else cls()
+    default = cls()
+    for name in MISSION_FIELDS:
+        value, wanted = getattr(cfg, name), getattr(scenario, name)
+        if value != wanted and value != getattr(default, name):
+            raise ConfigError(
+                f"{type(cfg).__name__}.{name}", value, f"is the scenario's ({wanted!r}): set Scenario.{name} instead"
+            )
     return dataclasses.replace(cfg, **{name: getattr(scenario, name) for name in MISSION_FIELDS})
 
 

@@ -115,6 +115,15 @@ def test_the_planner_config_takes_the_missions_quantities_from_the_scenario():
     assert planner_config_for("dual", sections, scn).depth_m == 4.0
     with pytest.raises(ConfigError, match=r"planner.speed_mps = 1.5: is the scenario's: set scenario.speed_mps instead"):
         planner_config_for("dual", split_overrides({"planner.speed_mps": 1.5}), scn)
+    # a config of its own that contradicts the scenario is refused, not silently overwritten
+    from plumesim.mission.policy import PlannerPolicy
+    from plumesim.planner import PlannerConfig
+
+    with pytest.raises(
+        ConfigError, match=r"PlannerConfig.depth_m = 7.0: is the scenario's \(10.0\): set Scenario.depth_m instead"
+    ):
+        PlannerPolicy("dual", PlannerConfig(depth_m=7.0))
+    assert PlannerPolicy("dual", PlannerConfig(depth_m=4.0), scenario=scn).planner.config.depth_m == 4.0
 
 
 def test_the_speed_limit_is_full_thrust_against_the_drag_and_the_freeze_flag_is_checked():
