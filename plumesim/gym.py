@@ -30,7 +30,7 @@ The layering of the project holds (plumesim never imports ``tasks``): the ids po
 point ``tasks:make_gym``, which Gymnasium imports when an id is made; :class:`PlumeTracingGym`
 itself wraps any environment of the domain it is given.
 
-A dm_env policy (``plumesim.policy.PlannerPolicy``) flies through the adapter with
+A dm_env policy (``plumesim.mission.policy.PlannerPolicy``) flies through the adapter with
 :func:`dm_time_step`: ``action = policy(dm_time_step(obs, first))``.
 """
 
@@ -45,9 +45,9 @@ try:
 except ImportError as exc:  # the extra is not installed
     raise ImportError(f"plumesim.gym needs gymnasium: pip install 'plumesim[gym]' ({exc})") from exc
 
-from plumesim.config import RenderConfig
-from plumesim.render_backend import select_backend
-from plumesim.scenarios import SCENARIOS
+from plumesim.mission.scenarios import SCENARIOS
+from plumesim.render import RenderConfig
+from plumesim.render.backend import select_backend
 
 # Frames are off-screen: MUJOCO_GL=egl unless the user chose a backend (effective when this module is
 # imported before MuJoCo, as ``import plumesim.gym`` before ``gymnasium.make`` is).
@@ -104,7 +104,7 @@ class PlumeTracingGym(gymnasium.Env):
     Args:
         env: a dm_control environment of the ``tasks`` domain.
         render_mode: None or ``'rgb_array'``.
-        render_config: the frames' size and view (a :class:`plumesim.config.RenderConfig`).
+        render_config: the frames' size and view (a :class:`plumesim.render.RenderConfig`).
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -112,7 +112,7 @@ class PlumeTracingGym(gymnasium.Env):
     def __init__(self, env, render_mode: str | None = None, render_config: RenderConfig | None = None):
         check_render_mode(render_mode)
         if render_config is not None and not isinstance(render_config, RenderConfig):
-            raise TypeError(f"render_config = {render_config!r}: must be a plumesim.config.RenderConfig (or None)")
+            raise TypeError(f"render_config = {render_config!r}: must be a plumesim.render.RenderConfig (or None)")
         task = getattr(env, "task", None)
         if not callable(getattr(task, "reseed", None)):
             raise TypeError(f"env = {env!r}: must be an environment of the tasks domain (tasks.load(...))")
@@ -176,7 +176,7 @@ class PlumeTracingGym(gymnasium.Env):
 
     # ---------------------------------------------------------------------- rendering
     def _new_trace(self):
-        from plumesim.render_scene import MissionTrace
+        from plumesim.render.scene import MissionTrace
 
         return MissionTrace(self.render_config)
 
@@ -193,12 +193,12 @@ class PlumeTracingGym(gymnasium.Env):
         if self._time_step is None:
             raise RuntimeError("render() before the first reset(): call reset()")
         if self._renderer is None:
-            from plumesim.render import MissionRenderer
+            from plumesim.render.renderer import MissionRenderer
 
             self._renderer = MissionRenderer(self.dm_env, self.render_config)
             self._trace = self._new_trace()
             self._record()
-        from plumesim.render import hud_state
+        from plumesim.render.renderer import hud_state
 
         hud = hud_state(self.dm_env, self._time_step, None, speedup=1.0, title=self.task.scenario.name)
         return self._renderer.render(self.dm_env, None, self._trace, hud=hud)

@@ -16,17 +16,9 @@ import sys
 from pathlib import Path
 
 from plumesim import cli
-from plumesim.evaluation import (
-    ResultsFile,
-    ResultsFileError,
-    paired_times,
-    paired_times_markdown,
-    paper_estimators,
-    paper_estimators_markdown,
-    summarize,
-    summary_markdown,
-    write_report,
-)
+from plumesim.evaluation.reports import paired_times_markdown, paper_estimators_markdown, summary_markdown, write_report
+from plumesim.evaluation.results import ResultsFile, ResultsFileError
+from plumesim.evaluation.statistics import paired_times, paper_estimators, summarize
 
 REPORT_FILES = ("summary.md", "summary.json", "estimators.md", "paired.md", "success_rate.png", "distributions.png")
 

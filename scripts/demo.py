@@ -27,13 +27,15 @@ if _VIDEO_PROBLEM is not None:
 
 import tasks  # noqa: E402
 from plumesim.atomic import staged_folder  # noqa: E402
-from plumesim.config import ConfigError, RenderConfig, VideoConfig  # noqa: E402
-from plumesim.missions import MISSION_OUTPUTS, run_mission, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.outputs import MISSION_OUTPUTS, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.plots import plume_figure  # noqa: E402
+from plumesim.mission.missions import run_mission  # noqa: E402
+from plumesim.mission.policy import PlannerPolicy  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.plots import plume_figure  # noqa: E402
-from plumesim.policy import PlannerPolicy  # noqa: E402
-from plumesim.render_backend import probe_backend  # noqa: E402
-from plumesim.video import MissionVideo  # noqa: E402
+from plumesim.render.backend import probe_backend  # noqa: E402
+from plumesim.render.config import RenderConfig, VideoConfig  # noqa: E402
+from plumesim.render.video import MissionVideo  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
 
 VIDEO_SPEEDUP = 24.0
 VIDEO_FPS = 15.0
@@ -47,8 +49,15 @@ def main(argv=None) -> int:
     parser.add_argument("--strategy", choices=STRATEGIES, default="dual")
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
     parser.add_argument("--no-video", action="store_true", help="no mission video")
-    parser.add_argument("--video-speedup", type=cli.number(gt=0.0), default=None, help=f"simulated seconds per video second (default {VIDEO_SPEEDUP:g})")
-    parser.add_argument("--video-fps", type=cli.number(gt=0.0), default=None, help=f"video frames per second (default {VIDEO_FPS:g})")
+    parser.add_argument(
+        "--video-speedup",
+        type=cli.number(gt=0.0),
+        default=None,
+        help=f"simulated seconds per video second (default {VIDEO_SPEEDUP:g})",
+    )
+    parser.add_argument(
+        "--video-fps", type=cli.number(gt=0.0), default=None, help=f"video frames per second (default {VIDEO_FPS:g})"
+    )
     args = parser.parse_args(argv)
     video_config = None
     try:
@@ -73,7 +82,7 @@ def main(argv=None) -> int:
         print(probe_backend().describe(), flush=True)  # started once at import (cached)
 
     env = tasks.load(args.task, seed=args.seed)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     result = None
     try:
         with staged_folder(args.out) as stage:  # the log, figures and video appear together, or none
@@ -82,9 +91,13 @@ def main(argv=None) -> int:
                 video = MissionVideo(stage / "mission.mp4", render_config=RenderConfig(width_px=960, height_px=540),
                                      video_config=video_config, title=f"{args.task} / {args.strategy} / seed {args.seed}")  # fmt: skip
             with video if video is not None else contextlib.nullcontext():  # an error removes the half-written video
-                summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video)
+                summary, recorder = run_mission(
+                    env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video
+                )
             paths = write_mission_outputs(recorder, stage, plume=env.physics.plume)
-            paths.append(plume_figure(env.physics.plume, stage / "plume.png", title=f"{args.task} plume at the end of the mission"))
+            paths.append(
+                plume_figure(env.physics.plume, stage / "plume.png", title=f"{args.task} plume at the end of the mission")
+            )
             if video is not None:
                 result = video.close()
                 paths.append(result.path)

@@ -23,9 +23,10 @@ from plumesim import cli  # imports no MuJoCo
 cli.exit_on_bad_backend(renders=True)  # MUJOCO_GL=egl unless set; checked (and started) before anything imports MuJoCo
 
 import tasks  # noqa: E402
-from plumesim.config import RENDER_VIEWS, ConfigError, RenderConfig, VideoConfig  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.render_backend import RenderBackendError, probe_backend  # noqa: E402
+from plumesim.render.backend import RenderBackendError, probe_backend  # noqa: E402
+from plumesim.render.config import RENDER_VIEWS, RenderConfig, VideoConfig  # noqa: E402
+from plumesim.validation import ConfigError  # noqa: E402
 
 _OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "speedup": "--speedup", "start_s": "--start",
             "duration_s": "--duration", "hold_end_s": "--hold", "crf": "--crf"}  # fmt: skip
@@ -34,19 +35,34 @@ _OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "spe
 def main(argv=None) -> int:
     parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline")
+    parser.add_argument(
+        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
+    )
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
-    parser.add_argument("--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)")
+    parser.add_argument(
+        "--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)"
+    )
     parser.add_argument("--width", type=cli.number(kind=int), default=RenderConfig.width_px, help="frame width in px (even)")
     parser.add_argument("--height", type=cli.number(kind=int), default=RenderConfig.height_px, help="frame height in px (even)")
     parser.add_argument("--fps", type=cli.number(), default=VideoConfig.fps, help="video frames per second")
     parser.add_argument("--speedup", type=cli.number(), default=VideoConfig.speedup, help="simulated seconds per video second")
-    parser.add_argument("--start", type=cli.number(ge=0.0, lt=cli.MAX_TIME_LIMIT_S), default=0.0, help="simulated time of the first frame (s)")
+    parser.add_argument(
+        "--start", type=cli.number(ge=0.0, lt=cli.MAX_TIME_LIMIT_S), default=0.0, help="simulated time of the first frame (s)"
+    )
     parser.add_argument("--duration", type=cli.TIME_LIMIT_S, default=None, help="simulated seconds to show (default: to the end)")
     parser.add_argument("--camera", choices=RENDER_VIEWS, default=RenderConfig.view)
-    parser.add_argument("--frames", type=cli.output_path, default=None, metavar="DIR", help="also write the rendered frames as PNGs here")
-    parser.add_argument("--hold", type=cli.number(), default=VideoConfig.hold_end_s, help="seconds of video the last frame is held")
-    parser.add_argument("--crf", type=cli.number(kind=int), default=VideoConfig.crf, help=f"x264 quality: 0 lossless .. 51 worst (default {VideoConfig.crf})")
+    parser.add_argument(
+        "--frames", type=cli.output_path, default=None, metavar="DIR", help="also write the rendered frames as PNGs here"
+    )
+    parser.add_argument(
+        "--hold", type=cli.number(), default=VideoConfig.hold_end_s, help="seconds of video the last frame is held"
+    )
+    parser.add_argument(
+        "--crf",
+        type=cli.number(kind=int),
+        default=VideoConfig.crf,
+        help=f"x264 quality: 0 lossless .. 51 worst (default {VideoConfig.crf})",
+    )
     parser.add_argument("--no-plume", action="store_true", help="do not draw the plume's particles")
     parser.add_argument("--no-hud", action="store_true", help="no heads-up display")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -69,13 +85,13 @@ def main(argv=None) -> int:
 
     print(probe_backend().describe(), flush=True)  # started once at import (cached)
 
-    from plumesim.missions import run_mission
-    from plumesim.policy import PlannerPolicy
-    from plumesim.video import MissionVideo, NoFrameError
+    from plumesim.mission.missions import run_mission
+    from plumesim.mission.policy import PlannerPolicy
+    from plumesim.render.video import MissionVideo, NoFrameError
 
     time_limit = None if args.duration is None else args.start + args.duration + 0.05
     env = tasks.load(args.task, seed=args.seed, time_limit=time_limit)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     video = MissionVideo(out, render_config=render_config, video_config=video_config, frames_dir=args.frames,
                          progress=not args.no_progress, title=f"{args.task} / {args.strategy} / seed {args.seed}",
                          sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s)  # fmt: skip

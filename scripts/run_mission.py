@@ -18,16 +18,19 @@ from plumesim import cli  # imports no MuJoCo
 cli.exit_on_bad_backend(renders=False)  # MUJOCO_GL=egl unless set; checked before MuJoCo is imported
 
 import tasks  # noqa: E402
-from plumesim.config import HYDRODYNAMICS_MODELS  # noqa: E402
-from plumesim.missions import MISSION_OUTPUTS, run_mission, write_mission_outputs  # noqa: E402
+from plumesim.evaluation.outputs import MISSION_OUTPUTS, write_mission_outputs  # noqa: E402
+from plumesim.mission.missions import run_mission  # noqa: E402
+from plumesim.mission.policy import PlannerPolicy  # noqa: E402
 from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.policy import PlannerPolicy  # noqa: E402
+from plumesim.vehicle.config import HYDRODYNAMICS_MODELS  # noqa: E402
 
 
 def main(argv=None) -> int:
     parser = cli.ArgumentParser(description=__doc__)
     parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline")
+    parser.add_argument(
+        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
+    )
     parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
@@ -41,7 +44,7 @@ def main(argv=None) -> int:
             parser.fail(err)
 
     env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep())
+    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed)
     if args.out is not None:
         try:
@@ -63,8 +66,10 @@ def main(argv=None) -> int:
         first, where = summary["t_first_detection_s"], summary["first_detection_xy"]
         print(f"{args.task} / {args.strategy} / seed {args.seed}: {outcome}")
         print("first detection: " + ("none" if first is None else f"{first:.1f} s at ({where[0]:.1f}, {where[1]:.1f})"))
-        print(f"simulated {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s of wall time "
-              f"({summary['sim_time_s'] / summary['wall_time_s']:.0f}x real time), {summary['distance_m']:.0f} m travelled")
+        print(
+            f"simulated {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s of wall time "
+            f"({summary['sim_time_s'] / summary['wall_time_s']:.0f}x real time), {summary['distance_m']:.0f} m travelled"
+        )
     return 0
 
 

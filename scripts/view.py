@@ -3,7 +3,7 @@
     python scripts/view.py --task straight --strategy dual --seed 0
 
 The viewer shows the vehicle, the plume's particles, the trail coloured by behaviour and the
-planner's markers (plumesim.viewer). Keys: space pauses / resumes, the right arrow (or N) steps
+planner's markers (plumesim.render.viewer). Keys: space pauses / resumes, the right arrow (or N) steps
 once while paused, R restarts the mission (same seed, same plume); close the window to quit.
 ``--speed`` is the simulated seconds per wall second (10 by default; 0: as fast as it draws).
 Exit codes: 0 when the window was closed, 2 on bad arguments, 3 where there is no display
@@ -16,12 +16,12 @@ import os
 import sys
 import time
 
-from plumesim.viewer import NO_DISPLAY_EXIT, VIEWER_STYLES, display_available
+from plumesim.render.viewer import NO_DISPLAY_EXIT, VIEWER_STYLES, display_available
 
 
 def main(argv=None) -> int:
+    from plumesim.mission.scenarios import SCENARIOS
     from plumesim.planner import STRATEGIES
-    from plumesim.scenarios import SCENARIOS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", choices=tuple(SCENARIOS), default="straight")
@@ -33,7 +33,7 @@ def main(argv=None) -> int:
     parser.add_argument("--particles", type=int, default=5000, help="most plume particles drawn")
     parser.add_argument("--paused", action="store_true", help="start paused (space resumes, right arrow steps)")
     args = parser.parse_args(argv)
-    from plumesim.config import SEED_MAX
+    from plumesim.validation import SEED_MAX
 
     if not 0 <= args.seed <= SEED_MAX:
         parser.error(f"--seed {args.seed}: must be in [0, {SEED_MAX}]")
@@ -52,9 +52,9 @@ def main(argv=None) -> int:
     import mujoco.viewer
 
     import tasks
-    from plumesim.config import RenderConfig
-    from plumesim.policy import PlannerPolicy
-    from plumesim.viewer import MissionScene, ViewerKeys
+    from plumesim.mission.policy import PlannerPolicy
+    from plumesim.render import RenderConfig
+    from plumesim.render.viewer import MissionScene, ViewerKeys
 
     env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s)
     policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), sensor_config=env.task.scenario.chem_sensor)

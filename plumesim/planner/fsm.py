@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
-from plumesim.guidance import GuidanceCommand
+from plumesim.gnc.guidance import GuidanceCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import Behaviour, PlannerContext
 from plumesim.planner.declare_source import DeclareSource, LcdpSClusterRule, Return
@@ -128,7 +128,9 @@ class BasePlanner:
     def _new_context(self) -> PlannerContext:
         raise NotImplementedError
 
-    def _shared_behaviours(self, *, record_lcdp_s: bool, forget_on_exhausted: bool = False) -> tuple[FindPlume, Reacquire, Return]:
+    def _shared_behaviours(
+        self, *, record_lcdp_s: bool, forget_on_exhausted: bool = False
+    ) -> tuple[FindPlume, Reacquire, Return]:
         """Find-Plume, Reacquire-Plume and Return: one implementation for both strategies."""
         cfg = self.config
         find = FindPlume(

@@ -50,9 +50,8 @@ import math
 
 import numpy as np
 
-from plumesim.config import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
 from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
-from plumesim.guidance import PolygonCommand
+from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import (
@@ -67,6 +66,7 @@ from plumesim.planner.fsm import DUAL_TRANSITIONS, Coordinator, DualSensorPlanne
 from plumesim.planner.track_in import TrackIn
 from plumesim.planner.track_out import TrackOut
 from plumesim.planner.types import DECLARE_SOURCE, FIND_PLUME, RETURN, TRACK_IN, VERIFY, PlannerInput
+from plumesim.validation import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
 
 __all__ = ["RobustPlannerConfig", "RobustDualPlanner", "ROBUST_TRANSITIONS"]
 
@@ -129,7 +129,7 @@ class RobustPlannerConfig(PlannerConfig):
     near the source is narrow there, wider further down (5 m measured best of 3, 5, 8, 12)."""
     plume_width_m: float = 5.0
     """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
-    puffs' 1.5 m reach on each side (plumesim.scenarios)."""
+    puffs' 1.5 m reach on each side (plumesim.mission.scenarios)."""
     radius_base_m: float = 2.0
     """Rule 4: the stated radius of an estimate whose band saw the whole plume width (m)."""
     radius_per_m: float = 1.0
@@ -269,7 +269,10 @@ class GuardedDeclareSource(Behaviour):
         if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
         ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
-        return Result(outcome="candidate", reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})")
+        return Result(
+            outcome="candidate",
+            reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})",
+        )
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         raise RuntimeError("GuardedDeclareSource is instantaneous: it decides in enter()")
@@ -305,7 +308,9 @@ class Verify(Behaviour):
         self._limit_m = 3.0 * (approach + 2.0 * self.half_width_m)
         vertices = (inp.position_xy, start, end)
         command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
-        return Result(command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})")
+        return Result(
+            command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})"
+        )
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         estimate = ctx.candidate["estimate_xy"]
@@ -340,7 +345,9 @@ class Verify(Behaviour):
                 lcdp_s_all=ctx.lcdp_s,
             )
             x, y = cand["estimate_xy"]
-            return Result(outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
+            return Result(
+                outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m"
+            )
         return STAY
 
 
@@ -358,7 +365,11 @@ class RobustDualPlanner(DualSensorPlanner):
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
         declare = GuardedDeclareSource(cfg)
-        verify = Verify(upflow_m=cfg.verify_upflow_m, half_width_m=cfg.verify_half_width_m, margin_m=cfg.verify_margin_m, estimator=cfg.source_estimator)
+        verify = Verify(
+            upflow_m=cfg.verify_upflow_m,
+            half_width_m=cfg.verify_half_width_m,
+            margin_m=cfg.verify_margin_m,
+            estimator=cfg.source_estimator,
+        )
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
         return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)
-

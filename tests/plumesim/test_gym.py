@@ -10,9 +10,9 @@ gym = pytest.importorskip("gymnasium")
 
 import plumesim.gym as pgym  # noqa: E402
 import tasks  # noqa: E402
-from plumesim.config import RenderConfig  # noqa: E402
-from plumesim.policy import PlannerPolicy  # noqa: E402
-from plumesim.scenarios import get_scenario  # noqa: E402
+from plumesim.mission.policy import PlannerPolicy  # noqa: E402
+from plumesim.mission.scenarios import get_scenario  # noqa: E402
+from plumesim.render import RenderConfig  # noqa: E402
 
 TINY = RenderConfig(width_px=160, height_px=120, view="overview", max_particles_overview=500, hud=False)
 
@@ -168,7 +168,7 @@ def test_planner_first_300_steps_identical_through_the_adapter():
 
 @pytest.mark.slow
 def test_planner_declares_the_same_through_the_adapter():
-    from plumesim.missions import run_mission
+    from plumesim.mission.missions import run_mission
 
     t0 = time.perf_counter()
     env = gym.make("plumesim/Straight-v0")

@@ -1,0 +1,406 @@
+"""Monte Carlo evaluation: batches of missions on one machine or a Ray cluster.
+
+A batch is the product tasks x strategies x seeds x parameter overrides; each mission is
+one unit of work, described by a :class:`MissionSpec` and run by a *runner*, a picklable
+callable ``runner(spec) -> dict`` (the mission summary; see ``plumesim.mission.missions``). The
+same runner runs on every backend, so a seed gives the same row whichever backend ran it:
+
+- ``serial``: in this process, one after another (for debugging);
+- ``local``: a pool of worker processes (all cores by default);
+- ``ray``: Ray tasks, on a local Ray instance or the cluster at ``address``.
+
+Rows are appended to a JSON-lines results file as missions finish (one line, flushed and
+fsynced, per mission), so an interrupted batch loses nothing: a rerun with the same file
+skips every mission already done there (a row of a failed mission is retried). A mission that
+raises is recorded with its error and traceback; the batch goes on. A results file that is not
+one (a line in the middle that is no row, bytes that are no text) is refused with
+:class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
+the file and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Pool workers and Ray tasks do not outlive the
+batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+import traceback
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+from plumesim.evaluation.results import ResultsFile
+from plumesim.validation import SEED_MAX
+
+__all__ = [
+    "MissionSpec",
+    "BACKENDS",
+    "expand_batch",
+    "parse_seeds",
+    "parse_sweep",
+    "parse_sweeps",
+    "MAX_MISSIONS",
+    "run_batch",
+]
+
+BACKENDS = ("local", "ray", "serial")
+MAX_MISSIONS = 100_000
+"""The most missions one batch may hold: its specs and rows are held in memory, and 100 000
+missions are about 4 CPU-days (the 600-mission batch of the README took 3.5 core-seconds a
+mission); a larger study is several batches (each its own --out, or the same one: rows are
+keyed by mission)."""
+_WHY_MAX = "its missions are held in memory, and 100000 take about 4 CPU-days: split a larger study into batches"
+_POOL_RESTARTS = 3
+
+
+@dataclasses.dataclass(frozen=True)
+class MissionSpec:
+    """One mission of a batch."""
+
+    task: str
+    strategy: str
+    seed: int
+    vehicle: str = "mujoco"
+    """``mujoco`` (the full vehicle) or ``kinematic`` (the fast point-vehicle harness)."""
+    overrides: tuple[tuple[str, Any], ...] = ()
+    """Dotted-path parameter overrides, e.g. ``(("planner.theta_tr_deg", 15.0),)``, sorted by path."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "overrides", tuple(sorted((str(k), v) for k, v in self.overrides)))
+
+    @property
+    def key(self) -> str:
+        """A canonical string naming this mission; equal specs have equal keys."""
+        return json.dumps(
+            [self.task, self.strategy, int(self.seed), self.vehicle, [list(o) for o in self.overrides]],
+            separators=(",", ":"),
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "task": self.task,
+            "strategy": self.strategy,
+            "seed": int(self.seed),
+            "vehicle": self.vehicle,
+            "overrides": dict(self.overrides),
+        }
+
+    @classmethod
+    def from_dict(cls, row: Mapping[str, Any]) -> "MissionSpec":
+        return cls(
+            task=row["task"],
+            strategy=row["strategy"],
+            seed=int(row["seed"]),
+            vehicle=row.get("vehicle", "mujoco"),
+            overrides=tuple(dict(row.get("overrides") or {}).items()),
+        )
+
+
+def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
+    """Seeds from ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive), in order, without repeats.
+
+    Each seed is in [0, SEED_MAX] (plumesim.validation.check_seed); more than ``max_count`` seeds
+    are refused before any list is built (``0-1000000000`` would not fit in memory).
+    """
+    ranges: list[tuple[int, int]] = []
+    count = 0
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            lo, sep, hi = part.partition("-")
+            lo_i = int(lo)
+            hi_i = int(hi) if sep else lo_i
+            if hi_i < lo_i:
+                raise ValueError
+        except ValueError:
+            raise ValueError(f"seeds = {text!r}: part {part!r} is not N or N-M with 0 <= N <= M") from None
+        if lo_i < 0 or hi_i > SEED_MAX:
+            raise ValueError(f"seeds = {text!r}: part {part!r}: each seed must be in [0, {SEED_MAX}]")
+        count += hi_i - lo_i + 1
+        if count > max_count:
+            raise ValueError(
+                f"seeds = {text!r}: more than {max_count} seeds (a batch holds at most {MAX_MISSIONS} missions: {_WHY_MAX})"
+            )
+        ranges.append((lo_i, hi_i))
+    if not ranges:
+        raise ValueError(f"seeds = {text!r}: no seeds given (expected e.g. 0-99 or 0,3,5)")
+    return list(dict.fromkeys(seed for lo, hi in ranges for seed in range(lo, hi + 1)))
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def parse_sweep(text: str) -> tuple[str, list[Any]]:
+    """A ``--set`` argument ``"planner.theta_tr_deg=15,25,35"`` as ``("planner.theta_tr_deg", [15, 25, 35])``.
+
+    A value that is not JSON stays a string (``sensor.kind=gaussian``); a value given twice is refused.
+    """
+    if "=" not in text:
+        raise ValueError(f"--set {text!r}: expected PATH=V1[,V2...], e.g. planner.theta_tr_deg=15,25,35")
+    path, values = text.split("=", 1)
+    path = path.strip()
+    if not path or "." not in path:
+        raise ValueError(f"--set {text!r}: PATH must be section.field, e.g. planner.theta_tr_deg")
+    parsed = [_parse_value(v.strip()) for v in values.split(",") if v.strip()]
+    if not parsed:
+        raise ValueError(f"--set {text!r}: no values after '='")
+    seen = set()
+    for value in parsed:
+        tag = json.dumps(value, sort_keys=True)
+        if tag in seen:
+            raise ValueError(f"--set {text!r}: the value {value!r} is given twice")
+        seen.add(tag)
+    return path, parsed
+
+
+def parse_sweeps(texts: Iterable[str]) -> dict[str, list[Any]]:
+    """Every ``--set`` of a batch as ``{path: values}``; the same path given twice is refused."""
+    sweeps: dict[str, list[Any]] = {}
+    for text in texts:
+        path, values = parse_sweep(text)
+        if path in sweeps:
+            raise ValueError(f"--set {text!r}: {path} is already set (give all its values in one --set {path}=V1,V2,...)")
+        sweeps[path] = values
+    return sweeps
+
+
+def expand_batch(
+    tasks: Sequence[str],
+    strategies: Sequence[str],
+    seeds: Sequence[int],
+    sweeps: Mapping[str, Sequence[Any]] | None = None,
+    vehicle: str = "mujoco",
+) -> list[MissionSpec]:
+    """Every combination of tasks, strategies, sweep values and seeds, as mission specs (at most :data:`MAX_MISSIONS`)."""
+    total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
+    if total > MAX_MISSIONS:
+        raise ValueError(f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most "
+                         f"{MAX_MISSIONS} ({_WHY_MAX})")  # fmt: skip
+    combos: list[tuple[tuple[str, Any], ...]] = [()]
+    for path, values in (sweeps or {}).items():
+        combos = [c + ((path, v),) for c in combos for v in values]
+    return [
+        MissionSpec(task=t, strategy=s, seed=int(seed), vehicle=vehicle, overrides=combo)
+        for t in tasks
+        for s in strategies
+        for combo in combos
+        for seed in seeds
+    ]
+
+
+def _run_one(runner: Callable[[MissionSpec], dict], spec_dict: dict) -> dict:
+    """Run one mission and return its row; an exception becomes an error row."""
+    spec = MissionSpec.from_dict(spec_dict)
+    row = {"key": spec.key, **spec.to_dict()}
+    t0 = time.perf_counter()
+    try:
+        summary = runner(spec)
+        row.update({k: v for k, v in summary.items() if k not in row})
+        row["status"] = "ok"
+        row["error"] = None
+    except Exception as exc:  # a failed mission is data, not the end of the batch
+        row["status"] = "error"
+        row["error"] = f"{type(exc).__name__}: {exc}"
+        row["traceback"] = traceback.format_exc()
+    row.setdefault("wall_time_s", time.perf_counter() - t0)
+    return row
+
+
+def run_batch(
+    specs: Iterable[MissionSpec],
+    results_path: str | os.PathLike,
+    runner: Callable[[MissionSpec], dict],
+    *,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    say: Callable[[str], None] | None = None,
+) -> list[dict]:
+    """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
+
+    Missions whose rows in the file are errors are run again (``say``, if given, is told how
+    many, and what a repair of the file dropped). ``runner`` must be picklable (a module-level
+    function or a ``functools.partial`` of one) for the ``local`` and ``ray`` backends.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
+    specs = list(dict.fromkeys(specs))
+    results = ResultsFile(results_path)
+    done, failed = results.done_keys, results.failed_keys
+    pending = [s for s in specs if s.key not in done]
+    retried = sum(s.key in failed for s in pending)
+    if say is not None:
+        for note in results.repairs:
+            say(note)
+        if retried:
+            say(f"{results.path}: retrying {retried} mission(s) that failed in an earlier run")
+    workers = workers or os.cpu_count() or 1
+
+    bar = _progress(total=len(specs), initial=len(specs) - len(pending), enabled=progress)
+    failures = 0
+
+    def record(row: dict) -> None:
+        nonlocal failures
+        results.append(row)
+        failures += row["status"] != "ok"
+        bar.set_postfix(failures=failures, refresh=False)
+        bar.update(1)
+
+    try:
+        if backend == "serial":
+            for spec in pending:
+                record(_run_one(runner, spec.to_dict()))
+        elif backend == "local":
+            _run_local(pending, runner, workers, record)
+        else:
+            _run_ray(pending, runner, workers, address, record)
+    finally:
+        bar.close()
+    wanted = {s.key for s in specs}
+    return [row for row in results.rows if row.get("key") in wanted]
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the batch's process is gone, however it died.
+
+    On Linux the kernel sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG); everywhere a
+    daemon thread also polls the parent's pid once a second (and covers the race of a parent that
+    died before the prctl).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(1.0)
+        os._exit(1)  # the parent is gone: nobody will read this worker's rows
+
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now (an interrupted batch resumes from its file)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
+
+
+def _run_local(pending, runner, workers, record) -> None:
+    """A process pool; a pool broken by a dying worker is rebuilt and the unfinished missions resubmitted.
+
+    A failure to record a row (a full disk) or Ctrl-C stops the pool at once instead of waiting
+    for the batch's remaining missions.
+    """
+    remaining = {s.key: s for s in pending}
+    context = multiprocessing.get_context("spawn")  # no inherited numba/MuJoCo/GL state
+    for attempt in range(_POOL_RESTARTS + 1):
+        if not remaining:
+            return
+        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context,
+                                      initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+        try:
+            futures = {pool.submit(_run_one, runner, s.to_dict()): k for k, s in remaining.items()}
+            for fut in cf.as_completed(futures):
+                row = fut.result()
+                remaining.pop(futures[fut])
+                record(row)
+        except cf.process.BrokenProcessPool:
+            pool.shutdown(wait=True)
+            if attempt == _POOL_RESTARTS:
+                for key, spec in list(remaining.items()):
+                    record(
+                        {
+                            "key": key,
+                            **spec.to_dict(),
+                            "status": "error",
+                            "error": "worker process died (the pool broke repeatedly)",
+                        }
+                    )
+                return
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        else:
+            pool.shutdown(wait=True)
+
+
+def _run_ray(pending, runner, workers, address, record) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("backend 'ray' needs Ray: pip install 'plumesim[cluster]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
+    refs = []
+    try:
+        remote = ray.remote(_run_one)
+        runner_ref = ray.put(runner)
+        refs = [remote.remote(runner_ref, s.to_dict()) for s in pending]
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            record(ray.get(ready[0]))
+    except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
+        _cancel_ray(ray, refs)
+        raise
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _cancel_ray(ray, refs) -> None:
+    """Cancel every unfinished Ray task (force: a mission in numba code does not see a KeyboardInterrupt)."""
+    for ref in refs:
+        try:
+            ray.cancel(ref, force=True)
+        except Exception:  # noqa: BLE001 - a task that finished meanwhile cannot be cancelled; nothing to do
+            pass
+
+
+class _NoBar:
+    def set_postfix(self, *a, **k):
+        pass
+
+    def update(self, n=1):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress(total: int, initial: int, enabled: bool):
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="mission", dynamic_ncols=True)

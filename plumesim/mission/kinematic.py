@@ -1,0 +1,258 @@
+"""The kinematic harness: a whole plume-tracing mission with a point vehicle instead of MuJoCo.
+
+A fast stand-in for the REMUS 100 dynamics, for tests and Monte Carlo sweeps: the planner,
+the guidance, the plume, the current and the sensor models are the real ones; only the
+vehicle is kinematic. Each 0.1 s control step (the paper's planning and control cycle):
+
+1. the two chemical sensors sample the plume at their positions (10 Hz);
+2. the planner steps on time, navigation position and heading, the readings and flags
+   (and, for the baseline, a flow-sensor measurement of the current at the vehicle);
+3. a new command goes to :class:`~plumesim.gnc.guidance.LineOfSightGuidance`, which gives the
+   heading reference;
+4. the step is recorded (:class:`~plumesim.mission.log.MissionRecorder`);
+5. the vehicle turns toward the reference and moves at its speed through the water plus the
+   local current (it drifts with the current, as a real vehicle does);
+6. the current and the plume advance by the step.
+
+Vehicle model (:class:`KinematicVehicleConfig`): the heading follows the reference through a
+first-order response ``r = wrap(psi_ref - psi) / tau`` (explicit Euler over the step) with the
+turn rate limited to ``2 V / D``, the rate that flies a circle of diameter ``D`` at speed ``V``.
+The limit is the MuJoCo REMUS 100's: its autopilot limits the turn rate to
+``AutopilotConfig.max_turn_rate_deg_s`` (12 deg/s, at which the Prestero model keeps its
+cruise speed through a U-turn), so at 2 m/s ``D = 2 V / r = 19.1 m``. ``tau = 1 s`` is the yaw
+response of a heading autopilot on a 1.3 m, 30 kg vehicle (a few seconds to settle). Depth is
+held exactly (the mission is at one depth); roll and pitch do not exist here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from plumesim.fields.protocol import FieldSet
+from plumesim.geometry import wrap_angle
+from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
+from plumesim.gnc.guidance import LineOfSightGuidance
+from plumesim.mission.log import MissionRecorder
+from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario, scenario_streams
+from plumesim.planner import FlowSensor, PlannerInput, make_planner
+from plumesim.planner.fsm import BasePlanner
+from plumesim.validation import check_int, check_positive, config
+from plumesim.vehicle.config import CONTROL_PERIOD_S, SensorConfig
+from plumesim.vehicle.sensors import ChemicalSensorPair, sensor_points
+
+__all__ = ["KinematicVehicleConfig", "KinematicVehicle", "fly_mission", "run_kinematic_mission"]
+
+
+@config
+class KinematicVehicleConfig:
+    """The point vehicle of the kinematic harness."""
+
+    speed_mps: float = 2.0
+    """Speed through the water V (m/s): the paper's 2.0 m/s (section IV)."""
+    turning_diameter_m: float = 2.0 * 2.0 / math.radians(AutopilotConfig().max_turn_rate_deg_s)
+    """Tightest turning circle D (m) at that speed; the turn rate is limited to 2 V / D: by default
+    the MuJoCo vehicle's autopilot limit at 2 m/s (12 deg/s, D = 19.1 m)."""
+    heading_time_constant_s: float = 1.0
+    """tau of the first-order heading response (s)."""
+
+    def validate(self):
+        check_positive(self, "speed_mps", self.speed_mps)
+        check_positive(self, "turning_diameter_m", self.turning_diameter_m)
+        check_positive(self, "heading_time_constant_s", self.heading_time_constant_s)
+
+    @property
+    def max_turn_rate_rps(self) -> float:
+        """2 V / D (rad/s)."""
+        return 2.0 * self.speed_mps / self.turning_diameter_m
+
+
+class KinematicVehicle:
+    """A point that turns at a limited rate and moves at constant speed through a current."""
+
+    def __init__(self, config: KinematicVehicleConfig, *, position_xy, heading_rad: float, depth_m: float):
+        self.config = config
+        self.position_xy = np.array(position_xy, dtype=float)
+        self.heading_rad = float(heading_rad)
+        self.depth_m = float(depth_m)
+        self.velocity_xyz = np.zeros(3)
+
+    @property
+    def position_xyz(self) -> np.ndarray:
+        return np.array([self.position_xy[0], self.position_xy[1], -self.depth_m])
+
+    def sensor_points(self, sensor_config: SensorConfig | None = None) -> np.ndarray:
+        """World positions (2, 3) of the PORT (left) and starboard (right) sensors on the nose.
+
+        The same geometry as the MJCF sites ``chem_left`` / ``chem_right`` (``plumesim.vehicle.sensors.sensor_points``).
+        """
+        return sensor_points(self.position_xyz, self.heading_rad, sensor_config)
+
+    def step(self, heading_ref_rad: float, current_xy, dt: float) -> None:
+        """Advance by ``dt``: turn toward ``heading_ref_rad``, move through the water and with the current."""
+        cfg = self.config
+        rate = wrap_angle(heading_ref_rad - self.heading_rad) / cfg.heading_time_constant_s
+        limit = cfg.max_turn_rate_rps
+        rate = min(max(rate, -limit), limit)
+        # Exact position over the step for a constant turn rate (an arc), plus the drift.
+        psi0 = self.heading_rad
+        psi1 = psi0 + rate * dt
+        if abs(rate) > 1e-9:
+            dx = cfg.speed_mps * (math.sin(psi1) - math.sin(psi0)) / rate
+            dy = -cfg.speed_mps * (math.cos(psi1) - math.cos(psi0)) / rate
+        else:
+            dx, dy = cfg.speed_mps * math.cos(psi0) * dt, cfg.speed_mps * math.sin(psi0) * dt
+        dx += float(current_xy[0]) * dt
+        dy += float(current_xy[1]) * dt
+        self.position_xy = self.position_xy + (dx, dy)
+        self.heading_rad = wrap_angle(psi1)
+        self.velocity_xyz = np.array([dx / dt, dy / dt, 0.0])
+
+
+ChemicalReader = Callable[[float, np.ndarray], tuple[float, float, bool, bool]]
+"""``read(time_s, sensor_points (2, 3)) -> (c_left, c_right, detect_left, detect_right)``."""
+
+
+def fly_mission(
+    *,
+    planner: BasePlanner,
+    vehicle: KinematicVehicle,
+    read_chemicals: ChemicalReader,
+    current_at: Callable[[np.ndarray], np.ndarray],
+    advance_fields: Callable[[float, float], None],
+    recorder: MissionRecorder,
+    guidance: LineOfSightGuidance | None = None,
+    measure_flow: Callable[[np.ndarray], tuple[float, float]] | None = None,
+    sensor_config: SensorConfig | None = None,
+    time_limit_s: float = 1800.0,
+    dt_s: float = CONTROL_PERIOD_S,
+    stop_on_declaration: bool = True,
+    wall_start_s: float | None = None,
+) -> MissionRecorder:
+    """The control loop of the harness over any fields and sensors (see the module docstring).
+
+    ``current_at(point (3,)) -> (3,)`` is the current at the vehicle; ``advance_fields(t, dt)``
+    steps the fields; ``measure_flow(true_current_xy)`` gives the baseline's flow measurement.
+    The mission ends at the declaration (recorded) or at ``time_limit_s``. The recorded wall
+    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now).
+    """
+    check_positive("fly_mission", "dt_s", dt_s)
+    check_positive("fly_mission", "time_limit_s", time_limit_s)
+    guidance = guidance if guidance is not None else LineOfSightGuidance(GuidanceConfig())
+    wall_start = time.perf_counter() if wall_start_s is None else float(wall_start_s)
+    n_steps = int(round(time_limit_s / dt_s))
+    t = 0.0
+    for k in range(n_steps):
+        t = k * dt_s
+        sensors = vehicle.sensor_points(sensor_config)
+        c_left, c_right, det_left, det_right = read_chemicals(t, sensors)
+        current = np.asarray(current_at(vehicle.position_xyz), dtype=float).reshape(-1)
+        flow_xy = measure_flow(current[:2]) if measure_flow is not None else None
+        out = planner.step(
+            PlannerInput(
+                time_s=t,
+                position_xy=tuple(vehicle.position_xy),
+                heading_rad=vehicle.heading_rad,
+                c_left=c_left,
+                c_right=c_right,
+                detect_left=det_left,
+                detect_right=det_right,
+                flow_xy=flow_xy,
+                left_xy=(float(sensors[0, 0]), float(sensors[0, 1])),
+                right_xy=(float(sensors[1, 0]), float(sensors[1, 1])),
+            )
+        )
+        if out.new_command:
+            guidance.set_command(out.command)
+        ref = guidance.update(vehicle.position_xy, dt_s, vehicle.heading_rad)
+        recorder.record(
+            time_s=t,
+            position_xy=vehicle.position_xy,
+            heading_rad=vehicle.heading_rad,
+            velocity_xyz=vehicle.velocity_xyz,
+            depth_m=vehicle.depth_m,
+            c_left=c_left,
+            c_right=c_right,
+            detect_left=det_left,
+            detect_right=det_right,
+            behaviour=out.behaviour,
+            sub_behaviour=out.sub_behaviour,
+        )
+        if out.declared and stop_on_declaration:
+            recorder.finish(sim_time_s=t, wall_time_s=time.perf_counter() - wall_start, end_reason="declared")
+            return recorder
+        vehicle.step(ref.heading_ref_rad, current[:2], dt_s)
+        advance_fields(t, dt_s)
+    end = "declared" if planner.declared else "time_limit"
+    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=time.perf_counter() - wall_start, end_reason=end)
+    return recorder
+
+
+def run_kinematic_mission(
+    scenario: str | Scenario = "straight",
+    strategy: str = "dual",
+    seed: int = 0,
+    planner_config=None,
+    time_limit_s: float | None = None,
+    *,
+    vehicle_config: KinematicVehicleConfig | None = None,
+    guidance_config: GuidanceConfig | None = None,
+    dt_s: float = CONTROL_PERIOD_S,
+) -> tuple[dict, MissionRecorder]:
+    """One whole mission with the point vehicle: ``(summary, recorder)``.
+
+    The plume of ``scenario`` (a name of :data:`plumesim.mission.scenarios.SCENARIOS` or a
+    :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
+    at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
+    (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
+    paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
+    scenario's, 1800 s). ``summary`` is the mission JSON of issue 5 (its ``wall_time_s``
+    includes the spin-up); the recorder holds every step and the planner log.
+    """
+    wall_start = time.perf_counter()
+    scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    check_int("run_kinematic_mission", "seed", seed, low=0)
+    limit = scn.time_limit_s if time_limit_s is None else time_limit_s
+    planner = make_planner(strategy, planner_config_for_scenario(scn, strategy, planner_config))
+    plume = scn.build_plume(seed)
+    fields = FieldSet(plume.flow, plume)
+    chem_stream, flow_stream = scenario_streams(seed)
+    sensors = ChemicalSensorPair(scn.chem_sensor, plume, seed=chem_stream)
+    flow_sensor = FlowSensor(scn.flow_sensor, np.random.default_rng(flow_stream))
+    vehicle = KinematicVehicle(
+        vehicle_config if vehicle_config is not None else KinematicVehicleConfig(speed_mps=scn.speed_mps),
+        position_xy=scn.start_xy,
+        heading_rad=math.radians(scn.start_heading_deg),
+        depth_m=scn.depth_m,
+    )
+    recorder = MissionRecorder(
+        task=scn.name,
+        strategy=strategy,
+        seed=seed,
+        source_true_xy=scn.source_xy,
+        success_radius_m=scn.success_radius_m,
+        planner_log=planner.log,
+    )
+
+    def read(t, points):
+        r = sensors.update(t, points)
+        return r.left, r.right, r.left_detected, r.right_detected
+
+    fly_mission(
+        planner=planner,
+        vehicle=vehicle,
+        read_chemicals=read,
+        current_at=fields.current,
+        advance_fields=lambda t, dt: fields.step(t=t, dt=dt),
+        recorder=recorder,
+        guidance=LineOfSightGuidance(guidance_config or GuidanceConfig()),
+        measure_flow=flow_sensor.measure if planner.uses_flow_sensor else None,
+        sensor_config=scn.chem_sensor,
+        time_limit_s=limit,
+        dt_s=dt_s,
+        wall_start_s=wall_start,  # the summary's wall time includes the spin-up
+    )
+    return recorder.summary(), recorder
