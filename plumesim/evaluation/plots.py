@@ -286,7 +286,8 @@ def success_rate_figure(summary, path, *, title="success rate (declared within 5
             s = rows[0]
             x = i + (j - (len(strategies) - 1) / 2) * width
             rate = 100 * s["success_rate"]
-            err = [[rate - 100 * s["ci95_low"]], [100 * s["ci95_high"] - rate]]
+            # The interval holds the rate; rounding may put an end a hair inside it (never below zero).
+            err = [[max(rate - 100 * s["ci95_low"], 0.0)], [max(100 * s["ci95_high"] - rate, 0.0)]]
             ax.bar(x, rate, width * 0.9, color=STRATEGY_COLOURS.get(strategy, "0.5"), label=strategy if i == 0 else None)
             ax.errorbar(x, rate, yerr=err, color="k", capsize=4, lw=1)
             ax.text(x, 2, f"{s['successes']}/{s['n']}", ha="center", va="bottom", fontsize=8, color="w")

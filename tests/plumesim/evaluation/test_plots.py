@@ -67,3 +67,26 @@ def test_sweep_figure_draws_one_curve_per_value_of_a_second_sweep(tmp_path, monk
         "dynamic / dual, planner.theta_tr_deg=15": [0.1, 0.5, 1.0],
         "dynamic / dual, planner.theta_tr_deg=35": [0.1, 0.5, 1.0],
     }
+
+
+def test_success_rate_figure_with_every_and_no_mission_successful(tmp_path):
+    # regression: matplotlib refused a yerr that rounding had made a hair negative (100/100 and 0/10)
+    from plumesim.evaluation.plots import success_rate_figure
+    from plumesim.evaluation.statistics import wilson_interval
+
+    summary = []
+    for strategy, k, n in (("dual", 100, 100), ("flow", 0, 10)):
+        lo, hi = wilson_interval(k, n)
+        summary.append(
+            {
+                "task": "straight",
+                "strategy": strategy,
+                "n": n,
+                "successes": k,
+                "success_rate": k / n,
+                "ci95_low": lo,
+                "ci95_high": hi,
+            }
+        )
+    path = success_rate_figure(summary, tmp_path / "rate.png")
+    assert path.exists() and path.stat().st_size > 1000
