@@ -15,7 +15,7 @@ from plumesim.mission.policy import PlannerPolicy
 from plumesim.mission.scenarios import get_scenario
 from plumesim.render.viewer import KEY_R, KEY_RIGHT, KEY_SPACE, MissionScene, ViewerKeys, display_available
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / "scripts" / "view.py"
 
 
