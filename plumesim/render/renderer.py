@@ -29,6 +29,7 @@ import math
 import mujoco
 import numpy as np
 
+from plumesim.planner.types import PlannerLog
 from plumesim.render.backend import GLInfo, gl_strings, open_renderer, probe_backend
 from plumesim.render.config import RenderConfig
 from plumesim.render.hud import HudState, Panel, draw_hud
@@ -82,14 +83,23 @@ def layout(config: RenderConfig) -> list[Panel]:
     return [Panel("overview", 0, 0, h, h), Panel("chase", h, 0, w - h, top), Panel("topdown", h, top, w - h, h - top)]
 
 
-def hud_state(env, time_step, policy: RenderedPolicy, *, speedup: float, title: str = "") -> HudState:
+def _planner_log(policy: RenderedPolicy | None) -> PlannerLog:
+    """The policy's planner log; an empty one for an agent without a planner (``policy=None``: nothing to mark)."""
+    return _NO_PLANNER_LOG if policy is None else policy.planner.log
+
+
+_NO_PLANNER_LOG = PlannerLog()
+
+
+def hud_state(env, time_step, policy: RenderedPolicy | None, *, speedup: float, title: str = "") -> HudState:
     """The HUD's values for the environment's current state (true source distance included: the HUD is for people).
 
-    ``env.task`` is a :class:`~plumesim.render.interfaces.RenderedTask`.
+    ``env.task`` is a :class:`~plumesim.render.interfaces.RenderedTask`; ``policy`` None is an agent
+    without a planner (the Gymnasium adapter's): no behaviour, no centreline.
     """
     task: RenderedTask = env.task
     obs = time_step.observation
-    out = policy.last_output
+    out = None if policy is None else policy.last_output
     sensor = task.scenario.chem_sensor
     source_xy = task.source_xy
     position = np.asarray(obs["position"], dtype=float)
@@ -98,7 +108,7 @@ def hud_state(env, time_step, policy: RenderedPolicy, *, speedup: float, title: 
         declared = out.source_estimate_xy
     error = None if declared is None else math.dist(declared, source_xy)
     radius = task.success_radius_m
-    line = centreline_of(policy.planner.log)
+    line = centreline_of(_planner_log(policy))
     return HudState(
         time_s=float(obs["time"][0]),
         speedup=float(speedup),
@@ -181,12 +191,12 @@ class MissionRenderer:
         m.vis.rgba.fog[:] = FOG_RGBA
         return m
 
-    def render(self, env, policy: RenderedPolicy, trace: MissionTrace, *, hud: HudState | None = None) -> np.ndarray:
+    def render(self, env, policy: RenderedPolicy | None, trace: MissionTrace, *, hud: HudState | None = None) -> np.ndarray:
         """One frame (height, width, 3) uint8 of the environment's current state; ``hud`` overlays the HUD."""
         physics = env.physics
         cfg = self.config
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [p.view for p in self.panels])
-        planner_log = policy.planner.log
+        planner_log = _planner_log(policy)
         declared = env.task.declared_xy
         frame = np.empty((cfg.height_px, cfg.width_px, 3), dtype=np.uint8)
         data = physics.data.ptr

@@ -97,7 +97,9 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
         assert all(_alive(w) for w in workers)
         proc.send_signal(signum)
         t_signal = time.time()
-        while any(_alive(w) for w in workers) and time.time() - t_signal < 5:
+        # 15 s: prompt next to the minutes a dead batch's workers flew on before the fix, and room
+        # for a loaded machine (two other suites beside it measured 5-6 s for the SIGINT path).
+        while any(_alive(w) for w in workers) and time.time() - t_signal < 15:
             time.sleep(0.1)
         assert not any(_alive(w) for w in workers), f"workers still alive {time.time() - t_signal:.0f} s after the signal"
         if signum == signal.SIGINT:
