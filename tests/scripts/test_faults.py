@@ -98,7 +98,7 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
         proc.send_signal(signum)
         t_signal = time.time()
         # 15 s: prompt next to the minutes a dead batch's workers flew on before the fix, and room
-        # for a loaded machine (two other suites beside it measured 5-6 s for the SIGINT path).
+        # for a loaded machine (with two other suites beside it the SIGINT path twice took over 5 s).
         while any(_alive(w) for w in workers) and time.time() - t_signal < 15:
             time.sleep(0.1)
         assert not any(_alive(w) for w in workers), f"workers still alive {time.time() - t_signal:.0f} s after the signal"
