@@ -76,6 +76,13 @@ def _alive(pid):
     return state not in ("Z", "X")  # a zombie has exited; only its parent (now init) has not reaped it yet
 
 
+def _interruptible():
+    # A suite started in the background of a non-interactive shell (nohup ... &) inherits SIGINT
+    # ignored, and Python then raises no KeyboardInterrupt: give the batch the default disposition,
+    # as an interactive user's Ctrl-C finds it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
 def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
@@ -84,7 +91,9 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
                "--seeds", "0-3", "--backend", "local", "--workers", "2", "--out", str(tmp_path), "--no-plots",
                "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60"]  # fmt: skip
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    proc = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
+    )
     workers = []
     try:
         t0 = time.time()
@@ -97,9 +106,7 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
         assert all(_alive(w) for w in workers)
         proc.send_signal(signum)
         t_signal = time.time()
-        # 15 s: prompt next to the minutes a dead batch's workers flew on before the fix, and room
-        # for a loaded machine (with two other suites beside it the SIGINT path twice took over 5 s).
-        while any(_alive(w) for w in workers) and time.time() - t_signal < 15:
+        while any(_alive(w) for w in workers) and time.time() - t_signal < 5:
             time.sleep(0.1)
         assert not any(_alive(w) for w in workers), f"workers still alive {time.time() - t_signal:.0f} s after the signal"
         if signum == signal.SIGINT:
@@ -123,7 +130,9 @@ def test_ray_tasks_are_cancelled_on_sigint(tmp_path):
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
                "--seeds", "0-3", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
                "--set", "scenario.time_limit_s=600", "--set", "scenario.spin_up_s=60"]  # fmt: skip
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    proc = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
+    )
     time.sleep(30.0)  # Ray starts and its workers begin the missions
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
