@@ -1,122 +1,12 @@
 """Render a plume-tracing mission of the REMUS 100 to an H.264 video, off-screen.
 
-    python scripts/render_video.py --task straight --strategy dual --seed 0 --out mission.mp4
-        [--width 1280 --height 720 --fps 30 --speedup 10 --start 0 --duration S --camera composite]
-        [--frames DIR]
-
-Flies the mission (as scripts/run_mission.py does) and renders the frames that the speed-up and
-frame rate put on the simulated clock, with the plume, the trail by behaviour, the markers and
-the HUD. --camera: composite (default: the overview beside the chase and top-down views),
-overview, chase or topdown. --frames DIR also writes each rendered frame as a PNG. Rendering
-goes through EGL (MUJOCO_GL=egl, set here unless you chose another backend). Prints
-GL_RENDERER first (llvmpipe is software rendering on the CPU), then the frame count, the wall
-time and the file size. Every argument, --out and --frames are checked before the mission
-flies. Exit code 0 when the video was written, 2 on bad arguments or an output that cannot be
-written (or a mission that ended before --start), 3 when the OpenGL backend cannot start
-(MUJOCO_GL unusable), 4 when the video could not be written (a full disk: none was left).
+``python scripts/render_video.py ARGS`` is ``plumesim video ARGS``: both call plumesim.commands.video.main,
+whose docstring (and ``--help``) gives the options, the outputs and the exit codes.
 """
 
 import sys
 
-from plumesim import cli  # imports no MuJoCo
-
-cli.exit_on_bad_backend(renders=True)  # MUJOCO_GL=egl unless set; checked (and started) before anything imports MuJoCo
-
-import tasks  # noqa: E402
-from plumesim.planner import STRATEGIES  # noqa: E402
-from plumesim.render.backend import RenderBackendError, probe_backend  # noqa: E402
-from plumesim.render.config import RENDER_VIEWS, RenderConfig, VideoConfig  # noqa: E402
-from plumesim.validation import ConfigError  # noqa: E402
-
-_OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "speedup": "--speedup", "start_s": "--start",
-            "duration_s": "--duration", "hold_end_s": "--hold", "crf": "--crf"}  # fmt: skip
-
-
-def main(argv=None) -> int:
-    parser = cli.ArgumentParser(description=__doc__)
-    parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument(
-        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
-    )
-    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
-    parser.add_argument(
-        "--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)"
-    )
-    parser.add_argument("--width", type=cli.number(kind=int), default=RenderConfig.width_px, help="frame width in px (even)")
-    parser.add_argument("--height", type=cli.number(kind=int), default=RenderConfig.height_px, help="frame height in px (even)")
-    parser.add_argument("--fps", type=cli.number(), default=VideoConfig.fps, help="video frames per second")
-    parser.add_argument("--speedup", type=cli.number(), default=VideoConfig.speedup, help="simulated seconds per video second")
-    parser.add_argument(
-        "--start", type=cli.number(ge=0.0, lt=cli.MAX_TIME_LIMIT_S), default=0.0, help="simulated time of the first frame (s)"
-    )
-    parser.add_argument("--duration", type=cli.TIME_LIMIT_S, default=None, help="simulated seconds to show (default: to the end)")
-    parser.add_argument("--camera", choices=RENDER_VIEWS, default=RenderConfig.view)
-    parser.add_argument(
-        "--frames", type=cli.output_path, default=None, metavar="DIR", help="also write the rendered frames as PNGs here"
-    )
-    parser.add_argument(
-        "--hold", type=cli.number(), default=VideoConfig.hold_end_s, help="seconds of video the last frame is held"
-    )
-    parser.add_argument(
-        "--crf",
-        type=cli.number(kind=int),
-        default=VideoConfig.crf,
-        help=f"x264 quality: 0 lossless .. 51 worst (default {VideoConfig.crf})",
-    )
-    parser.add_argument("--no-plume", action="store_true", help="do not draw the plume's particles")
-    parser.add_argument("--no-hud", action="store_true", help="no heads-up display")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    args = parser.parse_args(argv)
-    out = args.out if args.out is not None or args.frames is not None else cli.output_path("mission.mp4")
-    try:
-        render_config = RenderConfig(width_px=args.width, height_px=args.height, view=args.camera,
-                                     draw_plume=not args.no_plume, hud=not args.no_hud)  # fmt: skip
-        video_config = VideoConfig(fps=args.fps, speedup=args.speedup, start_s=args.start, duration_s=args.duration,
-                                   hold_end_s=args.hold, crf=args.crf)  # fmt: skip
-    except ConfigError as exc:
-        parser.fail(f"{_OPTIONS.get(exc.field.rpartition('.')[2], '--' + exc.field)}: {exc}")
-    try:
-        if out is not None:
-            cli.check_output_file("--out", out, suffix=".mp4")
-        if args.frames is not None:
-            cli.check_output_dir("--frames", args.frames)
-    except cli.UsageError as exc:
-        parser.fail(exc)
-
-    print(probe_backend().describe(), flush=True)  # started once at import (cached)
-
-    from plumesim.mission.missions import run_mission
-    from plumesim.mission.policy import PlannerPolicy
-    from plumesim.render.video import MissionVideo, NoFrameError
-
-    time_limit = None if args.duration is None else args.start + args.duration + 0.05
-    env = tasks.load(args.task, seed=args.seed, time_limit=time_limit)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
-    video = MissionVideo(out, render_config=render_config, video_config=video_config, frames_dir=args.frames,
-                         progress=not args.no_progress, title=f"{args.task} / {args.strategy} / seed {args.seed}",
-                         sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s)  # fmt: skip
-    try:
-        with video:  # closes the video on the way out: a mission that ended before --start raises here
-            summary, _ = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video)
-        result = video.close()
-    except RenderBackendError as exc:
-        return cli.fail(cli.EXIT_BACKEND, str(exc))
-    except NoFrameError as exc:
-        return cli.fail(cli.EXIT_USAGE, str(exc))
-    except OSError as exc:
-        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(exc))
-    outcome = (
-        f"declared ({summary['source_estimate'][0]:.1f}, {summary['source_estimate'][1]:.1f}) at {summary['t_declared_s']:.1f} s, "
-        f"error {summary['error_m']:.2f} m"
-        if summary["declared"]
-        else f"no declaration in {summary['sim_time_s']:.0f} s"
-    )
-    print(f"{args.task} / {args.strategy} / seed {args.seed}: {outcome}")
-    if args.frames is not None:
-        print(f"wrote {result.stills} PNG stills to {args.frames}")
-    print(result.describe())
-    return 0
-
+from plumesim.commands.video import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,92 +1,12 @@
 """Fly one plume-tracing mission in MuJoCo's interactive (passive) viewer.
 
-    python scripts/view.py --task straight --strategy dual --seed 0
-
-The viewer shows the vehicle, the plume's particles, the trail coloured by behaviour and the
-planner's markers (plumesim.render.viewer). Keys: space pauses / resumes, the right arrow (or N) steps
-once while paused, R restarts the mission (same seed, same plume); close the window to quit.
-``--speed`` is the simulated seconds per wall second (10 by default; 0: as fast as it draws).
-Exit codes: 0 when the window was closed, 2 on bad arguments, 3 where there is no display
-(neither DISPLAY nor WAYLAND_DISPLAY is set), checked before anything is built.
+``python scripts/view.py ARGS`` is ``plumesim view ARGS``: both call plumesim.commands.view.main,
+whose docstring (and ``--help``) gives the options, the outputs and the exit codes.
 """
 
-import argparse
-import math
-import os
 import sys
-import time
 
-from plumesim.render.viewer import NO_DISPLAY_EXIT, VIEWER_STYLES, display_available
-
-
-def main(argv=None) -> int:
-    from plumesim.mission.scenarios import SCENARIOS
-    from plumesim.planner import STRATEGIES
-
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--task", choices=tuple(SCENARIOS), default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--time-limit-s", type=float, default=None, help="default: the task's (1800 s)")
-    parser.add_argument("--speed", type=float, default=10.0, help="simulated seconds per wall second (0: unpaced)")
-    parser.add_argument("--style", choices=VIEWER_STYLES, default="viewer", help="how the decorations are drawn")
-    parser.add_argument("--particles", type=int, default=5000, help="most plume particles drawn")
-    parser.add_argument("--paused", action="store_true", help="start paused (space resumes, right arrow steps)")
-    args = parser.parse_args(argv)
-    from plumesim.validation import SEED_MAX
-
-    if not 0 <= args.seed <= SEED_MAX:
-        parser.error(f"--seed {args.seed}: must be in [0, {SEED_MAX}]")
-    if args.time_limit_s is not None and not (math.isfinite(args.time_limit_s) and args.time_limit_s > 0):
-        parser.error(f"--time-limit-s {args.time_limit_s}: must be finite and > 0")
-    if not (math.isfinite(args.speed) and args.speed >= 0):
-        parser.error(f"--speed {args.speed}: must be finite and >= 0")
-    if args.particles < 0:
-        parser.error(f"--particles {args.particles}: must be >= 0")
-    if not display_available():
-        print("view: no display (neither DISPLAY nor WAYLAND_DISPLAY is set); the viewer needs a window "
-              "(for a video without one: scripts/render_video.py)", file=sys.stderr)  # fmt: skip
-        return NO_DISPLAY_EXIT
-
-    os.environ["MUJOCO_GL"] = "glfw"  # the viewer's window; before MuJoCo is imported
-    import mujoco.viewer
-
-    import tasks
-    from plumesim.mission.policy import PlannerPolicy
-    from plumesim.render import RenderConfig
-    from plumesim.render.viewer import MissionScene, ViewerKeys
-
-    env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s)
-    policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), sensor_config=env.task.scenario.chem_sensor)
-    scene = MissionScene(env, RenderConfig(max_particles_overview=args.particles, max_particles_local=args.particles), args.style)
-    keys = ViewerKeys(paused=args.paused)
-    time_step = env.reset()
-    scene.record(time_step, policy)
-    dt = env.control_timestep()
-    physics = env.physics
-    with mujoco.viewer.launch_passive(physics.model.ptr, physics.data.ptr, key_callback=keys) as handle:
-        while handle.is_running():
-            t0 = time.perf_counter()
-            if keys.take_restart():
-                env.task.reseed(args.seed)
-                time_step = env.reset()
-                policy.reset()
-                scene.restart()
-                scene.record(time_step, policy)
-            elif not time_step.last() and keys.take_step():
-                time_step = env.step(policy(time_step))
-                scene.record(time_step, policy)
-                if time_step.last():
-                    reason = env.task.end_reason or "time_limit"
-                    print(f"{args.task} / {args.strategy} / seed {args.seed}: ended ({reason}) at "
-                          f"{float(time_step.observation['time'][0]):.1f} s; R restarts")  # fmt: skip
-            with handle.lock():
-                scene.fill(handle.user_scn, env, policy)
-            handle.sync()
-            pace = dt / args.speed if args.speed > 0 else 0.0
-            time.sleep(max(pace - (time.perf_counter() - t0), 0.001))
-    return 0
-
+from plumesim.commands.view import main
 
 if __name__ == "__main__":
     sys.exit(main())

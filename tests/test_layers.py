@@ -11,13 +11,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 # Bottom to top; a module may import its own layer and the layers below it only. "front" is what
 # serves the scripts and other frameworks (plumesim.cli, plumesim.benchmarks, the Gymnasium adapter plumesim.gym): above every layer, imported by none.
-LAYERS = ("", "fields", "vehicle", "gnc", "planner", "mission", "render", "evaluation", "front")
+# "commands" is the command line (plumesim.commands, ``python -m plumesim``), the scripts' bodies: above the front and,
+# as scripts/ is, above tasks: the only part of plumesim that imports tasks.
+LAYERS = ("", "fields", "vehicle", "gnc", "planner", "mission", "render", "evaluation", "front", "commands")
 FRONT = ("cli", "benchmarks", "gym")
+COMMANDS = ("commands", "__main__")
 MAX_LINES = 500
 
 
 def _layer(module: str) -> str:
     parts = module.split(".")
+    if len(parts) >= 2 and parts[1] in COMMANDS:
+        return "commands"
     if len(parts) >= 2 and parts[1] in FRONT:
         return "front"
     return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in LAYERS) else ""
@@ -43,8 +48,11 @@ def test_imports_point_down_the_layers_only():
     for module, path in _modules():
         own = LAYERS.index(_layer(module))
         for target in _imports(path):
-            if target.split(".")[0] in ("tasks", "scripts"):
-                upward.append(f"{module} imports {target} (plumesim never imports tasks or scripts)")
+            top = target.split(".")[0]
+            if top == "scripts" or (top == "tasks" and _layer(module) != "commands"):
+                upward.append(
+                    f"{module} imports {target} (plumesim never imports scripts, and only plumesim.commands imports tasks)"
+                )
             elif target.startswith("plumesim.") and LAYERS.index(_layer(target)) > own:
                 upward.append(f"{module} ({_layer(module) or 'top'}) imports {target} ({_layer(target)})")
     assert not upward, "\n".join(upward)
@@ -55,6 +63,14 @@ def test_the_layer_check_sees_an_upward_import():
     assert _layer("plumesim.render") == "render" and _layer("plumesim.geometry") == ""
     assert _layer("plumesim.cli") == "front" and _layer("plumesim.benchmarks.plume") == "front"
     assert LAYERS.index(_layer("plumesim.gnc.control")) > LAYERS.index(_layer("plumesim.vehicle.state"))
+    assert _layer("plumesim.commands.mission") == "commands" and _layer("plumesim.__main__") == "commands"
+    assert LAYERS.index(_layer("plumesim.commands")) > LAYERS.index(_layer("plumesim.cli"))
+
+
+def test_tasks_never_import_the_command_line():
+    for path in sorted((ROOT / "tasks").rglob("*.py")):
+        bad = [t for t in _imports(path) if t.startswith("plumesim.commands") or t == "plumesim.__main__"]
+        assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
 
 
 @pytest.mark.parametrize("folder", ["plumesim", "tasks", "scripts"])

@@ -53,9 +53,10 @@ def _no_flight(monkeypatch, module):
                         (plumesim.vehicle.maneuvers, "run_maneuver"), (plumesim.benchmarks, "run_suites"),
                         (plumesim.benchmarks.render, "frame_rates")):  # fmt: skip
         monkeypatch.setattr(owner, name, flew)
+    command = sys.modules[module.main.__module__]  # the script calls plumesim.commands' main
     for name in ("run_mission", "run_batch", "maneuver_report", "run_suites"):
-        if hasattr(module, name):
-            monkeypatch.setattr(module, name, flew)
+        if hasattr(command, name):
+            monkeypatch.setattr(command, name, flew)
 
 
 def _refused(capsys, monkeypatch, tmp_path, name, argv):
