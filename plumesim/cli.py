@@ -1,9 +1,10 @@
 """What the scripts share: refusing a bad argument or an unwritable output before any work starts.
 
-Every script in ``scripts/`` builds its parser with :class:`ArgumentParser` (a usage error is
-one line on stderr and exit code 2), parses numbers and seeds with the types here (each names
-the option, the value and what is allowed), and checks every output path with
-:func:`check_output_dir` / :func:`check_output_file` before it flies anything. The exit codes
+Every command of ``plumesim.commands`` (and so the script in ``scripts/`` that calls it) builds
+its parser with :class:`ArgumentParser` (a usage error is one line on stderr and exit code 2),
+parses numbers and seeds with the types here (each names the option, the value and what is
+allowed), and checks every output path with :func:`check_output_dir` /
+:func:`check_output_file` before it flies anything. The exit codes
 (README, "Exit codes"):
 
 - ``0``: done;
@@ -258,7 +259,7 @@ def require_backend(*, renders: bool, dm_control: bool = True) -> str | None:
 
 
 def exit_on_bad_backend(*, renders: bool, dm_control: bool = True) -> None:
-    """:func:`require_backend`, exiting 3 with the message when the backend is unusable (module level of a script)."""
+    """:func:`require_backend`, exiting 3 with the message when the backend is unusable (first in a command's main)."""
     problem = require_backend(renders=renders, dm_control=dm_control)
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
