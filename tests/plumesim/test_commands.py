@@ -142,3 +142,15 @@ def test_mission_json_is_the_scripts(capsys):
     assert (by_command["task"], by_command["seed"], by_command["sim_time_s"]) == ("straight", 0, 60.0)
     by_command.pop("wall_time_s"), by_script.pop("wall_time_s")
     assert by_command == by_script  # the same seed, the same mission, whichever way it is called
+
+
+@pytest.mark.parametrize(("argv", "env", "message"), [
+    (["maneuver", "speed", "--thrust-n", "3.9"], {"MUJOCO_GL": "foo"}, "error: cannot render off-screen with MUJOCO_GL=foo: "),
+    (["view", "--seed", "3"], {"DISPLAY": None, "WAYLAND_DISPLAY": None}, "view: no display (neither DISPLAY nor WAYLAND_DISPLAY"),
+])  # fmt: skip
+def test_the_exit_code_3_cases_are_the_scripts(tmp_path, argv, env, message):
+    environ = {k: v for k, v in {**ENV, **env}.items() if v is not None}
+    proc = subprocess.run([sys.executable, "-m", "plumesim", *argv], capture_output=True, text=True, timeout=120, env=environ,
+                          cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 3 and proc.stderr.startswith(message), proc.stderr
+    assert proc.stdout == "" and "Traceback" not in proc.stderr and not list(tmp_path.iterdir())
