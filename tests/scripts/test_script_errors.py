@@ -3,7 +3,7 @@
 Most cases run in this process through each script's ``main(argv)`` (the scripts import in a
 second each, and each case must fail before any mission flies, so a guard that fails the test
 replaces the functions that would fly); a representative handful run through ``subprocess``,
-as a user would, and the MUJOCO_GL cases (which act at import) all do.
+as a user would, and the MUJOCO_GL cases (checked first in main, before MuJoCo is imported) all do.
 """
 
 import ctypes.util
