@@ -23,7 +23,10 @@ from plumesim.validation import (
     field_name,
 )
 
-__all__ = ["MeanderingFlowConfig", "PlumeConfig"]
+__all__ = ["MeanderingFlowConfig", "PlumeConfig", "SPIN_UP_METHODS"]
+
+SPIN_UP_METHODS = ("auto", "closed_form", "stepped")
+"""How a plume is developed before a mission (``LagrangianPlume.spin_up``, ``Scenario.spin_up_method``)."""
 
 
 @config

@@ -39,11 +39,22 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields.config import PlumeConfig
+from plumesim.fields import _spinup_kernels as S
+from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
 from plumesim.validation import check_choice
 
-__all__ = ["LagrangianPlume", "PlumeCapacityWarning", "developed_plume", "puff_normaliser"]
+__all__ = [
+    "LagrangianPlume",
+    "PlumeCapacityWarning",
+    "SPIN_UP_METHODS",
+    "closed_form_obstacle",
+    "developed_plume",
+    "puff_normaliser",
+]
+
+SPIN_UP_SALT = 0x13198A2E03707344
+"""Salt of the closed-form spin-up's random stream (distinct from the steps' and the releases')."""
 
 
 class PlumeCapacityWarning(RuntimeWarning):
@@ -198,15 +209,60 @@ class LagrangianPlume:
         self._advance(self._pending)
         self._pending = 0.0
 
-    def spin_up(self, duration: float, dt: float = 1.0) -> None:
-        """Develop the plume for ``duration`` seconds in steps of at most ``dt`` (coarser than a mission's is fine)."""
+    def spin_up(self, duration: float, dt: float = 1.0, method: str = "stepped") -> None:
+        """Develop the plume for ``duration`` seconds.
+
+        ``method``: ``'stepped'`` moves it in steps of at most ``dt`` (coarser than a mission's
+        is fine); ``'closed_form'`` draws it in one pass (:mod:`plumesim.fields._spinup_kernels`:
+        the same statistics as those steps, for a fresh plume in a uniform steady current, see
+        :func:`closed_form_obstacle`; ``dt`` is then only the interval at which the stepped plume
+        would have looked for particles outside the domain); ``'auto'`` draws it when it can and
+        steps otherwise. A closed-form plume that would outgrow ``max_particles`` is stepped
+        instead (the cap's drop-the-oldest rule depends on the history).
+        """
         if not (math.isfinite(duration) and duration >= 0):
             raise ValueError(f"duration = {duration!r}: must be finite and >= 0")
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt!r}: must be finite and > 0")
+        check_choice("LagrangianPlume.spin_up", "method", method, SPIN_UP_METHODS)
         steps = math.ceil(duration / dt - 1e-9)
+        if method != "stepped" and steps > 0:
+            why = self._closed_form_obstacle()
+            if why is None:
+                monitor_dt = max(duration / steps, self.config.update_interval_s)
+                if self._spin_up_closed_form(duration, monitor_dt):
+                    return
+            elif method == "closed_form":
+                raise ValueError(f"spin_up(method='closed_form'): {why}")
         for _ in range(steps):
             self.step(duration / steps)
+
+    def _closed_form_obstacle(self) -> str | None:
+        if self._n or self.step_count or self.time or self._frozen:
+            return "the closed form develops a fresh plume only (reset, not stepped, not frozen)"
+        return closed_form_obstacle(self.config, self.flow)
+
+    def _spin_up_closed_form(self, duration: float, monitor_dt: float) -> bool:
+        """Draw the developed plume (see :meth:`spin_up`); False (and nothing changed) if it would outgrow the cap."""
+        cfg = self.config
+        total = self._remainder + cfg.release_rate * duration
+        count = int(total + 1e-9)
+        reflect = cfg.vertical_boundary == "reflect"
+        velocity = np.array(self.flow.velocity, dtype=float)
+        key = K.step_key(self._key, 0, SPIN_UP_SALT)
+        n = S.draw_developed(
+            self._pos, self._age, self._cell, count, float(duration), self._source, 0.5 * cfg.source_diameter, velocity,
+            self._diffusivity, self._box, cfg.max_age, self._rise, reflect, float(monitor_dt), key, self._inv_h,
+        )  # fmt: skip
+        if n > cfg.max_particles:
+            return False
+        self._n = n
+        self._remainder = max(total - count, 0.0)
+        self.flow.step(t=self.time, dt=duration)
+        self.time += duration
+        self.ages_time_s = self.time
+        self._hash_valid = False
+        return True
 
     def _advance(self, dt: float) -> None:
         cfg = self.config
@@ -346,6 +402,21 @@ class LagrangianPlume:
         return f"LagrangianPlume(n_particles={self._n}, time={self.time:.1f} s, frozen={self._frozen}, flow={self.flow!r})"
 
 
+def closed_form_obstacle(config: PlumeConfig, flow) -> str | None:
+    """Why the closed-form spin-up cannot develop a plume of ``config`` in ``flow``; None when it can.
+
+    It needs a uniform steady current (:class:`~plumesim.fields.flow.UniformFlow`), and with a
+    reflecting surface and seabed no vertical drift (no buoyant rise, no vertical current).
+    """
+    from plumesim.fields.flow import UniformFlow
+
+    if type(flow) is not UniformFlow:
+        return f"needs a uniform steady current (UniformFlow), not {type(flow).__name__}"
+    if config.vertical_boundary == "reflect" and (config.buoyancy_flux_m4ps3 > 0 or flow.velocity[2] != 0):
+        return "has no closed form for vertical_boundary='reflect' with a vertical drift (a buoyant rise or a vertical current)"
+    return None
+
+
 def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
     """``(2 pi)**1.5 sigma**3 F``: the integral of ``exp(-r**2 / (2 sigma**2))`` over the ball of radius ``c sigma`` (m^3)."""
     c = float(cutoff_sigmas)
@@ -363,8 +434,10 @@ def developed_plume(
     flow_config=None,
     flow=None,
     freeze: bool = False,
+    spin_up_method: str = "stepped",
 ):
-    """A plume spun up for ``spin_up_s`` in steps of ``dt``, ready for a mission.
+    """A plume spun up for ``spin_up_s`` (in steps of ``dt``, or drawn: ``spin_up_method``, see
+    :meth:`LagrangianPlume.spin_up`), ready for a mission.
 
     The current is ``current_from_config(flow_config, speed_mps=current_mps)`` (None: uniform
     flow of ``current_mps`` along +x). The flow and the plume get their own child streams of
@@ -374,13 +447,14 @@ def developed_plume(
     """
     from plumesim.fields.flow import current_from_config
 
+    check_choice("developed_plume", "spin_up_method", spin_up_method, SPIN_UP_METHODS)
     flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
     if flow is None:
         flow = current_from_config(flow_config, seed=flow_seq, speed_mps=current_mps)
     else:
         flow.reset(np.random.default_rng(flow_seq))
     plume = LagrangianPlume(config if config is not None else PlumeConfig(), flow, seed=plume_seq)
-    plume.spin_up(spin_up_s, dt=dt)
+    plume.spin_up(spin_up_s, dt=dt, method=spin_up_method)
     if freeze:
         plume.freeze()
     return plume

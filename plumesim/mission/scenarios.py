@@ -81,11 +81,12 @@ import pathlib
 
 import numpy as np
 
-from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.config import SPIN_UP_METHODS, MeanderingFlowConfig, PlumeConfig
 from plumesim.planner import config_class
 from plumesim.planner.config import FlowSensorConfig
 from plumesim.validation import (
     ConfigError,
+    check_choice,
     check_finite,
     check_interval,
     check_nonnegative,
@@ -142,6 +143,12 @@ class Scenario:
     flow_sensor: FlowSensorConfig = FlowSensorConfig()
     spin_up_s: float = 1200.0
     """Development time of the plume before t = 0 (s)."""
+    spin_up_method: str = "auto"
+    """How the plume is developed (``LagrangianPlume.spin_up``): ``'closed_form'`` draws it in one
+    pass with the statistics of the stepped spin-up (a uniform steady current only: ``flow``
+    None), ``'stepped'`` moves it every ``spin_up_step_s``, ``'auto'`` draws it when it can."""
+    spin_up_step_s: float = 1.0
+    """The stepped spin-up's step (s); coarser than the mission's moves (``plume.update_interval_s``) is fine."""
     freeze_after_spin_up: bool = False
     """Freeze the plume (particles and current) after its spin-up: the paper's meandering run uses
     a static plume (section IV, Fig. 8)."""
@@ -185,6 +192,16 @@ class Scenario:
             )  # fmt: skip
         check_range(self, "current_mps", self.current_mps, 0.0, MAX_CURRENT_MPS)
         check_nonnegative(self, "spin_up_s", self.spin_up_s)
+        check_choice(self, "spin_up_method", self.spin_up_method, SPIN_UP_METHODS)
+        check_positive(self, "spin_up_step_s", self.spin_up_step_s)
+        if self.spin_up_method == "closed_form":
+            from plumesim.fields.flow import UniformFlow
+            from plumesim.fields.plume import closed_form_obstacle
+
+            why = "needs a uniform steady current (flow None)" if self.flow is not None else (
+                closed_form_obstacle(self.plume, UniformFlow((self.current_mps, 0.0, 0.0))))  # fmt: skip
+            if why is not None:
+                raise ConfigError("Scenario.spin_up_method", self.spin_up_method, why)
         if not isinstance(self.freeze_after_spin_up, bool):
             raise ConfigError("Scenario.freeze_after_spin_up", self.freeze_after_spin_up, "must be True or False")
         check_positive(self, "time_limit_s", self.time_limit_s)
@@ -213,8 +230,8 @@ class Scenario:
         from plumesim.fields.plume import developed_plume
 
         return developed_plume(
-            seed=seed, config=self.plume, spin_up_s=self.spin_up_s, current_mps=self.current_mps,
-            flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up,
+            seed=seed, config=self.plume, spin_up_s=self.spin_up_s, dt=self.spin_up_step_s, current_mps=self.current_mps,
+            flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up, spin_up_method=self.spin_up_method,
         )  # fmt: skip
 
 
