@@ -9,6 +9,13 @@ same runner runs on every backend, so a seed gives the same row whichever backen
 - ``local``: a pool of worker processes (all cores by default);
 - ``ray``: Ray tasks, on a local Ray instance or the cluster at ``address``.
 
+Missions that fly the same plume (one task and seed: the strategies, and the sweep values that
+leave the plume alone) run as one job, in one process, inside
+:func:`plumesim.mission.scenarios.reusing_plumes`: the plume is spun up once and each mission
+flies a copy of it, bit for bit the plume it would have built (``reuse_plumes=False`` builds one
+per mission). Jobs start longest first (their missions' wall times in the results file, where
+it has rows of the same task and strategy), so that no worker idles at the end.
+
 Rows are appended to a JSON-lines results file as missions finish (one line, flushed and
 fsynced, per mission), so an interrupted batch loses nothing: a rerun with the same file
 skips every mission already done there (a row of a failed mission is retried). A mission that
@@ -28,6 +35,7 @@ import math
 import multiprocessing
 import os
 import signal
+import statistics
 import sys
 import threading
 import time
@@ -44,6 +52,7 @@ __all__ = [
     "parse_seeds",
     "parse_sweep",
     "parse_sweeps",
+    "plan_jobs",
     "MAX_MISSIONS",
     "run_batch",
 ]
@@ -199,6 +208,56 @@ def expand_batch(
     ]
 
 
+_PLUME_SECTIONS = ("plume.", "scenario.")
+"""Override sections that can change a mission's plume (plumesim.mission.runners.scenario_for);
+the others (planner, sensors, vehicle, ...) leave it alone. Only the grouping reads this: whether
+a plume is reused is decided by the plume's own key (Scenario.plume_key)."""
+
+
+def _group_key(spec: MissionSpec) -> tuple:
+    plume_overrides = tuple(o for o in spec.overrides if o[0].startswith(_PLUME_SECTIONS))
+    return (spec.task, int(spec.seed), spec.vehicle, json.dumps(plume_overrides, sort_keys=True, default=str))
+
+
+def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] = ()) -> list[list[MissionSpec]]:
+    """The jobs of a batch: the missions that share a plume together (in the batch's order), the
+    longest expected job first.
+
+    A mission's expected wall time is the median of the ``ok`` rows of its task, strategy and
+    vehicle in ``rows`` (else of its task, else of all rows, else 1 s); ties keep the batch's order.
+    """
+    groups: dict[tuple, list[MissionSpec]] = {}
+    for spec in pending:
+        groups.setdefault(_group_key(spec), []).append(spec)
+    times: dict[tuple, list[float]] = {}
+    for row in rows:
+        wall = row.get("wall_time_s")
+        if row.get("status") == "ok" and isinstance(wall, (int, float)) and math.isfinite(wall):
+            for k in ((row.get("task"), row.get("strategy"), row.get("vehicle", "mujoco")), (row.get("task"),), ()):
+                times.setdefault(k, []).append(float(wall))
+
+    def expected(spec: MissionSpec) -> float:
+        for k in ((spec.task, spec.strategy, spec.vehicle), (spec.task,), ()):
+            if k in times:
+                return statistics.median(times[k])
+        return 1.0
+
+    jobs = list(groups.values())
+    cost = [sum(expected(s) for s in job) for job in jobs]
+    order = sorted(range(len(jobs)), key=lambda i: -cost[i])
+    return [jobs[i] for i in order]
+
+
+def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool = True) -> list[dict]:
+    """Run one job's missions one after another (sharing their plume when ``reuse``); one row each."""
+    if not reuse:
+        return [_run_one(runner, d) for d in spec_dicts]
+    from plumesim.mission.scenarios import reusing_plumes
+
+    with reusing_plumes():
+        return [_run_one(runner, d) for d in spec_dicts]
+
+
 def _run_one(runner: Callable[[MissionSpec], dict], spec_dict: dict) -> dict:
     """Run one mission and return its row; an exception becomes an error row."""
     spec = MissionSpec.from_dict(spec_dict)
@@ -227,12 +286,14 @@ def run_batch(
     address: str | None = None,
     progress: bool = True,
     say: Callable[[str], None] | None = None,
+    reuse_plumes: bool = True,
 ) -> list[dict]:
     """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
 
     Missions whose rows in the file are errors are run again (``say``, if given, is told how
     many, and what a repair of the file dropped). ``runner`` must be picklable (a module-level
     function or a ``functools.partial`` of one) for the ``local`` and ``ray`` backends.
+    ``reuse_plumes``: run the missions that share a plume as one job and spin it up once (module docstring).
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
@@ -247,6 +308,7 @@ def run_batch(
         if retried:
             say(f"{results.path}: retrying {retried} mission(s) that failed in an earlier run")
     workers = workers or os.cpu_count() or 1
+    jobs = plan_jobs(pending, results.rows) if reuse_plumes else [[s] for s in pending]
 
     bar = _progress(total=len(specs), initial=len(specs) - len(pending), enabled=progress)
     failures = 0
@@ -260,12 +322,13 @@ def run_batch(
 
     try:
         if backend == "serial":
-            for spec in pending:
-                record(_run_one(runner, spec.to_dict()))
+            for job in jobs:
+                for row in _run_job(runner, [s.to_dict() for s in job], reuse_plumes):
+                    record(row)
         elif backend == "local":
-            _run_local(pending, runner, workers, record)
+            _run_local(jobs, runner, workers, record, reuse_plumes)
         else:
-            _run_ray(pending, runner, workers, address, record)
+            _run_ray(jobs, runner, workers, address, record, reuse_plumes)
     finally:
         bar.close()
     wanted = {s.key for s in specs}
@@ -312,13 +375,13 @@ def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
         proc.join(timeout=5)
 
 
-def _run_local(pending, runner, workers, record) -> None:
-    """A process pool; a pool broken by a dying worker is rebuilt and the unfinished missions resubmitted.
+def _run_local(jobs, runner, workers, record, reuse=True) -> None:
+    """A process pool; a pool broken by a dying worker is rebuilt and the unfinished jobs resubmitted.
 
     A failure to record a row (a full disk) or Ctrl-C stops the pool at once instead of waiting
     for the batch's remaining missions.
     """
-    remaining = {s.key: s for s in pending}
+    remaining = {job[0].key: job for job in jobs}  # in the planned order (dicts keep it)
     context = multiprocessing.get_context("spawn")  # no inherited numba/MuJoCo/GL state
     for attempt in range(_POOL_RESTARTS + 1):
         if not remaining:
@@ -326,23 +389,25 @@ def _run_local(pending, runner, workers, record) -> None:
         pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context,
                                       initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
         try:
-            futures = {pool.submit(_run_one, runner, s.to_dict()): k for k, s in remaining.items()}
+            futures = {pool.submit(_run_job, runner, [s.to_dict() for s in job], reuse): k for k, job in remaining.items()}
             for fut in cf.as_completed(futures):
-                row = fut.result()
+                rows = fut.result()
                 remaining.pop(futures[fut])
-                record(row)
+                for row in rows:
+                    record(row)
         except cf.process.BrokenProcessPool:
             pool.shutdown(wait=True)
             if attempt == _POOL_RESTARTS:
-                for key, spec in list(remaining.items()):
-                    record(
-                        {
-                            "key": key,
-                            **spec.to_dict(),
-                            "status": "error",
-                            "error": "worker process died (the pool broke repeatedly)",
-                        }
-                    )
+                for job in remaining.values():
+                    for spec in job:
+                        record(
+                            {
+                                "key": spec.key,
+                                **spec.to_dict(),
+                                "status": "error",
+                                "error": "worker process died (the pool broke repeatedly)",
+                            }
+                        )
                 return
         except BaseException:
             _stop_pool(pool)
@@ -351,7 +416,7 @@ def _run_local(pending, runner, workers, record) -> None:
             pool.shutdown(wait=True)
 
 
-def _run_ray(pending, runner, workers, address, record) -> None:
+def _run_ray(jobs, runner, workers, address, record, reuse=True) -> None:
     try:
         import ray
     except ImportError:
@@ -364,12 +429,13 @@ def _run_ray(pending, runner, workers, address, record) -> None:
             ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
     refs = []
     try:
-        remote = ray.remote(_run_one)
+        remote = ray.remote(_run_job)
         runner_ref = ray.put(runner)
-        refs = [remote.remote(runner_ref, s.to_dict()) for s in pending]
+        refs = [remote.remote(runner_ref, [s.to_dict() for s in job], reuse) for job in jobs]
         while refs:
             ready, refs = ray.wait(refs, num_returns=1)
-            record(ray.get(ready[0]))
+            for row in ray.get(ready[0]):
+                record(row)
     except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
         _cancel_ray(ray, refs)
         raise

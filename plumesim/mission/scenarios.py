@@ -75,6 +75,8 @@ flow sensor's noise (3).
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import dataclasses
 import math
 import pathlib
@@ -106,6 +108,7 @@ __all__ = [
     "MAX_SPEED_MPS",
     "MAX_CURRENT_MPS",
     "export_scenario",
+    "reusing_plumes",
 ]
 
 MAX_SPEED_MPS = round(math.sqrt(VehicleConfig().max_thrust_n / -PresteroConfig().Xuu), 2)
@@ -226,13 +229,57 @@ class Scenario:
         return current_from_config(self.flow, seed=seed, speed_mps=self.current_mps)
 
     def build_plume(self, seed, flow=None):
-        """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current."""
+        """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current.
+
+        Inside :func:`reusing_plumes` a plume of the scenario's own current is a copy of the one
+        built first for the same seed and plume set-up (:meth:`plume_key`): the same plume, bit for bit.
+        """
+        key = self.plume_key(seed) if flow is None and _REUSE else None
+        if key is not None:
+            cache = _REUSE[-1]
+            if key not in cache:
+                cache[key] = self._develop_plume(seed, None)
+            return copy.deepcopy(cache[key])
+        return self._develop_plume(seed, flow)
+
+    def plume_key(self, seed):
+        """What the plume of ``seed`` depends on (hashable): every field that shapes it and the seed; None
+        for a seed that is not an int or a list of ints (a SeedSequence, a Generator)."""
+        if isinstance(seed, (list, tuple)) and all(isinstance(s, (int, np.integer)) for s in seed):
+            seed = tuple(int(s) for s in seed)
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seed = int(seed)
+        else:
+            return None
+        return (self.plume, self.flow, self.current_mps, self.spin_up_s, self.spin_up_method, self.spin_up_step_s,
+                self.freeze_after_spin_up, seed)  # fmt: skip
+
+    def _develop_plume(self, seed, flow):
         from plumesim.fields.plume import developed_plume
 
         return developed_plume(
             seed=seed, config=self.plume, spin_up_s=self.spin_up_s, dt=self.spin_up_step_s, current_mps=self.current_mps,
             flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up, spin_up_method=self.spin_up_method,
         )  # fmt: skip
+
+
+_REUSE: list[dict] = []
+"""The stack of active :func:`reusing_plumes` caches (process-local)."""
+
+
+@contextlib.contextmanager
+def reusing_plumes():
+    """Within the block, :meth:`Scenario.build_plume` develops each distinct plume once and hands
+    out copies (a batch's strategies of one seed fly the same plume: one spin-up, not one each).
+
+    The cache lives as long as the block (nested blocks share nothing) and holds one spun-up
+    plume per set-up; outside it every plume is computed.
+    """
+    _REUSE.append({})
+    try:
+        yield
+    finally:
+        _REUSE.pop()
 
 
 def planner_config_for_scenario(scenario: Scenario, strategy: str, config=None):

@@ -1,0 +1,83 @@
+"""A batch spins each plume up once for all the strategies of a seed, and its rows are those of a batch that does not."""
+
+import numpy as np
+import pytest
+
+from plumesim.evaluation.batch import MissionSpec, expand_batch, plan_jobs, run_batch
+from plumesim.mission import scenarios
+from plumesim.mission.runners import kinematic_runner
+
+TIMING = ("wall_time_s",)
+
+
+def _comparable(rows):
+    return sorted(({k: v for k, v in r.items() if k not in TIMING} for r in rows), key=lambda r: r["key"])
+
+
+@pytest.fixture
+def developments(monkeypatch):
+    """Every spin-up the missions compute (the real one, counted)."""
+    seen = []
+    real = scenarios.Scenario._develop_plume
+
+    def counted(self, seed, flow):
+        seen.append((self.name, seed))
+        return real(self, seed, flow)
+
+    monkeypatch.setattr(scenarios.Scenario, "_develop_plume", counted)
+    return seen
+
+
+def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, developments):
+    # Start 40 m off a plume spun up to x = 350 m: the missions detect it within their 150 s.
+    short = (("scenario.spin_up_s", 600.0), ("scenario.start_xy", (250.0, -40.0)), ("scenario.time_limit_s", 150.0))
+    specs = [
+        MissionSpec(task=t, strategy=s, seed=0, vehicle="kinematic", overrides=short)
+        for t in ("straight", "meander", "dynamic")
+        for s in ("dual", "flow")
+    ]
+    # a sweep that leaves the plume alone reuses it too
+    specs.append(MissionSpec(task="meander", strategy="dual", seed=0, vehicle="kinematic",
+                             overrides=short + (("sensor.separation_m", 0.5),)))  # fmt: skip
+    fresh = run_batch(specs, tmp_path / "fresh.jsonl", kinematic_runner, backend="serial", progress=False, reuse_plumes=False)
+    assert len(developments) == len(specs)
+    developments.clear()
+    reused = run_batch(specs, tmp_path / "reused.jsonl", kinematic_runner, backend="serial", progress=False)
+    assert sorted(developments) == [("dynamic", 0), ("meander", 0), ("straight", 0)]  # once each
+    assert all(r["status"] == "ok" for r in fresh + reused)
+    assert _comparable(reused) == _comparable(fresh)
+    assert all(r["t_first_detection_s"] is not None for r in fresh)  # the plume mattered
+    assert len({(r["distance_m"], r["t_first_detection_s"]) for r in fresh}) == len(fresh)  # missions, not copies
+
+
+def test_a_reused_plume_is_a_copy_the_mission_cannot_spoil():
+    scn = scenarios.get_scenario("dynamic")
+    short = scenarios.dataclasses.replace(scn, spin_up_s=100.0)
+    with scenarios.reusing_plumes():
+        a = short.build_plume(4)
+        a.step(5.0)
+        b = short.build_plume(4)
+        other = short.build_plume(5)
+    c = short.build_plume(4)  # outside: computed
+    assert b.time == c.time == 100.0 and a.time == 105.0
+    np.testing.assert_array_equal(b.positions, c.positions)
+    np.testing.assert_array_equal(b.flow.grid().velocity, c.flow.grid().velocity)
+    b.step(5.0), c.step(5.0)  # and they go on alike: the flow's random stream was copied too
+    np.testing.assert_array_equal(b.positions, c.positions)
+    assert not np.array_equal(np.sort(other.positions[:, 1]), np.sort(c.positions[:, 1])[: other.n_particles])
+    assert scenarios.SCENARIOS["straight"].plume_key(np.random.SeedSequence(1)) is None  # not a cacheable seed
+
+
+def test_jobs_group_the_missions_of_one_plume_longest_first():
+    specs = expand_batch(["straight", "meander"], ["dual", "flow"], [0, 1], {"planner.theta_tr_deg": [15, 25]})
+    specs += [MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("plume.release_rate", 50.0),))]
+    jobs = plan_jobs(specs)
+    assert sorted(len(j) for j in jobs) == [1, 4, 4, 4, 4]
+    assert all(len({(s.task, s.seed) for s in job}) == 1 for job in jobs)
+    assert [len(j) for j in jobs] == [4, 4, 4, 4, 1]  # no history: the largest jobs first
+    rows = [{"status": "ok", "task": "meander", "strategy": "flow", "wall_time_s": 9.0},
+            {"status": "ok", "task": "straight", "strategy": "dual", "wall_time_s": 1.0},
+            {"status": "ok", "task": "straight", "strategy": "flow", "wall_time_s": 2.0},
+            {"status": "error", "task": "straight", "strategy": "dual", "wall_time_s": 99.0}]  # fmt: skip
+    ordered = plan_jobs(specs, rows)
+    assert [j[0].task for j in ordered][:2] == ["meander", "meander"] and len(ordered[-1]) == 1
