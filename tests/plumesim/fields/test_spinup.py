@@ -173,3 +173,22 @@ def test_scenario_spin_up_method_is_validated_and_used():
     assert not np.array_equal(np.sort(drawn.positions[:, 0]), np.sort(stepped.positions[:, 0]))
     with pytest.raises(ConfigError, match="spin_up_method"):
         developed_plume(seed=0, spin_up_s=10.0, spin_up_method="fast")
+
+
+def test_removal_follows_how_often_the_stepped_plume_looks():
+    """Coarse steps (20 s, sigma_z 2.8 m a step) miss excursions through the faces: the drawn plume
+    matches the stepped one at its step (the barrier shifted by 0.5826 sigma sqrt(dt)), and keeps
+    far fewer at 1 s."""
+    cfg = dataclasses.replace(STRONG, diffusivity=(0.05, 0.05, 0.2))
+
+    def counts(method, dt):
+        runs = []
+        for seed in range(4):
+            plume = LagrangianPlume(cfg, UniformFlow((U, 0.0, 0.0)), seed=seed)
+            plume.spin_up(SPIN_S, dt=dt, method=method)
+            runs.append(np.histogram(plume.ages, BINS)[0])
+        return np.mean(runs, axis=0)
+
+    stepped, drawn, fine = counts("stepped", 20.0), counts("closed_form", 20.0), counts("closed_form", 1.0)
+    np.testing.assert_allclose(drawn, stepped, rtol=0.07)
+    assert np.all(fine[2:] < 0.88 * stepped[2:])
