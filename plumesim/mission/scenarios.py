@@ -40,7 +40,8 @@ Shared by the three scenarios:
   0.1 s mission clock (``update_interval_s``): five times fewer plume steps, the sensors still
   sample at 10 Hz; about 1e5 live particles (dynamic: 5e4);
 - a 1200 s spin-up: at t = 0 the plume reaches the domain's end (x = 550 m) at the mission
-  depth, past the required x = 460 m.
+  depth, past the required x = 460 m. ``spin_up_method='auto'``: drawn in one pass in the
+  uniform current (straight), stepped every ``spin_up_step_s`` = 1 s in the meandering ones.
 
 ``straight`` (Figs. 5-7): the uniform steady current.
 
