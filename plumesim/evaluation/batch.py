@@ -16,8 +16,8 @@ flies a copy of it, bit for bit the plume it would have built (``reuse_plumes=Fa
 per mission). Jobs start longest first (their missions' wall times in the results file, where
 it has rows of the same task and strategy), so that no worker idles at the end.
 
-Rows are appended to a JSON-lines results file as missions finish (one line, flushed and
-fsynced, per mission), so an interrupted batch loses nothing: a rerun with the same file
+Rows are appended to a JSON-lines results file as jobs finish (one line, flushed and fsynced,
+per mission), so an interrupted batch loses only the jobs in flight: a rerun with the same file
 skips every mission already done there (a row of a failed mission is retried). A mission that
 raises is recorded with its error and traceback; the batch goes on. A results file that is not
 one (a line in the middle that is no row, bytes that are no text) is refused with
