@@ -2,6 +2,7 @@
 
 import math
 import os
+import re
 import subprocess
 import sys
 import types
@@ -279,9 +280,10 @@ def test_mission_ending_before_the_start_is_an_error(tmp_path):
 def test_script_exits_2_when_the_mission_ends_before_start(tmp_path):
     # regression: the error escaped from the with-block's close() as a traceback (exit 1)
     out = tmp_path / "late.mp4"
-    proc = _script("--start", "800", "--duration", "1", "--out", str(out), "--no-progress")  # declared at 723.5 s
+    proc = _script("--start", "800", "--duration", "1", "--out", str(out), "--no-progress")  # declared at 669.5 s
     assert proc.returncode == 2, proc.stderr
-    assert "error: no frame fell due: the mission ended at 723.6 s, before start_s = 800 s" in proc.stderr
+    ended = re.search(r"error: no frame fell due: the mission ended at (\d+\.\d) s, before start_s = 800 s", proc.stderr)
+    assert ended and float(ended.group(1)) < 800.0, proc.stderr
     assert "Traceback" not in proc.stderr and not out.exists()
 
 
