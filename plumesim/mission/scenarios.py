@@ -40,7 +40,8 @@ Shared by the three scenarios:
   0.1 s mission clock (``update_interval_s``): five times fewer plume steps, the sensors still
   sample at 10 Hz; about 1e5 live particles (dynamic: 5e4);
 - a 1200 s spin-up: at t = 0 the plume reaches the domain's end (x = 550 m) at the mission
-  depth, past the required x = 460 m.
+  depth, past the required x = 460 m. ``spin_up_method='auto'``: drawn in one pass in the
+  uniform current (straight), stepped every ``spin_up_step_s`` = 1 s in the meandering ones.
 
 ``straight`` (Figs. 5-7): the uniform steady current.
 
@@ -75,17 +76,20 @@ flow sensor's noise (3).
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import dataclasses
 import math
 import pathlib
 
 import numpy as np
 
-from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
+from plumesim.fields.config import SPIN_UP_METHODS, MeanderingFlowConfig, PlumeConfig
 from plumesim.planner import config_class
 from plumesim.planner.config import FlowSensorConfig
 from plumesim.validation import (
     ConfigError,
+    check_choice,
     check_finite,
     check_interval,
     check_nonnegative,
@@ -105,6 +109,7 @@ __all__ = [
     "MAX_SPEED_MPS",
     "MAX_CURRENT_MPS",
     "export_scenario",
+    "reusing_plumes",
 ]
 
 MAX_SPEED_MPS = round(math.sqrt(VehicleConfig().max_thrust_n / -PresteroConfig().Xuu), 2)
@@ -142,6 +147,12 @@ class Scenario:
     flow_sensor: FlowSensorConfig = FlowSensorConfig()
     spin_up_s: float = 1200.0
     """Development time of the plume before t = 0 (s)."""
+    spin_up_method: str = "auto"
+    """How the plume is developed (``LagrangianPlume.spin_up``): ``'closed_form'`` draws it in one
+    pass with the statistics of the stepped spin-up (a uniform steady current only: ``flow``
+    None), ``'stepped'`` moves it every ``spin_up_step_s``, ``'auto'`` draws it when it can."""
+    spin_up_step_s: float = 1.0
+    """The stepped spin-up's step (s); coarser than the mission's moves (``plume.update_interval_s``) is fine."""
     freeze_after_spin_up: bool = False
     """Freeze the plume (particles and current) after its spin-up: the paper's meandering run uses
     a static plume (section IV, Fig. 8)."""
@@ -185,6 +196,16 @@ class Scenario:
             )  # fmt: skip
         check_range(self, "current_mps", self.current_mps, 0.0, MAX_CURRENT_MPS)
         check_nonnegative(self, "spin_up_s", self.spin_up_s)
+        check_choice(self, "spin_up_method", self.spin_up_method, SPIN_UP_METHODS)
+        check_positive(self, "spin_up_step_s", self.spin_up_step_s)
+        if self.spin_up_method == "closed_form":
+            from plumesim.fields.flow import UniformFlow
+            from plumesim.fields.plume import closed_form_obstacle
+
+            why = "needs a uniform steady current (flow None)" if self.flow is not None else (
+                closed_form_obstacle(self.plume, UniformFlow((self.current_mps, 0.0, 0.0))))  # fmt: skip
+            if why is not None:
+                raise ConfigError("Scenario.spin_up_method", self.spin_up_method, why)
         if not isinstance(self.freeze_after_spin_up, bool):
             raise ConfigError("Scenario.freeze_after_spin_up", self.freeze_after_spin_up, "must be True or False")
         check_positive(self, "time_limit_s", self.time_limit_s)
@@ -209,13 +230,57 @@ class Scenario:
         return current_from_config(self.flow, seed=seed, speed_mps=self.current_mps)
 
     def build_plume(self, seed, flow=None):
-        """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current."""
+        """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current.
+
+        Inside :func:`reusing_plumes` a plume of the scenario's own current is a copy of the one
+        built first for the same seed and plume set-up (:meth:`plume_key`): the same plume, bit for bit.
+        """
+        key = self.plume_key(seed) if flow is None and _REUSE else None
+        if key is not None:
+            cache = _REUSE[-1]
+            if key not in cache:
+                cache[key] = self._develop_plume(seed, None)
+            return copy.deepcopy(cache[key])
+        return self._develop_plume(seed, flow)
+
+    def plume_key(self, seed):
+        """What the plume of ``seed`` depends on (hashable): every field that shapes it and the seed; None
+        for a seed that is not an int or a list of ints (a SeedSequence, a Generator)."""
+        if isinstance(seed, (list, tuple)) and all(isinstance(s, (int, np.integer)) for s in seed):
+            seed = tuple(int(s) for s in seed)
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seed = int(seed)
+        else:
+            return None
+        return (self.plume, self.flow, self.current_mps, self.spin_up_s, self.spin_up_method, self.spin_up_step_s,
+                self.freeze_after_spin_up, seed)  # fmt: skip
+
+    def _develop_plume(self, seed, flow):
         from plumesim.fields.plume import developed_plume
 
         return developed_plume(
-            seed=seed, config=self.plume, spin_up_s=self.spin_up_s, current_mps=self.current_mps,
-            flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up,
+            seed=seed, config=self.plume, spin_up_s=self.spin_up_s, dt=self.spin_up_step_s, current_mps=self.current_mps,
+            flow_config=self.flow, flow=flow, freeze=self.freeze_after_spin_up, spin_up_method=self.spin_up_method,
         )  # fmt: skip
+
+
+_REUSE: list[dict] = []
+"""The stack of active :func:`reusing_plumes` caches (process-local)."""
+
+
+@contextlib.contextmanager
+def reusing_plumes():
+    """Within the block, :meth:`Scenario.build_plume` develops each distinct plume once and hands
+    out copies (a batch's strategies of one seed fly the same plume: one spin-up, not one each).
+
+    The cache lives as long as the block (nested blocks share nothing) and holds one spun-up
+    plume per set-up; outside it every plume is computed.
+    """
+    _REUSE.append({})
+    try:
+        yield
+    finally:
+        _REUSE.pop()
 
 
 def planner_config_for_scenario(scenario: Scenario, strategy: str, config=None):
