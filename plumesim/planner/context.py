@@ -15,6 +15,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from plumesim.geometry import wrap_angle
 from plumesim.gnc.guidance import GuidanceCommand, LineCommand
 from plumesim.planner.types import PlannerInput, PlannerLog
@@ -89,6 +91,8 @@ class PlannerContext:
         self.detections: list[tuple[float, float]] = []
         """Every detection point of the mission, in order (dual_robust's source estimate reads them)."""
         self._odometer_at_detection: float | None = None
+        self._track: list[tuple[float, float, float, bool]] = []
+        """(time, x, y, detected) of the sensors' midpoint every cycle (dual_robust's verification reads it)."""
 
         self.flow_dir_rad = 0.0
         """f_dir: the (assumed or measured) direction the plume develops along, for Find-Plume."""
@@ -128,11 +132,21 @@ class PlannerContext:
         if self._last_xy is not None:
             self.odometer_m += math.hypot(inp.position_xy[0] - self._last_xy[0], inp.position_xy[1] - self._last_xy[1])
         self._last_xy = inp.position_xy
+        nose = inp.nose_xy
+        self._track.append((inp.time_s, nose[0], nose[1], bool(inp.detected)))
         if inp.detected:
             # Section III.B: the detected location is where the detecting sensor was (the nose).
             self.last_detection_xy = inp.detection_xy
             self.detections.append(inp.detection_xy)
             self._odometer_at_detection = self.odometer_m
+
+    def recent_track(self, memory_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The sensors' midpoints of the last ``memory_s`` seconds (n x 2) and whether each cycle detected."""
+        start = len(self._track)
+        while start > 0 and self._track[start - 1][0] >= self.time_s - memory_s:
+            start -= 1
+        rows = np.array(self._track[start:], dtype=float).reshape(-1, 4)
+        return rows[:, 1:3], rows[:, 3] > 0.5
 
     @property
     def distance_since_detection_m(self) -> float:

@@ -19,15 +19,25 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    compact cluster is only a candidate: the vehicle flies a verification leg across the plume
    ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
    means the source lies further up (section III.E: "no plume exists up flow" of the source):
-   Track-In goes on from there; a clean leg declares. A candidate outside the operational area,
-   or under a CL_dir more than ``max_cl_offset_deg`` from the assumed up-flow, is refused (the
-   latter re-maps the plume).
+   Track-In goes on from there; a clean leg declares. The leg flies only the part of its width
+   that the sensors have not just swept clean (``verify_reuse_sweeps``): Reacquire's up-flow
+   edge usually crossed the same ground from one side up to the plume, so the leg finishes that
+   crossing. A candidate outside the operational area, or under a CL_dir more than
+   ``max_cl_offset_deg`` from the assumed up-flow, is refused (the latter re-maps the plume).
 4. **An estimate from all the evidence, with a radius**
    (:func:`~plumesim.planner.estimation.source_estimate_robust`): the up-flow tip of the cloud of
    detections around the cluster along the plume, the mid-range of the detections just
    down-flow of the tip across it, and a radius that grows when those saw one edge only,
    calibrated so that it holds the true source in about 90 % of declarations (README: the
    coverage measured).
+5. **CL_dir held near the assumed up-flow** (``max_track_offset_deg``). In a plume whose
+   meanders move faster than the vehicle maps them, the local centreline swings 60-80 deg off
+   the mean flow; tracking along it carries the vehicle across and even down the flow, and the
+   mission ends at the time limit a few hundred metres from the source. The source lies up the
+   mean flow (III.E: near the source "the plume centerline will be parallel with the flow
+   direction"), which Find-Plume already assumes known (f_dir); a CL_dir held within the bound
+   of f_dir + 180 deg keeps every Track-In heading gaining ground up-flow while the side test
+   still steers across the plume.
 
 ``ROBUST_TRANSITIONS`` (the paper's table, with three rows changed or added):
 
@@ -63,7 +73,7 @@ from plumesim.planner.estimation import (
     upflow_cluster,
 )
 from plumesim.planner.fsm import DUAL_TRANSITIONS, Coordinator, DualSensorPlanner
-from plumesim.planner.track_in import TrackIn
+from plumesim.planner.track_in import PlumeMapping, TrackIn
 from plumesim.planner.track_out import TrackOut
 from plumesim.planner.types import DECLARE_SOURCE, FIND_PLUME, RETURN, TRACK_IN, VERIFY, PlannerInput
 from plumesim.validation import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
@@ -83,7 +93,7 @@ ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
 
 @config
 class RobustPlannerConfig(PlannerConfig):
-    """The paper's parameters (PlannerConfig) and those of the four rules of ``dual_robust``."""
+    """The paper's parameters (PlannerConfig) and those of the five rules of ``dual_robust``."""
 
     source_estimator: str = "robust"
     """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
@@ -91,6 +101,11 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 1: fit n + 1 points with half-weighted ends (False: the n points of eq. 3, equally weighted)."""
     fit_min_span_m: float = 20.0
     """Rule 1: the fitted points must span this far along the plume (m), two zigzag legs' advance; 0 turns the guard off."""
+    max_track_offset_deg: float = 30.0
+    """Rule 5: CL_dir is held within this angle of the assumed up-flow direction f_dir + 180 deg
+    (deg); a fit farther off is clamped to the bound; 90 or more leaves it free. On seeds 100-109
+    of dynamic_strong: 5 of 10 within 5 m free, 8 at 45 deg, 10 at 30 deg; 20 deg cost meander
+    3 of 10 (2 far off), 30 deg none (README, "How dual_robust was chosen")."""
     remap_after_losses: int = 4
     """Rule 2: Track-In losses in a row, each without a side switch and all on one side, that prove CL_dir wrong."""
     remap_side_margin_m: float = 3.0
@@ -116,9 +131,23 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 3: how far up-flow of the candidate the verification leg crosses the plume (m): past
     the 1.5 m that the source's own puffs reach up-flow of it, short of the 4-8 m down-flow at
     which LCDP-S gathered in a pass that never reached the source lie."""
-    verify_half_width_m: float = 15.0
+    verify_half_width_m: float = 10.0
     """Rule 3: the leg's half-length across the plume (m): it also crosses a plume whose true
-    axis is 60 deg off CL_dir 8 m up-flow (8 m tan 60 deg = 14 m)."""
+    axis is 60 deg off CL_dir (4 m tan 60 deg = 6.9 m) with the 2.5 m half-width of the plume
+    near the source (15 m, measured first, was sized for a leg 8 m up-flow)."""
+    verify_reuse_sweeps: bool = True
+    """Rule 3: the leg flies only what the sensors have not just swept. Within the last
+    ``verify_memory_s``, samples from ``verify_margin_m`` to ``verify_upflow_m + verify_band_m``
+    up-flow of the candidate, none of them (nor any other up-flow) detecting, cover the leg's
+    width from either end with no gap over ``verify_gap_m``; the leg is cut to the rest, and
+    left out when nothing is left. Reacquire's up-flow edge (III.D) is such a sweep."""
+    verify_memory_s: float = 120.0
+    """Rule 3: how old a sweep may be (s): about two rectangles' time; older ground may have seen the plume move."""
+    verify_band_m: float = 4.0
+    """Rule 3: the swept band reaches this far up-flow past the leg's own line (m)."""
+    verify_gap_m: float = 3.0
+    """Rule 3: the largest gap across the plume a sweep may leave (m): a detectable plume near the
+    source is at least a core plus the puffs' 1.5 m reach wide."""
     verify_margin_m: float = 2.0
     """Rule 3: a detection refutes the candidate only this far up-flow of it (m): the leg itself
     is ``verify_upflow_m`` up-flow, the approach to it passes over the candidate."""
@@ -143,6 +172,7 @@ class RobustPlannerConfig(PlannerConfig):
         if not isinstance(self.fit_balanced, bool):
             raise ConfigError("RobustPlannerConfig.fit_balanced", self.fit_balanced, "must be True or False")
         check_nonnegative(self, "fit_min_span_m", self.fit_min_span_m)
+        check_range(self, "max_track_offset_deg", self.max_track_offset_deg, 0.0, 180.0, low_open=True)
         check_int(self, "remap_after_losses", self.remap_after_losses, low=1)
         check_positive(self, "remap_side_margin_m", self.remap_side_margin_m)
         check_nonnegative(self, "remap_ignore_near_lcdp_s_m", self.remap_ignore_near_lcdp_s_m)
@@ -152,6 +182,11 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "verify_upflow_m", self.verify_upflow_m)
         check_positive(self, "verify_half_width_m", self.verify_half_width_m)
         check_positive(self, "verify_margin_m", self.verify_margin_m)
+        if not isinstance(self.verify_reuse_sweeps, bool):
+            raise ConfigError("RobustPlannerConfig.verify_reuse_sweeps", self.verify_reuse_sweeps, "must be True or False")
+        check_positive(self, "verify_memory_s", self.verify_memory_s)
+        check_nonnegative(self, "verify_band_m", self.verify_band_m)
+        check_positive(self, "verify_gap_m", self.verify_gap_m)
         check_positive(self, "estimate_near_m", self.estimate_near_m)
         check_positive(self, "estimate_band_m", self.estimate_band_m)
         check_positive(self, "plume_width_m", self.plume_width_m)
@@ -164,6 +199,28 @@ def _remap(ctx: PlannerContext, toward_xy, reason: str, half_width_m: float) -> 
     ctx.forget_plume(reason)
     ctx.find_toward_xy = toward_xy
     ctx.find_y_window = (toward_xy[1] - half_width_m, toward_xy[1] + half_width_m)
+
+
+def _clamp_to_upflow(ctx: PlannerContext, limit_deg: float, event: str) -> None:
+    """Rule 5: hold CL_dir within ``limit_deg`` of the assumed up-flow (f_dir + 180 deg)."""
+    upflow = ctx.flow_dir_rad + math.pi
+    offset = wrap_angle(ctx.reference_dir_rad - upflow)
+    limit = math.radians(limit_deg)
+    if abs(offset) > limit:
+        ctx.reference_dir_rad = wrap_angle(upflow + math.copysign(limit, offset))
+        ctx.log.cl_estimate(ctx.time_s, ctx.reference_dir_rad, None, 0, "clamped", event)
+
+
+class RobustPlumeMapping(PlumeMapping):
+    """The paper's mapping (III.B), its initial CL_dir held by rule 5."""
+
+    def __init__(self, *, limit_deg: float, **kwargs):
+        super().__init__(**kwargs)
+        self.limit_deg = float(limit_deg)
+
+    def _fit(self, ctx: PlannerContext) -> None:
+        super()._fit(ctx)
+        _clamp_to_upflow(ctx, self.limit_deg, "mapping")
 
 
 def _upflow_offset_rad(ctx: PlannerContext) -> float:
@@ -179,6 +236,9 @@ class RobustTrackIn(TrackIn):
     def __init__(self, cfg: RobustPlannerConfig):
         super().__init__(**TrackIn.config_kwargs(cfg))
         self.cfg = cfg
+        self.mapping = RobustPlumeMapping(
+            limit_deg=cfg.max_track_offset_deg, d_f_m=cfg.d_f_m, n_fit=cfg.n_fit, reentry_limit_m=cfg.mapping_reentry_limit_m
+        )
         self._switches = 0
         self.loss_sides: list[str] = []
         """The side of the centreline of each switchless loss since the last switch or mapping."""
@@ -191,6 +251,10 @@ class RobustTrackIn(TrackIn):
             # A line has two directions: CL_dir takes the up-flow one, as eq. 4 does by construction.
             fit = dataclasses.replace(fit, direction_rad=wrap_angle(fit.cl_dir_rad + math.pi))
         return fit
+
+    def _activate(self, ctx: PlannerContext, side: str, reason: str) -> Result:
+        _clamp_to_upflow(ctx, self.cfg.max_track_offset_deg, "activate")
+        return super()._activate(ctx, side, reason)
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         self._switches = 0
@@ -278,17 +342,46 @@ class GuardedDeclareSource(Behaviour):
         raise RuntimeError("GuardedDeclareSource is instantaneous: it decides in enter()")
 
 
+def unswept_span(track_xy, detected, estimate_xy, reference_dir_rad: float, *, near_m: float, far_m: float,
+                 half_width_m: float, gap_m: float) -> tuple[float, float]:  # fmt: skip
+    """Rule 3: the part (lo, hi) of [-half_width_m, half_width_m] across the plume (left positive,
+    facing ``reference_dir_rad``) that samples from ``near_m`` to ``far_m`` up-flow of
+    ``estimate_xy`` have not covered from either end with gaps of at most ``gap_m``; (0, 0) when
+    they cover it all, the whole width when any sample up-flow of ``near_m`` within it detected."""
+    whole = (-half_width_m, half_width_m)
+    if len(track_xy) == 0:
+        return whole
+    local = to_local(np.asarray(track_xy, dtype=float), estimate_xy, local_frame_axis(reference_dir_rad))
+    upflow, across = -local[:, 0], local[:, 1]
+    inside = np.abs(across) <= half_width_m
+    if np.any(detected & inside & (upflow > near_m)):
+        return whole
+    ys = np.sort(across[inside & (upflow >= near_m) & (upflow <= far_m)])
+    lo = -half_width_m
+    for y in ys:  # covered from the low end up to lo
+        if y - lo > gap_m:
+            break
+        lo = max(lo, float(y))
+    hi = half_width_m
+    for y in ys[::-1]:  # covered from the high end down to hi
+        if hi - y > gap_m:
+            break
+        hi = min(hi, float(y))
+    return (0.0, 0.0) if hi - lo <= gap_m else (lo, hi)
+
+
 class Verify(Behaviour):
     """Rule 3's second half: a leg across the plume up-flow of the candidate; plume there refutes it."""
 
     name = VERIFY
     outcomes = ("confirmed", "refuted")
 
-    def __init__(self, *, upflow_m: float, half_width_m: float, margin_m: float, estimator: str):
-        self.estimator = estimator
-        self.upflow_m = float(upflow_m)
-        self.half_width_m = float(half_width_m)
-        self.margin_m = float(margin_m)
+    def __init__(self, cfg: RobustPlannerConfig):
+        self.cfg = cfg
+        self.estimator = cfg.source_estimator
+        self.upflow_m = float(cfg.verify_upflow_m)
+        self.half_width_m = float(cfg.verify_half_width_m)
+        self.margin_m = float(cfg.verify_margin_m)
         self._end_xy: tuple[float, float] | None = None
         self._leg_dir = 0.0
         self._mark = 0.0
@@ -296,21 +389,49 @@ class Verify(Behaviour):
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         estimate = ctx.candidate["estimate_xy"]
+        cfg = self.cfg
         axis = local_frame_axis(ctx.reference_dir_rad)  # down the plume
-        # Start on the vehicle's side of the plume so that the leg begins with the least turning.
-        side = 1.0 if to_local(np.asarray(inp.position_xy), estimate, axis)[1] >= 0.0 else -1.0
-        local = np.array([(-self.upflow_m, side * self.half_width_m), (-self.upflow_m, -side * self.half_width_m)])
+        lo, hi = -self.half_width_m, self.half_width_m
+        if cfg.verify_reuse_sweeps:
+            track_xy, detected = ctx.recent_track(cfg.verify_memory_s)
+            lo, hi = unswept_span(track_xy, detected, estimate, ctx.reference_dir_rad, near_m=self.margin_m,
+                                  far_m=self.upflow_m + cfg.verify_band_m, half_width_m=self.half_width_m,
+                                  gap_m=cfg.verify_gap_m)  # fmt: skip
+            if hi <= lo:
+                return self._declare(ctx, "the ground up-flow was just swept clean")
+        # Start at the end nearer the vehicle so that the leg begins with the least turning.
+        y_vehicle = to_local(np.asarray(inp.position_xy), estimate, axis)[1]
+        first, last = (lo, hi) if abs(y_vehicle - lo) <= abs(y_vehicle - hi) else (hi, lo)
+        local = np.array([(-self.upflow_m, first), (-self.upflow_m, last)])
         start, end = (tuple(float(v) for v in p) for p in from_local(local, estimate, axis))
         self._end_xy = end
         self._leg_dir = math.atan2(end[1] - start[1], end[0] - start[0])
         self._mark = ctx.mark()
         approach = math.dist(inp.position_xy, start)
-        self._limit_m = 3.0 * (approach + 2.0 * self.half_width_m)
+        self._limit_m = 3.0 * (approach + abs(last - first))
         vertices = (inp.position_xy, start, end)
         command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
         return Result(
-            command=command, reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f})"
+            command=command,
+            reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f}), {first:+.1f} to {last:+.1f} m across",
         )
+
+    def _declare(self, ctx: PlannerContext, why: str) -> Result:
+        cand = ctx.candidate
+        ctx.source_estimate_xy = cand["estimate_xy"]
+        ctx.log.declare(
+            ctx.time_s,
+            cand["estimate_xy"],
+            cand["points_xy"],
+            cand["span_m"],
+            "GuardedDeclareSource",
+            estimator=self.estimator,
+            cl_dir_rad=ctx.reference_dir_rad,
+            radius_m=cand["radius_m"],
+            lcdp_s_all=ctx.lcdp_s,
+        )
+        x, y = cand["estimate_xy"]
+        return Result(outcome="confirmed", reason=f"{why}: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         estimate = ctx.candidate["estimate_xy"]
@@ -331,28 +452,12 @@ class Verify(Behaviour):
             inp.position_xy[1] - self._end_xy[1]
         )
         if past_end >= 0.0 or travelled >= self._limit_m:
-            cand = ctx.candidate
-            ctx.source_estimate_xy = cand["estimate_xy"]
-            ctx.log.declare(
-                ctx.time_s,
-                cand["estimate_xy"],
-                cand["points_xy"],
-                cand["span_m"],
-                "GuardedDeclareSource",
-                estimator=self.estimator,
-                cl_dir_rad=ctx.reference_dir_rad,
-                radius_m=cand["radius_m"],
-                lcdp_s_all=ctx.lcdp_s,
-            )
-            x, y = cand["estimate_xy"]
-            return Result(
-                outcome="confirmed", reason=f"no plume up-flow: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m"
-            )
+            return self._declare(ctx, "no plume up-flow")
         return STAY
 
 
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-4 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-5 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig
@@ -365,11 +470,6 @@ class RobustDualPlanner(DualSensorPlanner):
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
         declare = GuardedDeclareSource(cfg)
-        verify = Verify(
-            upflow_m=cfg.verify_upflow_m,
-            half_width_m=cfg.verify_half_width_m,
-            margin_m=cfg.verify_margin_m,
-            estimator=cfg.source_estimator,
-        )
+        verify = Verify(cfg)
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
         return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)

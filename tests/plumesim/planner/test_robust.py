@@ -15,6 +15,11 @@ def known_cl_robust(**kw):
     return RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=180.0, **kw))
 
 
+def leg_flying(**kw):
+    """A planner that flies the verification leg even where the scripted Reacquire swept it (rule 3)."""
+    return known_cl_robust(verify_reuse_sweeps=False, **kw)
+
+
 def test_the_robust_table_is_checked_and_named():
     planner = make_planner("dual_robust")
     assert isinstance(planner, RobustDualPlanner) and planner.coordinator.transitions == ROBUST_TRANSITIONS
@@ -117,7 +122,7 @@ def test_an_lcdp_s_cluster_spread_across_the_plume_is_not_declared(driver_for):
 
 
 def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(driver_for):
-    driver = driver_for(known_cl_robust())
+    driver = driver_for(leg_flying())
     out = to_candidate(driver)
     assert out.behaviour == "verify" and not out.declared
     assert isinstance(out.command, PolygonCommand) and not out.command.closed
@@ -126,7 +131,7 @@ def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(dri
     # of those within 5 m down-flow of it, (2 + -1) / 2.
     assert estimate == pytest.approx((50.0, 0.5))
     leg = to_local(np.array(out.command.vertices_xy[1:]), estimate, 0.0)  # local x down the plume (+x)
-    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([-15.0, 15.0])
+    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([-10.0, 10.0])
     out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
     assert out.behaviour == "return" and out.declared and out.source_estimate_xy == pytest.approx(estimate)
     declaration = driver.planner.log.declaration
@@ -150,7 +155,7 @@ def test_losses_near_an_lcdp_s_do_not_count(driver_for):
 
 
 def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_for):
-    driver = driver_for(known_cl_robust())
+    driver = driver_for(leg_flying())
     to_candidate(driver)
     estimate = driver.planner.context.candidate["estimate_xy"]
     out = driver.step(left=True, position=estimate)  # plume at the candidate itself: no verdict
@@ -165,14 +170,95 @@ def test_plume_up_flow_of_the_candidate_refutes_it_and_tracking_goes_on(driver_f
 
 
 def test_a_candidate_under_a_cl_dir_far_from_up_flow_re_maps_the_plume(driver_for):
-    # CL_dir 70 deg from the assumed up-flow (180 deg): a plume edge, not a source.
-    driver = driver_for(RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=110.0)))
+    # CL_dir 70 deg from the assumed up-flow (180 deg): a plume edge, not a source (rule 5 off: it would hold CL_dir nearer).
+    driver = driver_for(RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=110.0, max_track_offset_deg=90.0)))
     into_track_in(driver)
     ctx = driver.planner.context
     ctx.lcdp_s.extend(COMPACT)
     out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
     assert out.outcome == "wrong_cl_dir" and "70 deg from the assumed up-flow > 60 deg" in out.reason
     assert ctx.lcdp_s == [] and ctx.reference_dir_rad == pytest.approx(math.radians(110.0))  # back to the prior
+
+
+def test_a_candidate_whose_up_flow_was_just_swept_clean_is_declared_without_the_leg(driver_for):
+    # The scripted Reacquire rectangles crossed the plume 4.5 m up-flow of each LCDP-S, from
+    # side to side, without a detection: the leg would fly the same ground again.
+    driver = driver_for(known_cl_robust())
+    out = to_candidate(driver)
+    assert out.behaviour == "return" and out.declared
+    assert out.source_estimate_xy == pytest.approx((50.0, 0.5))
+    t = last_transition(driver.planner)
+    assert (t["source"], t["outcome"]) == ("verify", "confirmed") and "swept clean" in t["reason"]
+
+
+def _sweep(y_values, upflow_m=4.0):
+    """Sensor midpoints on a line across the plume ``upflow_m`` up-flow of (50, 0.5), CL_dir 180 deg (up-flow is -x)."""
+    return np.array([(50.0 - upflow_m, 0.5 + y) for y in y_values])
+
+
+@pytest.mark.parametrize(
+    "track, detected, left",
+    [
+        (_sweep(np.arange(-15.0, 15.01, 0.5)), None, (0.0, 0.0)),  # all swept: no leg
+        (_sweep(np.r_[np.arange(-15.0, -2.0, 0.5), np.arange(2.0, 15.01, 0.5)]), None, (-2.5, 2.0)),  # a 4.5 m gap
+        (_sweep(np.arange(-15.0, 3.01, 0.5)), None, (3.0, 15.0)),  # Reacquire's edge, ended at the plume
+        (_sweep(np.arange(-15.0, 15.01, 0.5), upflow_m=1.0), None, (-15.0, 15.0)),  # nearer than the margin
+        (_sweep(np.arange(-15.0, 15.01, 0.5), upflow_m=9.0), None, (-15.0, 15.0)),  # past the band
+        (_sweep(np.arange(-15.0, 15.01, 0.5)), 20, (-15.0, 15.0)),  # a detection up-flow: the whole leg
+        (np.zeros((0, 2)), None, (-15.0, 15.0)),
+    ],
+)
+def test_the_leg_is_cut_to_what_was_not_just_swept(track, detected, left):
+    from plumesim.planner.robust import unswept_span
+
+    flags = np.zeros(len(track), dtype=bool)
+    if detected is not None:
+        flags[detected] = True
+    # CL_dir 180 deg: the local frame runs down the plume (+x), across it is world y - 0.5.
+    got = unswept_span(track, flags, (50.0, 0.5), math.pi, near_m=2.0, far_m=8.0, half_width_m=15.0, gap_m=3.0)
+    assert got == pytest.approx(left)
+
+
+def test_a_half_swept_width_gets_half_a_leg(driver_for):
+    driver = driver_for(known_cl_robust())
+    into_track_in(driver)
+    ctx = driver.planner.context
+    ctx.lcdp_s.extend(COMPACT)
+    for k, y in enumerate(np.arange(-10.0, 3.01, 0.5)):  # across from -10 to 3 m, 4 m up-flow of (50, 0.5)
+        ctx._track.append((driver.time_s - 10.0 + 0.01 * k, 46.0, 0.5 + y, False))
+    ctx.detections.extend(COMPACT)
+    out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
+    assert out.outcome == "candidate"
+    out = driver.planner.coordinator.behaviours["verify"].enter(ctx, _input(driver))
+    leg = to_local(np.array(out.command.vertices_xy[1:]), ctx.candidate["estimate_xy"], 0.0)
+    assert leg[:, 0] == pytest.approx([-4.0, -4.0]) and sorted(leg[:, 1]) == pytest.approx([3.0, 10.0])
+
+
+def test_cl_dir_is_held_within_the_bound_of_the_assumed_up_flow(driver_for):
+    # Rule 5: a CL_dir 70 deg off the up-flow (180 deg) is held at 180 - 30 deg; the Track-In line follows it.
+    for bound, expected in ((30.0, 150.0), (90.0, 110.0)):
+        driver = driver_for(RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=110.0, max_track_offset_deg=bound)))
+        out = into_track_in(driver)
+        ctx = driver.planner.context
+        assert math.degrees(ctx.reference_dir_rad) == pytest.approx(expected)
+        side = out.sub_behaviour
+        offset = 25.0 if side == "left" else -25.0
+        assert math.degrees(out.command.direction_rad) == pytest.approx(expected + offset)
+    held = [e for e in driver.planner.log.cl_estimates if e["status"] == "clamped"]
+    assert held == []  # bound 90 deg: nothing held
+
+
+def test_a_fit_far_from_up_flow_is_held_too(driver_for):
+    # The mapping's eq. 3-4 fit, as the switches' refits, passes through rule 5.
+    # The scripted mapping fits CL_dir = 162 deg; under a 10 deg bound it is held at 170 deg.
+    free = driver_for(RobustDualPlanner(RobustPlannerConfig(max_track_offset_deg=90.0)))
+    mapped(free)
+    assert math.degrees(free.planner.context.reference_dir_rad) == pytest.approx(162.1, abs=0.1)
+    driver = driver_for(RobustDualPlanner(RobustPlannerConfig(max_track_offset_deg=10.0)))
+    mapped(driver)
+    assert math.degrees(driver.planner.context.reference_dir_rad) == pytest.approx(170.0)
+    last = driver.planner.log.cl_estimates[-1]
+    assert (last["status"], last["source"], last["cl_dir_deg"]) == ("clamped", "mapping", pytest.approx(170.0))
 
 
 def test_a_candidate_outside_the_area_is_refused(driver_for):
@@ -194,6 +280,10 @@ def _input(driver):
 def test_robust_config_names_bad_values():
     from plumesim.validation import ConfigError
 
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.max_track_offset_deg = 0.0"):
+        RobustPlannerConfig(max_track_offset_deg=0.0)
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.verify_gap_m = 0.0"):
+        RobustPlannerConfig(verify_gap_m=0.0)
     with pytest.raises(ConfigError, match="RobustPlannerConfig.verify_half_width_m = -1.0"):
         RobustPlannerConfig(verify_half_width_m=-1.0)
     with pytest.raises(ConfigError, match="RobustPlannerConfig.source_estimator = 'x'"):
