@@ -1,5 +1,8 @@
 """Print the benchmark figures as one JSON object: ``python scripts/benchmark.py [--only plume,vehicle,mission] [--quick]``.
 
+The JSON goes to stdout; the mission suite's per-control-step breakdown is also printed as a
+readable table, on stderr (so that stdout stays one JSON object).
+
 Exit code 0 when the figures were printed, 2 on bad arguments (checked before any suite runs),
 3 when MUJOCO_GL is unusable (MuJoCo would refuse it at import; no suite renders).
 """
@@ -13,6 +16,7 @@ cli.exit_on_bad_backend(renders=False)  # MUJOCO_GL=egl unless set; checked befo
 
 import tasks  # noqa: E402
 from plumesim.benchmarks import SUITES, run_suites  # noqa: E402
+from plumesim.benchmarks.mission import format_table  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -25,6 +29,8 @@ def main(argv=None) -> int:
     if unknown or (args.only.strip() and not names):
         parser.fail(cli.UsageError("--only", args.only, f"each must be one of {', '.join(SUITES)}"))
     figures = run_suites(list(dict.fromkeys(names)), quick=args.quick, make_env=tasks.load)
+    if "mission" in figures:
+        print(format_table(figures["mission"]), file=sys.stderr)
     print(json.dumps(figures, indent=2))
     return 0
 

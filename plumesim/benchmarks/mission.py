@@ -1,10 +1,22 @@
-"""Benchmark of whole missions: wall time (spin-up included) against simulated time, on one core.
+"""Benchmark of whole missions: wall time (spin-up included) against simulated time and bare physics, on one core.
 
 Needs the ``tasks`` environment factory (plumesim does not import ``tasks``):
 ``scripts/benchmark.py`` passes ``tasks.load`` as ``make_env``. Each task is flown with the
 dual-sensor strategy on a few seeds, one mission at a time in this process (numba's threads are
-pinned to one, so the figure is a one-core figure); reported per task: the median wall time,
-the median build and spin-up (a first reset) and the median ratio of simulated to wall time.
+pinned to one, so the figures are one-core figures). Reported per task (medians over the seeds):
+
+- the wall time of the whole mission (``env.reset()``, i.e. the plume's spin-up, computed, included),
+  the spin-up alone (a first reset of a separate environment) and the real-time factor
+  (simulated / wall time);
+- ``bare_ratio``: the mission's wall time over that of the bare vehicle MJCF (``mj_step`` alone,
+  no hydrodynamics, no plume, no scene) stepped as many physics steps in the same process
+  (issue 14's target: at most 6);
+- ``per_step_us``: where a control step's time goes, from a second, instrumented flight of the
+  same mission (:func:`breakdown`).
+
+The breakdown wraps methods of that one environment's instances (its physics, fields,
+hydrodynamics, sensors, the policy and its planner) with ``time.perf_counter`` accumulators;
+nothing is changed in the classes, so no other environment pays for it.
 """
 
 from __future__ import annotations
@@ -14,40 +26,209 @@ import time
 
 import numba
 
-__all__ = ["run"]
+from plumesim.benchmarks import median_time
+
+__all__ = ["run", "breakdown", "CATEGORIES", "format_table"]
 
 TASKS = ("straight", "meander", "dynamic")
+
+CATEGORIES = {
+    "plume": "the fields' step (plume particles moved, current advanced): FieldSet.step",
+    "sensing": "the current at the vehicle, the chemical sensors (concentration queries) and the flow sensor",
+    "physics": "mj_step x substeps and mj_forward (Physics.step less the other parts inside it)",
+    "hydrodynamics": "the Prestero kernel with its Python wrapper (hydrodynamics.apply, once per substep)",
+    "planner": "the planner's step",
+    "policy": "the rest of the policy: observation to navigation, guidance, autopilots, the action",
+    "host": "everything else: dm_control's step, the task's action check, observation, reward and termination, the recorder",
+    "hook": "this breakdown's own timing wrappers (calibrated per call, taken out of the parts above)",
+}
+"""The breakdown's parts, in the order shown."""
+
+
+class _Timer:
+    """Wall time and calls of one method of one instance, accumulated while wrapped (:meth:`wrap`)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self.calls = 0
+
+    def wrap(self, obj, name: str) -> None:
+        inner = getattr(obj, name)
+        clock = time.perf_counter
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            out = inner(*args, **kwargs)
+            self.seconds += clock() - t0
+            self.calls += 1
+            return out
+
+        setattr(obj, name, timed)
+
+
+class _TimedPolicy:
+    """A policy whose calls are timed; everything else is the policy's."""
+
+    def __init__(self, policy, timer: _Timer):
+        self._policy = policy
+        self._call = policy.__call__
+        timer.wrap(self, "_call")
+
+    def __call__(self, time_step):
+        return self._call(time_step)
+
+    def __getattr__(self, name):
+        return getattr(self._policy, name)
+
+
+def _hook_overhead_s(calls: int = 20000) -> float:
+    """Seconds one :class:`_Timer` wrapper adds to a call, outside the interval it measures."""
+
+    class Probe:
+        def f(self, x):
+            return x
+
+    plain, wrapped = Probe(), Probe()
+    _Timer().wrap(wrapped, "f")
+
+    def loop(fn):
+        def run():
+            for i in range(calls):
+                fn(i)
+
+        return run
+
+    return max(0.0, (median_time(loop(wrapped.f), 5) - median_time(loop(plain.f), 5)) / calls)
+
+
+def breakdown(env, policy, *, task: str, seed: int, hook_s: float | None = None) -> dict:
+    """Fly one mission of ``policy`` in ``env`` (fresh, not reset) with the timing wrappers on:
+    its wall time per part, in microseconds per control step (the reset apart, in s).
+
+    Returns ``{"control_steps", "sim_time_s", "reset_s", "mission_s", "per_step_us": {part: us},
+    "share": {part: fraction}, "hook_us_per_call", "summary"}``: the parts are :data:`CATEGORIES`,
+    the shares are of the mission less its reset, ``summary`` is the mission's (run_mission).
+    """
+    from plumesim.mission.missions import run_mission
+
+    hook_s = _hook_overhead_s() if hook_s is None else hook_s
+    names = ("reset", "step", "fields", "current", "sense", "hydro", "policy", "planner")
+    t = {n: _Timer() for n in names}
+    physics = env.physics
+    timed_policy = _TimedPolicy(policy, t["policy"])
+    t["planner"].wrap(policy.planner, "step")
+    t["reset"].wrap(env, "reset")
+    inner_reset = env.reset
+
+    def reset_then_wrap():
+        out = inner_reset()  # the spin-up; what it senses is not a control step's
+        for n in ("step", "fields", "current", "sense", "hydro"):
+            t[n].seconds, t[n].calls = 0.0, 0
+        t["step"].wrap(physics, "step")
+        t["fields"].wrap(physics.fields, "step")
+        t["current"].wrap(physics, "_update_current")
+        t["sense"].wrap(physics, "_sense")
+        t["hydro"].wrap(physics._hydro, "apply")
+        return out
+
+    env.reset = reset_then_wrap
+    t0 = time.perf_counter()
+    summary, _ = run_mission(env, timed_policy, task=task, strategy=policy.strategy, seed=seed)
+    total = time.perf_counter() - t0
+    steps = t["step"].calls
+    if steps == 0:
+        raise RuntimeError(f"{task} seed {seed}: the mission made no control step")
+    sec = {n: t[n].seconds for n in names}
+    calls = {n: t[n].calls for n in names}
+    # A wrapper's cost outside its interval falls on the part that encloses the call.
+    inside_step = ("fields", "current", "sense", "hydro")
+    parts = {
+        "plume": sec["fields"],
+        "sensing": sec["current"] + sec["sense"],
+        "physics": sec["step"] - sum(sec[n] for n in inside_step) - hook_s * sum(calls[n] for n in inside_step),
+        "hydrodynamics": sec["hydro"],
+        "planner": sec["planner"],
+        "policy": sec["policy"] - sec["planner"] - hook_s * calls["planner"],
+        "host": total - sec["reset"] - sec["step"] - sec["policy"] - hook_s * (calls["step"] + calls["policy"] + 1),
+        "hook": hook_s * sum(calls.values()),
+    }
+    loop = total - sec["reset"]
+    return {
+        "control_steps": steps,
+        "sim_time_s": summary["sim_time_s"],
+        "reset_s": sec["reset"],
+        "mission_s": total,
+        "per_step_us": {k: v / steps * 1e6 for k, v in parts.items()},
+        "share": {k: v / loop for k, v in parts.items()},
+        "hook_us_per_call": hook_s * 1e6,
+        "summary": summary,
+    }
 
 
 def run(quick: bool = False, make_env=None) -> dict:
     if make_env is None:
         raise ValueError("the mission benchmark needs make_env (tasks.load): run it through scripts/benchmark.py")
+    from plumesim.benchmarks.vehicle import bare_steps, cruising_sim
     from plumesim.mission.missions import run_mission
     from plumesim.mission.policy import PlannerPolicy
 
     seeds = (0,) if quick else (0, 1, 2)
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
-    out = {"seeds": list(seeds), "strategy": "dual"}
+    out = {"seeds": list(seeds), "strategy": "dual", "categories": dict(CATEGORIES)}
     try:
+        hook_s = _hook_overhead_s()
         for task in TASKS:
-            walls, resets, ratios, sims = [], [], [], []
+            walls, resets, ratios, sims, bare_ratios, per_step, shares = [], [], [], [], [], [], []
             for seed in seeds:
                 t0 = time.perf_counter()
                 make_env(task, seed=seed).reset()  # a separate environment: a second reset is another episode
                 resets.append(time.perf_counter() - t0)
                 env = make_env(task, seed=seed)
-                summary, _ = run_mission(env, PlannerPolicy("dual"), task=task, strategy="dual", seed=seed)
-                walls.append(summary["wall_time_s"])
+                policy = PlannerPolicy("dual", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+                summary, recorder = run_mission(env, policy, task=task, strategy="dual", seed=seed)
+                wall = summary["wall_time_s"]
+                physics_steps = len(recorder) * int(round(env.control_timestep() / env.physics.timestep()))
+                bare_s = median_time(bare_steps(cruising_sim(), physics_steps), repeats=3)
+                walls.append(wall)
                 sims.append(summary["sim_time_s"])
-                ratios.append(summary["sim_time_s"] / summary["wall_time_s"])
+                ratios.append(summary["sim_time_s"] / wall)
+                bare_ratios.append(wall / bare_s)
+                env = make_env(task, seed=seed)
+                policy = PlannerPolicy("dual", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+                b = breakdown(env, policy, task=task, seed=seed, hook_s=hook_s)
+                per_step.append(b["per_step_us"])
+                shares.append(b["share"])
             out[task] = {
                 "sim_time_s": sims,
                 "wall_time_s_median": statistics.median(walls),
                 "spin_up_s_median": statistics.median(resets),
                 "realtime_ratio_median": statistics.median(ratios),
                 "realtime_ratio_min": min(ratios),
+                "bare_ratio_median": statistics.median(bare_ratios),
+                "bare_ratio_max": max(bare_ratios),
+                "per_step_us_median": {k: statistics.median(p[k] for p in per_step) for k in CATEGORIES},
+                "share_median": {k: statistics.median(s[k] for s in shares) for k in CATEGORIES},
             }
     finally:
         numba.set_num_threads(threads)
     return out
+
+
+def format_table(figures: dict) -> str:
+    """The mission suite's figures (:func:`run`'s result) as a readable Markdown table."""
+    tasks = [t for t in TASKS if t in figures]
+    lines = [
+        "| per control step (us) | " + " | ".join(tasks) + " |",
+        "| --- |" + " ---: |" * len(tasks),
+    ]
+    for part in CATEGORIES:
+        cells = [f"{figures[t]['per_step_us_median'][part]:.1f} ({100 * figures[t]['share_median'][part]:.0f} %)" for t in tasks]
+        lines.append(f"| {part} | " + " | ".join(cells) + " |")
+    total = [sum(figures[t]["per_step_us_median"].values()) for t in tasks]
+    lines.append("| sum of the medians | " + " | ".join(f"{v:.1f}" for v in total) + " |")
+    lines.append("| whole mission, wall (s) | " + " | ".join(f"{figures[t]['wall_time_s_median']:.2f}" for t in tasks) + " |")
+    lines.append("| spin-up alone (s) | " + " | ".join(f"{figures[t]['spin_up_s_median']:.2f}" for t in tasks) + " |")
+    lines.append("| mission / bare MJCF steps | " + " | ".join(f"{figures[t]['bare_ratio_median']:.1f}x" for t in tasks) + " |")
+    lines.append("| faster than real time | " + " | ".join(f"{figures[t]['realtime_ratio_median']:.0f}x" for t in tasks) + " |")
+    return "\n".join(lines)

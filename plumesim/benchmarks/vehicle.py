@@ -19,12 +19,34 @@ from plumesim.benchmarks import median_time
 from plumesim.vehicle.config import VehicleConfig
 from plumesim.vehicle.remus100 import Remus100Sim, build_model
 
+CHUNK = 100
+"""The bare loops restart from the cruising state every CHUNK steps: without its hydrodynamics
+(buoyancy, drag) the bare model would otherwise sink and tumble out of the regime measured."""
 
-def _cruising_sim(hydrodynamics: str = "prestero") -> Remus100Sim:
+
+def cruising_sim(hydrodynamics: str = "prestero") -> Remus100Sim:
+    """The vehicle alone (no scene) at 2 m/s, propeller at 0.6 and the fins slightly over."""
     sim = Remus100Sim(config=VehicleConfig(hydrodynamics=hydrodynamics))
     sim.reset(speed_mps=2.0)
     sim.data.ctrl[:] = [0.6, 0.05, -0.05]
     return sim
+
+
+def bare_steps(sim: Remus100Sim, n: int):
+    """A function that makes ``n`` bare ``mj_step`` calls on ``sim``'s model (no hydrodynamics, no
+    plume), from ``sim``'s present state restored every :data:`CHUNK` steps (restores not timed apart)."""
+    m, d = sim.model, sim.data
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_PHYSICS))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_PHYSICS)
+    chunks = [CHUNK] * (n // CHUNK) + ([n % CHUNK] if n % CHUNK else [])
+
+    def bare():
+        for k in chunks:
+            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_PHYSICS)
+            for _ in range(k):
+                mujoco.mj_step(m, d)
+
+    return bare
 
 
 def run(quick: bool = False) -> dict:
@@ -32,21 +54,12 @@ def run(quick: bool = False) -> dict:
     repeats = 3 if quick else 7
     current = np.array([0.1, 0.2, 0.0])
 
-    sim = _cruising_sim()
+    sim = cruising_sim()
     m, d = sim.model, sim.data
     state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_PHYSICS))
     mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_PHYSICS)
-
-    # Both loops restart from the cruising state every CHUNK steps: without its hydrodynamics
-    # (buoyancy, drag) the bare model would otherwise sink and tumble out of the regime measured.
-    chunk = 100
-
-    def bare():
-        for _ in range(n // chunk):
-            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_PHYSICS)
-            for _ in range(chunk):
-                mujoco.mj_step(m, d)
-
+    bare = bare_steps(sim, n)
+    chunk = CHUNK
     apply = sim.hydrodynamics.apply
 
     def with_kernel():
@@ -73,7 +86,7 @@ def run(quick: bool = False) -> dict:
 
     t_ctrl = median_time(control_steps, repeats)
 
-    fluid = _cruising_sim("mujoco")
+    fluid = cruising_sim("mujoco")
 
     def mujoco_fluid():
         fluid.reset(speed_mps=2.0)

@@ -1,0 +1,60 @@
+"""The mission benchmark's per-control-step breakdown: its parts add up, and timing a mission does not change it."""
+
+import dataclasses
+
+import pytest
+
+import tasks
+from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table
+from plumesim.mission.missions import run_mission
+from plumesim.mission.policy import PlannerPolicy
+from plumesim.mission.scenarios import get_scenario
+
+
+def _mission(task="dynamic", seed=3):
+    # A short spin-up and time limit: 150 control steps of a live plume in a time-varying current.
+    scenario = dataclasses.replace(get_scenario(task), spin_up_s=30.0, time_limit_s=15.0)
+    env = tasks.load(task, seed=seed, scenario=scenario)
+    policy = PlannerPolicy("dual", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+    return env, policy
+
+
+def test_breakdown_parts_add_up_and_leave_the_mission_unchanged():
+    env, policy = _mission()
+    plain, plain_rec = run_mission(env, policy, task="dynamic", strategy="dual", seed=3)
+    env, policy = _mission()
+    b = breakdown(env, policy, task="dynamic", seed=3)
+    assert b["control_steps"] == len(plain_rec) == 150 and b["sim_time_s"] == plain["sim_time_s"] == 15.0
+    parts = b["per_step_us"]
+    assert tuple(parts) == tuple(CATEGORIES)
+    loop_us = (b["mission_s"] - b["reset_s"]) / b["control_steps"] * 1e6
+    assert sum(parts.values()) == pytest.approx(loop_us, rel=1e-9)
+    assert sum(b["share"].values()) == pytest.approx(1.0, rel=1e-9)
+    # Every part was seen at work (the plume moves, the sensors read it, 10 substeps a step).
+    for name in ("plume", "sensing", "physics", "hydrodynamics", "planner", "policy", "host"):
+        assert parts[name] > 0.5, (name, parts)
+    assert b["reset_s"] > 0 and 0 < b["hook_us_per_call"] < 50
+    # The wrappers are on that environment's instances only, and the mission flew the same
+    # (distance_m sums the whole trajectory; the evidence holds the planner's points).
+    assert "step" in vars(env.physics) and "step" not in vars(_mission()[0].physics)
+    assert {k: v for k, v in b["summary"].items() if k != "wall_time_s"} == {k: v for k, v in plain.items() if k != "wall_time_s"}
+
+
+def test_format_table_shows_every_part_and_the_targets():
+    per_step = {k: float(i + 1) for i, k in enumerate(CATEGORIES)}
+    share = {k: v / sum(per_step.values()) for k, v in per_step.items()}
+    figures = {
+        "straight": {
+            "per_step_us_median": per_step,
+            "share_median": share,
+            "wall_time_s_median": 2.5,
+            "spin_up_s_median": 0.9,
+            "bare_ratio_median": 7.25,
+            "realtime_ratio_median": 260.4,
+        }
+    }
+    table = format_table(figures)
+    for name in CATEGORIES:
+        assert f"| {name} | " in table
+    assert "| mission / bare MJCF steps | 7.2x |" in table and "| faster than real time | 260x |" in table
+    assert f"| sum of the medians | {sum(per_step.values()):.1f} |" in table
