@@ -12,9 +12,14 @@ import numpy as np
 
 __all__ = ["wrap_angle", "unit", "to_local", "from_local", "signed_offset", "along_offset"]
 
+_TWO_PI = 2.0 * math.pi
+
 
 def wrap_angle(angle):
     """``angle`` wrapped to [-pi, pi); works on floats and arrays."""
+    if isinstance(angle, float) and math.isfinite(angle):
+        # The same IEEE operations as NumPy's on a float64 (its % is Python's floor remainder), without the array.
+        return float((angle + math.pi) % _TWO_PI - math.pi)
     wrapped = (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 

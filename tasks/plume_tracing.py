@@ -207,6 +207,11 @@ class Physics(mujoco.Physics):
         """Forward speed through the water (m/s)."""
         return self._vehicle.water_speed(self.data.ptr, self._current)
 
+    def kinematics(self) -> remus.VehicleKinematics:
+        """Position, heading, roll, pitch, depth, velocity, body rates and water speed at once
+        (the accessors above, the same numbers: plumesim.vehicle.remus100.VehicleKinematics)."""
+        return self._vehicle.kinematics(self.data.ptr, self._current)
+
     def chem_positions(self) -> np.ndarray:
         """(2, 3) world positions of the sites chem_left (port) and chem_right (starboard)."""
         return self._vehicle.chem_positions(self.data.ptr)
@@ -338,9 +343,9 @@ class PlumeTracing(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (N_ACTUATORS + 3,) or not np.all(np.isfinite(action)):
+        if action.shape != (N_ACTUATORS + 3,) or not np.isfinite(action).all():
             raise ValueError(f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)")
-        physics.set_actuators(np.clip(action[:N_ACTUATORS], -1.0, 1.0))
+        physics.set_actuators(np.minimum(np.maximum(action[:N_ACTUATORS], -1.0), 1.0))  # np.clip's numbers, finite
         if action[N_ACTUATORS] > 0.5 and self.declared_xy is None:
             self.declared_xy = (float(action[N_ACTUATORS + 1]), float(action[N_ACTUATORS + 2]))
             self.declared_time_s = float(physics.data.time)
@@ -348,20 +353,21 @@ class PlumeTracing(base.Task):
     # ------------------------------------------------------------------ observation
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         reading = physics.chemical_reading()
+        k = physics.kinematics()  # the accessors' numbers, from one rotation matrix
         obs = collections.OrderedDict()
         obs["chem_left"] = reading[0:1]
         obs["chem_right"] = reading[1:2]
         obs["chem_detected"] = reading[2:4]
-        obs["position"] = physics.vehicle_position()
-        obs["heading"] = np.array([physics.heading()])
-        obs["velocity"] = physics.velocity()
-        obs["depth"] = np.array([physics.depth()])
+        obs["position"] = k.position
+        obs["heading"] = np.array([k.heading])
+        obs["velocity"] = k.velocity_world
+        obs["depth"] = np.array([k.depth])
         # The physics clock sums 0.01 s steps; rounding to 1 us removes the float dust.
         obs["time"] = np.array([round(float(physics.data.time), 6)])
         obs["current"] = physics.measured_current()
-        obs["attitude"] = physics.attitude()
-        obs["angular_velocity"] = physics.angular_velocity()
-        obs["speed"] = np.array([physics.water_speed()])
+        obs["attitude"] = np.array([k.roll, k.pitch])
+        obs["angular_velocity"] = k.angular_body
+        obs["speed"] = np.array([k.water_speed])
         return obs
 
     def get_reward(self, physics: Physics) -> float:

@@ -139,8 +139,9 @@ class PlannerPolicy:
         ref = self.guidance.update(nav.position_xyz[:2], self.dt, nav.heading_rad)
         self.last_guidance = ref
         cmd = self.autopilot.update(nav, ref.speed_ref_mps, ref.heading_ref_rad, ref.depth_ref_m, self.dt)
-        declare = np.zeros(3)
+        flag, x, y = 0.0, 0.0, 0.0
         if out.declared and out.source_estimate_xy is not None and not self._declared:
             self._declared = True
-            declare[:] = (1.0, out.source_estimate_xy[0], out.source_estimate_xy[1])
-        return np.concatenate([cmd.as_ctrl(), declare])
+            flag, x, y = 1.0, out.source_estimate_xy[0], out.source_estimate_xy[1]
+        # cmd.as_ctrl() then the declaration channel (one array, not three).
+        return np.array([cmd.propeller, cmd.rudder, cmd.stern_planes, flag, x, y], dtype=np.float64)

@@ -99,6 +99,11 @@ class _PropellerSpin:
         ctrl = min(max(float(data.ctrl[self._ctrl]), -1.0), 1.0)
         data.qvel[self._dof] = propeller_speed_for_thrust(ctrl * self._max_thrust, self._k)
 
+    def apply_to(self, ctrl_array: np.ndarray, qvel: np.ndarray) -> None:
+        """:meth:`apply` on the ``data.ctrl`` and ``data.qvel`` arrays themselves (a host that holds them)."""
+        ctrl = min(max(float(ctrl_array[self._ctrl]), -1.0), 1.0)
+        qvel[self._dof] = propeller_speed_for_thrust(ctrl * self._max_thrust, self._k)
+
 
 class FreeSurface:
     """The sea surface z = 0 as the hydrodynamics see it: how much of the hull is under water.
@@ -142,7 +147,8 @@ class PresteroHydrodynamics:
     ``apply(data, current_world_xyz)`` overwrites the hull's six entries of ``data.qfrc_applied``
     (other entries are left to the host) and sets the propeller spin; call it before every
     ``mj_step``. ``last_acceleration_ned`` holds the full model's body acceleration
-    (udot, vdot, wdot, pdot, qdot, rdot) at the state of the last call.
+    (udot, vdot, wdot, pdot, qdot, rdot) at the state of the last call. The kernel's arrays are
+    gathered once per ``data`` (its own and this object's: update them in place, not by assignment).
     """
 
     def __init__(self, model, config: PresteroConfig | None = None, vehicle: VehicleConfig | None = None):
@@ -182,20 +188,29 @@ class PresteroHydrodynamics:
         self.last_acceleration_ned = np.zeros(6)
         self._current = np.zeros(3)
         self._spin = _PropellerSpin(model, self.vehicle, cfg.thrust_per_rpm2)
+        self._data = None
+        self._args: tuple = ()
 
-    def apply(self, data, current_world_xyz=None) -> None:
-        """Write the hydrodynamic force for the current state of ``data`` (current in world m/s)."""
-        current = self._current
-        if current_world_xyz is None:
-            current[:] = 0.0
-        else:
-            current[:] = current_world_xyz
-        prestero_forces(
-            data.qpos, data.qvel, data.ctrl, current, self.params, self.index, self.minv, self.madd,
+    def _bind(self, data) -> None:
+        """The kernel's arguments for ``data``, gathered once (MjData's arrays keep their memory)."""
+        self._data = data
+        self._args = (
+            data.qpos, data.qvel, data.ctrl, self._current, self.params, self.index, self.minv, self.madd,
             self.mrb, self.surface.hull, self._work, data.qfrc_applied, self.last_acceleration_ned,
             self.last_surface,
         )  # fmt: skip
-        self._spin.apply(data)
+
+    def apply(self, data, current_world_xyz=None) -> None:
+        """Write the hydrodynamic force for the current state of ``data`` (current in world m/s)."""
+        if data is not self._data:
+            self._bind(data)
+        if current_world_xyz is None:
+            self._current[:] = 0.0
+        else:
+            self._current[:] = current_world_xyz
+        args = self._args
+        prestero_forces(*args)
+        self._spin.apply_to(args[2], args[1])
 
 
 class MujocoFluidHydrodynamics:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -40,6 +41,7 @@ __all__ = [
     "build_model",
     "get_model_xml_and_assets",
     "Remus100Accessors",
+    "VehicleKinematics",
     "Remus100Sim",
     "PresteroHydrodynamics",
     "MujocoFluidHydrodynamics",
@@ -240,6 +242,27 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
+class VehicleKinematics(NamedTuple):
+    """The vehicle's pose and rates at one instant (:meth:`Remus100Accessors.kinematics`)."""
+
+    position: np.ndarray
+    """World position of the CB (m), (3,)."""
+    heading: float
+    """rad, counter-clockwise from world +x."""
+    roll: float
+    """rad, positive starboard side down."""
+    pitch: float
+    """rad, positive nose up."""
+    depth: float
+    """m below the surface z = 0."""
+    velocity_world: np.ndarray
+    """World velocity of the CB over ground (m/s), (3,)."""
+    angular_body: np.ndarray
+    """Body rates (rad/s), body axes x forward, y port, z up, (3,)."""
+    water_speed: float
+    """Forward speed through the water (m/s)."""
+
+
 class Remus100Accessors:
     """Named views of a REMUS 100 in a MuJoCo (model, data); ids are resolved once.
 
@@ -327,7 +350,30 @@ class Remus100Accessors:
     def chem_positions(self, data) -> np.ndarray:
         """(2, 3) world positions of chem_left (port) and chem_right (starboard)."""
         p, r = self.position(data), self.rotation(data)
-        return np.stack([p + r @ self.site_local["chem_left"], p + r @ self.site_local["chem_right"]])
+        out = np.empty((2, 3))
+        out[0] = p + r @ self.site_local["chem_left"]
+        out[1] = p + r @ self.site_local["chem_right"]
+        return out
+
+    def kinematics(self, data, current_world=None) -> VehicleKinematics:
+        """:class:`VehicleKinematics`: what :meth:`position`, :meth:`heading`, :meth:`roll`, :meth:`pitch`,
+        :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
+        give, the same numbers, from one rotation matrix (a host reading them all each step)."""
+        r = self.rotation(data)
+        a, d = self.root_qpos, self.root_dof
+        qvel = data.qvel
+        velocity = qvel[d : d + 3].copy()
+        v = velocity if current_world is None else velocity - np.asarray(current_world, dtype=float)
+        return VehicleKinematics(
+            position=data.qpos[a : a + 3].copy(),
+            heading=math.atan2(r[1, 0], r[0, 0]),
+            roll=math.atan2(r[2, 1], r[2, 2]),
+            pitch=math.asin(max(-1.0, min(1.0, r[2, 0]))),
+            depth=-float(data.qpos[a + 2]),
+            velocity_world=velocity,
+            angular_body=qvel[d + 3 : d + 6].copy(),
+            water_speed=float(r[:, 0] @ v),
+        )
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""

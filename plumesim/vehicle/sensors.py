@@ -45,12 +45,18 @@ def sensor_points(position_xyz, heading_rad: float, config: SensorConfig | None 
     """
     cfg = config if config is not None else SensorConfig()
     p = np.asarray(position_xyz, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    if p.shape != (3,):
+        raise ValueError(f"position_xyz = {position_xyz!r}: must be 3 finite numbers")
+    x, y, z = float(p[0]), float(p[1]), float(p[2])
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ValueError(f"position_xyz = {position_xyz!r}: must be 3 finite numbers")
     c, s = math.cos(heading_rad), math.sin(heading_rad)
-    nose = p + cfg.nose_offset_m * np.array([c, s, 0.0])
-    left = 0.5 * cfg.separation_m * np.array([-s, c, 0.0])
-    return np.stack([nose + left, nose - left])
+    # nose = p + offset (c, s, 0); left = separation / 2 (-s, c, 0); rows nose + left, nose - left
+    # (element by element in floats: the same operations as on arrays, without them).
+    off, half = cfg.nose_offset_m, 0.5 * cfg.separation_m
+    nx, ny, nz = x + off * c, y + off * s, z + off * 0.0
+    lx, ly, lz = half * -s, half * c, half * 0.0
+    return np.array([[nx + lx, ny + ly, nz + lz], [nx - lx, ny - ly, nz - lz]])
 
 
 def sensed_concentration(plume, points, sensing_radius_m: float | None = None) -> np.ndarray:

@@ -30,3 +30,16 @@ def test_signed_offset_is_positive_on_the_left():
     # Heading +y: the left side is -x.
     assert signed_offset((-1.0, 5.0), (0.0, 0.0), math.pi / 2) == pytest.approx(1.0)
     assert along_offset((-1.0, 5.0), (0.0, 0.0), math.pi / 2) == pytest.approx(5.0)
+
+
+def test_wrap_angle_of_a_float_is_the_array_result_bit_for_bit():
+    # The float path skips NumPy; it must give the numbers the array path gives (missions are reproducible).
+    rng = np.random.default_rng(7)
+    edges = [math.pi, -math.pi, 0.0, -0.0, 2 * math.pi, -2 * math.pi, 3 * math.pi, np.nextafter(math.pi, 0), 1e-300, -1e-300]
+    angles = np.concatenate([rng.normal(0.0, 4.0, 2000), rng.normal(0.0, 1e6, 500), edges])
+    want = wrap_angle(angles)
+    for a, w in zip(angles, want):
+        for value in (float(a), np.float64(a)):
+            got = wrap_angle(value)
+            assert type(got) is float and np.float64(got).tobytes() == np.float64(w).tobytes(), (a, got, w)
+    assert math.isnan(wrap_angle(math.nan)) and wrap_angle(5) == wrap_angle(5.0)

@@ -116,3 +116,19 @@ def test_sensor_config_errors_name_field_value_and_range(kwargs, message):
 def test_sensor_defaults_are_the_papers():
     cfg = SensorConfig()
     assert (cfg.rate_hz, cfg.separation_m) == (10.0, 0.2)
+
+
+def test_sensor_points_are_the_array_formula_bit_for_bit():
+    # nose = p + offset (c, s, 0), left = separation / 2 (-s, c, 0): computed in floats, the same numbers.
+    rng = np.random.default_rng(3)
+    for cfg in (SensorConfig(), SensorConfig(separation_m=0.05, nose_offset_m=0.3)):
+        for _ in range(500):
+            p = np.array([rng.normal(0, 300), rng.normal(0, 300), rng.choice([-10.0, 0.0, -0.0, rng.normal()])])
+            h = rng.uniform(-7.0, 7.0)
+            c, s = math.cos(h), math.sin(h)
+            nose = p + cfg.nose_offset_m * np.array([c, s, 0.0])
+            left = 0.5 * cfg.separation_m * np.array([-s, c, 0.0])
+            want = np.stack([nose + left, nose - left])
+            assert sensor_points(p, h, cfg).tobytes() == want.tobytes(), (p, h)
+    with pytest.raises(ValueError, match="must be 3 finite numbers"):
+        sensor_points([0.0, math.inf, 0.0], 0.0)

@@ -193,3 +193,21 @@ def test_builder_options_and_bad_input():
         VehicleConfig(timestep_s=0.015)
     with pytest.raises(ConfigError, match="PresteroConfig.Yvdot = 1.0: must be in"):
         PresteroConfig(Yvdot=1.0)
+
+
+def test_kinematics_is_every_accessor_at_once(rng):
+    # One rotation matrix for all: the same numbers as the accessors one by one, in a current and without.
+    sim = Remus100Sim()
+    sim.reset(position=(100.0, -50.0, -10.0), heading_rad=2.5, speed_mps=1.8, pitch_rad=0.1, roll_rad=-0.05)
+    for _ in range(20):
+        sim.step(rng.uniform(-1, 1, 3))
+    acc, d = sim.vehicle, sim.data
+    for current in (None, np.array([0.3, -0.2, 0.01])):
+        k = acc.kinematics(d, current)
+        assert k.position.tobytes() == acc.position(d).tobytes() and k.velocity_world.tobytes() == acc.velocity_world(d).tobytes()
+        assert k.angular_body.tobytes() == acc.body_velocity(d)[1].tobytes()
+        assert (k.heading, k.roll, k.pitch, k.depth) == (acc.heading(d), acc.roll(d), acc.pitch(d), acc.depth(d))
+        assert k.water_speed == acc.water_speed(d, current)
+    assert acc.kinematics(d).water_speed != acc.kinematics(d, np.array([0.3, -0.2, 0.01])).water_speed
+    k.position[0] = 1e9  # copies, not views of the state
+    assert acc.position(d)[0] != 1e9
