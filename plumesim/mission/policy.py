@@ -30,20 +30,21 @@ __all__ = ["PlannerPolicy", "nav_from_observation"]
 
 def nav_from_observation(obs) -> NavState:
     """The autopilots' navigation state from a ``tasks`` observation."""
-    velocity = np.asarray(obs["velocity"], dtype=float)
-    angular = np.asarray(obs["angular_velocity"], dtype=float)
-    roll, pitch = (float(v) for v in obs["attitude"])
+    velocity = obs["velocity"]
+    vx, vy = float(velocity[0]), float(velocity[1])
+    angular = obs["angular_velocity"]
+    attitude = obs["attitude"]
     return NavState(
-        position_xyz=np.asarray(obs["position"], dtype=float).copy(),
+        position_xyz=np.array(obs["position"], dtype=float),  # a copy
         heading_rad=float(obs["heading"][0]),
-        pitch_rad=pitch,
-        roll_rad=roll,
+        pitch_rad=float(attitude[1]),
+        roll_rad=float(attitude[0]),
         depth_m=float(obs["depth"][0]),
         speed_mps=float(obs["speed"][0]),
         yaw_rate_rad_s=float(angular[2]),
-        pitch_rate_rad_s=float(-angular[1]),  # body y points to port: nose-up is -omega_y
-        course_rad=math.atan2(velocity[1], velocity[0]),
-        ground_speed_mps=math.hypot(velocity[0], velocity[1]),
+        pitch_rate_rad_s=-float(angular[1]),  # body y points to port: nose-up is -omega_y
+        course_rad=math.atan2(vy, vx),
+        ground_speed_mps=math.hypot(vx, vy),
     )
 
 
