@@ -96,8 +96,7 @@ class _PropellerSpin:
         self._k = thrust_per_rpm2
 
     def apply(self, data) -> None:
-        ctrl = min(max(float(data.ctrl[self._ctrl]), -1.0), 1.0)
-        data.qvel[self._dof] = propeller_speed_for_thrust(ctrl * self._max_thrust, self._k)
+        self.apply_to(data.ctrl, data.qvel)
 
     def apply_to(self, ctrl_array: np.ndarray, qvel: np.ndarray) -> None:
         """:meth:`apply` on the ``data.ctrl`` and ``data.qvel`` arrays themselves (a host that holds them)."""

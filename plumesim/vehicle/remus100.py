@@ -242,6 +242,27 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
+def _heading(r: np.ndarray) -> float:
+    """Heading (rad, CCW from world +x) of the body-to-world rotation ``r``."""
+    return math.atan2(r[1, 0], r[0, 0])
+
+
+def _pitch(r: np.ndarray) -> float:
+    """Pitch (rad, nose up) of ``r``."""
+    return math.asin(max(-1.0, min(1.0, r[2, 0])))
+
+
+def _roll(r: np.ndarray) -> float:
+    """Roll (rad, starboard down) of ``r``."""
+    return math.atan2(r[2, 1], r[2, 2])
+
+
+def _forward_speed(r: np.ndarray, velocity_world: np.ndarray, current_world=None) -> float:
+    """The body-x component of the world velocity relative to the current (m/s)."""
+    v = velocity_world if current_world is None else velocity_world - np.asarray(current_world, dtype=float)
+    return float(r[:, 0] @ v)
+
+
 class VehicleKinematics(NamedTuple):
     """The vehicle's pose and rates at one instant (:meth:`Remus100Accessors.kinematics`)."""
 
@@ -310,17 +331,15 @@ class Remus100Accessors:
 
     def heading(self, data) -> float:
         """Heading (rad), counter-clockwise from world +x."""
-        r = self.rotation(data)
-        return math.atan2(r[1, 0], r[0, 0])
+        return _heading(self.rotation(data))
 
     def pitch(self, data) -> float:
         """Pitch (rad), positive nose up (Prestero's theta)."""
-        return math.asin(max(-1.0, min(1.0, self.rotation(data)[2, 0])))
+        return _pitch(self.rotation(data))
 
     def roll(self, data) -> float:
         """Roll (rad), positive starboard side down (Prestero's phi)."""
-        r = self.rotation(data)
-        return math.atan2(r[2, 1], r[2, 2])
+        return _roll(self.rotation(data))
 
     def velocity_world(self, data) -> np.ndarray:
         """World velocity of the CB (m/s)."""
@@ -360,27 +379,21 @@ class Remus100Accessors:
         :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
         give, the same numbers, from one rotation matrix (a host reading them all each step)."""
         r = self.rotation(data)
-        a, d = self.root_qpos, self.root_dof
-        qvel = data.qvel
-        velocity = qvel[d : d + 3].copy()
-        v = velocity if current_world is None else velocity - np.asarray(current_world, dtype=float)
+        velocity = self.velocity_world(data)
         return VehicleKinematics(
-            position=data.qpos[a : a + 3].copy(),
-            heading=math.atan2(r[1, 0], r[0, 0]),
-            roll=math.atan2(r[2, 1], r[2, 2]),
-            pitch=math.asin(max(-1.0, min(1.0, r[2, 0]))),
-            depth=-float(data.qpos[a + 2]),
+            position=self.position(data),
+            heading=_heading(r),
+            roll=_roll(r),
+            pitch=_pitch(r),
+            depth=self.depth(data),
             velocity_world=velocity,
-            angular_body=qvel[d + 3 : d + 6].copy(),
-            water_speed=float(r[:, 0] @ v),
+            angular_body=data.qvel[self.root_dof + 3 : self.root_dof + 6].copy(),
+            water_speed=_forward_speed(r, velocity, current_world),
         )
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""
-        v = self.velocity_world(data)
-        if current_world is not None:
-            v = v - np.asarray(current_world, dtype=float)
-        return float(self.rotation(data)[:, 0] @ v)
+        return _forward_speed(self.rotation(data), self.velocity_world(data), current_world)
 
     def nav_state(self, data, current_world=None) -> NavState:
         """The navigation state the autopilots and guidance see (speed through the water)."""
