@@ -242,18 +242,16 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
+# The angles of the body-to-world rotation r: heading (CCW from world +x), pitch (nose up), roll (starboard down).
 def _heading(r: np.ndarray) -> float:
-    """Heading (rad, CCW from world +x) of the body-to-world rotation ``r``."""
     return math.atan2(r[1, 0], r[0, 0])
 
 
 def _pitch(r: np.ndarray) -> float:
-    """Pitch (rad, nose up) of ``r``."""
     return math.asin(max(-1.0, min(1.0, r[2, 0])))
 
 
 def _roll(r: np.ndarray) -> float:
-    """Roll (rad, starboard down) of ``r``."""
     return math.atan2(r[2, 1], r[2, 2])
 
 
@@ -264,24 +262,19 @@ def _forward_speed(r: np.ndarray, velocity_world: np.ndarray, current_world=None
 
 
 class VehicleKinematics(NamedTuple):
-    """The vehicle's pose and rates at one instant (:meth:`Remus100Accessors.kinematics`)."""
+    """The vehicle's pose and rates at one instant (:meth:`Remus100Accessors.kinematics`): CB world
+    position (m, (3,)); heading (rad, CCW from +x), roll (starboard down), pitch (nose up); depth (m);
+    world velocity over ground (m/s, (3,)); body rates (rad/s, x forward, y port, z up, (3,)); forward
+    speed through the water (m/s)."""
 
     position: np.ndarray
-    """World position of the CB (m), (3,)."""
     heading: float
-    """rad, counter-clockwise from world +x."""
     roll: float
-    """rad, positive starboard side down."""
     pitch: float
-    """rad, positive nose up."""
     depth: float
-    """m below the surface z = 0."""
     velocity_world: np.ndarray
-    """World velocity of the CB over ground (m/s), (3,)."""
     angular_body: np.ndarray
-    """Body rates (rad/s), body axes x forward, y port, z up, (3,)."""
     water_speed: float
-    """Forward speed through the water (m/s)."""
 
 
 class Remus100Accessors:
