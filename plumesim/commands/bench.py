@@ -1,11 +1,14 @@
 """Print the benchmark figures as one JSON object: ``plumesim bench [--only plume,vehicle,mission] [--quick]``.
 
-(In a checkout also ``python scripts/benchmark.py``, the same options.) Exit code 0 when the
+(In a checkout also ``python scripts/benchmark.py``, the same options.) The JSON goes to stdout;
+the mission suite's per-control-step breakdown is also printed as a readable table, on stderr
+(so that stdout stays one JSON object). Exit code 0 when the
 figures were printed, 2 on bad arguments (checked before any suite runs), 3 when MUJOCO_GL is
 unusable (MuJoCo would refuse it at import; no suite renders).
 """
 
 import json
+import sys
 
 from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_GL is checked
 
@@ -26,11 +29,14 @@ def main(argv=None, prog: str | None = None) -> int:
 
     import tasks
     from plumesim.benchmarks import SUITES, run_suites
+    from plumesim.benchmarks.mission import format_table
 
     names = [n.strip() for n in args.only.split(",") if n.strip()]
     unknown = [n for n in names if n not in SUITES]
     if unknown or (args.only.strip() and not names):
         parser.fail(cli.UsageError("--only", args.only, f"each must be one of {', '.join(SUITES)}"))
     figures = run_suites(list(dict.fromkeys(names)), quick=args.quick, make_env=tasks.load)
+    if "mission" in figures:
+        print(format_table(figures["mission"]), file=sys.stderr)
     print(json.dumps(figures, indent=2))
     return 0

@@ -30,20 +30,21 @@ __all__ = ["PlannerPolicy", "nav_from_observation"]
 
 def nav_from_observation(obs) -> NavState:
     """The autopilots' navigation state from a ``tasks`` observation."""
-    velocity = np.asarray(obs["velocity"], dtype=float)
-    angular = np.asarray(obs["angular_velocity"], dtype=float)
-    roll, pitch = (float(v) for v in obs["attitude"])
+    velocity = obs["velocity"]
+    vx, vy = float(velocity[0]), float(velocity[1])
+    angular = obs["angular_velocity"]
+    attitude = obs["attitude"]
     return NavState(
-        position_xyz=np.asarray(obs["position"], dtype=float).copy(),
+        position_xyz=np.array(obs["position"], dtype=float),  # a copy
         heading_rad=float(obs["heading"][0]),
-        pitch_rad=pitch,
-        roll_rad=roll,
+        pitch_rad=float(attitude[1]),
+        roll_rad=float(attitude[0]),
         depth_m=float(obs["depth"][0]),
         speed_mps=float(obs["speed"][0]),
         yaw_rate_rad_s=float(angular[2]),
-        pitch_rate_rad_s=float(-angular[1]),  # body y points to port: nose-up is -omega_y
-        course_rad=math.atan2(velocity[1], velocity[0]),
-        ground_speed_mps=math.hypot(velocity[0], velocity[1]),
+        pitch_rate_rad_s=-float(angular[1]),  # body y points to port: nose-up is -omega_y
+        course_rad=math.atan2(vy, vx),
+        ground_speed_mps=math.hypot(vx, vy),
     )
 
 
@@ -139,8 +140,9 @@ class PlannerPolicy:
         ref = self.guidance.update(nav.position_xyz[:2], self.dt, nav.heading_rad)
         self.last_guidance = ref
         cmd = self.autopilot.update(nav, ref.speed_ref_mps, ref.heading_ref_rad, ref.depth_ref_m, self.dt)
-        declare = np.zeros(3)
+        flag, x, y = 0.0, 0.0, 0.0
         if out.declared and out.source_estimate_xy is not None and not self._declared:
             self._declared = True
-            declare[:] = (1.0, out.source_estimate_xy[0], out.source_estimate_xy[1])
-        return np.concatenate([cmd.as_ctrl(), declare])
+            flag, x, y = 1.0, out.source_estimate_xy[0], out.source_estimate_xy[1]
+        # cmd.as_ctrl() then the declaration channel (one array, not three).
+        return np.array([cmd.propeller, cmd.rudder, cmd.stern_planes, flag, x, y], dtype=np.float64)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -40,6 +41,7 @@ __all__ = [
     "build_model",
     "get_model_xml_and_assets",
     "Remus100Accessors",
+    "VehicleKinematics",
     "Remus100Sim",
     "PresteroHydrodynamics",
     "MujocoFluidHydrodynamics",
@@ -240,6 +242,41 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
+# The angles of the body-to-world rotation r: heading (CCW from world +x), pitch (nose up), roll (starboard down).
+def _heading(r: np.ndarray) -> float:
+    return math.atan2(r[1, 0], r[0, 0])
+
+
+def _pitch(r: np.ndarray) -> float:
+    return math.asin(max(-1.0, min(1.0, r[2, 0])))
+
+
+def _roll(r: np.ndarray) -> float:
+    return math.atan2(r[2, 1], r[2, 2])
+
+
+def _forward_speed(r: np.ndarray, velocity_world: np.ndarray, current_world=None) -> float:
+    """The body-x component of the world velocity relative to the current (m/s)."""
+    v = velocity_world if current_world is None else velocity_world - np.asarray(current_world, dtype=float)
+    return float(r[:, 0] @ v)
+
+
+class VehicleKinematics(NamedTuple):
+    """The vehicle's pose and rates at one instant (:meth:`Remus100Accessors.kinematics`): CB world
+    position (m, (3,)); heading (rad, CCW from +x), roll (starboard down), pitch (nose up); depth (m);
+    world velocity over ground (m/s, (3,)); body rates (rad/s, x forward, y port, z up, (3,)); forward
+    speed through the water (m/s)."""
+
+    position: np.ndarray
+    heading: float
+    roll: float
+    pitch: float
+    depth: float
+    velocity_world: np.ndarray
+    angular_body: np.ndarray
+    water_speed: float
+
+
 class Remus100Accessors:
     """Named views of a REMUS 100 in a MuJoCo (model, data); ids are resolved once.
 
@@ -287,17 +324,15 @@ class Remus100Accessors:
 
     def heading(self, data) -> float:
         """Heading (rad), counter-clockwise from world +x."""
-        r = self.rotation(data)
-        return math.atan2(r[1, 0], r[0, 0])
+        return _heading(self.rotation(data))
 
     def pitch(self, data) -> float:
         """Pitch (rad), positive nose up (Prestero's theta)."""
-        return math.asin(max(-1.0, min(1.0, self.rotation(data)[2, 0])))
+        return _pitch(self.rotation(data))
 
     def roll(self, data) -> float:
         """Roll (rad), positive starboard side down (Prestero's phi)."""
-        r = self.rotation(data)
-        return math.atan2(r[2, 1], r[2, 2])
+        return _roll(self.rotation(data))
 
     def velocity_world(self, data) -> np.ndarray:
         """World velocity of the CB (m/s)."""
@@ -327,14 +362,31 @@ class Remus100Accessors:
     def chem_positions(self, data) -> np.ndarray:
         """(2, 3) world positions of chem_left (port) and chem_right (starboard)."""
         p, r = self.position(data), self.rotation(data)
-        return np.stack([p + r @ self.site_local["chem_left"], p + r @ self.site_local["chem_right"]])
+        out = np.empty((2, 3))
+        out[0] = p + r @ self.site_local["chem_left"]
+        out[1] = p + r @ self.site_local["chem_right"]
+        return out
+
+    def kinematics(self, data, current_world=None) -> VehicleKinematics:
+        """:class:`VehicleKinematics`: what :meth:`position`, :meth:`heading`, :meth:`roll`, :meth:`pitch`,
+        :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
+        give, the same numbers, from one rotation matrix (a host reading them all each step)."""
+        r = self.rotation(data)
+        velocity = self.velocity_world(data)
+        return VehicleKinematics(
+            position=self.position(data),
+            heading=_heading(r),
+            roll=_roll(r),
+            pitch=_pitch(r),
+            depth=self.depth(data),
+            velocity_world=velocity,
+            angular_body=data.qvel[self.root_dof + 3 : self.root_dof + 6].copy(),
+            water_speed=_forward_speed(r, velocity, current_world),
+        )
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""
-        v = self.velocity_world(data)
-        if current_world is not None:
-            v = v - np.asarray(current_world, dtype=float)
-        return float(self.rotation(data)[:, 0] @ v)
+        return _forward_speed(self.rotation(data), self.velocity_world(data), current_world)
 
     def nav_state(self, data, current_world=None) -> NavState:
         """The navigation state the autopilots and guidance see (speed through the water)."""
