@@ -1,6 +1,7 @@
 """Plume benchmark: particle-steps per second (numba, 1 and all threads, against the vectorised NumPy
-step in the same run), the two-point concentration query, peak memory, the warm-cache start, and
-the mission scenarios' spin-up and per-control-step cost.
+step in the same run), the one-thread step in a uniform current against a minimal NumPy random
+walk, the two-point concentration query, peak memory, the warm-cache start, and the mission
+scenarios' spin-up and per-control-step cost.
 
 Each step figure is the median over several repeats of the mean time of five back-to-back
 ``LagrangianPlume.step(0.1)`` calls from the same state: a developed-looking plume of N particles spread from the source down the
@@ -21,7 +22,7 @@ import numba
 import numpy as np
 
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
-from plumesim.fields.flow import MeanderingFlow
+from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume, developed_plume
 
 __all__ = ["run"]
@@ -79,6 +80,59 @@ def _step_figures(n: int, repeats: int, all_threads: int) -> dict:
         "ratio_1_thread_over_numpy": numpy_s / one_s,
         f"ratio_{all_threads}_threads_over_1_thread": one_s / all_s,
         "step_ms": {"numpy": numpy_s * 1e3, "numba_1_thread": one_s * 1e3, f"numba_{all_threads}_threads": all_s * 1e3},
+    }
+
+
+MOVE_S = 0.5
+"""The missions' plume move (``PlumeConfig.update_interval_s`` of the scenarios)."""
+
+
+def _uniform_step_figures(n: int, repeats: int, burst: int = 5) -> dict:
+    """The one-thread ``LagrangianPlume.step`` in the straight scenario's uniform current against the
+    least a vectorised NumPy random walk of as many particles does: ``pos += U dt + sqrt(2 K dt) N(0, 1)``
+    (``Generator.standard_normal`` into a preallocated buffer; no removal, no release, no hash).
+
+    The two alternate within each repeat (so a load on the machine hits both alike); the ratio is
+    the median over repeats of the walk's time over the step's.
+    """
+    state = _plume_state(n)
+    diffusivity = np.array([0.02, 0.02, 0.01])
+    cfg = PlumeConfig(max_particles=n + 10_000, diffusivity=tuple(diffusivity), sensing_kernel="gaussian", puff_sigma_m=0.5)
+    plume = LagrangianPlume(cfg, UniformFlow((0.5, 0.0, 0.0)), seed=2)
+    current = np.array([0.5, 0.0, 0.0])
+    sd = np.sqrt(2.0 * diffusivity * MOVE_S)
+    rng = np.random.default_rng(3)
+    walk = state[0].copy()
+    noise = np.empty_like(walk)
+    previous = numba.get_num_threads()
+    step_s, walk_s = [], []
+    try:
+        numba.set_num_threads(1)
+        for _ in range(repeats + 1):  # the first is a warm-up
+            plume.set_particles(*state)
+            t0 = time.perf_counter()
+            for _ in range(burst):
+                plume.step(MOVE_S)
+            step_s.append((time.perf_counter() - t0) / burst)
+            t0 = time.perf_counter()
+            for _ in range(burst):
+                rng.standard_normal(out=noise)
+                noise *= sd
+                noise += current * MOVE_S
+                walk += noise
+            walk_s.append((time.perf_counter() - t0) / burst)
+    finally:
+        numba.set_num_threads(previous)
+    ratios = [w / s for w, s in zip(walk_s[1:], step_s[1:])]
+    return {
+        "particles": n,
+        "step_ms": statistics.median(step_s[1:]) * 1e3,
+        "minimal_numpy_walk_ms": statistics.median(walk_s[1:]) * 1e3,
+        "numba_1_thread_particle_steps_per_s": n / statistics.median(step_s[1:]),
+        "ratio_1_thread_over_minimal_numpy": statistics.median(ratios),
+        "ratio_range": [min(ratios), max(ratios)],
+        "what": "one-thread plume step (0.5 s, uniform 0.5 m/s current, removal and release included) "
+        "against pos += U dt + sqrt(2 K dt) N(0, 1) in NumPy, alternating, median of repeats",
     }
 
 
@@ -242,6 +296,7 @@ def run(quick: bool = False) -> dict:
     all_threads = numba.config.NUMBA_NUM_THREADS
     figures = {
         "step": [_step_figures(n, repeats, all_threads) for n in sizes],
+        "uniform_step_vs_minimal_numpy": [_uniform_step_figures(n, 3 * repeats) for n in sizes],
         "query": _query_figures(100_000, repeats),
         "mission_step": _mission_step_figures(repeats, all_threads),
         "scenarios": _scenario_figures(3 if quick else 5, 120.0 if quick else 600.0),

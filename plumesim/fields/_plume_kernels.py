@@ -1,7 +1,8 @@
 """Numba kernels of the Lagrangian plume; their NumPy references live in ``_plume_reference``.
 
-Particles live in preallocated arrays: ``pos`` (cap, 3) world metres, ``age`` (cap,) seconds and
-``cell`` (cap,) the spatial-hash key of each particle's cell; the first ``n`` rows are live.
+Particles live in preallocated arrays: ``pos`` (cap, 3) world metres and ``age`` (cap,) seconds;
+the first ``n`` rows are live. ``cell`` (cap,), the spatial-hash key of each particle's cell, is
+filled by :func:`build_hash` when a query needs the hash (the step does not keep it).
 
 Randomness is counter-based, so that a particle's increments do not depend on which thread
 moves it: the 64-bit word for (stream key, step, slot) is the SplitMix64 output
@@ -21,12 +22,18 @@ from plumesim.fields._flow_kernels import bilinear_at
 __all__ = [
     "CHUNK",
     "CELL_OFFSET",
+    "MODE_ROWS",
+    "MODE_GRID",
+    "MODE_UNIFORM",
     "mix64",
     "step_key",
     "step_particles",
     "step_particles_serial",
     "compact",
     "release",
+    "near_candidates",
+    "take_rows",
+    "queries_inside",
     "build_hash",
     "count_in_spheres",
     "gaussian_puffs_at",
@@ -50,6 +57,8 @@ CHUNK = 2048
 """Particles per work item of the parallel step: fixed, so removals do not depend on the thread count."""
 CELL_OFFSET = 1 << 20
 """Cell indices are packed as 21-bit fields offset by this; a domain spans fewer than 2**20 cells per axis."""
+MODE_ROWS, MODE_GRID, MODE_UNIFORM = 0, 1, 2
+"""Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for all."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -91,139 +100,152 @@ def _rise(age, rise):
 
 
 @numba.njit(cache=True, inline="always")
+def _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
+    """Whether (x, y, z) lies in the cells ``[g0, g1) x [g2, g3) x [g4, g5)`` (cell units, integers as
+    floats): ``floor(x * inv_h)`` is in range exactly when ``x * inv_h`` is, so no floor is needed."""
+    fx = x * inv_h
+    fy = y * inv_h
+    fz = z * inv_h
+    return fx >= g0 and fx < g1 and fy >= g2 and fy < g3 and fz >= g4 and fz < g5
+
+
+@numba.njit(cache=True, inline="always")
 def _step_chunk(
-    c, pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
-):
+    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count,
+):  # fmt: skip
     """Move the particles of chunk c (see :func:`step_particles`)."""
     lo = c * CHUNK
     hi = min(n, lo + CHUNK)
+    # everything read-only in the loop is a local: stores to pos and age cannot alias it then
+    a0, a1, a2 = amp[0], amp[1], amp[2]
+    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
+    buoyant = rise[0] > 0.0
+    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
+    do_gather = g0 < g1
+    # a first, loose test along x that almost every particle fails, predictably (half of them fail
+    # x >= g0 and the others x < g1, which a branch cannot predict)
+    gxc = 0.5 * (g0 + g1)
+    gxh = 0.5 * (g1 - g0) + 1.0
+    x0, y0, inv_dx, inv_dy = grid[0], grid[1], grid[2], grid[3]
+    u = uvel[0]
+    v = uvel[1]
+    w = uvel[2]
     count = 0
+    found = 0
     for i in range(lo, hi):
         x = pos[i, 0]
         y = pos[i, 1]
         z = pos[i, 2]
-        if use_grid:
-            u, v, w = bilinear_at(velocity, grid[0], grid[1], grid[2], grid[3], x, y)
-        else:
+        if mode == MODE_GRID:
+            u, v, w = bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
+        elif mode == MODE_ROWS:
             u = pvel[i, 0]
             v = pvel[i, 1]
             w = pvel[i, 2]
         r0, r1, r2 = _uniforms(key, i)
         a = age[i]
-        x += u * dt + amp[0] * (2.0 * r0 - 1.0)
-        y += v * dt + amp[1] * (2.0 * r1 - 1.0)
-        z += w * dt + amp[2] * (2.0 * r2 - 1.0) + (_rise(a + dt, rise) - _rise(a, rise))
+        x += u * dt + a0 * (2.0 * r0 - 1.0)
+        y += v * dt + a1 * (2.0 * r1 - 1.0)
+        if buoyant:
+            z += w * dt + a2 * (2.0 * r2 - 1.0) + (_rise(a + dt, rise) - _rise(a, rise))
+        else:
+            z += w * dt + a2 * (2.0 * r2 - 1.0) + 0.0
         a += dt
         if reflect:
-            if z > box[5]:
-                z = max(2.0 * box[5] - z, box[4])
-            elif z < box[4]:
-                z = min(2.0 * box[4] - z, box[5])
+            if z > zmax:
+                z = max(2.0 * zmax - z, zmin)
+            elif z < zmin:
+                z = min(2.0 * zmin - z, zmax)
         pos[i, 0] = x
         pos[i, 1] = y
         pos[i, 2] = z
         age[i] = a
-        if x < box[0] or x > box[1] or y < box[2] or y > box[3] or z < box[4] or z > box[5] or a > max_age:
+        if x < xmin or x > xmax or y < ymin or y > ymax or z < zmin or z > zmax or a > max_age:
             removed[lo + count] = i
             count += 1
-        else:
-            cell[i] = cell_hash(int(np.floor(x * inv_h)), int(np.floor(y * inv_h)), int(np.floor(z * inv_h)))
+        elif do_gather and abs(x * inv_h - gxc) < gxh and _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
+            near[lo + found] = i
+            found += 1
     removed_count[c] = count
+    near_count[c] = found
 
 
 @numba.njit(cache=True, inline="always")
-def _check_lengths(pos, n, use_grid, pvel, removed_count):
-    if n > pos.shape[0] or (not use_grid and pvel.shape[0] < n) or removed_count.shape[0] * CHUNK < n:
+def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count):
+    if (
+        n > pos.shape[0]
+        or (mode == MODE_ROWS and pvel.shape[0] < n)
+        or removed.shape[0] < n
+        or near.shape[0] < n
+        or min(removed_count.shape[0], near_count.shape[0]) * CHUNK < n
+    ):
         raise ValueError("step_particles: arrays shorter than the particle count")
 
 
 @numba.njit(cache=True, parallel=True)
 def step_particles(
-    pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
-):
+    pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count,
+):  # fmt: skip
     """Move the first ``n`` particles by one step of ``dt`` seconds, in parallel over fixed chunks.
 
-    Each particle is advected by the current at its position (bilinear on ``velocity`` with
-    ``grid = (x0, y0, 1/dx, 1/dy)`` when ``use_grid``, else the row of ``pvel``), takes a
-    turbulent step uniform on ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the
-    stream ``key`` (one step's key, see :func:`step_key`), and rises if buoyant. Particles that
-    leave ``box = (xmin, xmax, ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in
-    ``removed[c * CHUNK : c * CHUNK + removed_count[c]]`` for chunk c, in increasing order; the
-    others get their cell hash (cells of size ``1 / inv_h``).
+    Each particle is advected by the current (``mode``: :data:`MODE_UNIFORM`, the velocity
+    ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on ``velocity`` with ``grid = (x0, y0, 1/dx,
+    1/dy)``; :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on
+    ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
+    key, see :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
+    ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in ``removed[c * CHUNK : c * CHUNK
+    + removed_count[c]]`` for chunk c, in increasing order; the survivors whose cell (of size
+    ``1 / inv_h``) lies in the cell box ``gather`` (see :func:`_in_gather`; empty when
+    ``gather[0] >= gather[1]``) are listed the same way in ``near`` / ``near_count``.
     """
-    _check_lengths(pos, n, use_grid, pvel, removed_count)
+    _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
     for c in numba.prange((n + CHUNK - 1) // CHUNK):
         _step_chunk(
-            c,
-            pos,
-            age,
-            cell,
-            n,
-            dt,
-            amp,
-            velocity,
-            grid,
-            pvel,
-            use_grid,
-            box,
-            max_age,
-            rise,
-            reflect,
-            key,
-            inv_h,
-            removed,
-            removed_count,
-        )
+            c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+            removed, removed_count, near, near_count,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)
 def step_particles_serial(
-    pos, age, cell, n, dt, amp, velocity, grid, pvel, use_grid, box, max_age, rise, reflect, key, inv_h, removed, removed_count
-):
+    pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count,
+):  # fmt: skip
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
-    _check_lengths(pos, n, use_grid, pvel, removed_count)
+    _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
     for c in range((n + CHUNK - 1) // CHUNK):
         _step_chunk(
-            c,
-            pos,
-            age,
-            cell,
-            n,
-            dt,
-            amp,
-            velocity,
-            grid,
-            pvel,
-            use_grid,
-            box,
-            max_age,
-            rise,
-            reflect,
-            key,
-            inv_h,
-            removed,
-            removed_count,
-        )
+            c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+            removed, removed_count, near, near_count,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)
-def compact(pos, age, cell, n, removed, removed_count, chunk):
+def compact(pos, age, n, removed, removed_count, chunk, moves):
     """Remove the listed particles, moving survivors from the tail into the holes; returns the new count m.
 
     ``removed[c * chunk : c * chunk + removed_count[c]]`` lists the holes of chunk c in
     increasing order (chunks in order, so the whole list increases). The holes below m, lowest
     first, receive the surviving rows at or above m, highest first: O(removed) work, no
-    reallocation, and a result that does not depend on the thread count.
+    reallocation, and a result that does not depend on the thread count. Unless ``moves`` is
+    empty, its row k records the k-th move as (from, to), ``from`` decreasing, and the rows
+    after the last move are (-1, -1): it needs a row per listed hole.
     """
     nchunks = removed_count.shape[0]
     total = 0
     for c in range(nchunks):
         total += removed_count[c]
+    record = moves.shape[0] > 0
+    if record and moves.shape[0] < total:
+        raise ValueError("compact: moves has fewer rows than the holes")
     m = n - total
     cf, kf = 0, 0  # front cursor: next hole
     cb = nchunks - 1  # back cursor: the highest listed hole not yet passed by j
     kb = removed_count[cb] - 1 if nchunks > 0 else -1
     j = n - 1  # next candidate survivor, from the top
+    k = 0
     while True:
         while cf < nchunks and kf >= removed_count[cf]:
             cf += 1
@@ -248,13 +270,20 @@ def compact(pos, age, cell, n, removed, removed_count, chunk):
         pos[hole, 1] = pos[j, 1]
         pos[hole, 2] = pos[j, 2]
         age[hole] = age[j]
-        cell[hole] = cell[j]
+        if record:
+            moves[k, 0] = j
+            moves[k, 1] = hole
+        k += 1
         j -= 1
+    if record:
+        for q in range(k, total):  # the holes at or above m were not filled
+            moves[q, 0] = -1
+            moves[q, 1] = -1
     return m
 
 
 @numba.njit(cache=True)
-def release(pos, age, cell, n, n_new, source, radius, dt, vel, diffusivity, rise, key, inv_h):
+def release(pos, age, n, n_new, source, radius, dt, vel, diffusivity, rise, key):
     """Append ``n_new`` particles released during the last ``dt`` seconds; returns the new count.
 
     Each is placed uniformly in the source sphere of ``radius``, given a release instant
@@ -272,29 +301,72 @@ def release(pos, age, cell, n, n_new, source, radius, dt, vel, diffusivity, rise
         phi = 2.0 * np.pi * uphi
         s = us * dt
         i = n + j
-        x = source[0] + r * sin_theta * np.cos(phi) + vel[0] * s + np.sqrt(6.0 * diffusivity[0] * s) * (2.0 * ux - 1.0)
-        y = source[1] + r * sin_theta * np.sin(phi) + vel[1] * s + np.sqrt(6.0 * diffusivity[1] * s) * (2.0 * uy - 1.0)
-        z = source[2] + r * mu + vel[2] * s + np.sqrt(6.0 * diffusivity[2] * s) * (2.0 * uz - 1.0) + _rise(s, rise)
-        pos[i, 0] = x
-        pos[i, 1] = y
-        pos[i, 2] = z
+        pos[i, 0] = source[0] + r * sin_theta * np.cos(phi) + vel[0] * s + np.sqrt(6.0 * diffusivity[0] * s) * (2.0 * ux - 1.0)
+        pos[i, 1] = source[1] + r * sin_theta * np.sin(phi) + vel[1] * s + np.sqrt(6.0 * diffusivity[1] * s) * (2.0 * uy - 1.0)
+        pos[i, 2] = source[2] + r * mu + vel[2] * s + np.sqrt(6.0 * diffusivity[2] * s) * (2.0 * uz - 1.0) + _rise(s, rise)
         age[i] = s
-        cell[i] = cell_hash(int(np.floor(x * inv_h)), int(np.floor(y * inv_h)), int(np.floor(z * inv_h)))
     return n + n_new
 
 
 @numba.njit(cache=True)
-def build_hash(cell, n, mask, starts, order):
-    """Counting sort of the particles by hash bucket ``cell & mask``, in O(n + buckets).
+def near_candidates(pos, m, n, near, near_count, chunk, moves, inv_h, gather, out):
+    """The final indices of the particles in the cell box ``gather`` after a step, increasing; returns their count k.
 
-    Afterwards bucket b holds ``order[starts[b] : starts[b + 1]]``; ``starts`` needs
-    ``mask + 2`` entries.
+    ``near`` / ``near_count`` are the step's per-chunk lists (indices before :func:`compact`),
+    ``m`` the count after it and ``moves`` its (from, to) rows, one per hole it filled; the
+    particles released since, rows ``m`` to ``n``, are tested here. ``out`` receives the k indices.
+    """
+    k = 0
+    nmoves = moves.shape[0]
+    for c in range(near_count.shape[0]):
+        for q in range(near_count[c]):
+            i = near[c * chunk + q]
+            if i >= m:  # a survivor above the new count: compact moved it (``from`` decreases along moves)
+                a, b = 0, nmoves - 1
+                while a < b:
+                    mid = (a + b) // 2
+                    if moves[mid, 0] > i:
+                        a = mid + 1
+                    else:
+                        b = mid
+                if nmoves == 0 or moves[a, 0] != i:
+                    raise ValueError("near_candidates: a survivor above the count that compact did not move")
+                i = moves[a, 1]
+            out[k] = i
+            k += 1
+    for i in range(m, n):
+        if _in_gather(pos[i, 0], pos[i, 1], pos[i, 2], inv_h, gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]):
+            out[k] = i
+            k += 1
+    out[:k].sort()
+    return k
+
+
+@numba.njit(cache=True)
+def take_rows(pos, idx, k, out):
+    """``out[:k] = pos[idx[:k]]``, without the temporary of fancy indexing."""
+    for q in range(k):
+        i = idx[q]
+        out[q, 0] = pos[i, 0]
+        out[q, 1] = pos[i, 1]
+        out[q, 2] = pos[i, 2]
+
+
+@numba.njit(cache=True)
+def build_hash(pos, cell, n, inv_h, mask, starts, order):
+    """The cell hash of each of the first ``n`` particles (cells of size ``1 / inv_h``) into ``cell``,
+    then a counting sort of them by hash bucket ``cell & mask``, in O(n + buckets).
+
+    Afterwards bucket b holds ``order[starts[b] : starts[b + 1]]``, particles in increasing
+    index; ``starts`` needs ``mask + 2`` entries.
     """
     buckets = int(mask) + 1
     for b in range(buckets):
         starts[b] = 0
     for i in range(n):
-        starts[int(cell[i] & mask)] += 1
+        h = cell_hash(int(np.floor(pos[i, 0] * inv_h)), int(np.floor(pos[i, 1] * inv_h)), int(np.floor(pos[i, 2] * inv_h)))
+        cell[i] = h
+        starts[int(h & mask)] += 1
     for b in range(1, buckets):
         starts[b] += starts[b - 1]
     starts[buckets] = n
@@ -302,6 +374,32 @@ def build_hash(cell, n, mask, starts, order):
         b = int(cell[i] & mask)
         starts[b] -= 1
         order[starts[b]] = i
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_range(px, py, pz, radius, inv_h, cell_box):
+    """The cells (ix0, ix1, iy0, iy1, iz0, iz1) a query sphere of ``radius`` around (px, py, pz) visits,
+    within ``cell_box``."""
+    ix0 = max(int(np.floor((px - radius) * inv_h)), cell_box[0])
+    ix1 = min(int(np.floor((px + radius) * inv_h)), cell_box[1])
+    iy0 = max(int(np.floor((py - radius) * inv_h)), cell_box[2])
+    iy1 = min(int(np.floor((py + radius) * inv_h)), cell_box[3])
+    iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
+    iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
+    return ix0, ix1, iy0, iy1, iz0, iz1
+
+
+@numba.njit(cache=True)
+def queries_inside(points, radius, inv_h, cell_box, cells):
+    """Whether every cell the query spheres of ``radius`` around ``points`` visit lies in the cell box
+    ``cells = (ix0, ix1, iy0, iy1, iz0, iz1)`` (inclusive): then the particles of that box answer them exactly."""
+    for p in range(points.shape[0]):
+        ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(points[p, 0], points[p, 1], points[p, 2], radius, inv_h, cell_box)
+        if ix0 > ix1 or iy0 > iy1 or iz0 > iz1:
+            continue  # outside the domain: visits nothing
+        if ix0 < cells[0] or ix1 > cells[1] or iy0 < cells[2] or iy1 > cells[3] or iz0 < cells[4] or iz1 > cells[5]:
+            return False
+    return True
 
 
 @numba.njit(cache=True, inline="always")
@@ -314,12 +412,7 @@ def _neighbour_sum(px, py, pz, radius, inv_two_sigma2, pos, cell, mask, starts, 
     so a bucket shared by two visited cells is never counted twice.
     """
     r2 = radius * radius
-    ix0 = max(int(np.floor((px - radius) * inv_h)), cell_box[0])
-    ix1 = min(int(np.floor((px + radius) * inv_h)), cell_box[1])
-    iy0 = max(int(np.floor((py - radius) * inv_h)), cell_box[2])
-    iy1 = min(int(np.floor((py + radius) * inv_h)), cell_box[3])
-    iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
-    iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
+    ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(px, py, pz, radius, inv_h, cell_box)
     total = 0.0
     for ix in range(ix0, ix1 + 1):
         for iy in range(iy0, iy1 + 1):

@@ -51,14 +51,20 @@ def _rise_reference(age: np.ndarray, rise) -> np.ndarray:
     return np.minimum((rise[0] * (age + rise[2])) ** 0.75 - rise[1], rise[3])
 
 
-def step_reference(pos, age, dt, amp, grid, pvel, box, max_age, rise, reflect, key, inv_h):
-    """One step of every particle in ``pos`` (n, 3): returns new (pos, age, cell, alive mask).
+def step_reference(pos, age, dt, amp, grid, pvel, box, max_age, rise, reflect, key, uniform=None):
+    """One step of every particle in ``pos`` (n, 3): returns new (pos, age, alive mask).
 
-    ``grid`` is a :class:`plumesim.fields.flow.FlowGrid` or ``None`` (then ``pvel`` holds each
-    particle's current); the other arguments are those of ``step_particles``.
+    The current is ``uniform`` (3,) everywhere when given, else bilinear on ``grid`` (a
+    :class:`plumesim.fields.flow.FlowGrid`) or, when that is ``None``, the rows of ``pvel``; the
+    other arguments are those of ``step_particles``.
     """
     n = len(pos)
-    vel = sample_grid_reference(grid.velocity, grid.x0, grid.y0, grid.dx, grid.dy, pos) if grid is not None else pvel
+    if uniform is not None:
+        vel = np.broadcast_to(np.asarray(uniform, dtype=float), (n, 3))
+    elif grid is not None:
+        vel = sample_grid_reference(grid.velocity, grid.x0, grid.y0, grid.dx, grid.dy, pos)
+    else:
+        vel = pvel
     r = _uniforms(key, np.arange(n))
     # the same association as the kernel: x + (u dt + step), z + ((w dt + step) + rise)
     disp = vel * dt + np.asarray(amp)[None, :] * (2.0 * r.T - 1.0)
@@ -73,12 +79,10 @@ def step_reference(pos, age, dt, amp, grid, pvel, box, max_age, rise, reflect, k
     lo = np.array([box[0], box[2], box[4]])
     hi = np.array([box[1], box[3], box[5]])
     alive = np.all((new >= lo) & (new <= hi), axis=1) & (new_age <= max_age)
-    cell = np.zeros(n, dtype=np.uint64)
-    cell[alive] = cell_hash_reference(new[alive], inv_h)
-    return new, new_age, cell, alive
+    return new, new_age, alive
 
 
-def compact_reference(pos, age, cell, alive):
+def compact_reference(pos, age, alive):
     """The arrays after removing the dead rows the way ``compact`` does, vectorised.
 
     With m survivors, the dead rows below m (lowest first) receive the live rows at or above m
@@ -88,15 +92,15 @@ def compact_reference(pos, age, cell, alive):
     holes = np.flatnonzero(~alive[:m])
     movers = (np.flatnonzero(alive[m:]) + m)[::-1]
     out = []
-    for arr in (pos, age, cell):
+    for arr in (pos, age):
         kept = arr[:m].copy()
         kept[holes] = arr[movers]
         out.append(kept)
     return tuple(out)
 
 
-def release_reference(n_new, source, radius, dt, vel, diffusivity, rise, key, inv_h):
-    """The (pos, age, cell) of ``n_new`` particles released in one step, as ``release`` makes them."""
+def release_reference(n_new, source, radius, dt, vel, diffusivity, rise, key):
+    """The (pos, age) of ``n_new`` particles released in one step, as ``release`` makes them."""
     j = np.arange(n_new)
     ur, umu, uphi = _uniforms(key, 3 * j)
     us = _uniforms(key, 3 * j + 1)[0]
@@ -115,7 +119,7 @@ def release_reference(n_new, source, radius, dt, vel, diffusivity, rise, key, in
         ],
         axis=1,
     )
-    return pos, s, cell_hash_reference(pos, inv_h)
+    return pos, s
 
 
 def count_in_spheres_reference(points, radius, pos) -> np.ndarray:

@@ -45,6 +45,14 @@ from plumesim.validation import check_choice
 
 __all__ = ["LagrangianPlume", "PlumeCapacityWarning", "developed_plume", "puff_normaliser"]
 
+NEAR_SPEED_MPS = 4.0
+"""Sensing near the nose: a move gathers the particles within the last queries' reach plus the
+distance a sensor at this speed covers before the next move (faster ones fall back to the full hash)."""
+NEAR_MAX_POINTS = 8
+"""Only queries of at most this many points (a sensor pair, not a map) steer what a move gathers."""
+NEAR_MAX_CELLS = 48
+"""A move gathers nothing when the box to gather spans more hash cells than this along an axis."""
+
 
 class PlumeCapacityWarning(RuntimeWarning):
     """The plume reached ``max_particles`` and dropped its oldest particles to keep releasing."""
@@ -52,6 +60,37 @@ class PlumeCapacityWarning(RuntimeWarning):
 
 def _next_pow2(n: int) -> int:
     return 1 << max(int(n) - 1, 1).bit_length()
+
+
+_NO_GRID = np.zeros((2, 2, 3))
+_NO_GRIDP = np.zeros(4)
+_ZERO3 = np.zeros(3)
+
+
+def _uniform_velocity(grid) -> np.ndarray | None:
+    """The velocity of a gridded current that is the same at every node (a uniform current), else None."""
+    if grid is None:
+        return None
+    v = grid.velocity
+    first = v[0, 0]
+    if v.shape[0] * v.shape[1] <= 4:
+        same = bool(np.all(v == first))
+    else:  # a varying grid differs within its first nodes: look there before the whole grid
+        same = bool(np.all(v[:2, :2] == first)) and bool(np.all(v == first))
+    return np.ascontiguousarray(first, dtype=float) if same else None
+
+
+class _IndexArrays:
+    """A spatial hash of a few particles (those gathered near the sensors): their indices, rows and hash."""
+
+    def __init__(self, size: int):
+        self.idx = np.zeros(size, dtype=np.int64)
+        self.pos = np.zeros((size, 3))
+        self.cell = np.zeros(size, dtype=np.uint64)
+        self.order = np.zeros(size, dtype=np.int64)
+        self.starts = np.zeros(_next_pow2(max(size, 64)) + 1, dtype=np.int64)
+        self.n = 0
+        self.mask = np.uint64(63)
 
 
 class LagrangianPlume:
@@ -81,6 +120,12 @@ class LagrangianPlume:
         self._cell = np.zeros(cap, dtype=np.uint64)
         self._removed = np.zeros(cap, dtype=np.int64)
         self._removed_count = np.zeros((cap + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
+        self._near = np.zeros(cap, dtype=np.int64)
+        self._near_count = np.zeros_like(self._removed_count)
+        self._moves = np.zeros((0, 2), dtype=np.int64)
+        self._no_moves = self._moves
+        self._no_gather = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0])
+        self._cand = _IndexArrays(0)
         self._starts = np.zeros(_next_pow2(max(cap, 64)) + 1, dtype=np.int64)
         self._order = np.zeros(cap, dtype=np.int64)
         self._source = np.array(config.source, dtype=float)
@@ -118,6 +163,23 @@ class LagrangianPlume:
         self._warned = False
         self._frozen = False
         self._hash_valid = False
+        self._query_box = np.array([np.inf, -np.inf] * 3)
+        self.near_queries = 0
+        """Queries answered from the particles gathered near the last queries (see :meth:`sample`)."""
+        self.hash_queries = 0
+        """Queries answered through the spatial hash of every particle."""
+
+    # The full hash and the near set both describe the particles as they are: whatever changes
+    # the particles sets ``_hash_valid = False``, which voids the near set too.
+    @property
+    def _hash_valid(self) -> bool:
+        return self._full_hash_valid
+
+    @_hash_valid.setter
+    def _hash_valid(self, value: bool) -> None:
+        self._full_hash_valid = bool(value)
+        if not value:
+            self._near_valid = False
 
     @property
     def n_particles(self) -> int:
@@ -156,7 +218,6 @@ class LagrangianPlume:
         n = len(pts)
         self._pos[:n] = pts
         self._age[:n] = 0.0 if ages is None else np.broadcast_to(np.asarray(ages, dtype=float), (n,))
-        self._cell[:n] = R.cell_hash_reference(pts, self._inv_h)
         self._n = n
         self.ages_time_s = self.time
         self._hash_valid = False
@@ -213,8 +274,9 @@ class LagrangianPlume:
         n = self._n
         grid_fn = getattr(self.flow, "grid", None)
         grid = grid_fn() if callable(grid_fn) else None
+        uvel = _uniform_velocity(grid)
         if grid is not None:
-            source_velocity = grid.sample(self._source)[0]
+            source_velocity = uvel if uvel is not None else grid.sample(self._source)[0]
             pvel = self._pos[:0]
         else:
             velocity = np.asarray(self.flow.sample(np.vstack([self._pos[:n], self._source])), dtype=float)
@@ -222,32 +284,83 @@ class LagrangianPlume:
         amp = np.sqrt(6.0 * self._diffusivity * dt)
         key = K.step_key(self._key, self.step_count)
         reflect = cfg.vertical_boundary == "reflect"
+        self._hash_valid = False  # the particles move: the full hash and the near set are void
         if self.backend == "numba":
             nchunks = (n + K.CHUNK - 1) // K.CHUNK
-            if grid is not None:
-                velocity, gridp = grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+            if uvel is not None:
+                mode, velocity, gridp = K.MODE_UNIFORM, _NO_GRID, _NO_GRIDP
+            elif grid is not None:
+                mode, velocity, gridp = K.MODE_GRID, grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+                uvel = _ZERO3
             else:
-                velocity, gridp = np.zeros((2, 2, 3)), np.zeros(4)
+                mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
+            gather = self._gather_box(dt)
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
-                self._pos, self._age, self._cell, n, dt, amp, velocity, gridp, pvel, grid is not None,
-                self._box, cfg.max_age, self._rise, reflect, key, self._inv_h, self._removed, self._removed_count,
+                self._pos, self._age, n, dt, amp, mode, uvel, velocity, gridp, pvel, self._box, cfg.max_age, self._rise,
+                reflect, key, self._inv_h, gather, self._removed, self._removed_count, self._near, self._near_count,
             )  # fmt: skip
-            n = K.compact(self._pos, self._age, self._cell, n, self._removed, self._removed_count[:nchunks], K.CHUNK)
+            removed_count = self._removed_count[:nchunks]
+            moves = self._no_moves
+            if gather is not self._no_gather:
+                total = int(removed_count.sum())
+                if len(self._moves) < total:
+                    self._moves = np.zeros((max(total, 2 * len(self._moves), 64), 2), dtype=np.int64)
+                moves = self._moves[:total]
+            m = K.compact(self._pos, self._age, n, self._removed, removed_count, K.CHUNK, moves)
+            self._n = m
+            events = self.capacity_events
+            self._release(dt, source_velocity)
+            if gather is not self._no_gather and self.capacity_events == events:  # a capacity drop reorders: gather nothing
+                self._gather_near(m, moves, gather)
         else:
             new = R.step_reference(
-                self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key, self._inv_h
-            )
-            pos, age, cell = R.compact_reference(*new[:3], new[3])
+                self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
+                uniform=uvel,
+            )  # fmt: skip
+            pos, age = R.compact_reference(*new[:2], new[2])
             n = len(age)
-            self._pos[:n], self._age[:n], self._cell[:n] = pos, age, cell
-        self._n = n
-        self._release(dt, source_velocity)
+            self._pos[:n], self._age[:n] = pos, age
+            self._n = n
+            self._release(dt, source_velocity)
+        self._query_box[0::2], self._query_box[1::2] = np.inf, -np.inf
         self.flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
         self.ages_time_s = self.time
-        self._hash_valid = False
+
+    def _gather_box(self, dt: float) -> np.ndarray:
+        """The cells the next queries will visit (the last ones' reach plus :data:`NEAR_SPEED_MPS` times
+        ``dt``), as the step kernel's ``gather`` (see ``_plume_kernels._in_gather``); ``_no_gather`` when
+        no small query came since the last move or the box is too big."""
+        q = self._query_box
+        if not q[0] <= q[1]:
+            return self._no_gather
+        margin = NEAR_SPEED_MPS * dt
+        lo, hi = self._cell_box[0::2], self._cell_box[1::2]  # clipped to the domain's cells, and past them by one at most
+        cells = np.empty(6, dtype=np.int64)
+        cells[0::2] = np.clip(np.floor((q[0::2] - margin) * self._inv_h), lo, hi + 1)
+        cells[1::2] = np.clip(np.floor((q[1::2] + margin) * self._inv_h), lo - 1, hi)
+        spans = cells[1::2] - cells[0::2]
+        if np.any(spans < 0) or np.any(spans >= NEAR_MAX_CELLS):
+            return self._no_gather
+        self._near_cells = cells
+        gather = cells.astype(float)
+        gather[1::2] += 1.0
+        return gather
+
+    def _gather_near(self, m: int, moves: np.ndarray, gather: np.ndarray) -> None:
+        """Index the particles the step gathered (and those just released into the box) as a small hash."""
+        cand = self._cand
+        most = int(self._near_count.sum()) + self._n - m
+        if len(cand.order) < most:
+            cand = self._cand = _IndexArrays(max(most, 2 * len(cand.order), 1024))
+        k = K.near_candidates(self._pos, m, self._n, self._near, self._near_count, K.CHUNK, moves, self._inv_h, gather, cand.idx)
+        K.take_rows(self._pos, cand.idx, k, cand.pos)
+        cand.n = k
+        cand.mask = np.uint64(_next_pow2(max(k, 64)) - 1)
+        K.build_hash(cand.pos, cand.cell, k, self._inv_h, cand.mask, cand.starts, cand.order)
+        self._near_valid = True
 
     def _release(self, dt: float, source_velocity: np.ndarray) -> None:
         cfg = self.config
@@ -263,14 +376,11 @@ class LagrangianPlume:
         n = self._n
         if self.backend == "numba":
             self._n = K.release(
-                self._pos, self._age, self._cell, n, count, self._source, radius, dt,
-                source_velocity, self._diffusivity, self._rise, key, self._inv_h,
-            )  # fmt: skip
-        else:
-            pos, age, cell = R.release_reference(
-                count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key, self._inv_h
+                self._pos, self._age, n, count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key
             )
-            self._pos[n : n + count], self._age[n : n + count], self._cell[n : n + count] = pos, age, cell
+        else:
+            pos, age = R.release_reference(count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key)
+            self._pos[n : n + count], self._age[n : n + count] = pos, age
             self._n = n + count
 
     def _make_room(self, k: int) -> None:
@@ -279,7 +389,8 @@ class LagrangianPlume:
         k = min(k, n)
         if k > 0:
             oldest = np.sort(np.argpartition(self._age[:n], n - k)[n - k :]).astype(np.int64)
-            self._n = K.compact(self._pos, self._age, self._cell, n, oldest, np.array([k], dtype=np.int64), 0)
+            self._n = K.compact(self._pos, self._age, n, oldest, np.array([k], dtype=np.int64), 0, self._no_moves)
+            self._hash_valid = False
         self.dropped_particles += k
         self.capacity_events += 1
         if not self._warned:
@@ -295,8 +406,28 @@ class LagrangianPlume:
     def _ensure_hash(self) -> None:
         if not self._hash_valid:
             self._mask = np.uint64(_next_pow2(max(self._n, 64)) - 1)
-            K.build_hash(self._cell, self._n, self._mask, self._starts, self._order)
+            K.build_hash(self._pos, self._cell, self._n, self._inv_h, self._mask, self._starts, self._order)
             self._hash_valid = True
+
+    def _index(self, pts: np.ndarray, radius: float) -> tuple:
+        """(pos, cell, mask, starts, order) of a hash that answers the queries of ``radius`` around ``pts`` exactly.
+
+        The particles the last move gathered near the sensors, when every cell these queries visit
+        lies in the gathered box (they then meet the same particles in the same order as through
+        the full hash, so the sums are bit for bit the same); else the full hash, rebuilt if the
+        particles moved. A small query also widens the box the next move gathers.
+        """
+        if len(pts) <= NEAR_MAX_POINTS:
+            q = self._query_box
+            q[0::2] = np.minimum(q[0::2], pts.min(axis=0) - radius)
+            q[1::2] = np.maximum(q[1::2], pts.max(axis=0) + radius)
+            if self._near_valid and K.queries_inside(pts, radius, self._inv_h, self._cell_box, self._near_cells):
+                self.near_queries += 1
+                c = self._cand
+                return c.pos, c.cell, c.mask, c.starts, c.order
+        self.hash_queries += 1
+        self._ensure_hash()
+        return self._pos, self._cell, self._mask, self._starts, self._order
 
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
@@ -308,10 +439,8 @@ class LagrangianPlume:
             raise ValueError(f"radius = {radius!r}: must be finite and > 0")
         out = np.zeros(len(pts), dtype=np.int64)
         if self._n:
-            self._ensure_hash()
-            K.count_in_spheres(
-                pts, radius, self._pos, self._cell, self._mask, self._starts, self._order, self._inv_h, self._cell_box, out
-            )
+            pos, cell, mask, starts, order = self._index(pts, radius)
+            K.count_in_spheres(pts, radius, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out)
         return out
 
     def concentration(self, points, radius: float | None = None) -> np.ndarray:
@@ -328,11 +457,10 @@ class LagrangianPlume:
         cfg = self.config
         out = np.zeros(len(pts))
         if self._n:
-            self._ensure_hash()
+            pos, cell, mask, starts, order = self._index(pts, cfg.puff_cutoff_m)
             K.gaussian_puffs_at(
-                pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, self._pos, self._cell, self._mask, self._starts, self._order,
-                self._inv_h, self._cell_box, out,
-            )  # fmt: skip
+                pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
+            )
         return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
 
     def sample(self, points) -> np.ndarray:

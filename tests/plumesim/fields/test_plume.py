@@ -274,6 +274,129 @@ def test_concentration_is_tracer_mass_in_the_sensing_sphere_over_its_volume():
         plume.concentration([[0.0, 0.0, 0.0]], radius=-1.0)
 
 
+def _full_hash_reading(plume, points, radius=None):
+    """What the plume's spatial hash of every particle says at ``points`` (the path that does not use the near set)."""
+    from plumesim.fields import _plume_kernels as K
+    from plumesim.fields.plume import puff_normaliser
+
+    cfg = plume.config
+    pts = np.ascontiguousarray(points, dtype=float)
+    n = plume.n_particles  # a hash of its own, built from the particles as they are now (the plume's state untouched)
+    pos, cell, order = plume.positions.copy(), np.zeros(n, dtype=np.uint64), np.zeros(n, dtype=np.int64)
+    mask = np.uint64((1 << max(n - 1, 63).bit_length()) - 1)
+    starts = np.zeros(int(mask) + 2, dtype=np.int64)
+    K.build_hash(pos, cell, n, plume._inv_h, mask, starts, order)
+    args = (pos, cell, mask, starts, order, plume._inv_h, plume._cell_box)
+    if radius is None and cfg.sensing_kernel == "gaussian":
+        out = np.zeros(len(pts))
+        K.gaussian_puffs_at(pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, *args, out)
+        return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
+    radius = cfg.query_radius_m if radius is None else radius
+    out = np.zeros(len(pts), dtype=np.int64)
+    K.count_in_spheres(pts, radius, *args, out)
+    return out * (cfg.particle_mass_g / (4.0 / 3.0 * math.pi * radius**3))
+
+
+def _nose_path(k):
+    """A sensor pair's positions at control step k: a vehicle at 2 m/s over ground zigzagging across the plume
+    (60 deg legs, 40 m wide) while it moves up it, 0.2 m between the sensors."""
+    leg = (k // 200) % 2
+    heading = math.radians(120.0 if leg == 0 else -120.0)
+    x = 300.0 - 0.1 * k
+    y = -20.0 + (0.2 * (k % 200) if leg == 0 else 40.0 - 0.2 * (k % 200)) * math.sin(math.radians(60.0))
+    c, s = math.cos(heading), math.sin(heading)
+    nose = np.array([x, y, -10.0])
+    side = 0.1 * np.array([-s, c, 0.0])
+    return np.stack([nose + side, nose - side])
+
+
+@pytest.mark.parametrize(
+    "kernel, flow, threads",
+    [("gaussian", "uniform", 1), ("sphere", "uniform", 1), ("gaussian", "meander", 1), ("gaussian", "uniform", 0)],
+)
+def test_sensor_readings_near_the_nose_equal_the_full_hash_bit_for_bit(seed, kernel, flow, threads):
+    """The readings from the particles each move gathers near the sensors are the full hash's, exactly
+    (the same particles summed in the same order), along a mission-like path, and nearly every one of
+    them comes from the near set: the full hash is not rebuilt after every move."""
+    cfg = PlumeConfig(
+        release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), sensing_kernel=kernel, puff_sigma_m=0.5, query_radius_m=1.0,
+        update_interval_s=0.5, parallel_min_particles=10**9 if threads else 0,
+    )  # fmt: skip
+    current = UniformFlow() if flow == "uniform" else MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=300.0), seed=seed)
+    plume = LagrangianPlume(cfg, current, seed=seed)
+    plume.spin_up(600.0, dt=1.0)
+    near, full = [], []
+    for k in range(1200):  # 120 s at 10 Hz: 240 moves
+        points = _nose_path(k)
+        if k == 700:
+            points = points + [0.0, 60.0, 0.0]  # a jump out of the gathered box: answered by the full hash, still exact
+        near.append(plume.sample(points))
+        full.append(_full_hash_reading(plume, points))
+        plume.step(0.1)
+    near, full = np.array(near), np.array(full)
+    np.testing.assert_array_equal(near, full)
+    assert np.mean(near > 0) > 0.2  # the path crosses the plume: the readings are not trivially zero
+    # the full hash answers the samples before the first move, the jump and, when the union of the queries
+    # since a move grows too big to gather (a 1 m hash: 60 m is over NEAR_MAX_CELLS), those until the next move
+    assert plume.near_queries + plume.hash_queries == 1200 and plume.hash_queries <= 11
+
+
+@pytest.mark.parametrize("max_particles", [20_000, 9_000])
+def test_near_set_follows_compaction_release_and_capacity_drops(seed, max_particles):
+    """Moves that remove particles by age (the compaction moves survivors into the holes), release them right
+    at the sensors, or (a cap below the 12000 the plume would hold) drop the oldest at every release: the
+    readings stay the full hash's, exactly."""
+    cfg = PlumeConfig(
+        source=(50.0, 0.0, -10.0), release_rate=400.0, diffusivity=(0.05, 0.05, 0.02), max_age=30.0,
+        max_particles=max_particles, sensing_kernel="gaussian", puff_sigma_m=0.5, update_interval_s=0.5,
+    )  # fmt: skip
+    plume = LagrangianPlume(cfg, UniformFlow((0.3, 0.0, 0.0)), seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlumeCapacityWarning)
+        plume.spin_up(35.0, dt=0.5)
+        for k in range(300):
+            x = 51.0 + 0.02 * k  # at the source: the sensors see the particles just released
+            points = np.array([[x, 0.1, -10.0], [x, -0.1, -10.0]])
+            np.testing.assert_array_equal(plume.sample(points), _full_hash_reading(plume, points))
+            np.testing.assert_array_equal(plume.concentration(points, radius=0.7), _full_hash_reading(plume, points, 0.7))
+            plume.step(0.1)
+    assert plume.sample(points).min() > 0
+    if max_particles > 12_000:
+        assert plume.dropped_particles == 0 and 11_000 < plume.n_particles < 12_500  # removal by age balances the release
+        assert plume.near_queries > 590
+    else:  # a capacity drop reorders the particles: that move gathers nothing and the full hash answers
+        assert plume.dropped_particles > 0 and plume.near_queries == 0
+
+
+def test_a_uniform_current_moves_the_particles_as_its_grid_did():
+    """The straight scenarios' 0.5 m/s current, read as one velocity, moves every particle bit for bit as the
+    bilinear 2 x 2 grid of UniformFlow did (the weights of a constant sum to it exactly here), so missions
+    fly as before; another current still matches the grid to round-off."""
+    from plumesim.fields import _plume_kernels as K
+
+    rng = np.random.default_rng(5)
+    n = 20_000
+    pos0 = np.column_stack([rng.uniform(45.0, 550.0, n), rng.normal(0.0, 20.0, n), rng.uniform(-30.0, 0.0, n)])
+    box = np.array([-50.0, 550.0, -300.0, 300.0, -30.0, 0.0])
+    nch = (n + K.CHUNK - 1) // K.CHUNK
+    for velocity, exact in (((0.5, 0.0, 0.0), True), ((0.37, -0.13, 0.0), False)):
+        grid = UniformFlow(velocity).grid()
+        out = []
+        for mode in (K.MODE_GRID, K.MODE_UNIFORM):
+            pos = pos0.copy()
+            K.step_particles_serial(
+                pos, np.zeros(n), n, 0.5, np.full(3, 0.3), mode, np.array(velocity), grid.velocity,
+                np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]), pos[:0], box, 1e9, np.zeros(4), False,
+                K.step_key(9, 2), 1.0, np.array([1.0, 0, 1, 0, 1, 0]), np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),
+                np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),
+            )  # fmt: skip
+            out.append(pos)
+        if exact:
+            np.testing.assert_array_equal(out[0], out[1])
+        else:
+            np.testing.assert_allclose(out[0], out[1], rtol=0, atol=1e-12)
+
+
 def _pair_statistics(plume, rng, y_m, samples=400):
     """Fractions of sensor-pair samples (0.2 m apart across y, at y_m > 0 off the centreline y = 0) where
     the sensor nearer the centreline reads more, where the other one does, and where they tie."""

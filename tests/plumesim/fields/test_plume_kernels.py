@@ -21,55 +21,75 @@ def _particles(rng, n):
     return pos, rng.uniform(0, 120, n)
 
 
-@pytest.mark.parametrize("use_grid", [True, False])
+def _step(kernel, pos, age, n, dt, amp, *, mode=K.MODE_ROWS, uvel=np.zeros(3), grid=None, pvel=None, box=BOX,
+          max_age=100.0, rise=np.zeros(4), reflect=False, key=None, inv_h=1.0, gather=None):  # fmt: skip
+    """Run a step kernel; returns (removed list, near list) as the per-chunk lists concatenated."""
+    nchunks = (n + K.CHUNK - 1) // K.CHUNK
+    removed, counts = np.zeros(n, dtype=np.int64), np.zeros(nchunks, dtype=np.int64)
+    near, near_counts = np.zeros(n, dtype=np.int64), np.zeros(nchunks, dtype=np.int64)
+    velocity, gridp = (
+        (grid.velocity, np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]))
+        if grid is not None
+        else (np.zeros((2, 2, 3)), np.zeros(4))
+    )
+    kernel(
+        pos, age, n, dt, amp, mode, uvel, velocity, gridp, np.zeros((0, 3)) if pvel is None else pvel, box, max_age, rise,
+        reflect, K.step_key(1, 0) if key is None else key, inv_h, np.array([1.0, 0, 1, 0, 1, 0]) if gather is None else gather,
+        removed, counts, near, near_counts,
+    )  # fmt: skip
+    return removed, counts, near, near_counts
+
+
+def _listed(values, counts):
+    return np.concatenate([values[c * K.CHUNK : c * K.CHUNK + counts[c]] for c in range(len(counts))]).astype(np.int64)
+
+
+@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_ROWS, K.MODE_UNIFORM])
 @pytest.mark.parametrize("reflect, rise", [(False, np.zeros(4)), (True, RISE)])
-def test_step_kernel_matches_numpy_reference(rng, use_grid, reflect, rise):
+def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
     n = 3 * K.CHUNK + 123  # several chunks, the last one partial
     pos, age = _particles(rng, n)
     grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=3).grid()
     pvel = rng.normal(0.0, 0.3, (n, 3))
+    uvel = np.array([0.37, -0.11, 0.02])
     amp = np.sqrt(6.0 * np.array([0.2, 0.3, 0.05]) * 0.7)
     key = K.step_key(12345, 17)
     inv_h = 1.0 / 1.5
-    ref_pos, ref_age, ref_cell, alive = R.step_reference(
-        pos, age, 0.7, amp, grid if use_grid else None, pvel, BOX, 100.0, rise, reflect, key, inv_h
-    )
-    k_pos, k_age, k_cell = pos.copy(), age.copy(), np.zeros(n, dtype=np.uint64)
-    removed = np.zeros(n, dtype=np.int64)
-    counts = np.zeros((n + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
-    gridp = np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy])
-    K.step_particles(
-        k_pos,
-        k_age,
-        k_cell,
-        n,
-        0.7,
-        amp,
-        grid.velocity,
-        gridp,
-        pvel,
-        use_grid,
-        BOX,
-        100.0,
-        rise,
-        reflect,
-        key,
-        inv_h,
-        removed,
-        counts,
-    )
+    ref_pos, ref_age, alive = R.step_reference(
+        pos, age, 0.7, amp, grid if mode == K.MODE_GRID else None, pvel, BOX, 100.0, rise, reflect, key,
+        uniform=uvel if mode == K.MODE_UNIFORM else None,
+    )  # fmt: skip
+    k_pos, k_age = pos.copy(), age.copy()
+    gather = np.array([40.0, 200.0, -100.0, 50.0, -12.0, -3.0])  # cells [40, 200) x [-100, 50) x [-12, -3)
+    removed, counts, near, near_counts = _step(
+        K.step_particles, k_pos, k_age, n, 0.7, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise,
+        reflect=reflect, key=key, inv_h=inv_h, gather=gather,
+    )  # fmt: skip
     np.testing.assert_allclose(k_pos, ref_pos, rtol=0, atol=1e-11)
     np.testing.assert_array_equal(k_age, ref_age)
-    listed = np.concatenate([removed[c * K.CHUNK : c * K.CHUNK + counts[c]] for c in range(len(counts))])
+    listed = _listed(removed, counts)
     np.testing.assert_array_equal(listed, np.flatnonzero(~alive))
     assert 0 < len(listed) < n
-    np.testing.assert_array_equal(k_cell[alive], ref_cell[alive])
-    # compaction: the kernel and the vectorised reference leave the same arrays
-    m = K.compact(k_pos, k_age, k_cell, n, removed, counts, K.CHUNK)
-    c_pos, c_age, c_cell = R.compact_reference(ref_pos, ref_age, ref_cell, alive)
+    # the gathered survivors: exactly those whose hash cell lies in the gather box
+    cells = np.floor(k_pos * inv_h)
+    inside = alive & np.all((cells >= gather[0::2]) & (cells < gather[1::2]), axis=1)
+    np.testing.assert_array_equal(_listed(near, near_counts), np.flatnonzero(inside))
+    assert 0 < inside.sum() < alive.sum()
+    # compaction: the kernel and the vectorised reference leave the same arrays, and the moves say where rows went
+    before = k_pos.copy()
+    moves = np.zeros((len(listed), 2), dtype=np.int64)
+    m = K.compact(k_pos, k_age, n, removed, counts, K.CHUNK, moves)
+    c_pos, c_age = R.compact_reference(ref_pos, ref_age, alive)
     assert m == alive.sum() == len(c_age)
     np.testing.assert_allclose(k_pos[:m], c_pos, rtol=0, atol=1e-11)
-    np.testing.assert_array_equal(k_cell[:m], c_cell)
+    done = moves[moves[:, 0] >= 0]
+    assert len(done) == np.sum(alive[m:]) and np.all(np.diff(done[:, 0]) < 0)
+    np.testing.assert_array_equal(k_pos[done[:, 1]], before[done[:, 0]])
+    # the near set after compaction (and with nothing released): the same particles, by their new indices
+    idx = np.zeros(n, dtype=np.int64)
+    k = K.near_candidates(k_pos, m, m, near, near_counts, K.CHUNK, moves, inv_h, gather, idx)
+    assert k == inside.sum() and np.all(np.diff(idx[:k]) > 0)
+    np.testing.assert_array_equal(np.sort(before[inside], axis=0), np.sort(k_pos[idx[:k]], axis=0))
 
 
 @pytest.mark.parametrize("pattern", ["random", "all", "none", "tail", "head"])
@@ -83,15 +103,19 @@ def test_compact_kernel_matches_reference_for_any_removal_pattern(rng, pattern):
         "head": np.arange(n) >= 20,
     }[pattern]
     pos, age = rng.normal(size=(n, 3)), np.arange(n, dtype=float)
-    cell = np.arange(n, dtype=np.uint64)
     holes = np.flatnonzero(~alive).astype(np.int64)
-    k_pos, k_age, k_cell = pos.copy(), age.copy(), cell.copy()
-    m = K.compact(k_pos, k_age, k_cell, n, holes, np.array([len(holes)], dtype=np.int64), 0)
-    r_pos, r_age, r_cell = R.compact_reference(pos, age, cell, alive)
+    k_pos, k_age = pos.copy(), age.copy()
+    moves = np.zeros((len(holes), 2), dtype=np.int64)
+    m = K.compact(k_pos, k_age, n, holes, np.array([len(holes)], dtype=np.int64), 0, moves)
+    r_pos, r_age = R.compact_reference(pos, age, alive)
     assert m == alive.sum()
     np.testing.assert_array_equal(k_age[:m], r_age)
     np.testing.assert_array_equal(k_pos[:m], r_pos)
     assert sorted(k_age[:m]) == sorted(age[alive])  # the survivors, each once
+    done = moves[moves[:, 0] >= 0]  # each move: a survivor from at or above m into a hole below it
+    assert len(done) == np.sum(alive[m:]) and np.all(moves[len(done) :] == -1)
+    assert np.all(done[:, 0] >= m) and np.all(done[:, 1] < m) and np.all(np.diff(done[:, 0]) < 0)
+    np.testing.assert_array_equal(k_age[done[:, 1]], age[done[:, 0]])
 
 
 def test_release_kernel_matches_reference_and_fills_the_source_sphere():
@@ -99,15 +123,14 @@ def test_release_kernel_matches_reference_and_fills_the_source_sphere():
     source = np.array([50.0, 0.0, -10.0])
     vel, kdiff = np.array([0.5, 0.1, 0.0]), np.array([0.2, 0.2, 0.01])
     key = K.step_key(99, 3, K.RELEASE_SALT)
-    pos, age, cell = np.zeros((n_new, 3)), np.zeros(n_new), np.zeros(n_new, dtype=np.uint64)
-    assert K.release(pos, age, cell, 0, n_new, source, radius, 0.1, vel, kdiff, np.zeros(4), key, 1.0) == n_new
-    r_pos, r_age, r_cell = R.release_reference(n_new, source, radius, 0.1, vel, kdiff, np.zeros(4), key, 1.0)
+    pos, age = np.zeros((n_new, 3)), np.zeros(n_new)
+    assert K.release(pos, age, 0, n_new, source, radius, 0.1, vel, kdiff, np.zeros(4), key) == n_new
+    r_pos, r_age = R.release_reference(n_new, source, radius, 0.1, vel, kdiff, np.zeros(4), key)
     np.testing.assert_allclose(pos, r_pos, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(age, r_age)
-    np.testing.assert_array_equal(cell, r_cell)
     # uniform in the ball: mean radius**3 is R**3 / 2, release instants uniform over the step
     still = np.zeros((n_new, 3))
-    K.release(still, age, cell, 0, n_new, source, radius, 0.1, np.zeros(3), np.zeros(3), np.zeros(4), key, 1.0)
+    K.release(still, age, 0, n_new, source, radius, 0.1, np.zeros(3), np.zeros(3), np.zeros(4), key)
     r3 = np.sum((still - source) ** 2, axis=1) ** 1.5
     assert r3.max() <= radius**3 + 1e-12
     assert r3.mean() == pytest.approx(radius**3 / 2, rel=0.05)
@@ -128,19 +151,32 @@ def test_counter_based_uniforms_are_uniform_and_independent():
     np.testing.assert_allclose(hist, 0.1, atol=0.002)
 
 
-def test_turbulent_increment_has_variance_2_k_dt_per_axis():
+@pytest.mark.parametrize("mode", [K.MODE_ROWS, K.MODE_UNIFORM, K.MODE_GRID])
+def test_turbulent_increment_has_variance_2_k_dt_per_axis(mode):
+    """One step of 1e5 particles from one point: displacement mean U dt and variance 2 K dt per axis.
+
+    The increment is uniform, so the sample variance's relative standard error is
+    sqrt(0.8 / n) = 0.28 %; the tolerance (1 %) is 3.5 of them, and a step with the variance of
+    a uniform on [-amp/2, amp/2] or [-2 amp, 2 amp] (a factor 4 off) or of another dt fails.
+    The mean's tolerance is 4.5 standard errors.
+    """
     n, dt = 100_000, 0.5
     kdiff = np.array([0.3, 0.1, 0.02])
-    pos = np.tile([100.0, 0.0, -15.0], (n, 1))
-    cell = np.zeros(n, dtype=np.uint64)
-    removed, counts = np.zeros(n, dtype=np.int64), np.zeros((n + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
-    K.step_particles(
-        pos, np.zeros(n), cell, n, dt, np.sqrt(6 * kdiff * dt), np.zeros((2, 2, 3)), np.zeros(4), np.zeros((n, 3)), False,
-        BOX, 1e9, np.zeros(4), False, K.step_key(1, 0), 1.0, removed, counts,
+    current = np.array([0.5, -0.2, 0.01])
+    start = np.array([100.0, 0.0, -15.0])
+    pos = np.tile(start, (n, 1))
+    grid = UniformFlow(tuple(current)).grid()
+    _step(
+        K.step_particles, pos, np.zeros(n), n, dt, np.sqrt(6 * kdiff * dt), mode=mode, uvel=current, grid=grid,
+        pvel=np.tile(current, (n, 1)), max_age=1e9,
     )  # fmt: skip
-    disp = pos - [100.0, 0.0, -15.0]
-    assert np.all(np.abs(disp.mean(axis=0)) < 4 * np.sqrt(2 * kdiff * dt / n))
-    np.testing.assert_allclose(disp.var(axis=0), 2 * kdiff * dt, rtol=0.015)
+    disp = pos - start
+    sd = np.sqrt(2 * kdiff * dt)
+    assert np.all(np.abs(disp.mean(axis=0) - current * dt) < 4.5 * sd / np.sqrt(n))
+    np.testing.assert_allclose(disp.var(axis=0), 2 * kdiff * dt, rtol=0.01)
+    # each axis uniform on [-sqrt(6 K dt), sqrt(6 K dt)] about the advected point, independent of the others
+    np.testing.assert_allclose(np.abs(disp - current * dt).max(axis=0), np.sqrt(6 * kdiff * dt), rtol=1e-4)
+    assert np.abs(np.corrcoef(disp.T)[np.triu_indices(3, 1)]).max() < 0.015
 
 
 def test_hash_query_matches_brute_force(rng):
@@ -175,6 +211,7 @@ def test_gaussian_puff_kernel_matches_brute_force(rng, sigma, cutoffs):
     weights = R.gaussian_puffs_reference(points, sigma, sigma * cutoffs, pos)
     out = np.zeros(len(points))
     plume._ensure_hash()
+    np.testing.assert_array_equal(plume._cell[:n], R.cell_hash_reference(pos, plume._inv_h))  # the hash's cells
     K.gaussian_puffs_at(
         points,
         sigma,
@@ -266,13 +303,14 @@ def test_serial_and_parallel_step_drivers_agree_bit_for_bit(rng):
     n = 5 * K.CHUNK + 7
     pos, age = _particles(rng, n)
     pvel = rng.normal(0.0, 0.3, (n, 3))
+    gather = np.array([0.0, 400.0, -200.0, 200.0, -20.0, -5.0])
     outs = []
     for kernel in (K.step_particles, K.step_particles_serial):
-        p, a, c = pos.copy(), age.copy(), np.zeros(n, dtype=np.uint64)
-        removed, counts = np.zeros(n, dtype=np.int64), np.zeros((n + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
-        kernel(p, a, c, n, 0.5, np.full(3, 0.4), np.zeros((2, 2, 3)), np.zeros(4), pvel, False, BOX, 100.0, RISE, True,
-               K.step_key(3, 4), 1.0, removed, counts)  # fmt: skip
-        outs.append((p, a, c, removed, counts))
+        p, a = pos.copy(), age.copy()
+        lists = _step(
+            kernel, p, a, n, 0.5, np.full(3, 0.4), pvel=pvel, rise=RISE, reflect=True, key=K.step_key(3, 4), gather=gather
+        )
+        outs.append((p, a, *lists))
     for x, y in zip(*outs):
         np.testing.assert_array_equal(x, y)
 
@@ -280,6 +318,12 @@ def test_serial_and_parallel_step_drivers_agree_bit_for_bit(rng):
 def test_step_kernel_refuses_arrays_shorter_than_the_count(rng):
     pos, age = _particles(rng, 10)
     with pytest.raises(ValueError, match="arrays shorter than the particle count"):
-        K.step_particles_serial(pos, age, np.zeros(10, dtype=np.uint64), 10, 0.1, np.zeros(3), np.zeros((2, 2, 3)), np.zeros(4),
-                                np.zeros((3, 3)), False, BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0,
-                                np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64))  # fmt: skip
+        K.step_particles_serial(pos, age, 10, 0.1, np.zeros(3), K.MODE_ROWS, np.zeros(3), np.zeros((2, 2, 3)), np.zeros(4),
+                                np.zeros((3, 3)), BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0, np.zeros(6),
+                                np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(10, dtype=np.int64),
+                                np.zeros(1, dtype=np.int64))  # fmt: skip
+    with pytest.raises(ValueError, match="arrays shorter than the particle count"):  # the near list too
+        K.step_particles_serial(pos, age, 10, 0.1, np.zeros(3), K.MODE_UNIFORM, np.zeros(3), np.zeros((2, 2, 3)), np.zeros(4),
+                                np.zeros((0, 3)), BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0, np.zeros(6),
+                                np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(9, dtype=np.int64),
+                                np.zeros(1, dtype=np.int64))  # fmt: skip
