@@ -33,7 +33,7 @@ __all__ = [
     "release",
     "near_candidates",
     "take_rows",
-    "queries_inside",
+    "near_query",
     "build_hash",
     "count_in_spheres",
     "gaussian_puffs_at",
@@ -390,16 +390,29 @@ def _cell_range(px, py, pz, radius, inv_h, cell_box):
 
 
 @numba.njit(cache=True)
-def queries_inside(points, radius, inv_h, cell_box, cells):
-    """Whether every cell the query spheres of ``radius`` around ``points`` visit lies in the cell box
-    ``cells = (ix0, ix1, iy0, iy1, iz0, iz1)`` (inclusive): then the particles of that box answer them exactly."""
+def near_query(points, radius, inv_h, cell_box, cells, valid, query_box):
+    """Note a small query and say whether the near set answers it.
+
+    Widens ``query_box = (xmin, xmax, ymin, ymax, zmin, zmax)`` to the spheres of ``radius``
+    around ``points`` (what the next move gathers around), then returns whether ``valid`` and
+    every cell those spheres visit lies in the cell box ``cells = (ix0, ix1, iy0, iy1, iz0, iz1)``
+    (inclusive), the cells whose every particle the near set holds: then it answers them exactly.
+    """
+    inside = valid
     for p in range(points.shape[0]):
-        ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(points[p, 0], points[p, 1], points[p, 2], radius, inv_h, cell_box)
+        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        query_box[0] = min(query_box[0], px - radius)
+        query_box[1] = max(query_box[1], px + radius)
+        query_box[2] = min(query_box[2], py - radius)
+        query_box[3] = max(query_box[3], py + radius)
+        query_box[4] = min(query_box[4], pz - radius)
+        query_box[5] = max(query_box[5], pz + radius)
+        ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(px, py, pz, radius, inv_h, cell_box)
         if ix0 > ix1 or iy0 > iy1 or iz0 > iz1:
             continue  # outside the domain: visits nothing
         if ix0 < cells[0] or ix1 > cells[1] or iy0 < cells[2] or iy1 > cells[3] or iz0 < cells[4] or iz1 > cells[5]:
-            return False
-    return True
+            inside = False
+    return inside
 
 
 @numba.njit(cache=True, inline="always")

@@ -125,6 +125,7 @@ class LagrangianPlume:
         self._moves = np.zeros((0, 2), dtype=np.int64)
         self._no_moves = self._moves
         self._no_gather = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0])
+        self._near_cells = np.zeros(6, dtype=np.int64)
         self._cand = _IndexArrays(0)
         self._starts = np.zeros(_next_pow2(max(cap, 64)) + 1, dtype=np.int64)
         self._order = np.zeros(cap, dtype=np.int64)
@@ -418,10 +419,7 @@ class LagrangianPlume:
         particles moved. A small query also widens the box the next move gathers.
         """
         if len(pts) <= NEAR_MAX_POINTS:
-            q = self._query_box
-            q[0::2] = np.minimum(q[0::2], pts.min(axis=0) - radius)
-            q[1::2] = np.maximum(q[1::2], pts.max(axis=0) + radius)
-            if self._near_valid and K.queries_inside(pts, radius, self._inv_h, self._cell_box, self._near_cells):
+            if K.near_query(pts, radius, self._inv_h, self._cell_box, self._near_cells, self._near_valid, self._query_box):
                 self.near_queries += 1
                 c = self._cand
                 return c.pos, c.cell, c.mask, c.starts, c.order
