@@ -5,7 +5,16 @@ random walk with per-axis eddy diffusivities (variance 2 K dt per axis per step;
 is uniform on [-sqrt(6 K dt), sqrt(6 K dt)]), optionally rise as a buoyant plume, and are
 removed when they leave the domain or outgrow the maximum age. The concentration at a point is
 the tracer mass inside a small sphere around it divided by the sphere's volume, found through a
-spatial hash of the particles (counting sort, O(N), rebuilt lazily after each step).
+spatial hash of the particles (counting sort, O(N), rebuilt lazily after a step when a query needs it).
+
+Sensing near the nose: the sensors query two points a few metres from where they queried before
+the last move. Each move therefore gathers, inside the step kernel, the particles in the hash
+cells around the small queries (at most ``NEAR_MAX_POINTS`` points) since the previous move,
+widened by the distance a sensor covers at ``NEAR_SPEED_MPS`` before the next move, and indexes
+those few in a hash of their own. A query whose cells all lie in that box is answered from it:
+the same particles, visited cell by cell and in the same order as through the full hash, so the
+reading is bit for bit the same; any other query (a map, a sensor that jumped) falls back to the
+full hash. ``near_queries`` and ``hash_queries`` count the two.
 
 What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: that sphere average
 (``'sphere'``), or (``'gaussian'``) the filament/puff field of Farrell, Murlis, Long, Li and
@@ -96,8 +105,9 @@ class _IndexArrays:
 class LagrangianPlume:
     """A 3-D Lagrangian particle plume in a current (field protocol: ``reset``, ``step``, ``sample``).
 
-    ``flow`` is any current (see :mod:`plumesim.fields.flow`); one with ``grid()`` is interpolated
-    inside the kernel, any other is sampled once per step. The plume advances the flow it was
+    ``flow`` is any current (see :mod:`plumesim.fields.flow`); one with ``grid()`` is read inside
+    the kernel (one velocity when the grid is the same everywhere, a uniform current; else
+    bilinear), any other is sampled at every particle once per step. The plume advances the flow it was
     built with (in :meth:`step` and :meth:`spin_up`: the particles move with the current at the
     start of the step, then the current advances) and exposes it as ``plume.flow``;
     :meth:`reset` restarts the particles only, never the flow. Everything random comes from
