@@ -6,15 +6,9 @@ is uniform on [-sqrt(6 K dt), sqrt(6 K dt)]), optionally rise as a buoyant plume
 removed when they leave the domain or outgrow the maximum age. The concentration at a point is
 the tracer mass inside a small sphere around it divided by the sphere's volume, found through a
 spatial hash of the particles (counting sort, O(N), rebuilt lazily after a step when a query needs it).
-
-Sensing near the nose: the sensors query two points a few metres from where they queried before
-the last move. Each move therefore gathers, inside the step kernel, the particles in the hash
-cells around the small queries (at most ``NEAR_MAX_POINTS`` points) since the previous move,
-widened by the distance a sensor covers at ``NEAR_SPEED_MPS`` before the next move, and indexes
-those few in a hash of their own. A query whose cells all lie in that box is answered from it:
-the same particles, visited cell by cell and in the same order as through the full hash, so the
-reading is bit for bit the same; any other query (a map, a sensor that jumped) falls back to the
-full hash. ``near_queries`` and ``hash_queries`` count the two.
+The sensors' small queries are answered instead, with the same result bit for bit, from the
+particles each move gathers near them (:mod:`plumesim.fields._plume_near`); ``near_queries`` and
+``hash_queries`` count the two.
 
 What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: that sphere average
 (``'sphere'``), or (``'gaussian'``) the filament/puff field of Farrell, Murlis, Long, Li and
@@ -48,27 +42,16 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
+from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
 from plumesim.validation import check_choice
 
 __all__ = ["LagrangianPlume", "PlumeCapacityWarning", "developed_plume", "puff_normaliser"]
 
-NEAR_SPEED_MPS = 4.0
-"""Sensing near the nose: a move gathers the particles within the last queries' reach plus the
-distance a sensor at this speed covers before the next move (faster ones fall back to the full hash)."""
-NEAR_MAX_POINTS = 8
-"""Only queries of at most this many points (a sensor pair, not a map) steer what a move gathers."""
-NEAR_MAX_CELLS = 48
-"""A move gathers nothing when the box to gather spans more hash cells than this along an axis."""
-
 
 class PlumeCapacityWarning(RuntimeWarning):
     """The plume reached ``max_particles`` and dropped its oldest particles to keep releasing."""
-
-
-def _next_pow2(n: int) -> int:
-    return 1 << max(int(n) - 1, 1).bit_length()
 
 
 _NO_GRID = np.zeros((2, 2, 3))
@@ -87,19 +70,6 @@ def _uniform_velocity(grid) -> np.ndarray | None:
     else:  # a varying grid differs within its first nodes: look there before the whole grid
         same = bool(np.all(v[:2, :2] == first)) and bool(np.all(v == first))
     return np.ascontiguousarray(first, dtype=float) if same else None
-
-
-class _IndexArrays:
-    """A spatial hash of a few particles (those gathered near the sensors): their indices, rows and hash."""
-
-    def __init__(self, size: int):
-        self.idx = np.zeros(size, dtype=np.int64)
-        self.pos = np.zeros((size, 3))
-        self.cell = np.zeros(size, dtype=np.uint64)
-        self.order = np.zeros(size, dtype=np.int64)
-        self.starts = np.zeros(_next_pow2(max(size, 64)) + 1, dtype=np.int64)
-        self.n = 0
-        self.mask = np.uint64(63)
 
 
 class LagrangianPlume:
@@ -130,14 +100,7 @@ class LagrangianPlume:
         self._cell = np.zeros(cap, dtype=np.uint64)
         self._removed = np.zeros(cap, dtype=np.int64)
         self._removed_count = np.zeros((cap + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
-        self._near = np.zeros(cap, dtype=np.int64)
-        self._near_count = np.zeros_like(self._removed_count)
-        self._moves = np.zeros((0, 2), dtype=np.int64)
-        self._no_moves = self._moves
-        self._no_gather = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0])
-        self._near_cells = np.zeros(6, dtype=np.int64)
-        self._cand = _IndexArrays(0)
-        self._starts = np.zeros(_next_pow2(max(cap, 64)) + 1, dtype=np.int64)
+        self._starts = np.zeros(next_pow2(max(cap, 64)) + 1, dtype=np.int64)
         self._order = np.zeros(cap, dtype=np.int64)
         self._source = np.array(config.source, dtype=float)
         self._diffusivity = np.array(config.diffusivity, dtype=float)
@@ -146,6 +109,7 @@ class LagrangianPlume:
         self._inv_h = 1.0 / config.hash_cell_m
         self._cell_box = np.floor(box * self._inv_h).astype(np.int64).ravel()
         self._rise = self._rise_parameters(config)
+        self._near = NearSet(cap, self._inv_h, self._cell_box)
         self.reset(np.random.default_rng(seed))
 
     @staticmethod
@@ -174,7 +138,7 @@ class LagrangianPlume:
         self._warned = False
         self._frozen = False
         self._hash_valid = False
-        self._query_box = np.array([np.inf, -np.inf] * 3)
+        self._near.moved()
         self.near_queries = 0
         """Queries answered from the particles gathered near the last queries (see :meth:`sample`)."""
         self.hash_queries = 0
@@ -190,7 +154,7 @@ class LagrangianPlume:
     def _hash_valid(self, value: bool) -> None:
         self._full_hash_valid = bool(value)
         if not value:
-            self._near_valid = False
+            self._near.valid = False
 
     @property
     def n_particles(self) -> int:
@@ -305,26 +269,22 @@ class LagrangianPlume:
                 uvel = _ZERO3
             else:
                 mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
-            gather = self._gather_box(dt)
+            near = self._near
+            gather = near.gather_box(dt)
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
                 self._pos, self._age, n, dt, amp, mode, uvel, velocity, gridp, pvel, self._box, cfg.max_age, self._rise,
-                reflect, key, self._inv_h, gather, self._removed, self._removed_count, self._near, self._near_count,
+                reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near, near.count,
             )  # fmt: skip
             removed_count = self._removed_count[:nchunks]
-            moves = self._no_moves
-            if gather is not self._no_gather:
-                total = int(removed_count.sum())
-                if len(self._moves) < total:
-                    self._moves = np.zeros((max(total, 2 * len(self._moves), 64), 2), dtype=np.int64)
-                moves = self._moves[:total]
+            moves = near.moves(removed_count, gather)
             m = K.compact(self._pos, self._age, n, self._removed, removed_count, K.CHUNK, moves)
             self._n = m
             events = self.capacity_events
             self._release(dt, source_velocity)
-            if gather is not self._no_gather and self.capacity_events == events:  # a capacity drop reorders: gather nothing
-                self._gather_near(m, moves, gather)
+            if near.gathering(gather) and self.capacity_events == events:  # a capacity drop reorders: gather nothing
+                near.index(self._pos, m, self._n, moves, gather)
         else:
             new = R.step_reference(
                 self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
@@ -335,43 +295,10 @@ class LagrangianPlume:
             self._pos[:n], self._age[:n] = pos, age
             self._n = n
             self._release(dt, source_velocity)
-        self._query_box[0::2], self._query_box[1::2] = np.inf, -np.inf
+        self._near.moved()
         self.flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
         self.ages_time_s = self.time
-
-    def _gather_box(self, dt: float) -> np.ndarray:
-        """The cells the next queries will visit (the last ones' reach plus :data:`NEAR_SPEED_MPS` times
-        ``dt``), as the step kernel's ``gather`` (see ``_plume_kernels._in_gather``); ``_no_gather`` when
-        no small query came since the last move or the box is too big."""
-        q = self._query_box
-        if not q[0] <= q[1]:
-            return self._no_gather
-        margin = NEAR_SPEED_MPS * dt
-        lo, hi = self._cell_box[0::2], self._cell_box[1::2]  # clipped to the domain's cells, and past them by one at most
-        cells = np.empty(6, dtype=np.int64)
-        cells[0::2] = np.clip(np.floor((q[0::2] - margin) * self._inv_h), lo, hi + 1)
-        cells[1::2] = np.clip(np.floor((q[1::2] + margin) * self._inv_h), lo - 1, hi)
-        spans = cells[1::2] - cells[0::2]
-        if np.any(spans < 0) or np.any(spans >= NEAR_MAX_CELLS):
-            return self._no_gather
-        self._near_cells = cells
-        gather = cells.astype(float)
-        gather[1::2] += 1.0
-        return gather
-
-    def _gather_near(self, m: int, moves: np.ndarray, gather: np.ndarray) -> None:
-        """Index the particles the step gathered (and those just released into the box) as a small hash."""
-        cand = self._cand
-        most = int(self._near_count.sum()) + self._n - m
-        if len(cand.order) < most:
-            cand = self._cand = _IndexArrays(max(most, 2 * len(cand.order), 1024))
-        k = K.near_candidates(self._pos, m, self._n, self._near, self._near_count, K.CHUNK, moves, self._inv_h, gather, cand.idx)
-        K.take_rows(self._pos, cand.idx, k, cand.pos)
-        cand.n = k
-        cand.mask = np.uint64(_next_pow2(max(k, 64)) - 1)
-        K.build_hash(cand.pos, cand.cell, k, self._inv_h, cand.mask, cand.starts, cand.order)
-        self._near_valid = True
 
     def _release(self, dt: float, source_velocity: np.ndarray) -> None:
         cfg = self.config
@@ -400,7 +327,9 @@ class LagrangianPlume:
         k = min(k, n)
         if k > 0:
             oldest = np.sort(np.argpartition(self._age[:n], n - k)[n - k :]).astype(np.int64)
-            self._n = K.compact(self._pos, self._age, n, oldest, np.array([k], dtype=np.int64), 0, self._no_moves)
+            self._n = K.compact(
+                self._pos, self._age, n, oldest, np.array([k], dtype=np.int64), 0, np.zeros((0, 2), dtype=np.int64)
+            )
             self._hash_valid = False
         self.dropped_particles += k
         self.capacity_events += 1
@@ -416,7 +345,7 @@ class LagrangianPlume:
     # ------------------------------------------------------------------------- sampling
     def _ensure_hash(self) -> None:
         if not self._hash_valid:
-            self._mask = np.uint64(_next_pow2(max(self._n, 64)) - 1)
+            self._mask = np.uint64(next_pow2(max(self._n, 64)) - 1)
             K.build_hash(self._pos, self._cell, self._n, self._inv_h, self._mask, self._starts, self._order)
             self._hash_valid = True
 
@@ -428,11 +357,10 @@ class LagrangianPlume:
         the full hash, so the sums are bit for bit the same); else the full hash, rebuilt if the
         particles moved. A small query also widens the box the next move gathers.
         """
-        if len(pts) <= NEAR_MAX_POINTS:
-            if K.near_query(pts, radius, self._inv_h, self._cell_box, self._near_cells, self._near_valid, self._query_box):
-                self.near_queries += 1
-                c = self._cand
-                return c.pos, c.cell, c.mask, c.starts, c.order
+        near = self._near.lookup(pts, radius)
+        if near is not None:
+            self.near_queries += 1
+            return near
         self.hash_queries += 1
         self._ensure_hash()
         return self._pos, self._cell, self._mask, self._starts, self._order
