@@ -355,9 +355,11 @@ class LagrangianPlume:
         The particles the last move gathered near the sensors, when every cell these queries visit
         lies in the gathered box (they then meet the same particles in the same order as through
         the full hash, so the sums are bit for bit the same); else the full hash, rebuilt if the
-        particles moved. A small query also widens the box the next move gathers.
+        particles moved. A small query also widens the box the next move gathers (not while frozen:
+        no move comes, and the full hash, built once, answers).
         """
-        near = self._near.lookup(pts, radius)
+        # a frozen plume does not move: its full hash, built once, answers every query
+        near = None if self._frozen else self._near.lookup(pts, radius)
         if near is not None:
             self.near_queries += 1
             return near
