@@ -368,6 +368,28 @@ def test_near_set_follows_compaction_release_and_capacity_drops(seed, max_partic
         assert plume.dropped_particles > 0 and plume.near_queries == 0
 
 
+def test_queries_far_outside_the_domain_gather_nothing_and_stay_exact(seed):
+    """Small queries anywhere (1e300 m away, or straddling the domain's edge) only steer the next move's
+    gather box, clipped to the domain's cells: the move neither fails nor gathers, and the readings are exact."""
+    cfg = PlumeConfig(release_rate=200.0, update_interval_s=0.5)
+    plume = LagrangianPlume(cfg, UniformFlow(), seed=seed)
+    plume.spin_up(60.0, dt=1.0)
+    for far in ([[1e300, 0.0, -10.0]], [[-1e300, -1e300, -1e300]], [[60.0, 0.0, 1e5]]):
+        assert plume.sample(far)[0] == 0.0
+        plume.step(0.5)
+        assert not plume._near.valid  # nothing to gather: the box lies outside the domain's cells
+    edge = np.array([[549.9, 0.0, -10.0], [60.0, 0.0, -0.2]])  # a box from the source to the far end: too big
+    plume.sample(edge)
+    plume.step(0.5)
+    assert not plume._near.valid
+    points = np.array([[60.0, 0.1, -10.0], [60.0, -0.1, -10.0]])
+    plume.sample(points)
+    plume.step(0.5)
+    assert plume._near.valid
+    np.testing.assert_array_equal(plume.sample(points), _full_hash_reading(plume, points))
+    assert plume.sample(points).min() > 0
+
+
 def test_a_uniform_current_moves_the_particles_as_its_grid_did():
     """The straight scenarios' 0.5 m/s current, read as one velocity, moves every particle bit for bit as the
     bilinear 2 x 2 grid of UniformFlow did (the weights of a constant sum to it exactly here), so missions
