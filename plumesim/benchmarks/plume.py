@@ -252,7 +252,7 @@ if n:
 plume.step(0.1)
 plume.concentration([[300.0, 0.1, -10.0], [300.0, -0.1, -10.0]])
 t_ready = time.perf_counter() - t0
-arrays = sum(a.nbytes for a in vars(plume).values() if isinstance(a, np.ndarray))
+arrays = sum(a.nbytes for obj in (plume, plume._near) for a in vars(obj).values() if isinstance(a, np.ndarray))
 # VmHWM: peak RSS of this process image since exec (ru_maxrss would include the forking parent's)
 try:
     with open("/proc/self/status") as f:
