@@ -5,7 +5,10 @@ random walk with per-axis eddy diffusivities (variance 2 K dt per axis per step;
 is uniform on [-sqrt(6 K dt), sqrt(6 K dt)]), optionally rise as a buoyant plume, and are
 removed when they leave the domain or outgrow the maximum age. The concentration at a point is
 the tracer mass inside a small sphere around it divided by the sphere's volume, found through a
-spatial hash of the particles (counting sort, O(N), rebuilt lazily after each step).
+spatial hash of the particles (counting sort, O(N), rebuilt lazily after a step when a query needs it).
+The sensors' small queries are answered instead, with the same result bit for bit, from the
+particles each move gathers near them (:mod:`plumesim.fields._plume_near`); ``near_queries`` and
+``hash_queries`` count the two.
 
 What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: that sphere average
 (``'sphere'``), or (``'gaussian'``) the filament/puff field of Farrell, Murlis, Long, Li and
@@ -39,9 +42,10 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields import _spinup_kernels as S
+from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
+from plumesim.fields.spinup import closed_form_obstacle, draw_closed_form
 from plumesim.validation import check_choice
 
 __all__ = [
@@ -53,7 +57,6 @@ __all__ = [
     "puff_normaliser",
 ]
 
-SPIN_UP_SALT = 0x13198A2E03707344
 """Salt of the closed-form spin-up's random stream (distinct from the steps' and the releases')."""
 
 
@@ -61,15 +64,30 @@ class PlumeCapacityWarning(RuntimeWarning):
     """The plume reached ``max_particles`` and dropped its oldest particles to keep releasing."""
 
 
-def _next_pow2(n: int) -> int:
-    return 1 << max(int(n) - 1, 1).bit_length()
+_NO_GRID = np.zeros((2, 2, 3))
+_NO_GRIDP = np.zeros(4)
+_ZERO3 = np.zeros(3)
+
+
+def _uniform_velocity(grid) -> np.ndarray | None:
+    """The velocity of a gridded current that is the same at every node (a uniform current), else None."""
+    if grid is None:
+        return None
+    v = grid.velocity
+    first = v[0, 0]
+    if v.shape[0] * v.shape[1] <= 4:
+        same = bool(np.all(v == first))
+    else:  # a varying grid differs within its first nodes: look there before the whole grid
+        same = bool(np.all(v[:2, :2] == first)) and bool(np.all(v == first))
+    return np.ascontiguousarray(first, dtype=float) if same else None
 
 
 class LagrangianPlume:
     """A 3-D Lagrangian particle plume in a current (field protocol: ``reset``, ``step``, ``sample``).
 
-    ``flow`` is any current (see :mod:`plumesim.fields.flow`); one with ``grid()`` is interpolated
-    inside the kernel, any other is sampled once per step. The plume advances the flow it was
+    ``flow`` is any current (see :mod:`plumesim.fields.flow`); one with ``grid()`` is read inside
+    the kernel (one velocity when the grid is the same everywhere, a uniform current; else
+    bilinear), any other is sampled at every particle once per step. The plume advances the flow it was
     built with (in :meth:`step` and :meth:`spin_up`: the particles move with the current at the
     start of the step, then the current advances) and exposes it as ``plume.flow``;
     :meth:`reset` restarts the particles only, never the flow. Everything random comes from
@@ -92,7 +110,7 @@ class LagrangianPlume:
         self._cell = np.zeros(cap, dtype=np.uint64)
         self._removed = np.zeros(cap, dtype=np.int64)
         self._removed_count = np.zeros((cap + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
-        self._starts = np.zeros(_next_pow2(max(cap, 64)) + 1, dtype=np.int64)
+        self._starts = np.zeros(next_pow2(max(cap, 64)) + 1, dtype=np.int64)
         self._order = np.zeros(cap, dtype=np.int64)
         self._source = np.array(config.source, dtype=float)
         self._diffusivity = np.array(config.diffusivity, dtype=float)
@@ -101,6 +119,7 @@ class LagrangianPlume:
         self._inv_h = 1.0 / config.hash_cell_m
         self._cell_box = np.floor(box * self._inv_h).astype(np.int64).ravel()
         self._rise = self._rise_parameters(config)
+        self._near = NearSet(cap, self._inv_h, self._cell_box)
         self.reset(np.random.default_rng(seed))
 
     @staticmethod
@@ -129,6 +148,23 @@ class LagrangianPlume:
         self._warned = False
         self._frozen = False
         self._hash_valid = False
+        self._near.moved()
+        self.near_queries = 0
+        """Queries answered from the particles gathered near the last queries (see :meth:`sample`)."""
+        self.hash_queries = 0
+        """Queries answered through the spatial hash of every particle."""
+
+    # The full hash and the near set both describe the particles as they are: whatever changes
+    # the particles sets ``_hash_valid = False``, which voids the near set too.
+    @property
+    def _hash_valid(self) -> bool:
+        return self._full_hash_valid
+
+    @_hash_valid.setter
+    def _hash_valid(self, value: bool) -> None:
+        self._full_hash_valid = bool(value)
+        if not value:
+            self._near.valid = False
 
     @property
     def n_particles(self) -> int:
@@ -167,7 +203,6 @@ class LagrangianPlume:
         n = len(pts)
         self._pos[:n] = pts
         self._age[:n] = 0.0 if ages is None else np.broadcast_to(np.asarray(ages, dtype=float), (n,))
-        self._cell[:n] = R.cell_hash_reference(pts, self._inv_h)
         self._n = n
         self.ages_time_s = self.time
         self._hash_valid = False
@@ -230,7 +265,7 @@ class LagrangianPlume:
             why = self._closed_form_obstacle()
             if why is None:
                 monitor_dt = max(duration / steps, self.config.update_interval_s)
-                if self._spin_up_closed_form(duration, monitor_dt):
+                if draw_closed_form(self, duration, monitor_dt):
                     return
             elif method == "closed_form":
                 raise ValueError(f"spin_up(method='closed_form'): {why}")
@@ -242,35 +277,14 @@ class LagrangianPlume:
             return "the closed form develops a fresh plume only (reset, not stepped, not frozen)"
         return closed_form_obstacle(self.config, self.flow)
 
-    def _spin_up_closed_form(self, duration: float, monitor_dt: float) -> bool:
-        """Draw the developed plume (see :meth:`spin_up`); False (and nothing changed) if it would outgrow the cap."""
-        cfg = self.config
-        total = self._remainder + cfg.release_rate * duration
-        count = int(total + 1e-9)
-        reflect = cfg.vertical_boundary == "reflect"
-        velocity = np.array(self.flow.velocity, dtype=float)
-        key = K.step_key(self._key, 0, SPIN_UP_SALT)
-        n = S.draw_developed(
-            self._pos, self._age, self._cell, count, float(duration), self._source, 0.5 * cfg.source_diameter, velocity,
-            self._diffusivity, self._box, cfg.max_age, self._rise, reflect, float(monitor_dt), key, self._inv_h,
-        )  # fmt: skip
-        if n > cfg.max_particles:
-            return False
-        self._n = n
-        self._remainder = max(total - count, 0.0)
-        self.flow.step(t=self.time, dt=duration)
-        self.time += duration
-        self.ages_time_s = self.time
-        self._hash_valid = False
-        return True
-
     def _advance(self, dt: float) -> None:
         cfg = self.config
         n = self._n
         grid_fn = getattr(self.flow, "grid", None)
         grid = grid_fn() if callable(grid_fn) else None
+        uvel = _uniform_velocity(grid)
         if grid is not None:
-            source_velocity = grid.sample(self._source)[0]
+            source_velocity = uvel if uvel is not None else grid.sample(self._source)[0]
             pvel = self._pos[:0]
         else:
             velocity = np.asarray(self.flow.sample(np.vstack([self._pos[:n], self._source])), dtype=float)
@@ -278,32 +292,46 @@ class LagrangianPlume:
         amp = np.sqrt(6.0 * self._diffusivity * dt)
         key = K.step_key(self._key, self.step_count)
         reflect = cfg.vertical_boundary == "reflect"
+        self._hash_valid = False  # the particles move: the full hash and the near set are void
         if self.backend == "numba":
             nchunks = (n + K.CHUNK - 1) // K.CHUNK
-            if grid is not None:
-                velocity, gridp = grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+            if uvel is not None:
+                mode, velocity, gridp = K.MODE_UNIFORM, _NO_GRID, _NO_GRIDP
+            elif grid is not None:
+                mode, velocity, gridp = K.MODE_GRID, grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+                uvel = _ZERO3
             else:
-                velocity, gridp = np.zeros((2, 2, 3)), np.zeros(4)
+                mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
+            near = self._near
+            gather = near.gather_box(dt)
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
-                self._pos, self._age, self._cell, n, dt, amp, velocity, gridp, pvel, grid is not None,
-                self._box, cfg.max_age, self._rise, reflect, key, self._inv_h, self._removed, self._removed_count,
+                self._pos, self._age, n, dt, amp, mode, uvel, velocity, gridp, pvel, self._box, cfg.max_age, self._rise,
+                reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near, near.count,
             )  # fmt: skip
-            n = K.compact(self._pos, self._age, self._cell, n, self._removed, self._removed_count[:nchunks], K.CHUNK)
+            removed_count = self._removed_count[:nchunks]
+            moves = near.moves(removed_count, gather)
+            m = K.compact(self._pos, self._age, n, self._removed, removed_count, K.CHUNK, moves)
+            self._n = m
+            events = self.capacity_events
+            self._release(dt, source_velocity)
+            if near.gathering(gather) and self.capacity_events == events:  # a capacity drop reorders: gather nothing
+                near.index(self._pos, m, self._n, moves, gather)
         else:
             new = R.step_reference(
-                self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key, self._inv_h
-            )
-            pos, age, cell = R.compact_reference(*new[:3], new[3])
+                self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
+                uniform=uvel,
+            )  # fmt: skip
+            pos, age = R.compact_reference(*new[:2], new[2])
             n = len(age)
-            self._pos[:n], self._age[:n], self._cell[:n] = pos, age, cell
-        self._n = n
-        self._release(dt, source_velocity)
+            self._pos[:n], self._age[:n] = pos, age
+            self._n = n
+            self._release(dt, source_velocity)
+        self._near.moved()
         self.flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
         self.ages_time_s = self.time
-        self._hash_valid = False
 
     def _release(self, dt: float, source_velocity: np.ndarray) -> None:
         cfg = self.config
@@ -319,14 +347,11 @@ class LagrangianPlume:
         n = self._n
         if self.backend == "numba":
             self._n = K.release(
-                self._pos, self._age, self._cell, n, count, self._source, radius, dt,
-                source_velocity, self._diffusivity, self._rise, key, self._inv_h,
-            )  # fmt: skip
-        else:
-            pos, age, cell = R.release_reference(
-                count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key, self._inv_h
+                self._pos, self._age, n, count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key
             )
-            self._pos[n : n + count], self._age[n : n + count], self._cell[n : n + count] = pos, age, cell
+        else:
+            pos, age = R.release_reference(count, self._source, radius, dt, source_velocity, self._diffusivity, self._rise, key)
+            self._pos[n : n + count], self._age[n : n + count] = pos, age
             self._n = n + count
 
     def _make_room(self, k: int) -> None:
@@ -335,7 +360,10 @@ class LagrangianPlume:
         k = min(k, n)
         if k > 0:
             oldest = np.sort(np.argpartition(self._age[:n], n - k)[n - k :]).astype(np.int64)
-            self._n = K.compact(self._pos, self._age, self._cell, n, oldest, np.array([k], dtype=np.int64), 0)
+            self._n = K.compact(
+                self._pos, self._age, n, oldest, np.array([k], dtype=np.int64), 0, np.zeros((0, 2), dtype=np.int64)
+            )
+            self._hash_valid = False
         self.dropped_particles += k
         self.capacity_events += 1
         if not self._warned:
@@ -350,9 +378,27 @@ class LagrangianPlume:
     # ------------------------------------------------------------------------- sampling
     def _ensure_hash(self) -> None:
         if not self._hash_valid:
-            self._mask = np.uint64(_next_pow2(max(self._n, 64)) - 1)
-            K.build_hash(self._cell, self._n, self._mask, self._starts, self._order)
+            self._mask = np.uint64(next_pow2(max(self._n, 64)) - 1)
+            K.build_hash(self._pos, self._cell, self._n, self._inv_h, self._mask, self._starts, self._order)
             self._hash_valid = True
+
+    def _index(self, pts: np.ndarray, radius: float) -> tuple:
+        """(pos, cell, mask, starts, order) of a hash that answers the queries of ``radius`` around ``pts`` exactly.
+
+        The particles the last move gathered near the sensors, when every cell these queries visit
+        lies in the gathered box (they then meet the same particles in the same order as through
+        the full hash, so the sums are bit for bit the same); else the full hash, rebuilt if the
+        particles moved. A small query also widens the box the next move gathers (not while frozen:
+        no move comes, and the full hash, built once, answers).
+        """
+        # a frozen plume does not move: its full hash, built once, answers every query
+        near = None if self._frozen else self._near.lookup(pts, radius)
+        if near is not None:
+            self.near_queries += 1
+            return near
+        self.hash_queries += 1
+        self._ensure_hash()
+        return self._pos, self._cell, self._mask, self._starts, self._order
 
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
@@ -364,10 +410,8 @@ class LagrangianPlume:
             raise ValueError(f"radius = {radius!r}: must be finite and > 0")
         out = np.zeros(len(pts), dtype=np.int64)
         if self._n:
-            self._ensure_hash()
-            K.count_in_spheres(
-                pts, radius, self._pos, self._cell, self._mask, self._starts, self._order, self._inv_h, self._cell_box, out
-            )
+            pos, cell, mask, starts, order = self._index(pts, radius)
+            K.count_in_spheres(pts, radius, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out)
         return out
 
     def concentration(self, points, radius: float | None = None) -> np.ndarray:
@@ -384,11 +428,10 @@ class LagrangianPlume:
         cfg = self.config
         out = np.zeros(len(pts))
         if self._n:
-            self._ensure_hash()
+            pos, cell, mask, starts, order = self._index(pts, cfg.puff_cutoff_m)
             K.gaussian_puffs_at(
-                pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, self._pos, self._cell, self._mask, self._starts, self._order,
-                self._inv_h, self._cell_box, out,
-            )  # fmt: skip
+                pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
+            )
         return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
 
     def sample(self, points) -> np.ndarray:
@@ -400,21 +443,6 @@ class LagrangianPlume:
 
     def __repr__(self) -> str:
         return f"LagrangianPlume(n_particles={self._n}, time={self.time:.1f} s, frozen={self._frozen}, flow={self.flow!r})"
-
-
-def closed_form_obstacle(config: PlumeConfig, flow) -> str | None:
-    """Why the closed-form spin-up cannot develop a plume of ``config`` in ``flow``; None when it can.
-
-    It needs a uniform steady current (:class:`~plumesim.fields.flow.UniformFlow`), and with a
-    reflecting surface and seabed no vertical drift (no buoyant rise, no vertical current).
-    """
-    from plumesim.fields.flow import UniformFlow
-
-    if type(flow) is not UniformFlow:
-        return f"needs a uniform steady current (UniformFlow), not {type(flow).__name__}"
-    if config.vertical_boundary == "reflect" and (config.buoyancy_flux_m4ps3 > 0 or flow.velocity[2] != 0):
-        return "has no closed form for vertical_boundary='reflect' with a vertical drift (a buoyant rise or a vertical current)"
-    return None
 
 
 def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
