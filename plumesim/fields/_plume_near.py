@@ -90,13 +90,16 @@ class NearSet:
             self._moves = np.zeros((max(total, 2 * len(self._moves), 64), 2), dtype=np.int64)
         return self._moves[:total]
 
-    def index(self, pos: np.ndarray, m: int, n: int, moves: np.ndarray, gather: np.ndarray) -> None:
+    def index(self, pos: np.ndarray, m: int, n: int, moves: np.ndarray, gather: np.ndarray, nchunks: int) -> None:
         """Index the particles the step gathered, ``m`` left after ``compact`` and ``n`` after the release
-        (the released rows ``m`` to ``n`` are tested here), as a small hash; the set is then valid."""
-        most = int(self.count.sum()) + n - m
+        (the released rows ``m`` to ``n`` are tested here), as a small hash; the set is then valid.
+        ``nchunks``: the chunks the step's kernel wrote (the counts of higher ones are an earlier,
+        larger plume's)."""
+        count = self.count[:nchunks]
+        most = int(count.sum()) + n - m
         if len(self.order) < most:
             self._alloc(max(most, 2 * len(self.order), 1024))
-        k = K.near_candidates(pos, m, n, self.near, self.count, K.CHUNK, moves, self.inv_h, gather, self.idx)
+        k = K.near_candidates(pos, m, n, self.near, count, K.CHUNK, moves, self.inv_h, gather, self.idx)
         K.take_rows(pos, self.idx, k, self.pos)
         self.mask = np.uint64(next_pow2(max(k, 64)) - 1)
         K.build_hash(self.pos, self.cell, k, self.inv_h, self.mask, self.starts, self.order)

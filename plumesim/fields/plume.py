@@ -317,7 +317,7 @@ class LagrangianPlume:
             events = self.capacity_events
             self._release(dt, source_velocity)
             if near.gathering(gather) and self.capacity_events == events:  # a capacity drop reorders: gather nothing
-                near.index(self._pos, m, self._n, moves, gather)
+                near.index(self._pos, m, self._n, moves, gather, nchunks)
         else:
             new = R.step_reference(
                 self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,

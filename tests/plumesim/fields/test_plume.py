@@ -368,6 +368,29 @@ def test_near_set_follows_compaction_release_and_capacity_drops(seed, max_partic
         assert plume.dropped_particles > 0 and plume.near_queries == 0
 
 
+@pytest.mark.parametrize("threads", [1, 0])
+def test_near_set_reads_only_the_chunks_of_this_move(seed, threads):
+    """A plume held at two chunks' worth of particles (release 400/s, max_age 2 CHUNK / 400 s) crosses the
+    chunk boundary again and again; the counts a larger plume's move left in its top chunk are not this
+    move's (dynamic missions failed with "a survivor above the count that compact did not move")."""
+    from plumesim.fields import _plume_kernels as K
+
+    cfg = PlumeConfig(
+        source=(50.0, 0.0, -10.0), release_rate=400.0, diffusivity=(0.05, 0.05, 0.02), max_age=2 * K.CHUNK / 400.0,
+        sensing_kernel="gaussian", puff_sigma_m=0.5, update_interval_s=0.5, parallel_min_particles=10**9 if threads else 0,
+    )  # fmt: skip
+    plume = LagrangianPlume(cfg, UniformFlow((0.3, 0.0, 0.0)), seed=seed)
+    plume.spin_up(10.0, dt=0.5)
+    chunks = set()
+    for k in range(600):
+        x = 51.0 + 0.005 * k  # at the source: the newest particles, the top chunk's, are the ones gathered
+        points = np.array([[x, 0.1, -10.0], [x, -0.1, -10.0]])
+        np.testing.assert_array_equal(plume.sample(points), _full_hash_reading(plume, points))
+        plume.step(0.1)
+        chunks.add((plume.n_particles - 1) // K.CHUNK)
+    assert chunks == {1, 2} and plume.near_queries > 590
+
+
 def test_queries_far_outside_the_domain_gather_nothing_and_stay_exact(seed):
     """Small queries anywhere (1e300 m away, or straddling the domain's edge) only steer the next move's
     gather box, clipped to the domain's cells: the move neither fails nor gathers, and the readings are exact."""
