@@ -20,6 +20,7 @@ import os
 import sys
 
 from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_GL is checked
+from plumesim.commands._options import add_flight_options
 
 VIDEO_SPEEDUP = 24.0
 VIDEO_FPS = 15.0
@@ -27,14 +28,10 @@ _VIDEO_OPTIONS = {"VideoConfig.speedup": "--video-speedup", "VideoConfig.fps": "
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
-    import tasks
-    from plumesim.planner import STRATEGIES
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("--out", type=cli.output_path, default="out/demo", help="output folder (default out/demo)")
-    parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="dual")
-    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
+    add_flight_options(parser)
     parser.add_argument("--no-video", action="store_true", help="no mission video")
     parser.add_argument(
         "--video-speedup",

@@ -15,19 +15,14 @@ import json
 import sys
 
 from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_GL is checked
+from plumesim.commands._options import add_flight_options
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
-    import tasks
-    from plumesim.planner import STRATEGIES
     from plumesim.vehicle.config import HYDRODYNAMICS_MODELS
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
-    parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument(
-        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
-    )
-    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
+    add_flight_options(parser)
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
     parser.add_argument("--out", type=cli.output_path, default=None, help="folder for the log, summary and figures")

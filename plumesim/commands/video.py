@@ -18,22 +18,17 @@ could not be written (a full disk: none was left).
 """
 
 from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_GL is checked (and started)
+from plumesim.commands._options import add_flight_options
 
 _OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "speedup": "--speedup", "start_s": "--start",
             "duration_s": "--duration", "hold_end_s": "--hold", "crf": "--crf"}  # fmt: skip
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
-    import tasks
-    from plumesim.planner import STRATEGIES
     from plumesim.render.config import RENDER_VIEWS, RenderConfig, VideoConfig
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
-    parser.add_argument("--task", choices=tasks.ALL_TASKS, default="straight")
-    parser.add_argument(
-        "--strategy", choices=STRATEGIES, default="dual", help="dual: two chemical sensors; flow: the flow-sensor baseline"
-    )
-    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
+    add_flight_options(parser)
     parser.add_argument(
         "--out", type=cli.output_path, default=None, help="the .mp4 to write (default: none with --frames, else mission.mp4)"
     )
