@@ -1,13 +1,14 @@
-"""Whole MuJoCo missions against numbers recorded before issue 14's host-side speed-ups (slow).
+"""Whole MuJoCo missions against numbers recorded from main (slow).
 
 Seed 0 of straight, meander and dynamic with the dual strategy: the summary (declaration, time,
 error, distance, evidence ...; the wall time apart) and a SHA-256 of every recorded column (the
 trajectory, headings, readings, behaviours), and the planner's log. Changes meant to be pure
 speed-ups must leave every one of them identical, bit for bit.
 
-The reference was recorded on the development machine from main before those changes; floating
-point results may differ in the last bits on another CPU (BLAS kernels, libm), and a deliberate
-physics change (another spin-up) changes them too. Then record it again, on the code before the
+First recorded before issue 14's host-side speed-ups (which left it identical, as did the step
+kernel and the near set); recorded again after the closed-form spin-up, which draws other straight
+plumes. Floating point results may differ in the last bits on another CPU (BLAS kernels, libm),
+and a deliberate physics change changes them too: then record it again, on the code before the
 change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write``.
 """
 
