@@ -12,6 +12,7 @@ itself from the navigation positions it receives, as a vehicle would from its na
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -75,7 +76,15 @@ def cross_side(heading_rad: float, reference_rad: float) -> str:
 class PlannerContext:
     """The planner's memory during one mission."""
 
-    def __init__(self, *, speed_mps: float, depth_m: float, log: PlannerLog, replan_threshold_rad: float = math.inf):
+    def __init__(
+        self,
+        *,
+        speed_mps: float,
+        depth_m: float,
+        log: PlannerLog,
+        replan_threshold_rad: float = math.inf,
+        track_memory_s: float = 0.0,
+    ):
         self.speed_mps = speed_mps
         self.depth_m = depth_m
         self.log = log
@@ -91,8 +100,10 @@ class PlannerContext:
         self.detections: list[tuple[float, float]] = []
         """Every detection point of the mission, in order (dual_robust's source estimate reads them)."""
         self._odometer_at_detection: float | None = None
-        self._track: list[tuple[float, float, float, bool]] = []
-        """(time, x, y, detected) of the sensors' midpoint every cycle (dual_robust's verification reads it)."""
+        self.track_memory_s = float(track_memory_s)
+        """How long the sensors' track is kept (s); 0: not kept (only dual_robust's verification reads it)."""
+        self._track: collections.deque[tuple[float, float, float, bool]] = collections.deque()
+        """(time, x, y, detected) of the sensors' midpoint every cycle of the last ``track_memory_s``."""
 
         self.flow_dir_rad = 0.0
         """f_dir: the (assumed or measured) direction the plume develops along, for Find-Plume."""
@@ -132,20 +143,20 @@ class PlannerContext:
         if self._last_xy is not None:
             self.odometer_m += math.hypot(inp.position_xy[0] - self._last_xy[0], inp.position_xy[1] - self._last_xy[1])
         self._last_xy = inp.position_xy
-        nose = inp.nose_xy
-        self._track.append((inp.time_s, nose[0], nose[1], bool(inp.detected)))
+        if self.track_memory_s > 0.0:
+            nose = inp.nose_xy
+            self._track.append((inp.time_s, nose[0], nose[1], bool(inp.detected)))
+            while self._track[0][0] < inp.time_s - self.track_memory_s:
+                self._track.popleft()
         if inp.detected:
             # Section III.B: the detected location is where the detecting sensor was (the nose).
             self.last_detection_xy = inp.detection_xy
             self.detections.append(inp.detection_xy)
             self._odometer_at_detection = self.odometer_m
 
-    def recent_track(self, memory_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """The sensors' midpoints of the last ``memory_s`` seconds (n x 2) and whether each cycle detected."""
-        start = len(self._track)
-        while start > 0 and self._track[start - 1][0] >= self.time_s - memory_s:
-            start -= 1
-        rows = np.array(self._track[start:], dtype=float).reshape(-1, 4)
+    def recent_track(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sensors' midpoints of the last ``track_memory_s`` seconds (n x 2) and whether each cycle detected."""
+        rows = np.array(self._track, dtype=float).reshape(-1, 4)
         return rows[:, 1:3], rows[:, 3] > 0.5
 
     @property

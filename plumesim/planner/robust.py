@@ -378,10 +378,6 @@ class Verify(Behaviour):
 
     def __init__(self, cfg: RobustPlannerConfig):
         self.cfg = cfg
-        self.estimator = cfg.source_estimator
-        self.upflow_m = float(cfg.verify_upflow_m)
-        self.half_width_m = float(cfg.verify_half_width_m)
-        self.margin_m = float(cfg.verify_margin_m)
         self._end_xy: tuple[float, float] | None = None
         self._leg_dir = 0.0
         self._mark = 0.0
@@ -391,18 +387,18 @@ class Verify(Behaviour):
         estimate = ctx.candidate["estimate_xy"]
         cfg = self.cfg
         axis = local_frame_axis(ctx.reference_dir_rad)  # down the plume
-        lo, hi = -self.half_width_m, self.half_width_m
+        lo, hi = -cfg.verify_half_width_m, cfg.verify_half_width_m
         if cfg.verify_reuse_sweeps:
-            track_xy, detected = ctx.recent_track(cfg.verify_memory_s)
-            lo, hi = unswept_span(track_xy, detected, estimate, ctx.reference_dir_rad, near_m=self.margin_m,
-                                  far_m=self.upflow_m + cfg.verify_band_m, half_width_m=self.half_width_m,
+            track_xy, detected = ctx.recent_track()
+            lo, hi = unswept_span(track_xy, detected, estimate, ctx.reference_dir_rad, near_m=cfg.verify_margin_m,
+                                  far_m=cfg.verify_upflow_m + cfg.verify_band_m, half_width_m=cfg.verify_half_width_m,
                                   gap_m=cfg.verify_gap_m)  # fmt: skip
             if hi <= lo:
                 return self._declare(ctx, "the ground up-flow was just swept clean")
         # Start at the end nearer the vehicle so that the leg begins with the least turning.
         y_vehicle = to_local(np.asarray(inp.position_xy), estimate, axis)[1]
         first, last = (lo, hi) if abs(y_vehicle - lo) <= abs(y_vehicle - hi) else (hi, lo)
-        local = np.array([(-self.upflow_m, first), (-self.upflow_m, last)])
+        local = np.array([(-cfg.verify_upflow_m, first), (-cfg.verify_upflow_m, last)])
         start, end = (tuple(float(v) for v in p) for p in from_local(local, estimate, axis))
         self._end_xy = end
         self._leg_dir = math.atan2(end[1] - start[1], end[0] - start[0])
@@ -413,7 +409,7 @@ class Verify(Behaviour):
         command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
         return Result(
             command=command,
-            reason=f"verification leg {self.upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f}), {first:+.1f} to {last:+.1f} m across",
+            reason=f"verification leg {cfg.verify_upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f}), {first:+.1f} to {last:+.1f} m across",
         )
 
     def _declare(self, ctx: PlannerContext, why: str) -> Result:
@@ -425,7 +421,7 @@ class Verify(Behaviour):
             cand["points_xy"],
             cand["span_m"],
             "GuardedDeclareSource",
-            estimator=self.estimator,
+            estimator=self.cfg.source_estimator,
             cl_dir_rad=ctx.reference_dir_rad,
             radius_m=cand["radius_m"],
             lcdp_s_all=ctx.lcdp_s,
@@ -437,7 +433,7 @@ class Verify(Behaviour):
         estimate = ctx.candidate["estimate_xy"]
         if inp.detected:
             x_local = to_local(np.asarray(inp.detection_xy), estimate, local_frame_axis(ctx.reference_dir_rad))[0]
-            if x_local < -self.margin_m:
+            if x_local < -self.cfg.verify_margin_m:
                 # The plume goes on up-flow: the candidate is not the source. The LCDP-S stay (a
                 # cluster further up will include them), the next candidate's tip will be up-flow
                 # of this detection, which joins the evidence.
@@ -464,6 +460,12 @@ class RobustDualPlanner(DualSensorPlanner):
 
     def __init__(self, config: RobustPlannerConfig | None = None):
         super().__init__(config)
+
+    def _base_context(self, **kwargs):
+        # Rule 3's verification reads the sensors' track of the last verify_memory_s.
+        return super()._base_context(
+            track_memory_s=self.config.verify_memory_s if self.config.verify_reuse_sweeps else 0.0, **kwargs
+        )
 
     def _build(self) -> Coordinator:
         cfg = self.config

@@ -225,7 +225,7 @@ def test_a_half_swept_width_gets_half_a_leg(driver_for):
     ctx = driver.planner.context
     ctx.lcdp_s.extend(COMPACT)
     for k, y in enumerate(np.arange(-10.0, 3.01, 0.5)):  # across from -10 to 3 m, 4 m up-flow of (50, 0.5)
-        ctx._track.append((driver.time_s - 10.0 + 0.01 * k, 46.0, 0.5 + y, False))
+        ctx._track.append((driver.time_s - 10.0 + 0.01 * k, 46.0, 0.5 + y, False))  # the sweep, as observe() keeps it
     ctx.detections.extend(COMPACT)
     out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
     assert out.outcome == "candidate"
@@ -289,3 +289,14 @@ def test_robust_config_names_bad_values():
     with pytest.raises(ConfigError, match="RobustPlannerConfig.source_estimator = 'x'"):
         RobustPlannerConfig(source_estimator="x")
     assert RobustPlannerConfig(source_estimator="most_left").source_estimator == "most_left"
+
+
+def test_only_dual_robust_keeps_the_sensors_track_and_only_its_memory(driver_for):
+    # Rule 3 reads the last verify_memory_s of the track; the paper's planner keeps none.
+    paper = driver_for(make_planner("dual"))
+    paper.run(50)
+    assert len(paper.planner.context._track) == 0
+    robust = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0)))
+    robust.run(100)  # 10 s at 10 Hz
+    track_xy, detected = robust.planner.context.recent_track()
+    assert len(track_xy) == 21 and not detected.any()  # the samples of the last 2 s, both ends included
