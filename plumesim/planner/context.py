@@ -154,9 +154,12 @@ class PlannerContext:
             self.detections.append(inp.detection_xy)
             self._odometer_at_detection = self.odometer_m
 
-    def recent_track(self) -> tuple[np.ndarray, np.ndarray]:
-        """The sensors' midpoints of the last ``track_memory_s`` seconds (n x 2) and whether each cycle detected."""
+    def recent_track(self, memory_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The sensors' midpoints of the last ``memory_s`` seconds (default and at most
+        ``track_memory_s``; n x 2) and whether each cycle detected."""
         rows = np.array(self._track, dtype=float).reshape(-1, 4)
+        if memory_s is not None:
+            rows = rows[rows[:, 0] >= self.time_s - memory_s]
         return rows[:, 1:3], rows[:, 3] > 0.5
 
     @property

@@ -27,6 +27,7 @@ import numpy as np
 from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
 
 __all__ = [
+    "upflow_offset_posterior",
     "OK",
     "NOT_ENOUGH_POINTS",
     "VERTICAL",
@@ -389,6 +390,43 @@ y in the local frame (eq. 5-6); 'most_left', "the most left of the LCDP-S in the
 coordinate system"."""
 
 
+def upflow_offset_posterior(
+    track_xy, detected, tip_xy, cl_dir_rad: float, *, reach_m: float, half_width_m: float, limit_m: float, band_m: float,
+    step_m: float = 0.05,
+) -> float:  # fmt: skip
+    """dual_robust's along-plume correction to the tip of the detections (m, + up-flow): the
+    posterior mean of where the plume starts, from the samples that did *not* detect.
+
+    The plume starts at the source and reaches ``reach_m`` up-flow of it at most (the source's
+    own puffs), so the tip of the detections lies at most ``reach_m`` up-flow of the source: the
+    source is at ``s >= -reach_m`` from the tip. It is at most ``limit_m`` up-flow of the tip (the
+    verification leg, or a sweep, found no plume there). In between, every sample of the sensors
+    (``track_xy``, ``detected``) within ``half_width_m`` of the plume's axis through ``tip_xy`` and
+    up-flow of the tip, that did not detect, lies inside the plume if the source is at s (up-flow
+    of the sample less ``reach_m``), and there a sample detects with probability p: the share of
+    the samples detecting within ``band_m`` down-flow of the tip, the same width across. So the
+    likelihood of s is (1 - p) ** n(s), n(s) the non-detecting samples up-flow of the tip and
+    short of s + reach_m; with a flat prior on [-reach_m, limit_m) the posterior mean follows.
+    A tip that many clean samples lie just up-flow of moves down-flow toward -reach_m; one with
+    none stays up-flow. 0 when no sample lies in the band down-flow of the tip.
+    """
+    pts = _as_xy(track_xy)
+    det = np.asarray(detected, dtype=bool).reshape(-1)
+    if len(pts) == 0:
+        return 0.0
+    local = to_local(pts, tip_xy, local_frame_axis(cl_dir_rad))
+    upflow, inside = -local[:, 0], np.abs(local[:, 1]) <= half_width_m
+    below = inside & (upflow <= 0.0) & (upflow >= -band_m)
+    if not below.any():
+        return 0.0
+    p = min(max(float(det[below].mean()), 0.02), 0.98)
+    clean = np.sort(upflow[inside & ~det & (upflow > 0.0)])
+    s = np.arange(-reach_m, limit_m, step_m)
+    n = np.searchsorted(clean, s + reach_m, side="right")
+    weight = np.exp(n * math.log1p(-p))
+    return float((s * weight).sum() / weight.sum())
+
+
 def source_estimate_robust(
     cluster_xy,
     detections_xy,
@@ -399,6 +437,8 @@ def source_estimate_robust(
     plume_width_m: float,
     radius_base_m: float,
     radius_per_m: float,
+    track=None,
+    track_kwargs=None,
 ):
     """dual_robust's estimate from all the evidence near a declaring cluster, with the radius it states.
 
@@ -413,6 +453,10 @@ def source_estimate_robust(
     - along the plume, the most up-flow of them (the tip);
     - across it, the mid-range of those within ``band_m`` down-flow of the tip: both edges of
       the narrow plume near the source, whose midpoint is its axis.
+
+    - along it again, when the sensors' track ``(track_xy, detected)`` is given: the tip moved by
+      :func:`upflow_offset_posterior` (``track_kwargs``: its reach_m, half_width_m, limit_m;
+      band_m is this function's).
 
     The radius is ``radius_base_m`` plus ``radius_per_m`` times half of what the band misses of
     ``plume_width_m`` (a band that saw one edge only is unsure across the plume).
@@ -435,7 +479,13 @@ def source_estimate_robust(
     y_lo, y_hi = float(band[:, 1].min()), float(band[:, 1].max())
     missing = max(0.0, plume_width_m - (y_hi - y_lo) * scale)
     radius = radius_base_m + radius_per_m * 0.5 * missing
-    estimate = _world_estimate((tip, 0.5 * y_lo + 0.5 * y_hi), axis, scale)
+    y_axis = 0.5 * y_lo + 0.5 * y_hi
+    if track is not None:
+        tip_world = _world_estimate((tip, y_axis), axis, scale)
+        if tip_world.ok:
+            shift = upflow_offset_posterior(*track, tip_world.xy, cl_dir_rad, band_m=band_m, **(track_kwargs or {}))
+            tip -= shift / scale  # local x runs down the plume
+    estimate = _world_estimate((tip, y_axis), axis, scale)
     if not (estimate.ok and math.isfinite(radius)):
         return SourceEstimate(status=OUT_OF_RANGE), None
     return estimate, radius

@@ -26,8 +26,12 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    ``max_cl_offset_deg`` from the assumed up-flow, is refused (the latter re-maps the plume).
 4. **An estimate from all the evidence, with a radius**
    (:func:`~plumesim.planner.estimation.source_estimate_robust`): the up-flow tip of the cloud of
-   detections around the cluster along the plume, the mid-range of the detections just
-   down-flow of the tip across it, and a radius that grows when those saw one edge only,
+   detections around the cluster along the plume, moved by what the samples that did not detect
+   up-flow of it say (``estimate_from_track``:
+   :func:`~plumesim.planner.estimation.upflow_offset_posterior`: the tip lies up to
+   ``tip_reach_m`` up-flow of the source, and clean samples just up-flow of it put the source
+   there), the mid-range of the detections just down-flow of the tip across it, and a radius
+   that grows when those saw one edge only,
    calibrated so that it holds the true source in about 90 % of declarations (README: the
    coverage measured).
 5. **CL_dir held near the assumed up-flow** (``max_track_offset_deg``). In a plume whose
@@ -38,14 +42,24 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    direction"), which Find-Plume already assumes known (f_dir); a CL_dir held within the bound
    of f_dir + 180 deg keeps every Track-In heading gaining ground up-flow while the side test
    still steers across the plume.
+6. **A plume end that drifts is not a source** (``drift_points``, ``drift_step_m``). A meander
+   torn off a strongly meandering plume is carried down the flow whole; its up-flow end moves
+   down-flow at the current's speed. Each Reacquire finds that end again a little further
+   down, down-flow of the last LCDP, so the paper's rule marks an LCDP-S every cycle, in a
+   chain marching down the flow that never forms a cluster (dynamic_strong seed 8 spent 300 s
+   on one and reached the source too late to declare). A source stays put: when the last
+   ``drift_points`` LCDP-S, in the order gathered, each lie ``drift_step_m`` or more down-flow
+   (along f_dir) of the one before, the plume is forgotten and searched for again across the
+   flow, as rule 2 does.
 
-``ROBUST_TRANSITIONS`` (the paper's table, with three rows changed or added):
+``ROBUST_TRANSITIONS`` (the paper's table, with four rows changed or added):
 
 ================  ================  ==============  ============================================
 behaviour         outcome           next            rule
 ================  ================  ==============  ============================================
 track_in          wrong_cl_dir      find_plume      2: same-side losses; plume forgotten
 declare_source    wrong_cl_dir      find_plume      3: CL_dir far from up-flow; plume forgotten
+declare_source    drifting          find_plume      6: LCDP-S marching down-flow; plume forgotten
 declare_source    candidate         verify          3: a compact cluster, estimate and radius
 declare_source    not_declared      track_in        III.E / 3: tracking goes on
 verify            confirmed         return          3: no plume up-flow: declared
@@ -85,6 +99,7 @@ ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
     (TRACK_IN, "wrong_cl_dir"): FIND_PLUME,
     (DECLARE_SOURCE, "candidate"): VERIFY,
     (DECLARE_SOURCE, "wrong_cl_dir"): FIND_PLUME,
+    (DECLARE_SOURCE, "drifting"): FIND_PLUME,
     (DECLARE_SOURCE, "not_declared"): TRACK_IN,
     (VERIFY, "confirmed"): RETURN,
     (VERIFY, "refuted"): TRACK_IN,
@@ -151,11 +166,36 @@ class RobustPlannerConfig(PlannerConfig):
     verify_margin_m: float = 2.0
     """Rule 3: a detection refutes the candidate only this far up-flow of it (m): the leg itself
     is ``verify_upflow_m`` up-flow, the approach to it passes over the candidate."""
+    drift_points: int = 3
+    """Rule 6: this many LCDP-S in a row, each ``drift_step_m`` down-flow of the one before, mark a
+    drifting plume end (0 turns the rule off). Three: two steps; a source's LCDP-S scatter within
+    D_D = 20 m (III.E), and two 8 m steps down the flow in a row is rare there."""
+    drift_step_m: float = 8.0
+    """Rule 6: the least step down-flow between LCDP-S gathered one after the other (m): a
+    Reacquire cycle of 25-35 s at the mean current's 0.5 m/s carries a torn-off end 12-18 m
+    down (dynamic_strong seed 8: eight LCDP-S 12-15 m and about 30 s apart)."""
     estimate_near_m: float = 15.0
     """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
     estimate_band_m: float = 5.0
     """Rule 4: the detections this far down-flow of the tip give the plume's axis (m): the plume
     near the source is narrow there, wider further down (5 m measured best of 3, 5, 8, 12)."""
+    estimate_from_track: bool = True
+    """Rule 4: move the tip along the plume by what the samples that did not detect say
+    (:func:`~plumesim.planner.estimation.upflow_offset_posterior`); False: the tip itself. On the
+    logs of seeds 100-139 (100-199 on dynamic_strong) the mean error of the successes fell from
+    1.48, 1.45, 1.41 and 1.53 m to 1.32, 1.19, 1.12 and 1.36 m (straight, meander, dynamic,
+    dynamic_strong), no success lost (README, "How dual_robust was chosen")."""
+    tip_reach_m: float = 1.0
+    """Rule 4: how far up-flow of the source the tip of the detections may lie (m): the source's
+    own puffs reach up to 1.5 m (the tips measured on those logs lay up to 1.5 m up-flow of it);
+    of 0.75, 1 and 1.5 m, 1 m gave the smallest errors with no success lost."""
+    tip_half_width_m: float = 2.0
+    """Rule 4: a sample this close to the plume's axis (m) would have been in the plume: inside
+    the 2.5 m half-width of the detectable plume near the source (2 m against 1, 1.5 and 2.5 m on
+    those logs: the narrower bands count too few samples, the wider one its edges)."""
+    estimate_memory_s: float = 300.0
+    """Rule 4: the samples of the last this many seconds are the evidence (s): 120 s lost half of
+    the gain on those logs, 300 s none against the whole mission."""
     plume_width_m: float = 5.0
     """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
     puffs' 1.5 m reach on each side (plumesim.mission.scenarios)."""
@@ -187,8 +227,17 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "verify_memory_s", self.verify_memory_s)
         check_nonnegative(self, "verify_band_m", self.verify_band_m)
         check_positive(self, "verify_gap_m", self.verify_gap_m)
+        check_int(self, "drift_points", self.drift_points, low=0)
+        if self.drift_points == 1:
+            raise ConfigError("RobustPlannerConfig.drift_points", self.drift_points, "must be 0 (off) or at least 2")
+        check_positive(self, "drift_step_m", self.drift_step_m)
         check_positive(self, "estimate_near_m", self.estimate_near_m)
         check_positive(self, "estimate_band_m", self.estimate_band_m)
+        if not isinstance(self.estimate_from_track, bool):
+            raise ConfigError("RobustPlannerConfig.estimate_from_track", self.estimate_from_track, "must be True or False")
+        check_positive(self, "tip_reach_m", self.tip_reach_m)
+        check_positive(self, "tip_half_width_m", self.tip_half_width_m)
+        check_positive(self, "estimate_memory_s", self.estimate_memory_s)
         check_positive(self, "plume_width_m", self.plume_width_m)
         check_positive(self, "radius_base_m", self.radius_base_m)
         check_nonnegative(self, "radius_per_m", self.radius_per_m)
@@ -221,6 +270,18 @@ class RobustPlumeMapping(PlumeMapping):
     def _fit(self, ctx: PlannerContext) -> None:
         super()._fit(ctx)
         _clamp_to_upflow(ctx, self.limit_deg, "mapping")
+
+
+def drift_chain(points_xy, flow_dir_rad: float, count: int, step_m: float) -> float | None:
+    """Rule 6: the smallest down-flow step (m) of the last ``count`` points, in their order, when
+    every step is at least ``step_m`` down the flow (along ``flow_dir_rad``); None otherwise or when
+    ``count`` is 0 or there are fewer points."""
+    if count < 2 or len(points_xy) < count:
+        return None
+    pts = np.asarray(points_xy[-count:], dtype=float)
+    along = pts @ np.array([math.cos(flow_dir_rad), math.sin(flow_dir_rad)])
+    smallest = float(np.diff(along).min())
+    return smallest if smallest >= step_m else None
 
 
 def _upflow_offset_rad(ctx: PlannerContext) -> float:
@@ -294,7 +355,7 @@ class GuardedDeclareSource(Behaviour):
     too, inside the area and under a plausible CL_dir."""
 
     name = DECLARE_SOURCE
-    outcomes = ("candidate", "not_declared", "wrong_cl_dir")
+    outcomes = ("candidate", "not_declared", "wrong_cl_dir", "drifting")
 
     def __init__(self, cfg: RobustPlannerConfig):
         self.cfg = cfg
@@ -302,6 +363,11 @@ class GuardedDeclareSource(Behaviour):
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         cfg = self.cfg
         points = ctx.lcdp_s
+        drift = drift_chain(points, ctx.flow_dir_rad, cfg.drift_points, cfg.drift_step_m)
+        if drift is not None:
+            reason = f"the last {cfg.drift_points} LCDP-S each {drift:.1f} m or more down-flow of the one before: a drifting plume end, not a source"
+            _remap(ctx, points[-1], reason, cfg.remap_search_half_width_m)
+            return Result(outcome="drifting", reason=reason)
         cluster = upflow_cluster(points, ctx.reference_dir_rad, cfg.n_d, cfg.d_d_m)
         if not cluster.ok:
             return Result(outcome="not_declared", reason=f"{len(points)} LCDP-S: {cluster.status}")
@@ -326,6 +392,8 @@ class GuardedDeclareSource(Behaviour):
             plume_width_m=cfg.plume_width_m,
             radius_base_m=cfg.radius_base_m,
             radius_per_m=cfg.radius_per_m,
+            track=ctx.recent_track(cfg.estimate_memory_s) if cfg.estimate_from_track else None,
+            track_kwargs=dict(reach_m=cfg.tip_reach_m, half_width_m=cfg.tip_half_width_m, limit_m=cfg.verify_upflow_m),
         )
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
@@ -389,7 +457,7 @@ class Verify(Behaviour):
         axis = local_frame_axis(ctx.reference_dir_rad)  # down the plume
         lo, hi = -cfg.verify_half_width_m, cfg.verify_half_width_m
         if cfg.verify_reuse_sweeps:
-            track_xy, detected = ctx.recent_track()
+            track_xy, detected = ctx.recent_track(cfg.verify_memory_s)
             lo, hi = unswept_span(track_xy, detected, estimate, ctx.reference_dir_rad, near_m=cfg.verify_margin_m,
                                   far_m=cfg.verify_upflow_m + cfg.verify_band_m, half_width_m=cfg.verify_half_width_m,
                                   gap_m=cfg.verify_gap_m)  # fmt: skip
@@ -462,10 +530,13 @@ class RobustDualPlanner(DualSensorPlanner):
         super().__init__(config)
 
     def _base_context(self, **kwargs):
-        # Rule 3's verification reads the sensors' track of the last verify_memory_s.
-        return super()._base_context(
-            track_memory_s=self.config.verify_memory_s if self.config.verify_reuse_sweeps else 0.0, **kwargs
+        # Rule 3's verification reads the sensors' track of the last verify_memory_s, rule 4's
+        # estimate that of the last estimate_memory_s.
+        cfg = self.config
+        memory = max(
+            cfg.verify_memory_s if cfg.verify_reuse_sweeps else 0.0, cfg.estimate_memory_s if cfg.estimate_from_track else 0.0
         )
+        return super()._base_context(track_memory_s=memory, **kwargs)
 
     def _build(self) -> Coordinator:
         cfg = self.config

@@ -23,6 +23,7 @@ from plumesim.planner.estimation import (
     source_estimate_eq56,
     source_estimate_most_upflow,
     upflow_cluster,
+    upflow_offset_posterior,
 )
 
 # --- eq. 3 and eq. 4 ----------------------------------------------------------------------
@@ -338,3 +339,67 @@ def test_property_robust_estimate_is_finite_or_says_why(points, detections, cl):
     est, radius = source_estimate_robust(points, detections, cl, **ROBUST)
     assert est.status in (OK, NOT_ENOUGH_POINTS, OUT_OF_RANGE)
     assert (est.xy is not None and all(map(math.isfinite, est.xy)) and math.isfinite(radius)) if est.ok else radius is None
+
+
+POSTERIOR = dict(reach_m=1.0, half_width_m=2.0, limit_m=4.0, band_m=5.0)
+
+
+def _samples(along_up, across=0.0, detected=False, tip=(50.0, 0.0)):
+    """Samples on a plume along -x from ``tip`` (CL_dir 180 deg): ``along_up`` m up-flow of the tip."""
+    xy = [(tip[0] - u, tip[1] + across) for u in along_up]
+    return xy, [detected] * len(xy)
+
+
+def test_the_up_flow_offset_is_the_posterior_mean_of_where_the_plume_starts():
+    # Half the samples down-flow of the tip detect: p = 0.5.
+    below_xy, below_det = _samples(np.linspace(-4.0, 0.0, 20))
+    below_det = [k % 2 == 0 for k in range(20)]
+    # No clean sample up-flow of the tip: the flat prior's mean over [-1, 4) m.
+    s = upflow_offset_posterior(below_xy, below_det, (50.0, 0.0), math.pi, **POSTERIOR)
+    assert s == pytest.approx(np.arange(-1.0, 4.0, 0.05).mean())
+    # Clean samples every 0.1 m from 0.12 m up-flow of the tip to 4 m (off the grid: no ties): the plume cannot start much past the
+    # tip less the 1 m reach; n(s) samples make s (1 - p)^n(s) less likely.
+    up_xy, up_det = _samples(np.arange(0.12, 4.0, 0.1))
+    s = upflow_offset_posterior(below_xy + up_xy, below_det + up_det, (50.0, 0.0), math.pi, **POSTERIOR)
+    grid = np.arange(-1.0, 4.0, 0.05)
+    n = np.array([np.sum(np.arange(0.12, 4.0, 0.1) <= g + 1.0) for g in grid])
+    assert s == pytest.approx((grid * 0.5**n).sum() / (0.5**n).sum(), abs=1e-9)
+    assert -1.0 < s < -0.85
+    # The same clean samples 3 m off the axis (outside its 2 m) say nothing.
+    off_xy, off_det = _samples(np.arange(0.12, 4.0, 0.1), across=3.0)
+    assert upflow_offset_posterior(below_xy + off_xy, below_det + off_det, (50.0, 0.0), math.pi, **POSTERIOR) == pytest.approx(
+        np.arange(-1.0, 4.0, 0.05).mean()
+    )
+    # Clean samples down-flow of the tip are no evidence on where the plume starts.
+    more_xy, more_det = _samples(np.arange(-4.0, 0.0, 0.1))
+    assert upflow_offset_posterior(below_xy + more_xy, below_det + more_det, (50.0, 0.0), math.pi, **POSTERIOR) > 1.0
+    # Nothing down-flow of the tip to measure p from: the tip stays.
+    assert upflow_offset_posterior(up_xy, up_det, (50.0, 0.0), math.pi, **POSTERIOR) == 0.0
+    assert upflow_offset_posterior([], [], (50.0, 0.0), math.pi, **POSTERIOR) == 0.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    # 0.013 m off every boundary the function draws (the tip, the band's ends, the half-width, its
+    # 0.05 m grid), where rounding in the rotation could tip a sample either way
+    along=st.lists(st.integers(-60, 60).map(lambda k: k / 10 + 0.013), min_size=1, max_size=30),
+    across=st.lists(st.integers(-30, 30).map(lambda k: k / 10 + 0.013), min_size=30, max_size=30),
+    detected=st.lists(st.booleans(), min_size=30, max_size=30),
+    angle=st.floats(-math.pi, math.pi),
+)
+def test_property_up_flow_offset_is_bounded_and_turns_with_the_plume(along, across, detected, angle):
+    tip = np.array([50.0, -20.0])
+    up = np.array([math.cos(angle), math.sin(angle)])
+    left = np.array([-up[1], up[0]])
+    xy = [tuple(tip + a * up + c * left) for a, c in zip(along, across)]
+    det = detected[: len(xy)]
+    s = upflow_offset_posterior(xy, det, tuple(tip), angle, **POSTERIOR)
+    assert -1.0 - 1e-12 <= s < 4.0
+    # the same samples about a plume along -x through the origin: the same offset
+    xy0 = [(-a, c) for a, c in zip(along, across)]
+    assert upflow_offset_posterior(xy0, det, (0.0, 0.0), math.pi, **POSTERIOR) == pytest.approx(s, abs=1e-9)
+    # with the track, the robust estimate moves by that offset along the plume
+    est0, _ = source_estimate_robust([tuple(tip)], [tuple(tip)], angle, **ROBUST)
+    est1, _ = source_estimate_robust([tuple(tip)], [tuple(tip)], angle, **ROBUST, track=(xy, det),
+                                     track_kwargs=dict(reach_m=1.0, half_width_m=2.0, limit_m=4.0))  # fmt: skip
+    assert np.array(est1.xy) == pytest.approx(np.array(est0.xy) + s * up, abs=1e-6)

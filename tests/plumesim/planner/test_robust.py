@@ -8,11 +8,14 @@ import pytest
 from plumesim.geometry import signed_offset, to_local
 from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner import ROBUST_TRANSITIONS, PlannerConfig, RobustDualPlanner, RobustPlannerConfig, make_planner
+from plumesim.planner.estimation import upflow_offset_posterior
 from tests.plumesim.planner.test_fsm import into_track_in, last_transition, lcdp_s_cycle, mapped
 
 
 def known_cl_robust(**kw):
-    return RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=180.0, **kw))
+    """A planner that knows CL_dir; its estimate is the tip of the scripted detections (rule 4's
+    move of the tip by the clean samples has a test of its own)."""
+    return RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=180.0, **{"estimate_from_track": False, **kw}))
 
 
 def leg_flying(**kw):
@@ -288,6 +291,10 @@ def test_robust_config_names_bad_values():
         RobustPlannerConfig(verify_half_width_m=-1.0)
     with pytest.raises(ConfigError, match="RobustPlannerConfig.source_estimator = 'x'"):
         RobustPlannerConfig(source_estimator="x")
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.drift_points = 1: must be 0 .off. or at least 2"):
+        RobustPlannerConfig(drift_points=1)
+    with pytest.raises(ConfigError, match="RobustPlannerConfig.drift_step_m = 0.0"):
+        RobustPlannerConfig(drift_step_m=0.0)
     assert RobustPlannerConfig(source_estimator="most_left").source_estimator == "most_left"
 
 
@@ -296,7 +303,63 @@ def test_only_dual_robust_keeps_the_sensors_track_and_only_its_memory(driver_for
     paper = driver_for(make_planner("dual"))
     paper.run(50)
     assert len(paper.planner.context._track) == 0
-    robust = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0)))
+    robust = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0, estimate_memory_s=3.0)))
     robust.run(100)  # 10 s at 10 Hz
     track_xy, detected = robust.planner.context.recent_track()
-    assert len(track_xy) == 21 and not detected.any()  # the samples of the last 2 s, both ends included
+    assert len(track_xy) == 31 and not detected.any()  # the samples of the last 3 s, both ends included
+    assert len(robust.planner.context.recent_track(2.0)[0]) == 21  # Verify's 2 s of them
+    off = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0, estimate_from_track=False)))
+    off.run(100)
+    assert len(off.planner.context.recent_track()[0]) == 21
+
+
+def test_the_tip_moves_down_flow_by_the_clean_samples_up_flow_of_it(driver_for):
+    # Rule 4 with the track: the scripted Reacquire rectangles swept the plume 4.5 m up-flow of
+    # each LCDP-S and detected nothing there; the estimate moves from the tip (50, 0.5) down-flow
+    # (+x), by what upflow_offset_posterior gives for the planner's own track.
+    driver = driver_for(known_cl_robust(estimate_from_track=True))
+    out = to_candidate(driver)
+    assert out.declared
+    ctx = driver.planner.context
+    cfg = driver.planner.config
+    shift = upflow_offset_posterior(
+        *ctx.recent_track(cfg.estimate_memory_s), (50.0, 0.5), math.pi, reach_m=cfg.tip_reach_m,
+        half_width_m=cfg.tip_half_width_m, limit_m=cfg.verify_upflow_m, band_m=cfg.estimate_band_m,
+    )  # fmt: skip
+    assert -cfg.tip_reach_m <= shift < 0.0
+    assert out.source_estimate_xy == pytest.approx((50.0 - shift, 0.5))
+
+
+# --- rule 6: a plume end that drifts down the flow is not a source -----------------------------
+
+DRIFTING = [(160.0, 50.0), (171.0, 48.0), (185.0, 51.0)]  # gathered in this order, 11 and 14 m down-flow (+x)
+
+
+def test_lcdp_s_marching_down_flow_forget_the_plume_and_search_again(driver_for):
+    driver = driver_for(known_cl_robust())
+    into_track_in(driver)
+    ctx = driver.planner.context
+    ctx.lcdp_s.extend(DRIFTING)
+    out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
+    assert out.outcome == "drifting" and "each 11.0 m or more down-flow" in out.reason
+    assert ctx.lcdp_s == [] and ctx.find_toward_xy == DRIFTING[-1]
+    assert ctx.find_y_window == pytest.approx((51.0 - 60.0, 51.0 + 60.0))
+    assert ROBUST_TRANSITIONS[("declare_source", "drifting")] == "find_plume"
+
+
+@pytest.mark.parametrize(
+    "points, kw",
+    [
+        (DRIFTING[::-1], {}),  # the same points gathered up the flow: the normal approach to a source
+        ([(160.0, 50.0), (167.0, 48.0), (185.0, 51.0)], {}),  # one step of 7 m < 8 m
+        ([(150.0, 0.0), *DRIFTING[1:]], {"drift_points": 4}),  # four asked for, three in the chain
+        (DRIFTING, {"drift_points": 0}),  # the rule off
+    ],
+)
+def test_lcdp_s_that_do_not_march_down_flow_keep_the_plume(driver_for, points, kw):
+    driver = driver_for(known_cl_robust(**kw))
+    into_track_in(driver)
+    ctx = driver.planner.context
+    ctx.lcdp_s.extend(points)
+    out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
+    assert out.outcome == "not_declared" and len(ctx.lcdp_s) == len(points)
