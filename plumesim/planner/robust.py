@@ -108,7 +108,7 @@ ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
 
 @config
 class RobustPlannerConfig(PlannerConfig):
-    """The paper's parameters (PlannerConfig) and those of the five rules of ``dual_robust``."""
+    """The paper's parameters (PlannerConfig) and those of the six rules of ``dual_robust``."""
 
     source_estimator: str = "robust"
     """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
@@ -521,7 +521,7 @@ class Verify(Behaviour):
 
 
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-5 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-6 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig
