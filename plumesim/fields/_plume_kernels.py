@@ -52,9 +52,12 @@ _BITS21 = np.uint64((1 << 21) - 1)
 _SH21 = np.uint64(21)
 _SH42 = np.uint64(42)
 _INV21 = 1.0 / (1 << 21)
+_CENTRE = np.int64(1 - (1 << 21))
 
 CHUNK = 2048
 """Particles per work item of the parallel step: fixed, so removals do not depend on the thread count."""
+BLOCK = 256
+"""Particles a step moves before it tests them for removal and gathering (a few kB: still in L1)."""
 CELL_OFFSET = 1 << 20
 """Cell indices are packed as 21-bit fields offset by this; a domain spans fewer than 2**20 cells per axis."""
 MODE_ROWS, MODE_GRID, MODE_UNIFORM = 0, 1, 2
@@ -110,63 +113,141 @@ def _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
 
 
 @numba.njit(cache=True, inline="always")
-def _step_chunk(
-    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count,
+def _centred(key, counter):
+    """The word for ``counter`` of stream ``key`` as three odd integers m in (-2**21, 2**21), as floats:
+    ``2 u - 1 = m * 2**-21`` exactly for the uniforms u of :func:`_uniforms`, so ``amp * (2 u - 1)``
+    is ``(amp * 2**-21) * m``, bit for bit (both are the exact product rounded once)."""
+    h = mix64(key + (np.uint64(counter) + np.uint64(1)) * GAMMA)
+    m0 = np.float64(2 * np.int64(h & _BITS21) + _CENTRE)
+    m1 = np.float64(2 * np.int64((h >> _SH21) & _BITS21) + _CENTRE)
+    m2 = np.float64(2 * np.int64((h >> _SH42) & _BITS21) + _CENTRE)
+    return m0, m1, m2
+
+
+@numba.njit(cache=True, inline="always")
+def _move_span(
+    flat, age, pvel, lo, hi, dt, s0, s1, s2, mode, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key, buoyant, rise, reflect,
+    zmin, zmax,
 ):  # fmt: skip
-    """Move the particles of chunk c (see :func:`step_particles`)."""
-    lo = c * CHUNK
-    hi = min(n, lo + CHUNK)
-    # everything read-only in the loop is a local: stores to pos and age cannot alias it then
-    a0, a1, a2 = amp[0], amp[1], amp[2]
-    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
-    buoyant = rise[0] > 0.0
-    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
-    do_gather = g0 < g1
-    # a first, loose test along x that almost every particle fails, predictably (half of them fail
-    # x >= g0 and the others x < g1, which a branch cannot predict)
-    gxc = 0.5 * (g0 + g1)
-    gxh = 0.5 * (g1 - g0) + 1.0
-    x0, y0, inv_dx, inv_dy = grid[0], grid[1], grid[2], grid[3]
-    u = uvel[0]
-    v = uvel[1]
-    w = uvel[2]
-    count = 0
-    found = 0
-    for i in range(lo, hi):
-        x = pos[i, 0]
-        y = pos[i, 1]
-        z = pos[i, 2]
+    """Move particles ``lo`` to ``hi`` (see :func:`step_particles`; ``flat``: the positions as one row,
+    ``s = amp * 2**-21``, see :func:`_centred`).
+
+    The loop runs over slices indexed from 0, so numba needs no negative-index fix-up and LLVM
+    can vectorise it; called with constant ``mode``, ``buoyant`` and ``reflect`` it has no branch.
+    """
+    p = flat[3 * lo : 3 * hi]
+    ages = age[lo:hi]
+    for j in range(hi - lo):
+        x = p[3 * j]
+        y = p[3 * j + 1]
+        z = p[3 * j + 2]
         if mode == MODE_GRID:
             u, v, w = bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
         elif mode == MODE_ROWS:
-            u = pvel[i, 0]
-            v = pvel[i, 1]
-            w = pvel[i, 2]
-        r0, r1, r2 = _uniforms(key, i)
-        a = age[i]
-        x += u * dt + a0 * (2.0 * r0 - 1.0)
-        y += v * dt + a1 * (2.0 * r1 - 1.0)
+            r = np.uint64(lo + j)  # unsigned: no negative-index fix-up
+            u = pvel[r, 0]
+            v = pvel[r, 1]
+            w = pvel[r, 2]
+        m0, m1, m2 = _centred(key, lo + j)
+        a = ages[j]
+        x += u * dt + s0 * m0
+        y += v * dt + s1 * m1
         if buoyant:
-            z += w * dt + a2 * (2.0 * r2 - 1.0) + (_rise(a + dt, rise) - _rise(a, rise))
+            z += w * dt + s2 * m2 + (_rise(a + dt, rise) - _rise(a, rise))
         else:
-            z += w * dt + a2 * (2.0 * r2 - 1.0) + 0.0
+            z += w * dt + s2 * m2 + 0.0
         a += dt
         if reflect:
             if z > zmax:
                 z = max(2.0 * zmax - z, zmin)
             elif z < zmin:
                 z = min(2.0 * zmin - z, zmax)
-        pos[i, 0] = x
-        pos[i, 1] = y
-        pos[i, 2] = z
-        age[i] = a
-        if x < xmin or x > xmax or y < ymin or y > ymax or z < zmin or z > zmax or a > max_age:
-            removed[lo + count] = i
-            count += 1
-        elif do_gather and abs(x * inv_h - gxc) < gxh and _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
-            near[lo + found] = i
-            found += 1
+        p[3 * j] = x
+        p[3 * j + 1] = y
+        p[3 * j + 2] = z
+        ages[j] = a
+
+
+@numba.njit(cache=True, inline="always")
+def _any_listed(flat, age, lo, hi, box, max_age, near_box):
+    """Whether a particle in ``lo`` to ``hi`` is outside ``box``, older than ``max_age`` or inside the
+    metre box ``near_box`` (a loose bound of the gather cells): a branch-free, vectorised test."""
+    p = flat[3 * lo : 3 * hi]
+    ages = age[lo:hi]
+    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
+    lx, hx, ly, hy, lz, hz = near_box
+    found = False
+    for j in range(hi - lo):
+        x = p[3 * j]
+        y = p[3 * j + 1]
+        z = p[3 * j + 2]
+        out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax) | (z < zmin) | (z > zmax) | (ages[j] > max_age)
+        found |= out | ((x >= lx) & (x < hx) & (y >= ly) & (y < hy) & (z >= lz) & (z < hz))
+    return found
+
+
+@numba.njit(cache=True, inline="always")
+def _step_chunk(
+    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count,
+):  # fmt: skip
+    """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
+
+    Each block is moved by :func:`_move_span`, then tested by :func:`_any_listed`; only a block
+    with a particle to remove or possibly to gather is scanned particle by particle, so the lists
+    are those of a scan of every particle, in the same order.
+    """
+    lo = c * CHUNK
+    hi = min(n, lo + CHUNK)
+    s0, s1, s2 = amp[0] * _INV21, amp[1] * _INV21, amp[2] * _INV21
+    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
+    buoyant = rise[0] > 0.0
+    plain = not buoyant and not reflect
+    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
+    do_gather = g0 < g1
+    # a first, loose test along x that almost every particle fails, predictably (half of them fail
+    # x >= g0 and the others x < g1, which a branch cannot predict)
+    gxc = 0.5 * (g0 + g1)
+    gxh = 0.5 * (g1 - g0) + 1.0
+    if do_gather:  # the gather cells in metres, a metre wider each way: floor(x inv_h) in [g0, g1) implies x in it
+        h = 1.0 / inv_h
+        near_box = (g0 * h - 1.0, g1 * h + 1.0, g2 * h - 1.0, g3 * h + 1.0, g4 * h - 1.0, g5 * h + 1.0)
+    else:
+        near_box = (np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf)
+    x0, y0, inv_dx, inv_dy = grid[0], grid[1], grid[2], grid[3]
+    u = uvel[0]
+    v = uvel[1]
+    w = uvel[2]
+    flat = pos.reshape(pos.size)
+    count = 0
+    found = 0
+    for b in range(lo, hi, BLOCK):
+        e = min(hi, b + BLOCK)
+        # the common cases with constant arguments, so that each is compiled without branches
+        if plain and mode == MODE_UNIFORM:
+            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
+                       False, rise, False, zmin, zmax)  # fmt: skip
+        elif plain and mode == MODE_GRID:
+            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_GRID, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
+                       False, rise, False, zmin, zmax)  # fmt: skip
+        elif plain and mode == MODE_ROWS:
+            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
+                       False, rise, False, zmin, zmax)  # fmt: skip
+        else:
+            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, mode, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
+                       buoyant, rise, reflect, zmin, zmax)  # fmt: skip
+        if not _any_listed(flat, age, b, e, box, max_age, near_box):
+            continue
+        for i in range(b, e):
+            x = pos[i, 0]
+            y = pos[i, 1]
+            z = pos[i, 2]
+            if x < xmin or x > xmax or y < ymin or y > ymax or z < zmin or z > zmax or age[i] > max_age:
+                removed[lo + count] = i
+                count += 1
+            elif do_gather and abs(x * inv_h - gxc) < gxh and _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
+                near[lo + found] = i
+                found += 1
     removed_count[c] = count
     near_count[c] = found
 

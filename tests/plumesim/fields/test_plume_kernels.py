@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from plumesim.fields import _plume_kernels as K
+from plumesim.fields._flow_kernels import bilinear_at
 from plumesim.fields import _plume_reference as R
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
@@ -90,6 +91,100 @@ def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
     k = K.near_candidates(k_pos, m, m, near, near_counts, K.CHUNK, moves, inv_h, gather, idx)
     assert k == inside.sum() and np.all(np.diff(idx[:k]) > 0)
     np.testing.assert_array_equal(np.sort(before[inside], axis=0), np.sort(k_pos[idx[:k]], axis=0))
+
+
+@numba.njit
+def _one_by_one(pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+                removed, removed_count, near, near_count):  # fmt: skip
+    """The step as it was written before the blocked kernel: one particle at a time, tested as it moves."""
+    a0, a1, a2 = amp[0], amp[1], amp[2]
+    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
+    for c in range((n + K.CHUNK - 1) // K.CHUNK):
+        lo, hi = c * K.CHUNK, min(n, (c + 1) * K.CHUNK)
+        count = found = 0
+        for i in range(lo, hi):
+            u, v, w = uvel[0], uvel[1], uvel[2]
+            if mode == K.MODE_GRID:
+                u, v, w = bilinear_at(velocity, grid[0], grid[1], grid[2], grid[3], pos[i, 0], pos[i, 1])
+            elif mode == K.MODE_ROWS:
+                u, v, w = pvel[i, 0], pvel[i, 1], pvel[i, 2]
+            r0, r1, r2 = K._uniforms(key, i)
+            a = age[i]
+            x = pos[i, 0] + (u * dt + a0 * (2.0 * r0 - 1.0))
+            y = pos[i, 1] + (v * dt + a1 * (2.0 * r1 - 1.0))
+            z = pos[i, 2] + (w * dt + a2 * (2.0 * r2 - 1.0) + (K._rise(a + dt, rise) - K._rise(a, rise)))
+            a += dt
+            if reflect:
+                if z > box[5]:
+                    z = max(2.0 * box[5] - z, box[4])
+                elif z < box[4]:
+                    z = min(2.0 * box[4] - z, box[5])
+            pos[i, 0], pos[i, 1], pos[i, 2], age[i] = x, y, z, a
+            if x < box[0] or x > box[1] or y < box[2] or y > box[3] or z < box[4] or z > box[5] or a > max_age:
+                removed[lo + count] = i
+                count += 1
+            elif g0 < g1 and K._in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
+                near[lo + found] = i
+                found += 1
+        removed_count[c] = count
+        near_count[c] = found
+
+
+@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_ROWS, K.MODE_UNIFORM])
+@pytest.mark.parametrize("reflect, rise", [(False, np.zeros(4)), (True, np.zeros(4)), (False, RISE), (True, RISE)])
+@pytest.mark.parametrize("gathering", [True, False])
+def test_blocked_step_kernel_is_bit_for_bit_the_particle_by_particle_step(rng, mode, reflect, rise, gathering):
+    """The blocked kernel (moves a block, then scans only blocks with something to list) against the
+    one-particle-at-a-time loop: the same positions and ages to the bit and the same lists, with
+    blocks that hold nothing to list, blocks whose only listed particle is the first or the last,
+    particles on the box's faces and on the gather cells' faces (to rounding), and a partial last block."""
+    n = 2 * K.CHUNK + 5 * K.BLOCK + 77
+    pos, age = _particles(rng, n)
+    inside = (pos[:, 0] > 0) & (pos[:, 0] < 500) & (np.abs(pos[:, 1]) < 250) & (pos[:, 2] > -25) & (pos[:, 2] < -5)
+    quiet = np.arange(n) // K.BLOCK % 3 == 1  # every third block: nothing to remove, far from the gather box
+    pos[quiet] = np.column_stack([rng.uniform(300, 500, quiet.sum()), rng.uniform(100, 250, quiet.sum()),
+                                  rng.uniform(-25, -5, quiet.sum())])  # fmt: skip
+    age[quiet | inside] = np.minimum(age[quiet | inside], 90.0)
+    first, last = 4 * K.BLOCK, 8 * K.BLOCK - 1  # in quiet blocks: the only particle to list there
+    pos[first] = [400.0, 320.0, -10.0]
+    age[last] = 99.99
+    kdiff, dt = np.array([0.2, 0.3, 0.05]), 0.7
+    amp = np.sqrt(6.0 * kdiff * dt)
+    pvel = rng.normal(0.0, 0.3, (n, 3))
+    uvel = np.array([0.37, -0.11, 0.02])
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=3).grid()
+    inv_h = 1.0 / 1.5
+    gather = np.array([40.0, 200.0, -100.0, 50.0, -12.0, -3.0]) if gathering else np.array([1.0, 0, 1, 0, 1, 0])
+    key = K.step_key(777, 5)
+    # particles that land on a face of the box (to rounding), all in quiet block 19, and just inside a face of the
+    # gather cells, each alone in a quiet block (10, 13, 16): the blocks' test must not miss them
+    probes = [((545.0, 0.0, -10.0), 0, BOX[1], 19), ((100.0, -295.0, -10.0), 1, BOX[2], 19),
+              ((100.0, 0.0, -2.0), 2, BOX[5], 19), ((62.0, 0.0, -10.0), 0, 40.0 / inv_h + 1e-9, 10),
+              ((100.0, 73.0, -10.0), 1, 50.0 / inv_h - 1e-9, 13), ((100.0, -140.0, -10.0), 1, -100.0 / inv_h + 1e-9, 16)]  # fmt: skip
+    gathered = []
+    for i, (start, axis, value, block) in enumerate(probes):
+        j = block * K.BLOCK + 37 * i
+        pos[j], age[j] = start, 10.0
+        probe_p, probe_a = pos.copy(), age.copy()
+        _step(_one_by_one, probe_p, probe_a, n, dt, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise,
+              reflect=reflect, key=key, inv_h=inv_h, gather=gather)  # fmt: skip
+        pos[j, axis] += value - probe_p[j, axis]
+        gathered += [j] if block != 19 else []
+    outs = []
+    for kernel in (_one_by_one, K.step_particles_serial, K.step_particles):
+        p, a = pos.copy(), age.copy()
+        lists = _step(kernel, p, a, n, dt, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise, reflect=reflect,
+                      key=key, inv_h=inv_h, gather=gather)  # fmt: skip
+        outs.append((p, a, _listed(*lists[:2]), _listed(*lists[2:])))
+    ref = outs[0]
+    assert 0 < len(ref[2]) < n and (0 < len(ref[3]) < n if gathering else len(ref[3]) == 0)
+    assert first in ref[2] and last in ref[2]
+    assert np.all(np.isin(gathered, ref[3])) == gathering
+    for out in outs[1:]:
+        np.testing.assert_array_equal(out[0].view(np.uint64), ref[0].view(np.uint64))
+        np.testing.assert_array_equal(out[1].view(np.uint64), ref[1].view(np.uint64))
+        np.testing.assert_array_equal(out[2], ref[2])
+        np.testing.assert_array_equal(out[3], ref[3])
 
 
 @pytest.mark.parametrize("pattern", ["random", "all", "none", "tail", "head"])
