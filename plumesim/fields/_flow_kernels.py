@@ -13,6 +13,7 @@ import numpy as np
 
 __all__ = [
     "bilinear_at",
+    "is_uniform",
     "sample_grid",
     "sample_grid_reference",
     "advance_interior",
@@ -41,6 +42,18 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
     v = w00 * velocity[i, j, 1] + w10 * velocity[i + 1, j, 1] + w01 * velocity[i, j + 1, 1] + w11 * velocity[i + 1, j + 1, 1]
     w = w00 * velocity[i, j, 2] + w10 * velocity[i + 1, j, 2] + w01 * velocity[i, j + 1, 2] + w11 * velocity[i + 1, j + 1, 2]
     return u, v, w
+
+
+@numba.njit(cache=True)
+def is_uniform(velocity):
+    """Whether every node of ``velocity`` (nx, ny, 3) holds the same (u, v, w) as the first (``==``: a NaN never does)."""
+    nx, ny = velocity.shape[0], velocity.shape[1]
+    for i in range(nx):
+        for j in range(ny):
+            for c in range(3):
+                if not velocity[i, j, c] == velocity[0, 0, c]:
+                    return False
+    return True
 
 
 @numba.njit(cache=True)

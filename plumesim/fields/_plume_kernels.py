@@ -34,6 +34,7 @@ __all__ = [
     "near_candidates",
     "take_rows",
     "near_query",
+    "near_gather_box",
     "build_hash",
     "count_in_spheres",
     "gaussian_puffs_at",
@@ -455,6 +456,31 @@ def build_hash(pos, cell, n, inv_h, mask, starts, order):
         b = int(cell[i] & mask)
         starts[b] -= 1
         order[starts[b]] = i
+
+
+@numba.njit(cache=True)
+def near_gather_box(query_box, margin, inv_h, cell_box, max_cells, cells, gather):
+    """The cells a move gathers for the queries in ``query_box`` (see ``_plume_near.NearSet.gather_box``).
+
+    The box widened by ``margin`` (m), in cells clipped to ``cell_box`` (and at most one past it),
+    written into ``cells`` (inclusive) and, as the step kernel's half-open float box, ``gather``;
+    returns False, writing neither, when no query came (an empty ``query_box``) or the box is
+    empty or ``max_cells`` or more cells long along an axis.
+    """
+    if not query_box[0] <= query_box[1]:
+        return False
+    box = np.empty(6, dtype=np.int64)
+    for a in range(3):
+        lo, hi = cell_box[2 * a], cell_box[2 * a + 1]
+        c0 = min(max(np.floor((query_box[2 * a] - margin) * inv_h), lo), hi + 1)
+        c1 = min(max(np.floor((query_box[2 * a + 1] + margin) * inv_h), lo - 1), hi)
+        box[2 * a], box[2 * a + 1] = int(c0), int(c1)
+        if c1 - c0 < 0 or c1 - c0 >= max_cells:
+            return False
+    for k in range(6):
+        cells[k] = box[k]
+        gather[k] = float(box[k]) + (1.0 if k % 2 else 0.0)
+    return True
 
 
 @numba.njit(cache=True, inline="always")

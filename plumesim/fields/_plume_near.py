@@ -46,6 +46,7 @@ class NearSet:
         self.cells = np.zeros(6, dtype=np.int64)  # the gathered cells, inclusive: (ix0, ix1, iy0, iy1, iz0, iz1)
         self.valid = False
         self.query_box = np.array([np.inf, -np.inf] * 3)
+        self._gather = np.zeros(6)  # what gather_box returns when the move gathers
         self._moves = _NO_MOVES
         self._alloc(0)
 
@@ -60,22 +61,12 @@ class NearSet:
     def gather_box(self, dt: float) -> np.ndarray:
         """The step kernel's ``gather`` for a move of ``dt`` (see ``_plume_kernels._in_gather``): the cells
         the next queries will visit, the last ones' reach plus :data:`NEAR_SPEED_MPS` times ``dt``; the
-        empty box when no small query came since the last move or the box is too big."""
-        q = self.query_box
-        if not q[0] <= q[1]:
-            return _NO_GATHER
-        margin = NEAR_SPEED_MPS * dt
-        lo, hi = self.cell_box[0::2], self.cell_box[1::2]  # clipped to the domain's cells, and past them by one at most
-        cells = np.empty(6, dtype=np.int64)
-        cells[0::2] = np.clip(np.floor((q[0::2] - margin) * self.inv_h), lo, hi + 1)
-        cells[1::2] = np.clip(np.floor((q[1::2] + margin) * self.inv_h), lo - 1, hi)
-        spans = cells[1::2] - cells[0::2]
-        if np.any(spans < 0) or np.any(spans >= NEAR_MAX_CELLS):
-            return _NO_GATHER
-        self.cells = cells
-        gather = cells.astype(float)
-        gather[1::2] += 1.0
-        return gather
+        empty box when no small query came since the last move or the box is too big
+        (``_plume_kernels.near_gather_box``)."""
+        if K.near_gather_box(self.query_box, NEAR_SPEED_MPS * dt, self.inv_h, self.cell_box, NEAR_MAX_CELLS, self.cells,
+                             self._gather):  # fmt: skip
+            return self._gather
+        return _NO_GATHER
 
     @staticmethod
     def gathering(gather: np.ndarray) -> bool:

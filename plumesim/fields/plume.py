@@ -42,6 +42,7 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
+from plumesim.fields._flow_kernels import is_uniform
 from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
@@ -71,15 +72,9 @@ _ZERO3 = np.zeros(3)
 
 def _uniform_velocity(grid) -> np.ndarray | None:
     """The velocity of a gridded current that is the same at every node (a uniform current), else None."""
-    if grid is None:
+    if grid is None or not is_uniform(grid.velocity):
         return None
-    v = grid.velocity
-    first = v[0, 0]
-    if v.shape[0] * v.shape[1] <= 4:
-        same = bool(np.all(v == first))
-    else:  # a varying grid differs within its first nodes: look there before the whole grid
-        same = bool(np.all(v[:2, :2] == first)) and bool(np.all(v == first))
-    return np.ascontiguousarray(first, dtype=float) if same else None
+    return np.array(grid.velocity[0, 0], dtype=float)
 
 
 class LagrangianPlume:
@@ -119,6 +114,8 @@ class LagrangianPlume:
         self._inv_h = 1.0 / config.hash_cell_m
         self._cell_box = np.floor(box * self._inv_h).astype(np.int64).ravel()
         self._rise = self._rise_parameters(config)
+        self._puff_scale = config.particle_mass_g / puff_normaliser(config.puff_sigma_m, config.puff_cutoff_sigmas)
+        """g/m^3 per unit of the puff sum (:meth:`puff_concentration`); the config is frozen."""
         self._near = NearSet(cap, self._inv_h, self._cell_box)
         self.reset(np.random.default_rng(seed))
 
@@ -432,7 +429,7 @@ class LagrangianPlume:
             K.gaussian_puffs_at(
                 pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
             )
-        return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
+        return out * self._puff_scale
 
     def sample(self, points) -> np.ndarray:
         """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,

@@ -67,6 +67,13 @@ def sensed_concentration(plume, points, sensing_radius_m: float | None = None) -
     return np.asarray(plume.sample(points), dtype=float)
 
 
+def _clip(x: float, low: float, high: float) -> float:
+    """``np.clip`` of one float, its result bit for bit: a bound replaces only a value beyond it (a NaN
+    stays NaN, -0.0 clipped at 0.0 stays -0.0)."""
+    x = low if x < low else x
+    return high if x > high else x
+
+
 class ChemicalSensorPair:
     """Two chemical sensors sampling ``plume`` (anything with ``sample(points)``; radius honoured
     when it has ``concentration(points, radius=...)``) at ``config.rate_hz``.
@@ -96,12 +103,14 @@ class ChemicalSensorPair:
             raise ValueError(f"points_lr has shape {pts.shape}: expected (2, 3), the left then the right sensor")
         cfg = self.config
         values = sensed_concentration(self.plume, pts, self.config.sensing_radius_m)
+        left, right = float(values[0]), float(values[1])
         if cfg.noise_std_gpm3 > 0:
-            values = values + cfg.noise_std_gpm3 * self._rng.standard_normal(2)
+            noise = self._rng.standard_normal(2)
+            left, right = left + cfg.noise_std_gpm3 * float(noise[0]), right + cfg.noise_std_gpm3 * float(noise[1])
         high = math.inf if cfg.saturation_gpm3 is None else cfg.saturation_gpm3
-        values = np.clip(values, 0.0, high)
-        detected = values > cfg.threshold_gpm3
-        self.last = SensorReading(float(t), float(values[0]), float(values[1]), bool(detected[0]), bool(detected[1]))
+        left, right = _clip(left, 0.0, high), _clip(right, 0.0, high)
+        threshold = cfg.threshold_gpm3
+        self.last = SensorReading(float(t), left, right, left > threshold, right > threshold)
         return self.last
 
     def update(self, t: float, points_lr) -> SensorReading:

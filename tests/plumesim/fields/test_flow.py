@@ -32,6 +32,23 @@ def test_uniform_flow_rejects_a_bad_velocity():
         UniformFlow(velocity=(1, 2))
 
 
+def test_is_uniform_finds_a_grid_the_same_at_every_node(rng):
+    """True for a uniform grid (of any size, -0.0 and 0.0 alike), False once any one node or
+    component differs, wherever it is, or holds a NaN."""
+    assert FK.is_uniform(UniformFlow((0.3, -0.1, 0.0)).grid().velocity)
+    for nx, ny in ((2, 2), (5, 3), (71, 71)):
+        v = np.ascontiguousarray(np.broadcast_to([0.3, 0.0, -0.0], (nx, ny, 3)))
+        v[0, 0, 2] = 0.0
+        assert FK.is_uniform(v)
+        for i, j, c in ((0, 0, 0), (nx - 1, ny - 1, 2), (nx // 2, ny - 1, 1), (1, 0, 0)):
+            w = v.copy()
+            w[i, j, c] = np.nextafter(w[i, j, c], 1.0)
+            assert not FK.is_uniform(w)
+            w[i, j, c] = np.nan
+            assert not FK.is_uniform(w)
+    assert not FK.is_uniform(MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity)
+
+
 def test_sample_grid_kernel_matches_numpy_reference(rng):
     velocity = rng.normal(size=(7, 5, 3))
     pts = np.column_stack([rng.uniform(-30, 90, 500), rng.uniform(-40, 60, 500), rng.uniform(-30, 0, 500)])

@@ -422,3 +422,49 @@ def test_step_kernel_refuses_arrays_shorter_than_the_count(rng):
                                 np.zeros((0, 3)), BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0, np.zeros(6),
                                 np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(9, dtype=np.int64),
                                 np.zeros(1, dtype=np.int64))  # fmt: skip
+
+
+def _gather_box_numpy(q, margin, inv_h, cell_box, max_cells):
+    """The gather box as NearSet.gather_box computed it in NumPy before the kernel: (cells, gather) or None."""
+    if not q[0] <= q[1]:
+        return None
+    lo, hi = cell_box[0::2], cell_box[1::2]
+    cells = np.empty(6, dtype=np.int64)
+    cells[0::2] = np.clip(np.floor((q[0::2] - margin) * inv_h), lo, hi + 1)
+    cells[1::2] = np.clip(np.floor((q[1::2] + margin) * inv_h), lo - 1, hi)
+    spans = cells[1::2] - cells[0::2]
+    if np.any(spans < 0) or np.any(spans >= max_cells):
+        return None
+    gather = cells.astype(float)
+    gather[1::2] += 1.0
+    return cells, gather
+
+
+def test_gather_box_kernel_matches_the_numpy_box(rng):
+    """near_gather_box against the NumPy box: query boxes inside the domain, straddling and beyond its
+    edges (up to 1e300 m), too long along one axis, and none (empty); it writes nothing when it gathers nothing."""
+    inv_h = 1.0 / 1.5
+    cell_box = np.floor(BOX.reshape(3, 2) * inv_h).astype(np.int64).ravel()
+    gathered = refused = 0
+    for k in range(3000):
+        centre = rng.uniform(BOX[0::2] - 40, BOX[1::2] + 40)
+        half = rng.uniform(0, 40, 3) if k % 3 else rng.uniform(0, 3, 3)
+        q = np.empty(6)
+        q[0::2], q[1::2] = centre - half, centre + half
+        if k % 97 == 0:
+            q[2 * (k % 3)] = -1e300
+        if k % 101 == 0:
+            q[:] = [np.inf, -np.inf] * 3
+        margin = float(rng.choice([0.0, 0.4, 2.0]))
+        cells, gather = np.full(6, -7, dtype=np.int64), np.full(6, -7.0)
+        got = K.near_gather_box(q, margin, inv_h, cell_box, 48, cells, gather)
+        want = _gather_box_numpy(q, margin, inv_h, cell_box, 48)
+        assert got == (want is not None)
+        if want is None:
+            refused += 1
+            assert np.all(cells == -7) and np.all(gather == -7.0)
+        else:
+            gathered += 1
+            np.testing.assert_array_equal(cells, want[0])
+            np.testing.assert_array_equal(gather, want[1])
+    assert gathered > 500 and refused > 500

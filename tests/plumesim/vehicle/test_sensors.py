@@ -132,3 +132,38 @@ def test_sensor_points_are_the_array_formula_bit_for_bit():
             assert sensor_points(p, h, cfg).tobytes() == want.tobytes(), (p, h)
     with pytest.raises(ValueError, match="must be 3 finite numbers"):
         sensor_points([0.0, math.inf, 0.0], 0.0)
+
+
+def test_the_float_clip_is_numpys_clip_bit_for_bit():
+    """The pair clips each reading as a float (no array per sample): the same bits as ``np.clip`` on the
+    pair's array, for signed zeros, NaN, infinities, values at and across both bounds."""
+    from plumesim.vehicle.sensors import _clip
+
+    values = [-0.0, 0.0, 5e-324, -5e-324, 1e-9, -1e-9, 0.02, 10.0, 9.999999999, 10.000000001, math.inf, -math.inf, math.nan, 3.5]
+    for high in (math.inf, 10.0, 0.0):
+        for a in values:
+            for b in values:
+                want = np.clip(np.array([a, b]), 0.0, high)
+                got = np.array([_clip(a, 0.0, high), _clip(b, 0.0, high)])
+                np.testing.assert_array_equal(got.view(np.uint64), want.view(np.uint64))
+
+
+def test_readings_are_the_array_arithmetics_bit_for_bit(seed):
+    """Noise added and clipped per float: the readings of a noisy, saturating pair are those of the
+    array arithmetic it replaced (values + std * standard_normal(2), then np.clip), sample by sample."""
+    cfg = SensorConfig(noise_std_gpm3=0.3, saturation_gpm3=0.8, threshold_gpm3=0.1)
+    plume = LagrangianPlume(PlumeConfig(release_rate=200.0), UniformFlow(), seed=seed)
+    plume.spin_up(100.0)
+    pair = ChemicalSensorPair(cfg, plume, seed=seed)
+    rng = np.random.default_rng(seed)
+    clipped = detections = 0
+    for k in range(400):
+        pts = sensor_points((55.0 + 0.1 * k, 0.5 * math.sin(0.05 * k), -10.0), 0.1 * k, cfg)
+        r = pair.sample(pts, 0.1 * k)
+        values = np.clip(plume.sample(pts) + cfg.noise_std_gpm3 * rng.standard_normal(2), 0.0, cfg.saturation_gpm3)
+        assert (r.left, r.right) == (float(values[0]), float(values[1]))
+        np.testing.assert_array_equal(np.array([r.left, r.right]).view(np.uint64), values.view(np.uint64))
+        assert (r.left_detected, r.right_detected) == tuple(bool(v) for v in values > cfg.threshold_gpm3)
+        clipped += int(np.sum((values == 0.0) | (values == 0.8)))
+        detections += r.left_detected
+    assert clipped > 20 and detections > 20
