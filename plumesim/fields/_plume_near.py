@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from plumesim.fields import _near_kernels as NK
 from plumesim.fields import _plume_kernels as K
 
 __all__ = ["NEAR_SPEED_MPS", "NEAR_MAX_POINTS", "NEAR_MAX_CELLS", "NearSet", "next_pow2"]
@@ -62,8 +63,8 @@ class NearSet:
         """The step kernel's ``gather`` for a move of ``dt`` (see ``_plume_kernels._in_gather``): the cells
         the next queries will visit, the last ones' reach plus :data:`NEAR_SPEED_MPS` times ``dt``; the
         empty box when no small query came since the last move or the box is too big
-        (``_plume_kernels.near_gather_box``)."""
-        if K.near_gather_box(self.query_box, NEAR_SPEED_MPS * dt, self.inv_h, self.cell_box, NEAR_MAX_CELLS, self.cells,
+        (``_near_kernels.near_gather_box``)."""
+        if NK.near_gather_box(self.query_box, NEAR_SPEED_MPS * dt, self.inv_h, self.cell_box, NEAR_MAX_CELLS, self.cells,
                              self._gather):  # fmt: skip
             return self._gather
         return _NO_GATHER
@@ -90,8 +91,8 @@ class NearSet:
         most = int(count.sum()) + n - m
         if len(self.order) < most:
             self._alloc(max(most, 2 * len(self.order), 1024))
-        k = K.near_candidates(pos, m, n, self.near, count, K.CHUNK, moves, self.inv_h, gather, self.idx)
-        K.take_rows(pos, self.idx, k, self.pos)
+        k = NK.near_candidates(pos, m, n, self.near, count, K.CHUNK, moves, self.inv_h, gather, self.idx)
+        NK.take_rows(pos, self.idx, k, self.pos)
         self.mask = np.uint64(next_pow2(max(k, 64)) - 1)
         K.build_hash(self.pos, self.cell, k, self.inv_h, self.mask, self.starts, self.order)
         self.valid = True
@@ -105,6 +106,6 @@ class NearSet:
         when it answers the query exactly, else None (the full hash must)."""
         if len(pts) > NEAR_MAX_POINTS:
             return None
-        if K.near_query(pts, radius, self.inv_h, self.cell_box, self.cells, self.valid, self.query_box):
+        if NK.near_query(pts, radius, self.inv_h, self.cell_box, self.cells, self.valid, self.query_box):
             return self.pos, self.cell, self.mask, self.starts, self.order
         return None

@@ -6,9 +6,10 @@ import numba
 import numpy as np
 import pytest
 
+from plumesim.fields import _near_kernels as NK
 from plumesim.fields import _plume_kernels as K
-from plumesim.fields._flow_kernels import bilinear_at
 from plumesim.fields import _plume_reference as R
+from plumesim.fields._flow_kernels import bilinear_at
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume
@@ -88,7 +89,7 @@ def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
     np.testing.assert_array_equal(k_pos[done[:, 1]], before[done[:, 0]])
     # the near set after compaction (and with nothing released): the same particles, by their new indices
     idx = np.zeros(n, dtype=np.int64)
-    k = K.near_candidates(k_pos, m, m, near, near_counts, K.CHUNK, moves, inv_h, gather, idx)
+    k = NK.near_candidates(k_pos, m, m, near, near_counts, K.CHUNK, moves, inv_h, gather, idx)
     assert k == inside.sum() and np.all(np.diff(idx[:k]) > 0)
     np.testing.assert_array_equal(np.sort(before[inside], axis=0), np.sort(k_pos[idx[:k]], axis=0))
 
@@ -457,7 +458,7 @@ def test_gather_box_kernel_matches_the_numpy_box(rng):
             q[:] = [np.inf, -np.inf] * 3
         margin = float(rng.choice([0.0, 0.4, 2.0]))
         cells, gather = np.full(6, -7, dtype=np.int64), np.full(6, -7.0)
-        got = K.near_gather_box(q, margin, inv_h, cell_box, 48, cells, gather)
+        got = NK.near_gather_box(q, margin, inv_h, cell_box, 48, cells, gather)
         want = _gather_box_numpy(q, margin, inv_h, cell_box, 48)
         assert got == (want is not None)
         if want is None:
