@@ -34,7 +34,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["PARAM_NAMES", "INDEX_NAMES", "pack_params", "prestero_forces", "hull_submersion", "disc_fraction"]
+__all__ = ["PARAM_NAMES", "INDEX_NAMES", "pack_params", "prestero_forces", "propeller_speed", "hull_submersion", "disc_fraction"]
 
 #: Layout of the ``params`` array (SI units; coefficient names are Prestero's symbols).
 PARAM_NAMES = (
@@ -46,7 +46,7 @@ PARAM_NAMES = (
     "Mww", "Mqq", "Muw", "Muq", "Mvp", "Mrp", "Muuds",
     "Nvv", "Nrr", "Nuv", "Nur", "Nwp", "Npq", "Nuudr",
     "max_thrust_n", "prop_roll_ratio_m",
-    "free_surface", "hull_reach_m", "propeller_x_m", "propeller_radius_m",
+    "free_surface", "hull_reach_m", "propeller_x_m", "propeller_radius_m", "thrust_per_rpm2",
 )  # fmt: skip
 
 # Named positions in ``params`` (numba compiles these module-level ints in as constants).
@@ -98,12 +98,19 @@ PARAM_NAMES = (
     P_hull_reach_m,
     P_propeller_x_m,
     P_propeller_radius_m,
+    P_thrust_per_rpm2,
 ) = range(len(PARAM_NAMES))
 
 
 #: Layout of the ``index`` array: addresses in qpos/qvel/ctrl.
-INDEX_NAMES = ("root_qpos", "root_dof", "rudder_a", "rudder_b", "stern_a", "stern_b", "propeller_ctrl")
-I_ROOT_QPOS, I_ROOT_DOF, I_RUDDER_A, I_RUDDER_B, I_STERN_A, I_STERN_B, I_PROPELLER_CTRL = range(len(INDEX_NAMES))
+INDEX_NAMES = ("root_qpos", "root_dof", "rudder_a", "rudder_b", "stern_a", "stern_b", "propeller_ctrl", "propeller_dof")
+I_ROOT_QPOS, I_ROOT_DOF, I_RUDDER_A, I_RUDDER_B, I_STERN_A, I_STERN_B, I_PROPELLER_CTRL, I_PROPELLER_DOF = range(len(INDEX_NAMES))
+
+
+@numba.njit(cache=True)
+def propeller_speed(thrust_n, thrust_per_rpm2):
+    """Propeller speed (rad/s) of Prestero's rpm model Xprop = k n|n|, signed like the thrust."""
+    return math.copysign(math.sqrt(abs(thrust_n) / thrust_per_rpm2), thrust_n)
 
 
 def pack_params(values) -> np.ndarray:
@@ -203,10 +210,12 @@ def _solve6(a, b, out):
 @numba.njit(cache=True)
 def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied,
                     acc_ned, surface):  # fmt: skip
-    """Write Prestero's hydrodynamic generalised force on the hull into ``qfrc_applied``.
+    """Write Prestero's hydrodynamic generalised force on the hull into ``qfrc_applied``, and spin the
+    propeller joint at the rpm of the commanded thrust (a visual, no force:
+    :func:`propeller_speed`, written into ``qvel`` after the forces are found).
 
     Args:
-        qpos, qvel, ctrl: MuJoCo's state and controls (read only).
+        qpos, qvel, ctrl: MuJoCo's state and controls (read only, but the propeller joint's speed).
         current_world: (3,) water velocity at the vehicle, world frame (m/s).
         params: ``PARAM_NAMES`` values.  index: ``INDEX_NAMES`` addresses.
         minv: (6, 6) inverse of the full mass matrix M_RB + M_A (NED body, constant).
@@ -259,6 +268,7 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     m, W, B, zg = params[P_mass_kg], params[P_weight_n], params[P_buoyancy_n], params[P_zg_m]
     Ixx, Iyy, Izz = params[P_Ixx], params[P_Iyy], params[P_Izz]
     thrust = c * params[P_max_thrust_n]
+    commanded = thrust
     kprop = params[P_prop_roll_ratio_m] * thrust
 
     # The free surface: nothing changes while the hull's highest point is under water.
@@ -375,3 +385,4 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     qfrc_applied[d0 + 3] = mx
     qfrc_applied[d0 + 4] = my
     qfrc_applied[d0 + 5] = mz
+    qvel[index[I_PROPELLER_DOF]] = propeller_speed(commanded, params[P_thrust_per_rpm2])

@@ -18,12 +18,18 @@ Both also spin the propeller geom at the rpm of the commanded thrust (for the vi
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import mujoco
 import numpy as np
 
-from plumesim.vehicle._hydro_kernels import PARAM_NAMES, disc_fraction, hull_submersion, pack_params, prestero_forces
+from plumesim.vehicle._hydro_kernels import (
+    PARAM_NAMES,
+    disc_fraction,
+    hull_submersion,
+    pack_params,
+    prestero_forces,
+    propeller_speed,
+)
 from plumesim.vehicle.config import PresteroConfig, VehicleConfig
 from plumesim.vehicle.hull import hull_stations
 
@@ -70,8 +76,9 @@ def full_mass_matrix(cfg: PresteroConfig) -> np.ndarray:
 
 
 def propeller_speed_for_thrust(thrust_n: float, thrust_per_rpm2: float) -> float:
-    """Propeller speed (rad/s) of Prestero's rpm model Xprop = k n|n|, signed like the thrust."""
-    return math.copysign(math.sqrt(abs(thrust_n) / thrust_per_rpm2), thrust_n)
+    """Propeller speed (rad/s) of Prestero's rpm model Xprop = k n|n|, signed like the thrust
+    (``_hydro_kernels.propeller_speed``, which the Prestero kernel applies itself)."""
+    return propeller_speed(float(thrust_n), float(thrust_per_rpm2))
 
 
 def _qpos_adr(model, joint: str) -> int:
@@ -181,12 +188,12 @@ class PresteroHydrodynamics:
                 _qpos_adr(model, "stern_port"),
                 _qpos_adr(model, "stern_starboard"),
                 _actuator_id(model, "propeller"),
+                _dof_adr(model, "propeller"),
             ],
             dtype=np.int64,
         )
         self.last_acceleration_ned = np.zeros(6)
         self._current = np.zeros(3)
-        self._spin = _PropellerSpin(model, self.vehicle, cfg.thrust_per_rpm2)
         self._data = None
         self._args: tuple = ()
 
@@ -207,9 +214,7 @@ class PresteroHydrodynamics:
             self._current[:] = 0.0
         else:
             self._current[:] = current_world_xyz
-        args = self._args
-        prestero_forces(*args)
-        self._spin.apply_to(args[2], args[1])
+        prestero_forces(*self._args)  # and the propeller's spin
 
 
 class MujocoFluidHydrodynamics:

@@ -106,6 +106,32 @@ def test_propeller_spin_follows_thrust():
     assert propeller_speed_for_thrust(3.87, 1.5698e-4) == pytest.approx(1500 * 2 * math.pi / 60, rel=0.01)  # table C.9
 
 
+def test_the_prestero_kernel_spins_the_propeller_as_the_python_formula_did():
+    """The kernel sets the propeller joint's speed itself: bit for bit the formula applied after it
+    before (copysign(sqrt(|c T_max| / k), c), c the control clamped to [-1, 1]), for thrust forward,
+    astern, none and beyond the limits, deep and with the propeller out of the water (the thrust
+    lost there does not slow the spin); the hull's force is the same as without the spin."""
+    sim = Remus100Sim()
+    sim.reset(speed_mps=1.5)
+    hydro = PresteroHydrodynamics(sim.model)
+    dof = int(sim.model.jnt_dofadr[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_JOINT, "propeller")])
+    act = int(mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "propeller"))
+    k, t_max = PresteroConfig().thrust_per_rpm2, VehicleConfig().max_thrust_n
+    for depth in (10.0, 0.0):
+        sim.data.qpos[2] = -depth
+        for ctrl in (0.6, -0.35, 0.0, -0.0, 1.7, -3.0, 1e-12):
+            sim.data.ctrl[act] = ctrl
+            sim.data.qvel[dof] = 123.0
+            hydro.apply(sim.data, np.array([0.2, -0.1, 0.0]))
+            c = min(max(float(ctrl), -1.0), 1.0)
+            want = math.copysign(math.sqrt(abs(c * t_max) / k), c * t_max)
+            assert np.float64(sim.data.qvel[dof]).view(np.uint64) == np.float64(want).view(np.uint64)
+            force = sim.data.qfrc_applied[:6].copy()
+            hydro.apply(sim.data, np.array([0.2, -0.1, 0.0]))  # the spin it wrote changes nothing of the force
+            np.testing.assert_array_equal(sim.data.qfrc_applied[:6], force)
+        assert (hydro.last_surface[2] < 1.0) == (depth == 0.0)
+
+
 def test_fluid_fit_defaults_are_current_and_reproduce_prestero():
     fitted = fit_mujoco_fluid()
     default = MujocoFluidConfig()
