@@ -8,12 +8,16 @@ is 2-D: the current does not vary with depth.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
 __all__ = [
     "bilinear_at",
+    "bilinear_uv_at",
     "is_uniform",
+    "is_planar",
     "sample_grid",
     "sample_grid_reference",
     "advance_interior",
@@ -22,8 +26,8 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always")
-def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
-    """(u, v, w) at (x, y) by bilinear interpolation; the edge value beyond the grid."""
+def _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y):
+    """The cell (i, j) holding (x, y) (clamped to the grid) and its corners' weights (w00, w10, w01, w11)."""
     nx = velocity.shape[0]
     ny = velocity.shape[1]
     fx = (x - x0) * inv_dx
@@ -34,14 +38,29 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
     j = min(int(fy), ny - 2)
     tx = fx - i
     ty = fy - j
-    w00 = (1.0 - tx) * (1.0 - ty)
-    w10 = tx * (1.0 - ty)
-    w01 = (1.0 - tx) * ty
-    w11 = tx * ty
-    u = w00 * velocity[i, j, 0] + w10 * velocity[i + 1, j, 0] + w01 * velocity[i, j + 1, 0] + w11 * velocity[i + 1, j + 1, 0]
-    v = w00 * velocity[i, j, 1] + w10 * velocity[i + 1, j, 1] + w01 * velocity[i, j + 1, 1] + w11 * velocity[i + 1, j + 1, 1]
-    w = w00 * velocity[i, j, 2] + w10 * velocity[i + 1, j, 2] + w01 * velocity[i, j + 1, 2] + w11 * velocity[i + 1, j + 1, 2]
+    return i, j, (1.0 - tx) * (1.0 - ty), tx * (1.0 - ty), (1.0 - tx) * ty, tx * ty
+
+
+@numba.njit(cache=True, inline="always")
+def _bilinear_component(velocity, i, j, w00, w10, w01, w11, c):
+    return w00 * velocity[i, j, c] + w10 * velocity[i + 1, j, c] + w01 * velocity[i, j + 1, c] + w11 * velocity[i + 1, j + 1, c]
+
+
+@numba.njit(cache=True, inline="always")
+def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
+    """(u, v, w) at (x, y) by bilinear interpolation; the edge value beyond the grid."""
+    i, j, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y)
+    u = _bilinear_component(velocity, i, j, w00, w10, w01, w11, 0)
+    v = _bilinear_component(velocity, i, j, w00, w10, w01, w11, 1)
+    w = _bilinear_component(velocity, i, j, w00, w10, w01, w11, 2)
     return u, v, w
+
+
+@numba.njit(cache=True, inline="always")
+def bilinear_uv_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
+    """(u, v) of :func:`bilinear_at`, the same numbers, for a grid whose w is zero everywhere (:func:`is_planar`)."""
+    i, j, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y)
+    return _bilinear_component(velocity, i, j, w00, w10, w01, w11, 0), _bilinear_component(velocity, i, j, w00, w10, w01, w11, 1)
 
 
 @numba.njit(cache=True)
@@ -53,6 +72,17 @@ def is_uniform(velocity):
             for c in range(3):
                 if not velocity[i, j, c] == velocity[0, 0, c]:
                     return False
+    return True
+
+
+@numba.njit(cache=True)
+def is_planar(velocity):
+    """Whether the w component of ``velocity`` (nx, ny, 3) is +0.0 at every node (not -0.0): then the
+    bilinear w at any finite point is +0.0 too (non-negative weights times +0.0, summed)."""
+    for i in range(velocity.shape[0]):
+        for j in range(velocity.shape[1]):
+            if not (velocity[i, j, 2] == 0.0 and math.copysign(1.0, velocity[i, j, 2]) > 0.0):
+                return False
     return True
 
 

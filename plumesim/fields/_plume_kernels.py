@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._flow_kernels import bilinear_at
+from plumesim.fields._flow_kernels import bilinear_at, bilinear_uv_at
 
 __all__ = [
     "CHUNK",
@@ -25,6 +25,7 @@ __all__ = [
     "MODE_ROWS",
     "MODE_GRID",
     "MODE_UNIFORM",
+    "MODE_PLANAR",
     "mix64",
     "step_key",
     "step_particles",
@@ -57,8 +58,10 @@ BLOCK = 256
 """Particles a step moves before it tests them for removal and gathering (a few kB: still in L1)."""
 CELL_OFFSET = 1 << 20
 """Cell indices are packed as 21-bit fields offset by this; a domain spans fewer than 2**20 cells per axis."""
-MODE_ROWS, MODE_GRID, MODE_UNIFORM = 0, 1, 2
-"""Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for all."""
+MODE_ROWS, MODE_GRID, MODE_UNIFORM, MODE_PLANAR = 0, 1, 2, 3
+"""Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for
+all, a bilinear grid whose w is +0.0 everywhere (``_flow_kernels.is_planar``: its (u, v) only, w = 0, the same
+numbers as MODE_GRID at every finite position)."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -140,6 +143,9 @@ def _move_span(
         z = p[3 * j + 2]
         if mode == MODE_GRID:
             u, v, w = bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
+        elif mode == MODE_PLANAR:
+            u, v = bilinear_uv_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
+            w = 0.0  # what bilinear_at gives for a w of +0.0 at every node
         elif mode == MODE_ROWS:
             r = np.uint64(lo + j)  # unsigned: no negative-index fix-up
             u = pvel[r, 0]
@@ -227,6 +233,9 @@ def _step_chunk(
         elif plain and mode == MODE_GRID:
             _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_GRID, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
                        False, rise, False, zmin, zmax)  # fmt: skip
+        elif plain and mode == MODE_PLANAR:
+            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_PLANAR, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
+                       False, rise, False, zmin, zmax)  # fmt: skip
         elif plain and mode == MODE_ROWS:
             _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
                        False, rise, False, zmin, zmax)  # fmt: skip
@@ -270,7 +279,8 @@ def step_particles(
 
     Each particle is advected by the current (``mode``: :data:`MODE_UNIFORM`, the velocity
     ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on ``velocity`` with ``grid = (x0, y0, 1/dx,
-    1/dy)``; :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on
+    1/dy)``, or :data:`MODE_PLANAR` on a grid whose w is +0.0 everywhere; :data:`MODE_ROWS`, the
+    row of ``pvel``), takes a turbulent step uniform on
     ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
     key, see :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
     ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in ``removed[c * CHUNK : c * CHUNK

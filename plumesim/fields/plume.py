@@ -42,7 +42,7 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields._flow_kernels import is_uniform
+from plumesim.fields._flow_kernels import is_planar, is_uniform
 from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
@@ -295,7 +295,8 @@ class LagrangianPlume:
             if uvel is not None:
                 mode, velocity, gridp = K.MODE_UNIFORM, _NO_GRID, _NO_GRIDP
             elif grid is not None:
-                mode, velocity, gridp = K.MODE_GRID, grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+                mode = K.MODE_PLANAR if is_planar(grid.velocity) else K.MODE_GRID
+                velocity, gridp = grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
                 uvel = _ZERO3
             else:
                 mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3

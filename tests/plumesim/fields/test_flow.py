@@ -49,6 +49,37 @@ def test_is_uniform_finds_a_grid_the_same_at_every_node(rng):
     assert not FK.is_uniform(MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity)
 
 
+def test_is_planar_needs_a_w_of_plus_zero_at_every_node():
+    """The meandering current is planar (w = +0.0 everywhere); one node's w of 1e-300, -0.0 or NaN is not."""
+    v = MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity
+    assert FK.is_planar(v) and not FK.is_planar(UniformFlow((0.5, 0.0, 0.01)).grid().velocity)
+    for value in (1e-300, -0.0, np.nan):
+        for node in ((0, 0), (v.shape[0] - 1, v.shape[1] - 1), (3, 5)):
+            w = v.copy()
+            w[node + (2,)] = value
+            assert not FK.is_planar(w)
+
+
+def test_numba_plume_in_a_gridded_current_with_a_vertical_part_is_the_numpy_plume(seed):
+    """A frozen grid with a vertical current at some nodes is stepped with w read (MODE_GRID, not the
+    planar mode); the same grid with w = 0 takes the planar mode: both as the NumPy backend's plume."""
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=seed).grid()
+    velocity = grid.velocity.copy()
+    velocity[10:30, 30:40, 2] = 0.02
+    cfg = PlumeConfig(release_rate=100.0)
+    mean_z = []
+    for v in (velocity, grid.velocity):
+        plumes = [LagrangianPlume(cfg, FrozenFlow(grid._replace(velocity=v)), seed=seed, backend=b) for b in ("numba", "numpy")]
+        for _ in range(200):
+            for p in plumes:
+                p.step(1.0)
+        a, b = plumes
+        assert a.n_particles == b.n_particles > 10_000
+        np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
+        mean_z.append(a.positions[:, 2].mean())
+    assert mean_z[0] > mean_z[1] + 0.5  # the vertical current lifted the particles it reached
+
+
 def test_sample_grid_kernel_matches_numpy_reference(rng):
     velocity = rng.normal(size=(7, 5, 3))
     pts = np.column_stack([rng.uniform(-30, 90, 500), rng.uniform(-40, 60, 500), rng.uniform(-30, 0, 500)])

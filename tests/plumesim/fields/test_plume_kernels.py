@@ -9,7 +9,7 @@ import pytest
 from plumesim.fields import _near_kernels as NK
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields._flow_kernels import bilinear_at
+from plumesim.fields._flow_kernels import bilinear_at, is_planar
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume
@@ -21,6 +21,19 @@ RISE = np.array([4.0 / 3.0 * 0.8, 2.0, 1.1, 6.0])  # (c43, z_v, a_v, height): a 
 def _particles(rng, n):
     pos = np.column_stack([rng.uniform(-60, 560, n), rng.uniform(-310, 310, n), rng.uniform(-31, 1, n)])
     return pos, rng.uniform(0, 120, n)
+
+
+def _grid(rng, planar):
+    """The dynamic meandering current's grid (2-D: w is +0.0 everywhere, MODE_PLANAR applies), or that
+    grid with a vertical current of a few cm/s added (MODE_GRID, w read)."""
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=3).grid()
+    assert is_planar(grid.velocity)
+    if planar:
+        return grid
+    velocity = grid.velocity.copy()
+    velocity[:, :, 2] = rng.normal(0.0, 0.03, velocity.shape[:2])
+    assert not is_planar(velocity)
+    return grid._replace(velocity=velocity)
 
 
 def _step(kernel, pos, age, n, dt, amp, *, mode=K.MODE_ROWS, uvel=np.zeros(3), grid=None, pvel=None, box=BOX,
@@ -46,19 +59,19 @@ def _listed(values, counts):
     return np.concatenate([values[c * K.CHUNK : c * K.CHUNK + counts[c]] for c in range(len(counts))]).astype(np.int64)
 
 
-@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_ROWS, K.MODE_UNIFORM])
+@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_PLANAR, K.MODE_ROWS, K.MODE_UNIFORM])
 @pytest.mark.parametrize("reflect, rise", [(False, np.zeros(4)), (True, RISE)])
 def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
     n = 3 * K.CHUNK + 123  # several chunks, the last one partial
     pos, age = _particles(rng, n)
-    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=3).grid()
+    grid = _grid(rng, planar=mode != K.MODE_GRID)
     pvel = rng.normal(0.0, 0.3, (n, 3))
     uvel = np.array([0.37, -0.11, 0.02])
     amp = np.sqrt(6.0 * np.array([0.2, 0.3, 0.05]) * 0.7)
     key = K.step_key(12345, 17)
     inv_h = 1.0 / 1.5
     ref_pos, ref_age, alive = R.step_reference(
-        pos, age, 0.7, amp, grid if mode == K.MODE_GRID else None, pvel, BOX, 100.0, rise, reflect, key,
+        pos, age, 0.7, amp, grid if mode in (K.MODE_GRID, K.MODE_PLANAR) else None, pvel, BOX, 100.0, rise, reflect, key,
         uniform=uvel if mode == K.MODE_UNIFORM else None,
     )  # fmt: skip
     k_pos, k_age = pos.copy(), age.copy()
@@ -105,7 +118,7 @@ def _one_by_one(pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max
         count = found = 0
         for i in range(lo, hi):
             u, v, w = uvel[0], uvel[1], uvel[2]
-            if mode == K.MODE_GRID:
+            if mode == K.MODE_GRID or mode == K.MODE_PLANAR:  # planar: the full grid's numbers, w read as well
                 u, v, w = bilinear_at(velocity, grid[0], grid[1], grid[2], grid[3], pos[i, 0], pos[i, 1])
             elif mode == K.MODE_ROWS:
                 u, v, w = pvel[i, 0], pvel[i, 1], pvel[i, 2]
@@ -131,7 +144,7 @@ def _one_by_one(pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max
         near_count[c] = found
 
 
-@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_ROWS, K.MODE_UNIFORM])
+@pytest.mark.parametrize("mode", [K.MODE_GRID, K.MODE_PLANAR, K.MODE_ROWS, K.MODE_UNIFORM])
 @pytest.mark.parametrize("reflect, rise", [(False, np.zeros(4)), (True, np.zeros(4)), (False, RISE), (True, RISE)])
 @pytest.mark.parametrize("gathering", [True, False])
 def test_blocked_step_kernel_is_bit_for_bit_the_particle_by_particle_step(rng, mode, reflect, rise, gathering):
@@ -153,7 +166,7 @@ def test_blocked_step_kernel_is_bit_for_bit_the_particle_by_particle_step(rng, m
     amp = np.sqrt(6.0 * kdiff * dt)
     pvel = rng.normal(0.0, 0.3, (n, 3))
     uvel = np.array([0.37, -0.11, 0.02])
-    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=3).grid()
+    grid = _grid(rng, planar=mode != K.MODE_GRID)
     inv_h = 1.0 / 1.5
     gather = np.array([40.0, 200.0, -100.0, 50.0, -12.0, -3.0]) if gathering else np.array([1.0, 0, 1, 0, 1, 0])
     key = K.step_key(777, 5)
