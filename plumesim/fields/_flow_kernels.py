@@ -15,7 +15,7 @@ import numpy as np
 
 __all__ = [
     "bilinear_at",
-    "bilinear_uv_at",
+    "bilinear_rows",
     "is_uniform",
     "is_planar",
     "sample_grid",
@@ -57,10 +57,26 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
 
 
 @numba.njit(cache=True, inline="always")
-def bilinear_uv_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
-    """(u, v) of :func:`bilinear_at`, the same numbers, for a grid whose w is zero everywhere (:func:`is_planar`)."""
-    i, j, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y)
-    return _bilinear_component(velocity, i, j, w00, w10, w01, w11, 0), _bilinear_component(velocity, i, j, w00, w10, w01, w11, 1)
+def bilinear_rows(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells, weights, rows):
+    """:func:`bilinear_at` at points ``lo`` to ``hi`` of ``flat`` (points as one row: x, y, z, x, ...)
+    into ``rows[:hi - lo]``, the same numbers: the cells and weights first (into ``cells`` and
+    ``weights``, in a loop LLVM vectorises), then the corners' values; w = 0.0 when ``planar``
+    (:func:`is_planar`: what bilinear_at gives there)."""
+    p = flat[3 * lo : 3 * hi]
+    for j in range(hi - lo):
+        i, k, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
+        cells[j, 0] = i
+        cells[j, 1] = k
+        weights[j, 0] = w00
+        weights[j, 1] = w10
+        weights[j, 2] = w01
+        weights[j, 3] = w11
+    for j in range(hi - lo):
+        i, k = cells[j, 0], cells[j, 1]
+        w00, w10, w01, w11 = weights[j, 0], weights[j, 1], weights[j, 2], weights[j, 3]
+        rows[j, 0] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
+        rows[j, 1] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
+        rows[j, 2] = 0.0 if planar else _bilinear_component(velocity, i, k, w00, w10, w01, w11, 2)
 
 
 @numba.njit(cache=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._flow_kernels import bilinear_at, bilinear_uv_at
+from plumesim.fields._flow_kernels import bilinear_rows
 
 __all__ = [
     "CHUNK",
@@ -125,12 +125,10 @@ def _centred(key, counter):
 
 
 @numba.njit(cache=True, inline="always")
-def _move_span(
-    flat, age, pvel, lo, hi, dt, s0, s1, s2, mode, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key, buoyant, rise, reflect,
-    zmin, zmax,
-):  # fmt: skip
+def _move_span(flat, age, rows, row0, lo, hi, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax):
     """Move particles ``lo`` to ``hi`` (see :func:`step_particles`; ``flat``: the positions as one row,
-    ``s = amp * 2**-21``, see :func:`_centred`).
+    ``s = amp * 2**-21``, see :func:`_centred`) in the current ``(u, v, w)`` (:data:`MODE_UNIFORM`) or,
+    for particle ``lo + j``, the current ``rows[row0 + j]`` (:data:`MODE_ROWS`).
 
     The loop runs over slices indexed from 0, so numba needs no negative-index fix-up and LLVM
     can vectorise it; called with constant ``mode``, ``buoyant`` and ``reflect`` it has no branch.
@@ -141,16 +139,11 @@ def _move_span(
         x = p[3 * j]
         y = p[3 * j + 1]
         z = p[3 * j + 2]
-        if mode == MODE_GRID:
-            u, v, w = bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
-        elif mode == MODE_PLANAR:
-            u, v = bilinear_uv_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
-            w = 0.0  # what bilinear_at gives for a w of +0.0 at every node
-        elif mode == MODE_ROWS:
-            r = np.uint64(lo + j)  # unsigned: no negative-index fix-up
-            u = pvel[r, 0]
-            v = pvel[r, 1]
-            w = pvel[r, 2]
+        if mode == MODE_ROWS:
+            r = np.uint64(row0 + j)  # unsigned: no negative-index fix-up
+            u = rows[r, 0]
+            v = rows[r, 1]
+            w = rows[r, 2]
         m0, m1, m2 = _centred(key, lo + j)
         a = ages[j]
         x += u * dt + s0 * m0
@@ -192,13 +185,15 @@ def _any_listed(flat, age, lo, hi, box, max_age, near_box):
 @numba.njit(cache=True, inline="always")
 def _step_chunk(
     c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count,
+    removed, removed_count, near, near_count, cells, weights, rows,
 ):  # fmt: skip
     """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
 
-    Each block is moved by :func:`_move_span`, then tested by :func:`_any_listed`; only a block
-    with a particle to remove or possibly to gather is scanned particle by particle, so the lists
-    are those of a scan of every particle, in the same order.
+    Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
+    current, ``_flow_kernels.bilinear_rows``: ``cells``, ``weights`` and ``rows`` are its scratch, of ``BLOCK``
+    rows), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
+    gather is scanned particle by particle, so the lists are those of a scan of every particle, in
+    the same order.
     """
     lo = c * CHUNK
     hi = min(n, lo + CHUNK)
@@ -226,22 +221,20 @@ def _step_chunk(
     found = 0
     for b in range(lo, hi, BLOCK):
         e = min(hi, b + BLOCK)
+        gridded = mode == MODE_GRID or mode == MODE_PLANAR
+        if gridded:
+            bilinear_rows(flat, b, e, velocity, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cells, weights, rows)
         # the common cases with constant arguments, so that each is compiled without branches
         if plain and mode == MODE_UNIFORM:
-            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
-                       False, rise, False, zmin, zmax)  # fmt: skip
-        elif plain and mode == MODE_GRID:
-            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_GRID, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
-                       False, rise, False, zmin, zmax)  # fmt: skip
-        elif plain and mode == MODE_PLANAR:
-            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_PLANAR, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
-                       False, rise, False, zmin, zmax)  # fmt: skip
-        elif plain and mode == MODE_ROWS:
-            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
-                       False, rise, False, zmin, zmax)  # fmt: skip
+            _move_span(flat, age, pvel, 0, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, key, False, rise, False, zmin, zmax)
+        elif plain and gridded:
+            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
+        elif plain:
+            _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
+        elif gridded:
+            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
         else:
-            _move_span(flat, age, pvel, b, e, dt, s0, s1, s2, mode, u, v, w, velocity, x0, y0, inv_dx, inv_dy, key,
-                       buoyant, rise, reflect, zmin, zmax)  # fmt: skip
+            _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
         if not _any_listed(flat, age, b, e, box, max_age, near_box):
             continue
         for i in range(b, e):
@@ -270,6 +263,12 @@ def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
         raise ValueError("step_particles: arrays shorter than the particle count")
 
 
+@numba.njit(cache=True, inline="always")
+def _scratch(k):
+    """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, rows), one per chunk moved at once."""
+    return np.empty((k, BLOCK, 2), dtype=np.int64), np.empty((k, BLOCK, 4)), np.empty((k, BLOCK, 3))
+
+
 @numba.njit(cache=True, parallel=True)
 def step_particles(
     pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
@@ -289,10 +288,12 @@ def step_particles(
     ``gather[0] >= gather[1]``) are listed the same way in ``near`` / ``near_count``.
     """
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
-    for c in numba.prange((n + CHUNK - 1) // CHUNK):
+    nchunks = (n + CHUNK - 1) // CHUNK
+    cells, weights, rows = _scratch(nchunks)
+    for c in numba.prange(nchunks):
         _step_chunk(
             c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count,
+            removed, removed_count, near, near_count, cells[c], weights[c], rows[c],
         )  # fmt: skip
 
 
@@ -303,10 +304,11 @@ def step_particles_serial(
 ):  # fmt: skip
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
+    cells, weights, rows = _scratch(1)
     for c in range((n + CHUNK - 1) // CHUNK):
         _step_chunk(
             c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count,
+            removed, removed_count, near, near_count, cells[0], weights[0], rows[0],
         )  # fmt: skip
 
 

@@ -80,6 +80,35 @@ def test_numba_plume_in_a_gridded_current_with_a_vertical_part_is_the_numpy_plum
     assert mean_z[0] > mean_z[1] + 0.5  # the vertical current lifted the particles it reached
 
 
+def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
+    """The two-pass rows (cells and weights, then the corners) equal bilinear_at point by point, inside the
+    grid, on its nodes and beyond its edges; a planar grid's w is bilinear_at's +0.0."""
+    import numba
+
+    @numba.njit
+    def pointwise(velocity, x0, y0, idx, idy, pts, out):
+        for k in range(pts.shape[0]):
+            out[k, 0], out[k, 1], out[k, 2] = FK.bilinear_at(velocity, x0, y0, idx, idy, pts[k, 0], pts[k, 1])
+
+    @numba.njit
+    def rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
+        FK.bilinear_rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
+                         np.empty((hi - lo, 2), dtype=np.int64), np.empty((hi - lo, 4)), out)  # fmt: skip
+
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=50.0), seed=2).grid()
+    tilted = grid.velocity.copy()
+    tilted[:, :, 2] = rng.normal(0.0, 0.02, tilted.shape[:2])
+    n = 3000
+    pts = np.column_stack([rng.uniform(-200, 700, n), rng.uniform(-450, 450, n), rng.uniform(-30, 0, n)])
+    pts[:50, :2] = grid.x0 + 10.0 * rng.integers(0, 70, (50, 2))  # on nodes
+    for velocity, planar in ((grid.velocity, True), (tilted, False)):
+        want, got = np.zeros((n, 3)), np.zeros((n - 7, 3))
+        pointwise(velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, pts, want)
+        rows(pts.reshape(-1), 7, n, velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, planar, got)
+        np.testing.assert_array_equal(got.view(np.uint64), want[7:].view(np.uint64))
+        assert np.any(want[:, 2] != 0.0) != planar
+
+
 def test_sample_grid_kernel_matches_numpy_reference(rng):
     velocity = rng.normal(size=(7, 5, 3))
     pts = np.column_stack([rng.uniform(-30, 90, 500), rng.uniform(-40, 60, 500), rng.uniform(-30, 0, 500)])
