@@ -173,10 +173,12 @@ class Physics(mujoco.Physics):
         """Sample the chemical sensors at the MJCF sites and measure the current (flow sensor)."""
         if self._sensors is not None:
             r = self._sensors.update(float(self.data.time), self.chem_positions())
-            self._reading[:] = (r.left, r.right, float(r.left_detected), float(r.right_detected))
+            reading = self._reading  # element by element: no array from a tuple
+            reading[0], reading[1], reading[2], reading[3] = r.left, r.right, float(r.left_detected), float(r.right_detected)
         if self._flow_sensor is not None:
-            self._current_measured[:2] = self._flow_sensor.measure(self._current[:2])
-            self._current_measured[2] = self._current[2]
+            measured, current = self._current_measured, self._current
+            measured[0], measured[1] = self._flow_sensor.measure(current[:2])
+            measured[2] = current[2]
 
     # --------------------------------------------------------------- the accessors
     def vehicle_position(self) -> np.ndarray:

@@ -401,7 +401,7 @@ class LagrangianPlume:
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
         pts = as_points(points)
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
             raise ValueError("points must be finite")
         radius = self.config.query_radius_m if radius is None else float(radius)
         if not (math.isfinite(radius) and radius > 0):
@@ -421,7 +421,7 @@ class LagrangianPlume:
     def puff_concentration(self, points) -> np.ndarray:
         """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
         pts = as_points(points)
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
             raise ValueError("points must be finite")
         cfg = self.config
         out = np.zeros(len(pts))
