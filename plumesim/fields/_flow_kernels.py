@@ -59,21 +59,21 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
 @numba.njit(cache=True, inline="always")
 def bilinear_rows(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells, weights, rows):
     """:func:`bilinear_at` at points ``lo`` to ``hi`` of ``flat`` (points as one row: x, y, z, x, ...)
-    into ``rows[:hi - lo]``, the same numbers: the cells and weights first (into ``cells`` and
-    ``weights``, in a loop LLVM vectorises), then the corners' values; w = 0.0 when ``planar``
+    into ``rows[:hi - lo]``, the same numbers: the cells and weights first (into ``cells`` (2, n) and
+    ``weights`` (4, n), in a loop LLVM vectorises), then the corners' values; w = 0.0 when ``planar``
     (:func:`is_planar`: what bilinear_at gives there)."""
     p = flat[3 * lo : 3 * hi]
-    for j in range(hi - lo):
+    for j in range(hi - lo):  # one row per quantity (unit strides: LLVM vectorises the stores too)
         i, k, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
-        cells[j, 0] = i
-        cells[j, 1] = k
-        weights[j, 0] = w00
-        weights[j, 1] = w10
-        weights[j, 2] = w01
-        weights[j, 3] = w11
+        cells[0, j] = i
+        cells[1, j] = k
+        weights[0, j] = w00
+        weights[1, j] = w10
+        weights[2, j] = w01
+        weights[3, j] = w11
     for j in range(hi - lo):
-        i, k = cells[j, 0], cells[j, 1]
-        w00, w10, w01, w11 = weights[j, 0], weights[j, 1], weights[j, 2], weights[j, 3]
+        i, k = cells[0, j], cells[1, j]
+        w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
         rows[j, 0] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
         rows[j, 1] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
         rows[j, 2] = 0.0 if planar else _bilinear_component(velocity, i, k, w00, w10, w01, w11, 2)

@@ -190,8 +190,8 @@ def _step_chunk(
     """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
 
     Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
-    current, ``_flow_kernels.bilinear_rows``: ``cells``, ``weights`` and ``rows`` are its scratch, of ``BLOCK``
-    rows), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
+    current, ``_flow_kernels.bilinear_rows``: ``cells`` (2, BLOCK), ``weights`` (4, BLOCK) and ``rows``
+    (BLOCK, 3) are its scratch), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
     gather is scanned particle by particle, so the lists are those of a scan of every particle, in
     the same order.
     """
@@ -266,7 +266,7 @@ def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
 @numba.njit(cache=True, inline="always")
 def _scratch(k):
     """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, rows), one per chunk moved at once."""
-    return np.empty((k, BLOCK, 2), dtype=np.int64), np.empty((k, BLOCK, 4)), np.empty((k, BLOCK, 3))
+    return np.empty((k, 2, BLOCK), dtype=np.int64), np.empty((k, 4, BLOCK)), np.empty((k, BLOCK, 3))
 
 
 @numba.njit(cache=True, parallel=True)

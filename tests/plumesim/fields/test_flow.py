@@ -93,7 +93,7 @@ def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
     @numba.njit
     def rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
         FK.bilinear_rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
-                         np.empty((hi - lo, 2), dtype=np.int64), np.empty((hi - lo, 4)), out)  # fmt: skip
+                         np.empty((2, hi - lo), dtype=np.int64), np.empty((4, hi - lo)), out)  # fmt: skip
 
     grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=50.0), seed=2).grid()
     tilted = grid.velocity.copy()
