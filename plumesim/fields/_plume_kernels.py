@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._flow_kernels import bilinear_at
+from plumesim.fields._flow_kernels import bilinear_rows
 
 __all__ = [
     "CHUNK",
@@ -25,15 +25,13 @@ __all__ = [
     "MODE_ROWS",
     "MODE_GRID",
     "MODE_UNIFORM",
+    "MODE_PLANAR",
     "mix64",
     "step_key",
     "step_particles",
     "step_particles_serial",
     "compact",
     "release",
-    "near_candidates",
-    "take_rows",
-    "near_query",
     "build_hash",
     "count_in_spheres",
     "gaussian_puffs_at",
@@ -52,13 +50,18 @@ _BITS21 = np.uint64((1 << 21) - 1)
 _SH21 = np.uint64(21)
 _SH42 = np.uint64(42)
 _INV21 = 1.0 / (1 << 21)
+_CENTRE = np.int64(1 - (1 << 21))
 
 CHUNK = 2048
 """Particles per work item of the parallel step: fixed, so removals do not depend on the thread count."""
+BLOCK = 256
+"""Particles a step moves before it tests them for removal and gathering (a few kB: still in L1)."""
 CELL_OFFSET = 1 << 20
 """Cell indices are packed as 21-bit fields offset by this; a domain spans fewer than 2**20 cells per axis."""
-MODE_ROWS, MODE_GRID, MODE_UNIFORM = 0, 1, 2
-"""Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for all."""
+MODE_ROWS, MODE_GRID, MODE_UNIFORM, MODE_PLANAR = 0, 1, 2, 3
+"""Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for
+all, a bilinear grid whose w is +0.0 everywhere (``_flow_kernels.is_planar``: its (u, v) only, w = 0, the same
+numbers as MODE_GRID at every finite position)."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -110,63 +113,140 @@ def _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
 
 
 @numba.njit(cache=True, inline="always")
-def _step_chunk(
-    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count,
-):  # fmt: skip
-    """Move the particles of chunk c (see :func:`step_particles`)."""
-    lo = c * CHUNK
-    hi = min(n, lo + CHUNK)
-    # everything read-only in the loop is a local: stores to pos and age cannot alias it then
-    a0, a1, a2 = amp[0], amp[1], amp[2]
-    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
-    buoyant = rise[0] > 0.0
-    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
-    do_gather = g0 < g1
-    # a first, loose test along x that almost every particle fails, predictably (half of them fail
-    # x >= g0 and the others x < g1, which a branch cannot predict)
-    gxc = 0.5 * (g0 + g1)
-    gxh = 0.5 * (g1 - g0) + 1.0
-    x0, y0, inv_dx, inv_dy = grid[0], grid[1], grid[2], grid[3]
-    u = uvel[0]
-    v = uvel[1]
-    w = uvel[2]
-    count = 0
-    found = 0
-    for i in range(lo, hi):
-        x = pos[i, 0]
-        y = pos[i, 1]
-        z = pos[i, 2]
-        if mode == MODE_GRID:
-            u, v, w = bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y)
-        elif mode == MODE_ROWS:
-            u = pvel[i, 0]
-            v = pvel[i, 1]
-            w = pvel[i, 2]
-        r0, r1, r2 = _uniforms(key, i)
-        a = age[i]
-        x += u * dt + a0 * (2.0 * r0 - 1.0)
-        y += v * dt + a1 * (2.0 * r1 - 1.0)
+def _centred(key, counter):
+    """The word for ``counter`` of stream ``key`` as three odd integers m in (-2**21, 2**21), as floats:
+    ``2 u - 1 = m * 2**-21`` exactly for the uniforms u of :func:`_uniforms`, so ``amp * (2 u - 1)``
+    is ``(amp * 2**-21) * m``, bit for bit (both are the exact product rounded once)."""
+    h = mix64(key + (np.uint64(counter) + np.uint64(1)) * GAMMA)
+    m0 = np.float64(2 * np.int64(h & _BITS21) + _CENTRE)
+    m1 = np.float64(2 * np.int64((h >> _SH21) & _BITS21) + _CENTRE)
+    m2 = np.float64(2 * np.int64((h >> _SH42) & _BITS21) + _CENTRE)
+    return m0, m1, m2
+
+
+@numba.njit(cache=True, inline="always")
+def _move_span(flat, age, rows, row0, lo, hi, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax):
+    """Move particles ``lo`` to ``hi`` (see :func:`step_particles`; ``flat``: the positions as one row,
+    ``s = amp * 2**-21``, see :func:`_centred`) in the current ``(u, v, w)`` (:data:`MODE_UNIFORM`) or,
+    for particle ``lo + j``, the current ``rows[row0 + j]`` (:data:`MODE_ROWS`).
+
+    The loop runs over slices indexed from 0, so numba needs no negative-index fix-up and LLVM
+    can vectorise it; called with constant ``mode``, ``buoyant`` and ``reflect`` it has no branch.
+    """
+    p = flat[3 * lo : 3 * hi]
+    ages = age[lo:hi]
+    for j in range(hi - lo):
+        x = p[3 * j]
+        y = p[3 * j + 1]
+        z = p[3 * j + 2]
+        if mode == MODE_ROWS:
+            r = np.uint64(row0 + j)  # unsigned: no negative-index fix-up
+            u = rows[r, 0]
+            v = rows[r, 1]
+            w = rows[r, 2]
+        m0, m1, m2 = _centred(key, lo + j)
+        a = ages[j]
+        x += u * dt + s0 * m0
+        y += v * dt + s1 * m1
         if buoyant:
-            z += w * dt + a2 * (2.0 * r2 - 1.0) + (_rise(a + dt, rise) - _rise(a, rise))
+            z += w * dt + s2 * m2 + (_rise(a + dt, rise) - _rise(a, rise))
         else:
-            z += w * dt + a2 * (2.0 * r2 - 1.0) + 0.0
+            z += w * dt + s2 * m2 + 0.0
         a += dt
         if reflect:
             if z > zmax:
                 z = max(2.0 * zmax - z, zmin)
             elif z < zmin:
                 z = min(2.0 * zmin - z, zmax)
-        pos[i, 0] = x
-        pos[i, 1] = y
-        pos[i, 2] = z
-        age[i] = a
-        if x < xmin or x > xmax or y < ymin or y > ymax or z < zmin or z > zmax or a > max_age:
-            removed[lo + count] = i
-            count += 1
-        elif do_gather and abs(x * inv_h - gxc) < gxh and _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
-            near[lo + found] = i
-            found += 1
+        p[3 * j] = x
+        p[3 * j + 1] = y
+        p[3 * j + 2] = z
+        ages[j] = a
+
+
+@numba.njit(cache=True, inline="always")
+def _any_listed(flat, age, lo, hi, box, max_age, near_box):
+    """Whether a particle in ``lo`` to ``hi`` is outside ``box``, older than ``max_age`` or inside the
+    metre box ``near_box`` (a loose bound of the gather cells): a branch-free, vectorised test."""
+    p = flat[3 * lo : 3 * hi]
+    ages = age[lo:hi]
+    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
+    lx, hx, ly, hy, lz, hz = near_box
+    found = False
+    for j in range(hi - lo):
+        x = p[3 * j]
+        y = p[3 * j + 1]
+        z = p[3 * j + 2]
+        out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax) | (z < zmin) | (z > zmax) | (ages[j] > max_age)
+        found |= out | ((x >= lx) & (x < hx) & (y >= ly) & (y < hy) & (z >= lz) & (z < hz))
+    return found
+
+
+@numba.njit(cache=True, inline="always")
+def _step_chunk(
+    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count, cells, weights, rows,
+):  # fmt: skip
+    """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
+
+    Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
+    current, ``_flow_kernels.bilinear_rows``: ``cells`` (2, BLOCK), ``weights`` (4, BLOCK) and ``rows``
+    (BLOCK, 3) are its scratch), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
+    gather is scanned particle by particle, so the lists are those of a scan of every particle, in
+    the same order.
+    """
+    lo = c * CHUNK
+    hi = min(n, lo + CHUNK)
+    s0, s1, s2 = amp[0] * _INV21, amp[1] * _INV21, amp[2] * _INV21
+    xmin, xmax, ymin, ymax, zmin, zmax = box[0], box[1], box[2], box[3], box[4], box[5]
+    buoyant = rise[0] > 0.0
+    plain = not buoyant and not reflect
+    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
+    do_gather = g0 < g1
+    # a first, loose test along x that almost every particle fails, predictably (half of them fail
+    # x >= g0 and the others x < g1, which a branch cannot predict)
+    gxc = 0.5 * (g0 + g1)
+    gxh = 0.5 * (g1 - g0) + 1.0
+    if do_gather:  # the gather cells in metres, a metre wider each way: floor(x inv_h) in [g0, g1) implies x in it
+        h = 1.0 / inv_h
+        near_box = (g0 * h - 1.0, g1 * h + 1.0, g2 * h - 1.0, g3 * h + 1.0, g4 * h - 1.0, g5 * h + 1.0)
+    else:
+        near_box = (np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf)
+    x0, y0, inv_dx, inv_dy = grid[0], grid[1], grid[2], grid[3]
+    u = uvel[0]
+    v = uvel[1]
+    w = uvel[2]
+    flat = pos.reshape(pos.size)
+    count = 0
+    found = 0
+    for b in range(lo, hi, BLOCK):
+        e = min(hi, b + BLOCK)
+        gridded = mode == MODE_GRID or mode == MODE_PLANAR
+        if gridded:
+            bilinear_rows(flat, b, e, velocity, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cells, weights, rows)
+        # the common cases with constant arguments, so that each is compiled without branches
+        if plain and mode == MODE_UNIFORM:
+            _move_span(flat, age, pvel, 0, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, key, False, rise, False, zmin, zmax)
+        elif plain and gridded:
+            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
+        elif plain:
+            _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
+        elif gridded:
+            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
+        else:
+            _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
+        if not _any_listed(flat, age, b, e, box, max_age, near_box):
+            continue
+        for i in range(b, e):
+            x = pos[i, 0]
+            y = pos[i, 1]
+            z = pos[i, 2]
+            if x < xmin or x > xmax or y < ymin or y > ymax or z < zmin or z > zmax or age[i] > max_age:
+                removed[lo + count] = i
+                count += 1
+            elif do_gather and abs(x * inv_h - gxc) < gxh and _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
+                near[lo + found] = i
+                found += 1
     removed_count[c] = count
     near_count[c] = found
 
@@ -183,6 +263,12 @@ def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
         raise ValueError("step_particles: arrays shorter than the particle count")
 
 
+@numba.njit(cache=True, inline="always")
+def _scratch(k):
+    """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, rows), one per chunk moved at once."""
+    return np.empty((k, 2, BLOCK), dtype=np.int64), np.empty((k, 4, BLOCK)), np.empty((k, BLOCK, 3))
+
+
 @numba.njit(cache=True, parallel=True)
 def step_particles(
     pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
@@ -192,7 +278,8 @@ def step_particles(
 
     Each particle is advected by the current (``mode``: :data:`MODE_UNIFORM`, the velocity
     ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on ``velocity`` with ``grid = (x0, y0, 1/dx,
-    1/dy)``; :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on
+    1/dy)``, or :data:`MODE_PLANAR` on a grid whose w is +0.0 everywhere; :data:`MODE_ROWS`, the
+    row of ``pvel``), takes a turbulent step uniform on
     ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
     key, see :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
     ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in ``removed[c * CHUNK : c * CHUNK
@@ -201,10 +288,12 @@ def step_particles(
     ``gather[0] >= gather[1]``) are listed the same way in ``near`` / ``near_count``.
     """
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
-    for c in numba.prange((n + CHUNK - 1) // CHUNK):
+    nchunks = (n + CHUNK - 1) // CHUNK
+    cells, weights, rows = _scratch(nchunks)
+    for c in numba.prange(nchunks):
         _step_chunk(
             c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count,
+            removed, removed_count, near, near_count, cells[c], weights[c], rows[c],
         )  # fmt: skip
 
 
@@ -215,10 +304,11 @@ def step_particles_serial(
 ):  # fmt: skip
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
+    cells, weights, rows = _scratch(1)
     for c in range((n + CHUNK - 1) // CHUNK):
         _step_chunk(
             c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count,
+            removed, removed_count, near, near_count, cells[0], weights[0], rows[0],
         )  # fmt: skip
 
 
@@ -309,50 +399,6 @@ def release(pos, age, n, n_new, source, radius, dt, vel, diffusivity, rise, key)
 
 
 @numba.njit(cache=True)
-def near_candidates(pos, m, n, near, near_count, chunk, moves, inv_h, gather, out):
-    """The final indices of the particles in the cell box ``gather`` after a step, increasing; returns their count k.
-
-    ``near`` / ``near_count`` are the step's per-chunk lists (indices before :func:`compact`),
-    ``m`` the count after it and ``moves`` its (from, to) rows, one per hole it filled; the
-    particles released since, rows ``m`` to ``n``, are tested here. ``out`` receives the k indices.
-    """
-    k = 0
-    nmoves = moves.shape[0]
-    for c in range(near_count.shape[0]):
-        for q in range(near_count[c]):
-            i = near[c * chunk + q]
-            if i >= m:  # a survivor above the new count: compact moved it (``from`` decreases along moves)
-                a, b = 0, nmoves - 1
-                while a < b:
-                    mid = (a + b) // 2
-                    if moves[mid, 0] > i:
-                        a = mid + 1
-                    else:
-                        b = mid
-                if nmoves == 0 or moves[a, 0] != i:
-                    raise ValueError("near_candidates: a survivor above the count that compact did not move")
-                i = moves[a, 1]
-            out[k] = i
-            k += 1
-    for i in range(m, n):
-        if _in_gather(pos[i, 0], pos[i, 1], pos[i, 2], inv_h, gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]):
-            out[k] = i
-            k += 1
-    out[:k].sort()
-    return k
-
-
-@numba.njit(cache=True)
-def take_rows(pos, idx, k, out):
-    """``out[:k] = pos[idx[:k]]``, without the temporary of fancy indexing."""
-    for q in range(k):
-        i = idx[q]
-        out[q, 0] = pos[i, 0]
-        out[q, 1] = pos[i, 1]
-        out[q, 2] = pos[i, 2]
-
-
-@numba.njit(cache=True)
 def build_hash(pos, cell, n, inv_h, mask, starts, order):
     """The cell hash of each of the first ``n`` particles (cells of size ``1 / inv_h``) into ``cell``,
     then a counting sort of them by hash bucket ``cell & mask``, in O(n + buckets).
@@ -387,32 +433,6 @@ def _cell_range(px, py, pz, radius, inv_h, cell_box):
     iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
     iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
     return ix0, ix1, iy0, iy1, iz0, iz1
-
-
-@numba.njit(cache=True)
-def near_query(points, radius, inv_h, cell_box, cells, valid, query_box):
-    """Note a small query and say whether the near set answers it.
-
-    Widens ``query_box = (xmin, xmax, ymin, ymax, zmin, zmax)`` to the spheres of ``radius``
-    around ``points`` (what the next move gathers around), then returns whether ``valid`` and
-    every cell those spheres visit lies in the cell box ``cells = (ix0, ix1, iy0, iy1, iz0, iz1)``
-    (inclusive), the cells whose every particle the near set holds: then it answers them exactly.
-    """
-    inside = valid
-    for p in range(points.shape[0]):
-        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
-        query_box[0] = min(query_box[0], px - radius)
-        query_box[1] = max(query_box[1], px + radius)
-        query_box[2] = min(query_box[2], py - radius)
-        query_box[3] = max(query_box[3], py + radius)
-        query_box[4] = min(query_box[4], pz - radius)
-        query_box[5] = max(query_box[5], pz + radius)
-        ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(px, py, pz, radius, inv_h, cell_box)
-        if ix0 > ix1 or iy0 > iy1 or iz0 > iz1:
-            continue  # outside the domain: visits nothing
-        if ix0 < cells[0] or ix1 > cells[1] or iy0 < cells[2] or iy1 > cells[3] or iz0 < cells[4] or iz1 > cells[5]:
-            inside = False
-    return inside
 
 
 @numba.njit(cache=True, inline="always")

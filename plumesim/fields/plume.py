@@ -42,6 +42,7 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
+from plumesim.fields._flow_kernels import is_planar, is_uniform
 from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
@@ -71,15 +72,9 @@ _ZERO3 = np.zeros(3)
 
 def _uniform_velocity(grid) -> np.ndarray | None:
     """The velocity of a gridded current that is the same at every node (a uniform current), else None."""
-    if grid is None:
+    if grid is None or not is_uniform(grid.velocity):
         return None
-    v = grid.velocity
-    first = v[0, 0]
-    if v.shape[0] * v.shape[1] <= 4:
-        same = bool(np.all(v == first))
-    else:  # a varying grid differs within its first nodes: look there before the whole grid
-        same = bool(np.all(v[:2, :2] == first)) and bool(np.all(v == first))
-    return np.ascontiguousarray(first, dtype=float) if same else None
+    return np.array(grid.velocity[0, 0], dtype=float)
 
 
 class LagrangianPlume:
@@ -119,6 +114,8 @@ class LagrangianPlume:
         self._inv_h = 1.0 / config.hash_cell_m
         self._cell_box = np.floor(box * self._inv_h).astype(np.int64).ravel()
         self._rise = self._rise_parameters(config)
+        self._puff_scale = config.particle_mass_g / puff_normaliser(config.puff_sigma_m, config.puff_cutoff_sigmas)
+        """g/m^3 per unit of the puff sum (:meth:`puff_concentration`); the config is frozen."""
         self._near = NearSet(cap, self._inv_h, self._cell_box)
         self.reset(np.random.default_rng(seed))
 
@@ -298,7 +295,8 @@ class LagrangianPlume:
             if uvel is not None:
                 mode, velocity, gridp = K.MODE_UNIFORM, _NO_GRID, _NO_GRIDP
             elif grid is not None:
-                mode, velocity, gridp = K.MODE_GRID, grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
+                mode = K.MODE_PLANAR if is_planar(grid.velocity) else K.MODE_GRID
+                velocity, gridp = grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
                 uvel = _ZERO3
             else:
                 mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
@@ -403,7 +401,7 @@ class LagrangianPlume:
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
         pts = as_points(points)
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
             raise ValueError("points must be finite")
         radius = self.config.query_radius_m if radius is None else float(radius)
         if not (math.isfinite(radius) and radius > 0):
@@ -423,7 +421,7 @@ class LagrangianPlume:
     def puff_concentration(self, points) -> np.ndarray:
         """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
         pts = as_points(points)
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
             raise ValueError("points must be finite")
         cfg = self.config
         out = np.zeros(len(pts))
@@ -432,7 +430,7 @@ class LagrangianPlume:
             K.gaussian_puffs_at(
                 pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
             )
-        return out * (cfg.particle_mass_g / puff_normaliser(cfg.puff_sigma_m, cfg.puff_cutoff_sigmas))
+        return out * self._puff_scale
 
     def sample(self, points) -> np.ndarray:
         """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,

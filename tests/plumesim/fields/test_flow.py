@@ -32,6 +32,83 @@ def test_uniform_flow_rejects_a_bad_velocity():
         UniformFlow(velocity=(1, 2))
 
 
+def test_is_uniform_finds_a_grid_the_same_at_every_node(rng):
+    """True for a uniform grid (of any size, -0.0 and 0.0 alike), False once any one node or
+    component differs, wherever it is, or holds a NaN."""
+    assert FK.is_uniform(UniformFlow((0.3, -0.1, 0.0)).grid().velocity)
+    for nx, ny in ((2, 2), (5, 3), (71, 71)):
+        v = np.ascontiguousarray(np.broadcast_to([0.3, 0.0, -0.0], (nx, ny, 3)))
+        v[0, 0, 2] = 0.0
+        assert FK.is_uniform(v)
+        for i, j, c in ((0, 0, 0), (nx - 1, ny - 1, 2), (nx // 2, ny - 1, 1), (1, 0, 0)):
+            w = v.copy()
+            w[i, j, c] = np.nextafter(w[i, j, c], 1.0)
+            assert not FK.is_uniform(w)
+            w[i, j, c] = np.nan
+            assert not FK.is_uniform(w)
+    assert not FK.is_uniform(MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity)
+
+
+def test_is_planar_needs_a_w_of_plus_zero_at_every_node():
+    """The meandering current is planar (w = +0.0 everywhere); one node's w of 1e-300, -0.0 or NaN is not."""
+    v = MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity
+    assert FK.is_planar(v) and not FK.is_planar(UniformFlow((0.5, 0.0, 0.01)).grid().velocity)
+    for value in (1e-300, -0.0, np.nan):
+        for node in ((0, 0), (v.shape[0] - 1, v.shape[1] - 1), (3, 5)):
+            w = v.copy()
+            w[node + (2,)] = value
+            assert not FK.is_planar(w)
+
+
+def test_numba_plume_in_a_gridded_current_with_a_vertical_part_is_the_numpy_plume(seed):
+    """A frozen grid with a vertical current at some nodes is stepped with w read (MODE_GRID, not the
+    planar mode); the same grid with w = 0 takes the planar mode: both as the NumPy backend's plume."""
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=100.0), seed=seed).grid()
+    velocity = grid.velocity.copy()
+    velocity[10:30, 30:40, 2] = 0.02
+    cfg = PlumeConfig(release_rate=100.0)
+    mean_z = []
+    for v in (velocity, grid.velocity):
+        plumes = [LagrangianPlume(cfg, FrozenFlow(grid._replace(velocity=v)), seed=seed, backend=b) for b in ("numba", "numpy")]
+        for _ in range(200):
+            for p in plumes:
+                p.step(1.0)
+        a, b = plumes
+        assert a.n_particles == b.n_particles > 10_000
+        np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
+        mean_z.append(a.positions[:, 2].mean())
+    assert mean_z[0] > mean_z[1] + 0.5  # the vertical current lifted the particles it reached
+
+
+def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
+    """The two-pass rows (cells and weights, then the corners) equal bilinear_at point by point, inside the
+    grid, on its nodes and beyond its edges; a planar grid's w is bilinear_at's +0.0."""
+    import numba
+
+    @numba.njit
+    def pointwise(velocity, x0, y0, idx, idy, pts, out):
+        for k in range(pts.shape[0]):
+            out[k, 0], out[k, 1], out[k, 2] = FK.bilinear_at(velocity, x0, y0, idx, idy, pts[k, 0], pts[k, 1])
+
+    @numba.njit
+    def rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
+        FK.bilinear_rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
+                         np.empty((2, hi - lo), dtype=np.int64), np.empty((4, hi - lo)), out)  # fmt: skip
+
+    grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=50.0), seed=2).grid()
+    tilted = grid.velocity.copy()
+    tilted[:, :, 2] = rng.normal(0.0, 0.02, tilted.shape[:2])
+    n = 3000
+    pts = np.column_stack([rng.uniform(-200, 700, n), rng.uniform(-450, 450, n), rng.uniform(-30, 0, n)])
+    pts[:50, :2] = grid.x0 + 10.0 * rng.integers(0, 70, (50, 2))  # on nodes
+    for velocity, planar in ((grid.velocity, True), (tilted, False)):
+        want, got = np.zeros((n, 3)), np.zeros((n - 7, 3))
+        pointwise(velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, pts, want)
+        rows(pts.reshape(-1), 7, n, velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, planar, got)
+        np.testing.assert_array_equal(got.view(np.uint64), want[7:].view(np.uint64))
+        assert np.any(want[:, 2] != 0.0) != planar
+
+
 def test_sample_grid_kernel_matches_numpy_reference(rng):
     velocity = rng.normal(size=(7, 5, 3))
     pts = np.column_stack([rng.uniform(-30, 90, 500), rng.uniform(-40, 60, 500), rng.uniform(-30, 0, 500)])
