@@ -94,12 +94,14 @@ def is_uniform(velocity):
 @numba.njit(cache=True)
 def is_planar(velocity):
     """Whether the w component of ``velocity`` (nx, ny, 3) is +0.0 at every node (not -0.0): then the
-    bilinear w at any finite point is +0.0 too (non-negative weights times +0.0, summed)."""
+    bilinear w at any finite point is +0.0 too (non-negative weights times +0.0, summed). Every node
+    is read, with no early exit, so that LLVM vectorises the loop (it runs once a plume step)."""
+    bad = False
     for i in range(velocity.shape[0]):
         for j in range(velocity.shape[1]):
-            if not (velocity[i, j, 2] == 0.0 and math.copysign(1.0, velocity[i, j, 2]) > 0.0):
-                return False
-    return True
+            w = velocity[i, j, 2]
+            bad |= (w != 0.0) | (math.copysign(1.0, w) < 0.0)
+    return not bad
 
 
 @numba.njit(cache=True)

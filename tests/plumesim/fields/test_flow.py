@@ -53,7 +53,7 @@ def test_is_planar_needs_a_w_of_plus_zero_at_every_node():
     """The meandering current is planar (w = +0.0 everywhere); one node's w of 1e-300, -0.0 or NaN is not."""
     v = MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=10.0), seed=1).grid().velocity
     assert FK.is_planar(v) and not FK.is_planar(UniformFlow((0.5, 0.0, 0.01)).grid().velocity)
-    for value in (1e-300, -0.0, np.nan):
+    for value in (1e-300, -0.0, np.nan, np.inf, -np.inf):
         for node in ((0, 0), (v.shape[0] - 1, v.shape[1] - 1), (3, 5)):
             w = v.copy()
             w[node + (2,)] = value
