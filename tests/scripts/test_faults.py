@@ -127,19 +127,28 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
 def test_ray_tasks_are_cancelled_on_sigint(tmp_path):
     ray = pytest.importorskip("ray", reason="the Ray backend needs the cluster extra (make test-all installs it)")
     del ray
+    # Eight whole missions, about 10 s of work for two workers, interrupted a second after the
+    # first Ray task (one job per task and seed: batch._run_job) starts. A fixed 30 s wait for
+    # four 600 s missions let the whole batch finish first once missions got faster, and the
+    # check below looked for tasks named _run_one, which no longer exist, so it always passed.
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
-               "--seeds", "0-3", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "scenario.time_limit_s=600", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--seeds", "0-7", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
+               "--set", "scenario.spin_up_s=60"]  # fmt: skip
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
     )
-    time.sleep(30.0)  # Ray starts and its workers begin the missions
+    t0 = time.time()
+    while subprocess.run(["pgrep", "-f", "ray::_run_job"], capture_output=True).returncode != 0:  # no task started yet
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < 120, "no Ray task started"
+        time.sleep(0.2)
+    time.sleep(1.0)  # the tasks are flying their missions
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     results = tmp_path / "results.jsonl"
-    assert not results.exists() or len(results.read_text().splitlines()) < 4
+    assert not results.exists() or len(results.read_text().splitlines()) < 8
     t0 = time.time()
-    while subprocess.run(["pgrep", "-f", "ray::_run_one"], capture_output=True).returncode == 0:  # a task still running
+    while subprocess.run(["pgrep", "-f", "ray::_run_job"], capture_output=True).returncode == 0:  # a task still running
         assert time.time() - t0 < 15, "Ray tasks still running after the interrupt"
         time.sleep(0.5)
