@@ -76,7 +76,7 @@ class RobustPlannerConfig(PlannerConfig):
     drift_step_m: float = 8.0
     """Rule 6: the least step down-flow between LCDP-S gathered one after the other (m): a
     Reacquire cycle of 25-35 s at the mean current's 0.5 m/s carries a torn-off end 12-18 m
-    down (dynamic_strong seed 8: eight LCDP-S 12-15 m and about 30 s apart)."""
+    down (dynamic_strong seed 8: seven LCDP-S 12-16 m and 30-47 s apart)."""
     estimate_near_m: float = 15.0
     """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
     estimate_band_m: float = 5.0
@@ -97,8 +97,8 @@ class RobustPlannerConfig(PlannerConfig):
     the 2.5 m half-width of the detectable plume near the source (2 m against 1, 1.5 and 2.5 m on
     those logs: the narrower bands count too few samples, the wider one its edges)."""
     estimate_memory_s: float = 300.0
-    """Rule 4: the samples of the last this many seconds are the evidence (s): 120 s lost half of
-    the gain on those logs, 300 s none against the whole mission."""
+    """Rule 4: the samples of the last this many seconds are the evidence (s): on those logs 120 s
+    kept little of the gain (none on dynamic_strong), 300 s nearly all of the whole mission's."""
     plume_width_m: float = 5.0
     """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
     puffs' 1.5 m reach on each side (plumesim.mission.scenarios)."""
