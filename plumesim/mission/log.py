@@ -206,7 +206,9 @@ class MissionRecorder:
         declaration), ``cl_dir_deg`` at the declaration, the ``estimate``, its stated
         ``radius_m`` (None where the strategy states none), the ``estimator``, and the counts of
         plume mappings after the first (``n_remaps``), of forgettings (``n_forgets``), of
-        side-test switches (``n_switches``) and of LCDP-S found in the whole mission (``n_lcdp_s``).
+        side-test switches (``n_switches``) and of LCDP-S found in the whole mission (``n_lcdp_s``), and
+        the ratio of the highest reading near the declaring cluster to the far plume's (``peak_gain``,
+        dual_robust's rule 7; None where the strategy has none).
         """
         log = self.planner_log
         declaration = log.declaration or {}
@@ -221,6 +223,7 @@ class MissionRecorder:
             "n_forgets": len(log.forgets),
             "n_switches": sum(1 for t in log.sub_transitions if t["source"] in ("left", "right")),
             "n_lcdp_s": len(log.lcdp_s),
+            "peak_gain": declaration.get("peak_gain"),
         }
 
     def save_npz(self, path) -> str:

@@ -84,6 +84,7 @@ class PlannerContext:
         log: PlannerLog,
         replan_threshold_rad: float = math.inf,
         track_memory_s: float = 0.0,
+        reference_window_s: float = 0.0,
     ):
         self.speed_mps = speed_mps
         self.depth_m = depth_m
@@ -102,8 +103,15 @@ class PlannerContext:
         self._odometer_at_detection: float | None = None
         self.track_memory_s = float(track_memory_s)
         """How long the sensors' track is kept (s); 0: not kept (only dual_robust's verification reads it)."""
-        self._track: collections.deque[tuple[float, float, float, bool]] = collections.deque()
-        """(time, x, y, detected) of the sensors' midpoint every cycle of the last ``track_memory_s``."""
+        self._track: collections.deque[tuple[float, float, float, bool, float]] = collections.deque()
+        """(time, x, y, detected, reading) at the nose every cycle of the last ``track_memory_s``
+        (reading: the higher of the two sensors' readings, g/m^3)."""
+        self.reference_window_s = float(reference_window_s)
+        """How long after the first detection the reference reading is gathered (s); 0: not gathered."""
+        self.first_detection_s: float | None = None
+        self.reference_reading = 0.0
+        """The highest reading of the first ``reference_window_s`` after the first detection (g/m^3):
+        the far plume's level, which dual_robust's rule 7 compares a candidate's with."""
 
         self.flow_dir_rad = 0.0
         """f_dir: the (assumed or measured) direction the plume develops along, for Find-Plume."""
@@ -143,11 +151,16 @@ class PlannerContext:
         if self._last_xy is not None:
             self.odometer_m += math.hypot(inp.position_xy[0] - self._last_xy[0], inp.position_xy[1] - self._last_xy[1])
         self._last_xy = inp.position_xy
+        reading = max(inp.c_left, inp.c_right)
         if self.track_memory_s > 0.0:
             nose = inp.nose_xy
-            self._track.append((inp.time_s, nose[0], nose[1], bool(inp.detected)))
+            self._track.append((inp.time_s, nose[0], nose[1], bool(inp.detected), reading))
             while self._track[0][0] < inp.time_s - self.track_memory_s:
                 self._track.popleft()
+        if inp.detected and self.first_detection_s is None:
+            self.first_detection_s = inp.time_s
+        if self.first_detection_s is not None and inp.time_s <= self.first_detection_s + self.reference_window_s:
+            self.reference_reading = max(self.reference_reading, reading)
         if inp.detected:
             # Section III.B: the detected location is where the detecting sensor was (the nose).
             self.last_detection_xy = inp.detection_xy
@@ -157,10 +170,20 @@ class PlannerContext:
     def recent_track(self, memory_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The sensors' midpoints of the last ``memory_s`` seconds (default and at most
         ``track_memory_s``; n x 2) and whether each cycle detected."""
-        rows = np.array(self._track, dtype=float).reshape(-1, 4)
+        rows = self._recent_rows(memory_s)
+        return rows[:, 1:3], rows[:, 3] > 0.5
+
+    def recent_readings(self, memory_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The nose positions of the last ``memory_s`` seconds (as :meth:`recent_track`) and the
+        higher of the two readings at each (g/m^3)."""
+        rows = self._recent_rows(memory_s)
+        return rows[:, 1:3], rows[:, 4]
+
+    def _recent_rows(self, memory_s: float | None) -> np.ndarray:
+        rows = np.array(self._track, dtype=float).reshape(-1, 5)
         if memory_s is not None:
             rows = rows[rows[:, 0] >= self.time_s - memory_s]
-        return rows[:, 1:3], rows[:, 3] > 0.5
+        return rows
 
     @property
     def distance_since_detection_m(self) -> float:

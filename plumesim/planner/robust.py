@@ -52,7 +52,15 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    (along f_dir) of the one before, the plume is forgotten and searched for again across the
    flow, as rule 2 does.
 
-``ROBUST_TRANSITIONS`` (the paper's table, with four rows changed or added):
+7. **A source is where the plume is strongest** (``source_gain``). Downwind of a source the
+   time-mean concentration falls roughly as one over the distance, and within a few metres of
+   it the puffs have not yet spread: the readings there are tens of times those where the plume
+   was first met, hundreds of metres down-flow. A plume end far from the source (a meander
+   bent across the area or torn off it) reads no more than the far plume. A candidate whose
+   highest reading nearby is not ``source_gain`` times the far plume's (the first
+   ``reference_window_s`` after the first detection) is refused and the plume mapped again.
+
+``ROBUST_TRANSITIONS`` (the paper's table, with five rows changed or added):
 
 ================  ================  ==============  ============================================
 behaviour         outcome           next            rule
@@ -60,6 +68,7 @@ behaviour         outcome           next            rule
 track_in          wrong_cl_dir      find_plume      2: same-side losses; plume forgotten
 declare_source    wrong_cl_dir      find_plume      3: CL_dir far from up-flow; plume forgotten
 declare_source    drifting          find_plume      6: LCDP-S marching down-flow; plume forgotten
+declare_source    weak_plume        find_plume      7: readings no stronger than the far plume's
 declare_source    candidate         verify          3: a compact cluster, estimate and radius
 declare_source    not_declared      track_in        III.E / 3: tracking goes on
 verify            confirmed         return          3: no plume up-flow: declared
@@ -99,6 +108,7 @@ ROBUST_TRANSITIONS: dict[tuple[str, str], str] = {
     (DECLARE_SOURCE, "candidate"): VERIFY,
     (DECLARE_SOURCE, "wrong_cl_dir"): FIND_PLUME,
     (DECLARE_SOURCE, "drifting"): FIND_PLUME,
+    (DECLARE_SOURCE, "weak_plume"): FIND_PLUME,
     (DECLARE_SOURCE, "not_declared"): TRACK_IN,
     (VERIFY, "confirmed"): RETURN,
     (VERIFY, "refuted"): TRACK_IN,
@@ -144,6 +154,18 @@ def drift_chain(points_xy, flow_dir_rad: float, count: int, step_m: float) -> fl
     along = pts @ np.array([math.cos(flow_dir_rad), math.sin(flow_dir_rad)])
     smallest = float(np.diff(along).min())
     return smallest if smallest >= step_m else None
+
+
+def peak_gain(track_xy, readings, points_xy, near_m: float, reference: float) -> float:
+    """Rule 7: the highest of ``readings`` taken within ``near_m`` of any of ``points_xy``, over
+    ``reference`` (0 when none was taken there or the reference is not positive)."""
+    track = np.asarray(track_xy, dtype=float).reshape(-1, 2)
+    pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    if len(track) == 0 or len(pts) == 0 or not reference > 0.0:
+        return 0.0
+    d2 = ((track[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+    near = np.asarray(readings, dtype=float)[d2 <= near_m * near_m]
+    return float(near.max()) / reference if len(near) else 0.0
 
 
 def _upflow_offset_rad(ctx: PlannerContext) -> float:
@@ -217,7 +239,7 @@ class GuardedDeclareSource(Behaviour):
     too, inside the area and under a plausible CL_dir."""
 
     name = DECLARE_SOURCE
-    outcomes = ("candidate", "not_declared", "wrong_cl_dir", "drifting")
+    outcomes = ("candidate", "not_declared", "wrong_cl_dir", "drifting", "weak_plume")
 
     def __init__(self, cfg: RobustPlannerConfig):
         self.cfg = cfg
@@ -245,6 +267,12 @@ class GuardedDeclareSource(Behaviour):
             return Result(
                 outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
             )
+        track_xy, readings = ctx.recent_readings(cfg.estimate_memory_s)
+        gain = peak_gain(track_xy, readings, chosen, cfg.estimate_near_m, ctx.reference_reading)
+        if gain < cfg.source_gain:
+            reason = f"readings near the LCDP-S at most {gain:.1f} times the far plume's < {cfg.source_gain:g}: not a source"
+            _remap(ctx, chosen[0], reason, cfg.remap_search_half_width_m)
+            return Result(outcome="weak_plume", reason=reason)
         estimate, radius = source_estimate_robust(
             chosen,
             ctx.detections,
@@ -262,7 +290,13 @@ class GuardedDeclareSource(Behaviour):
         x, y = estimate.xy
         if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
-        ctx.candidate = {"estimate_xy": estimate.xy, "radius_m": radius, "points_xy": chosen, "span_m": cluster.span_m}
+        ctx.candidate = {
+            "estimate_xy": estimate.xy,
+            "radius_m": radius,
+            "points_xy": chosen,
+            "span_m": cluster.span_m,
+            "peak_gain": gain,
+        }
         return Result(
             outcome="candidate",
             reason=f"{cfg.n_d} LCDP-S within {cluster.span_m:.1f} m x {spread:.1f} m: verify ({x:.1f}, {y:.1f})",
@@ -355,6 +389,7 @@ class Verify(Behaviour):
             cl_dir_rad=ctx.reference_dir_rad,
             radius_m=cand["radius_m"],
             lcdp_s_all=ctx.lcdp_s,
+            peak_gain=cand["peak_gain"],
         )
         x, y = cand["estimate_xy"]
         return Result(outcome="confirmed", reason=f"{why}: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
@@ -383,7 +418,7 @@ class Verify(Behaviour):
 
 
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-6 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-7 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig
@@ -392,13 +427,14 @@ class RobustDualPlanner(DualSensorPlanner):
         super().__init__(config)
 
     def _base_context(self, **kwargs):
-        # Rule 3's verification reads the sensors' track of the last verify_memory_s, rule 4's
-        # estimate that of the last estimate_memory_s.
+        # Rule 3's verification reads the sensors' track of the last verify_memory_s, rules 4
+        # and 7 that of the last estimate_memory_s; rule 7 the far plume's reference reading.
         cfg = self.config
+        uses_estimate_memory = cfg.estimate_from_track or cfg.source_gain > 0.0
         memory = max(
-            cfg.verify_memory_s if cfg.verify_reuse_sweeps else 0.0, cfg.estimate_memory_s if cfg.estimate_from_track else 0.0
+            cfg.verify_memory_s if cfg.verify_reuse_sweeps else 0.0, cfg.estimate_memory_s if uses_estimate_memory else 0.0
         )
-        return super()._base_context(track_memory_s=memory, **kwargs)
+        return super()._base_context(track_memory_s=memory, reference_window_s=cfg.reference_window_s, **kwargs)
 
     def _build(self) -> Coordinator:
         cfg = self.config

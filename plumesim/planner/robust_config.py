@@ -1,5 +1,5 @@
 """``dual_robust``'s parameters: the paper's (:class:`~plumesim.planner.config.PlannerConfig`) and
-those of its six rules (each rule is described in :mod:`plumesim.planner.robust`)."""
+those of its seven rules (each rule is described in :mod:`plumesim.planner.robust`)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ __all__ = ["RobustPlannerConfig"]
 
 @config
 class RobustPlannerConfig(PlannerConfig):
-    """The paper's parameters (PlannerConfig) and those of the six rules of ``dual_robust``."""
+    """The paper's parameters (PlannerConfig) and those of the seven rules of ``dual_robust``."""
 
     source_estimator: str = "robust"
     """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
@@ -77,6 +77,16 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 6: the least step down-flow between LCDP-S gathered one after the other (m): a
     Reacquire cycle of 25-35 s at the mean current's 0.5 m/s carries a torn-off end 12-18 m
     down (dynamic_strong seed 8: seven LCDP-S 12-16 m and 30-47 s apart)."""
+    source_gain: float = 5.0
+    """Rule 7: a candidate is refused, and the plume mapped again, unless the highest reading within
+    ``estimate_near_m`` of its LCDP-S in the last ``estimate_memory_s`` is this many times the
+    highest of the first ``reference_window_s`` after the first detection (0 turns the rule off).
+    Near a source the plume is strongest: tuning missions read 0.3-0.8 g/m^3 there, 14-53 times
+    their first minute's peak; a plume end torn off or bent 280 m down-flow read 0.4 times it
+    (dynamic_strong seed 299). It assumes, as the paper's runs do, that the plume is first met
+    far down-flow of the source (there 215-334 m)."""
+    reference_window_s: float = 60.0
+    """Rule 7: how long after the first detection the far plume's reference peak is gathered (s)."""
     estimate_near_m: float = 15.0
     """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
     estimate_band_m: float = 5.0
@@ -134,6 +144,8 @@ class RobustPlannerConfig(PlannerConfig):
         if self.drift_points == 1:
             raise ConfigError("RobustPlannerConfig.drift_points", self.drift_points, "must be 0 (off) or at least 2")
         check_positive(self, "drift_step_m", self.drift_step_m)
+        check_nonnegative(self, "source_gain", self.source_gain)
+        check_positive(self, "reference_window_s", self.reference_window_s)
         check_positive(self, "estimate_near_m", self.estimate_near_m)
         check_positive(self, "estimate_band_m", self.estimate_band_m)
         if not isinstance(self.estimate_from_track, bool):

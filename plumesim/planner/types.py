@@ -248,6 +248,7 @@ class PlannerLog:
         cl_dir_rad: float,
         radius_m: float | None = None,
         lcdp_s_all=(),
+        peak_gain: float | None = None,
     ) -> None:
         self.declaration = {
             "time_s": float(time_s),
@@ -259,6 +260,7 @@ class PlannerLog:
             "cl_dir_deg": math.degrees(cl_dir_rad),
             "radius_m": None if radius_m is None else float(radius_m),
             "lcdp_s_all": [_point(p) for p in lcdp_s_all],
+            "peak_gain": None if peak_gain is None else float(peak_gain),
         }
 
     def behaviours_used(self) -> list[str]:

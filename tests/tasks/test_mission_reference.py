@@ -7,7 +7,8 @@ speed-ups must leave every one of them identical, bit for bit.
 
 First recorded before issue 14's host-side speed-ups (which left it identical, as did the step
 kernel and the near set); recorded again after the closed-form spin-up, which draws other straight
-plumes. Floating point results may differ in the last bits on another CPU (BLAS kernels, libm),
+plumes; and again when the evidence gained ``peak_gain`` (None for dual: every other field, column
+and the log without that key checked identical first). Floating point results may differ in the last bits on another CPU (BLAS kernels, libm),
 and a deliberate physics change changes them too: then record it again, on the code before the
 change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write``.
 """

@@ -9,13 +9,17 @@ from plumesim.geometry import signed_offset, to_local
 from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner import ROBUST_TRANSITIONS, PlannerConfig, RobustDualPlanner, RobustPlannerConfig, make_planner
 from plumesim.planner.estimation import upflow_offset_posterior
+from plumesim.planner.robust import peak_gain
 from tests.plumesim.planner.test_fsm import into_track_in, last_transition, lcdp_s_cycle, mapped
 
 
 def known_cl_robust(**kw):
     """A planner that knows CL_dir; its estimate is the tip of the scripted detections (rule 4's
-    move of the tip by the clean samples has a test of its own)."""
-    return RobustDualPlanner(RobustPlannerConfig(initial_cl_dir_deg=180.0, **{"estimate_from_track": False, **kw}))
+    move of the tip by the clean samples has a test of its own), and its scripted readings, all
+    alike, are not judged by rule 7 (which has tests of its own)."""
+    return RobustDualPlanner(
+        RobustPlannerConfig(initial_cl_dir_deg=180.0, **{"estimate_from_track": False, "source_gain": 0.0, **kw})
+    )
 
 
 def leg_flying(**kw):
@@ -143,6 +147,55 @@ def test_a_compact_cluster_is_verified_up_flow_then_declared_with_its_radius(dri
     assert last_transition(driver.planner)["outcome"] == "confirmed"
 
 
+# --- rule 7: a source is where the plume is strongest -----------------------------------------
+
+
+def test_peak_gain_is_the_highest_reading_near_the_points_over_the_reference():
+    track = [(0.0, 0.0), (10.0, 0.0), (3.0, 4.0), (100.0, 0.0)]
+    readings = [2.0, 9.0, 6.0, 50.0]
+    assert peak_gain(track, readings, [(0.0, 0.0)], 5.0, 2.0) == pytest.approx(3.0)  # (3, 4) is 5 m off: in
+    assert peak_gain(track, readings, [(0.0, 0.0), (12.0, 0.0)], 5.0, 2.0) == pytest.approx(4.5)
+    assert peak_gain(track, readings, [(0.0, 0.0)], 4.9, 2.0) == pytest.approx(1.0)
+    assert peak_gain(track, readings, [(50.0, 50.0)], 5.0, 2.0) == 0.0  # nothing read there
+    assert peak_gain(track, readings, [(0.0, 0.0)], 5.0, 0.0) == 0.0  # no reference yet
+    assert peak_gain([], [], [(0.0, 0.0)], 5.0, 2.0) == 0.0
+
+
+def test_the_reference_is_the_first_minute_after_the_first_detection(driver_for):
+    driver = driver_for(known_cl_robust(source_gain=5.0))
+    driver.run(20)
+    ctx = driver.planner.context
+    assert ctx.first_detection_s is None and ctx.reference_reading == 0.0  # readings before it do not count
+    driver.step(left=True, c_left=2.0)
+    t0 = ctx.first_detection_s
+    driver.run(100, left=True, c_left=3.0)  # 10 s later: inside the window
+    assert ctx.reference_reading == 3.0
+    while driver.time_s <= t0 + 60.0:
+        driver.step()
+    driver.step(left=True, c_left=9.0)  # past the window: not the far plume
+    assert ctx.first_detection_s == t0 and ctx.reference_reading == 3.0
+
+
+@pytest.mark.parametrize("reading, verified", [(4.0, False), (6.0, True)])
+def test_a_cluster_no_stronger_than_the_far_plume_is_refused_and_the_plume_mapped_again(driver_for, reading, verified):
+    # Every scripted reading is 1.0 (the first detection's too), but one at the last LCDP-S.
+    driver = driver_for(leg_flying(source_gain=5.0))
+    out = to_candidate(driver, COMPACT[:3])
+    ctx = driver.planner.context
+    assert driver.time_s > ctx.first_detection_s + 60.0 and ctx.reference_reading == 1.0
+    driver.step(left=True, c_left=reading, position=COMPACT[3])
+    out = lcdp_s_cycle(driver, COMPACT[3])
+    t = last_transition(driver.planner)
+    if verified:
+        assert out.behaviour == "verify" and ctx.candidate["peak_gain"] == pytest.approx(reading)
+        out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
+        assert out.declared and driver.planner.log.declaration["peak_gain"] == pytest.approx(reading)
+    else:
+        assert (t["source"], t["target"], t["outcome"]) == ("declare_source", "find_plume", "weak_plume")
+        assert not out.declared and ctx.lcdp_s == [] and ctx.candidate is None
+        assert driver.planner.log.forgets[-1]["reason"].startswith("readings near the LCDP-S at most 4.0 times")
+
+
 def test_losses_near_an_lcdp_s_do_not_count(driver_for):
     # Near the source the plume is left past its end; a centreline fitted down-flow may pass off it.
     driver = driver_for(make_planner("dual_robust"))
@@ -228,7 +281,7 @@ def test_a_half_swept_width_gets_half_a_leg(driver_for):
     ctx = driver.planner.context
     ctx.lcdp_s.extend(COMPACT)
     for k, y in enumerate(np.arange(-10.0, 3.01, 0.5)):  # across from -10 to 3 m, 4 m up-flow of (50, 0.5)
-        ctx._track.append((driver.time_s - 10.0 + 0.01 * k, 46.0, 0.5 + y, False))  # the sweep, as observe() keeps it
+        ctx._track.append((driver.time_s - 10.0 + 0.01 * k, 46.0, 0.5 + y, False, 0.0))  # the sweep, as observe() keeps it
     ctx.detections.extend(COMPACT)
     out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
     assert out.outcome == "candidate"
@@ -308,7 +361,8 @@ def test_only_dual_robust_keeps_the_sensors_track_and_only_its_memory(driver_for
     track_xy, detected = robust.planner.context.recent_track()
     assert len(track_xy) == 31 and not detected.any()  # the samples of the last 3 s, both ends included
     assert len(robust.planner.context.recent_track(2.0)[0]) == 21  # Verify's 2 s of them
-    off = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0, estimate_from_track=False)))
+    # Rules 4 and 7 off: only the verification's memory is kept.
+    off = driver_for(RobustDualPlanner(RobustPlannerConfig(verify_memory_s=2.0, estimate_from_track=False, source_gain=0.0)))
     off.run(100)
     assert len(off.planner.context.recent_track()[0]) == 21
 
