@@ -77,14 +77,15 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 6: the least step down-flow between LCDP-S gathered one after the other (m): a
     Reacquire cycle of 25-35 s at the mean current's 0.5 m/s carries a torn-off end 12-18 m
     down (dynamic_strong seed 8: seven LCDP-S 12-16 m and 30-47 s apart)."""
-    source_gain: float = 5.0
+    source_gain: float = 3.0
     """Rule 7: a candidate is refused, and the plume mapped again, unless the highest reading within
     ``estimate_near_m`` of its LCDP-S in the last ``estimate_memory_s`` is this many times the
     highest of the first ``reference_window_s`` after the first detection (0 turns the rule off).
-    Near a source the plume is strongest: tuning missions read 0.3-0.8 g/m^3 there, 14-53 times
-    their first minute's peak; a plume end torn off or bent 280 m down-flow read 0.4 times it
-    (dynamic_strong seed 299). It assumes, as the paper's runs do, that the plume is first met
-    far down-flow of the source (there 215-334 m)."""
+    Near a source the plume is strongest. On the tuning seeds (100-139 of the paper's tasks,
+    140-299 of dynamic_strong) the 257 declarations read 5.1-67 times their far plume (median
+    27; 8.1 and more but one), the candidates at plume ends 180-280 m down-flow 0.4-2.0 times:
+    3 lies between the two (their geometric mean, 3.2, rounded). It assumes, as the paper's runs
+    do, that the plume is first met far down-flow of the source (there 215-334 m)."""
     reference_window_s: float = 60.0
     """Rule 7: how long after the first detection the far plume's reference peak is gathered (s)."""
     estimate_near_m: float = 15.0
