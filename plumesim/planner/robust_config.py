@@ -82,8 +82,9 @@ class RobustPlannerConfig(PlannerConfig):
     ``estimate_near_m`` of its LCDP-S in the last ``estimate_memory_s`` is this many times the
     highest of the first ``reference_window_s`` after the first detection (0 turns the rule off).
     Near a source the plume is strongest. On the tuning seeds (100-139 of the paper's tasks,
-    140-299 of dynamic_strong) the 257 declarations read 5.1-67 times their far plume (median
-    27; 8.1 and more but one), the candidates at plume ends 180-280 m down-flow 0.4-2.0 times:
+    140-299 of dynamic_strong) the 266 declarations read 5.1-396 times their far plume (median
+    28; 8.1 and more but one), the five candidates refused at plume ends 180-280 m down-flow
+    0.7-2.0 times:
     3 lies between the two (their geometric mean, 3.2, rounded). It assumes, as the paper's runs
     do, that the plume is first met far down-flow of the source (there 215-334 m)."""
     reference_window_s: float = 60.0
