@@ -145,12 +145,8 @@ class Physics(mujoco.Physics):
         m, d = self.model.ptr, self.data.ptr
         t0 = float(d.time)
         self._update_current()
-        apply = self._hydro.apply
-        current = self._current
         with self.check_invalid_state():
-            for _ in range(nstep):
-                apply(d, current)
-                mj.mj_step(m, d)
+            self._hydro.substeps(m, d, self._current, nstep)  # the hydrodynamics, then mj_step, nstep times
             mj.mj_forward(m, d)  # site and body poses of the new state (cameras, renderers)
         if self._fields is not None:
             self._fields.step(t=t0, dt=float(d.time) - t0)

@@ -35,8 +35,10 @@ TASKS = ("straight", "meander", "dynamic")
 CATEGORIES = {
     "plume": "the fields' step (plume particles moved, current advanced): FieldSet.step",
     "sensing": "the current at the vehicle, the chemical sensors (concentration queries) and the flow sensor",
-    "physics": "mj_step x substeps and mj_forward (Physics.step less the other parts inside it)",
-    "hydrodynamics": "the Prestero kernel with its Python wrapper (hydrodynamics.apply, once per substep)",
+    "physics": "mj_step x substeps and mj_forward (Physics.step less the other parts inside it), with the Prestero "
+    "kernel before each mj_step where both run in one numba call (hydrodynamics.substeps)",
+    "hydrodynamics": "the hydrodynamics called from Python once per substep (hydrodynamics.apply: MuJoCo's fluid "
+    "model, or the Prestero kernel where MuJoCo's library was not found); 0 where the kernel is inside physics",
     "planner": "the planner's step",
     "policy": "the rest of the policy: observation to navigation, guidance, autopilots, the action",
     "host": "everything else: dm_control's step, the task's action check, observation, reward and termination, the recorder",

@@ -2,7 +2,8 @@
 
 A host that owns ``(model, data)`` (plumesim.vehicle.remus100.Remus100Sim, the dm_control Physics)
 samples the current at the vehicle and calls ``hydro.apply(data, current_world_xyz)`` before
-every ``mj_step``. Two models share that interface:
+every ``mj_step``, or ``hydro.substeps(model, data, current_world_xyz, n)`` for n of them with the
+current held (the Prestero model runs these in one numba call). Two models share that interface:
 
 - :class:`PresteroHydrodynamics` (default): Prestero's (2001) 6-DOF model in a numba kernel
   (plumesim.vehicle._hydro_kernels), written into ``data.qfrc_applied``, with the added mass entering
@@ -30,6 +31,7 @@ from plumesim.vehicle._hydro_kernels import (
     prestero_forces,
     propeller_speed,
 )
+from plumesim.vehicle._mujoco_native import MJ_STEP, addresses, prestero_substeps
 from plumesim.vehicle.config import PresteroConfig, VehicleConfig
 from plumesim.vehicle.hull import hull_stations
 
@@ -195,11 +197,13 @@ class PresteroHydrodynamics:
         self.last_acceleration_ned = np.zeros(6)
         self._current = np.zeros(3)
         self._data = None
+        self._native = None
         self._args: tuple = ()
 
     def _bind(self, data) -> None:
         """The kernel's arguments for ``data``, gathered once (MjData's arrays keep their memory)."""
         self._data = data
+        self._native = None  # (model, its address, data's address), taken by substeps
         self._args = (
             data.qpos, data.qvel, data.ctrl, self._current, self.params, self.index, self.minv, self.madd,
             self.mrb, self.surface.hull, self._work, data.qfrc_applied, self.last_acceleration_ned,
@@ -215,6 +219,21 @@ class PresteroHydrodynamics:
         else:
             self._current[:] = current_world_xyz
         prestero_forces(*self._args)  # and the propeller's spin
+
+    def substeps(self, model, data, current_world_xyz, nstep: int) -> None:
+        """``nstep`` times :meth:`apply` then ``mj_step(model, data)``, the current held: in one numba
+        call (``_mujoco_native.prestero_substeps``, the same numbers) where MuJoCo's library was found."""
+        if MJ_STEP is None:
+            for _ in range(nstep):
+                self.apply(data, current_world_xyz)
+                mujoco.mj_step(model, data)
+            return
+        if data is not self._data:
+            self._bind(data)
+        if self._native is None or self._native[0] is not model:
+            self._native = (model, *addresses(model, data))
+        self._current[:] = current_world_xyz
+        prestero_substeps(MJ_STEP, self._native[1], self._native[2], nstep, *self._args)
 
 
 class MujocoFluidHydrodynamics:
@@ -285,6 +304,12 @@ class MujocoFluidHydrodynamics:
                 data.qfrc_applied[d : d + 3] -= lost * rot[:, 0]
                 data.qfrc_applied[d + 3] -= self.config.prop_roll_ratio_m * lost
         self._spin.apply(data)
+
+    def substeps(self, model, data, current_world_xyz, nstep: int) -> None:
+        """``nstep`` times :meth:`apply` then ``mj_step(model, data)``, the current held."""
+        for _ in range(nstep):
+            self.apply(data, current_world_xyz)
+            mujoco.mj_step(model, data)
 
 
 def make_hydrodynamics(model, kind: str = "prestero", config: PresteroConfig | None = None,

@@ -480,11 +480,7 @@ class Remus100Sim:
         """One control period: hold ``ctrl`` (propeller, rudder, stern_planes in [-1, 1])."""
         m, d = self.model, self.data
         d.ctrl[:] = ctrl
-        current = self._sample_current()
-        apply = self.hydrodynamics.apply
-        for _ in range(self.substeps):
-            apply(d, current)
-            mujoco.mj_step(m, d)
+        self.hydrodynamics.substeps(m, d, self._sample_current(), self.substeps)
 
     @property
     def time(self) -> float:

@@ -9,6 +9,7 @@ from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table
 from plumesim.mission.missions import run_mission
 from plumesim.mission.policy import PlannerPolicy
 from plumesim.mission.scenarios import get_scenario
+from plumesim.vehicle import hydrodynamics
 
 
 def _mission(task="dynamic", seed=3):
@@ -19,7 +20,10 @@ def _mission(task="dynamic", seed=3):
     return env, policy
 
 
-def test_breakdown_parts_add_up_and_leave_the_mission_unchanged():
+@pytest.mark.parametrize("native", [True, False])
+def test_breakdown_parts_add_up_and_leave_the_mission_unchanged(native, monkeypatch):
+    if not native:  # the substeps' Python loop: the hydrodynamics then timed apart
+        monkeypatch.setattr(hydrodynamics, "MJ_STEP", None)
     env, policy = _mission()
     plain, plain_rec = run_mission(env, policy, task="dynamic", strategy="dual", seed=3)
     env, policy = _mission()
@@ -30,9 +34,13 @@ def test_breakdown_parts_add_up_and_leave_the_mission_unchanged():
     loop_us = (b["mission_s"] - b["reset_s"]) / b["control_steps"] * 1e6
     assert sum(parts.values()) == pytest.approx(loop_us, rel=1e-9)
     assert sum(b["share"].values()) == pytest.approx(1.0, rel=1e-9)
-    # Every part was seen at work (the plume moves, the sensors read it, 10 substeps a step).
-    for name in ("plume", "sensing", "physics", "hydrodynamics", "planner", "policy", "host"):
+    # Every part was seen at work (the plume moves, the sensors read it, 10 substeps a step); the
+    # Prestero kernel runs inside physics' numba call where MuJoCo's library was found.
+    assert (hydrodynamics.MJ_STEP is not None) == native
+    for name in ("plume", "sensing", "physics", "planner", "policy", "host") + (() if native else ("hydrodynamics",)):
         assert parts[name] > 0.5, (name, parts)
+    if native:
+        assert parts["hydrodynamics"] == 0.0
     assert b["reset_s"] > 0 and 0 < b["hook_us_per_call"] < 50
     # The wrappers are on that environment's instances only, and the mission flew the same
     # (distance_m sums the whole trajectory; the evidence holds the planner's points).
