@@ -22,6 +22,7 @@ __all__ = [
     "ConfigError",
     "config",
     "check_finite",
+    "all_finite",
     "check_positive",
     "check_nonnegative",
     "check_range",
@@ -82,6 +83,18 @@ def check_finite(owner: Any, field: str, value: float) -> None:
         raise ConfigError(field_name(owner, field), value, "must be a real number")
     if not math.isfinite(float(value)):
         raise ConfigError(field_name(owner, field), value, "must be finite")
+
+
+FEW = 8
+"""Arrays of at most this many numbers :func:`all_finite` tests as plain floats."""
+
+
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every number of the float array ``values`` is finite (``np.isfinite(values).all()``): for a
+    few (a sensor pair's points, an action) on plain floats, several times faster than the array test."""
+    if values.size <= FEW:
+        return all(map(math.isfinite, values.ravel().tolist()))
+    return bool(np.isfinite(values).all())
 
 
 def check_positive(owner: Any, field: str, value: float) -> None:

@@ -64,7 +64,7 @@ from dm_env import specs
 from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
 from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
+from plumesim.validation import SEED_MAX, ConfigError, all_finite, check_positive, check_seed
 from plumesim.vehicle import remus100 as remus
 from plumesim.vehicle.config import CONTROL_PERIOD_S, HYDRODYNAMICS_MODELS, SENSOR_SEPARATION_M
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
@@ -341,11 +341,12 @@ class PlumeTracing(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (N_ACTUATORS + 3,) or not np.isfinite(action).all():
+        if action.shape != (N_ACTUATORS + 3,) or not all_finite(action):
             raise ValueError(f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)")
-        physics.set_actuators(np.minimum(np.maximum(action[:N_ACTUATORS], -1.0), 1.0))  # np.clip's numbers, finite
-        if action[N_ACTUATORS] > 0.5 and self.declared_xy is None:
-            self.declared_xy = (float(action[N_ACTUATORS + 1]), float(action[N_ACTUATORS + 2]))
+        values = action.tolist()  # plain floats: the clip without temporary arrays
+        physics.set_actuators([min(max(a, -1.0), 1.0) for a in values[:N_ACTUATORS]])  # np.clip's numbers, finite
+        if values[N_ACTUATORS] > 0.5 and self.declared_xy is None:
+            self.declared_xy = (values[N_ACTUATORS + 1], values[N_ACTUATORS + 2])
             self.declared_time_s = float(physics.data.time)
 
     # ------------------------------------------------------------------ observation

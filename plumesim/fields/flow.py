@@ -18,7 +18,7 @@ import numpy as np
 from plumesim.fields._flow_kernels import advance_interior, sample_grid
 from plumesim.fields.config import MeanderingFlowConfig
 from plumesim.fields.protocol import as_points
-from plumesim.validation import ConfigError, check_positive, check_vector
+from plumesim.validation import ConfigError, all_finite, check_positive, check_vector
 
 __all__ = [
     "FlowGrid",
@@ -47,7 +47,7 @@ class FlowGrid(NamedTuple):
     def sample(self, points) -> np.ndarray:
         """The current at ``points`` ((n, 3) world metres) as (n, 3) m/s."""
         pts = as_points(points)
-        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
+        if not all_finite(pts):
             raise ValueError("points must be finite")
         out = np.empty_like(pts)
         sample_grid(self.velocity, self.x0, self.y0, self.dx, self.dy, pts, out)
@@ -73,7 +73,9 @@ class UniformFlow:
         """Nothing evolves."""
 
     def sample(self, points) -> np.ndarray:
-        return np.tile(self.velocity, (len(as_points(points)), 1))
+        out = np.empty((len(as_points(points)), 3))
+        out[:] = self.velocity  # np.tile's rows, without its Python
+        return out
 
     def grid(self) -> FlowGrid:
         return self._grid

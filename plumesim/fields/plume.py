@@ -47,7 +47,7 @@ from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
 from plumesim.fields.spinup import closed_form_obstacle, draw_closed_form
-from plumesim.validation import check_choice
+from plumesim.validation import all_finite, check_choice
 
 __all__ = [
     "LagrangianPlume",
@@ -401,7 +401,7 @@ class LagrangianPlume:
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
         pts = as_points(points)
-        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
+        if not all_finite(pts):
             raise ValueError("points must be finite")
         radius = self.config.query_radius_m if radius is None else float(radius)
         if not (math.isfinite(radius) and radius > 0):
@@ -421,7 +421,7 @@ class LagrangianPlume:
     def puff_concentration(self, points) -> np.ndarray:
         """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
         pts = as_points(points)
-        if not np.isfinite(pts).all():  # the method: half the cost of np.all on a few points
+        if not all_finite(pts):
             raise ValueError("points must be finite")
         cfg = self.config
         out = np.zeros(len(pts))

@@ -19,6 +19,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from plumesim.validation import all_finite
+
 __all__ = ["Field", "FieldSet", "as_points", "check_field", "check_current_sample", "check_plume_sample", "CheckedPlume"]
 
 
@@ -83,7 +85,7 @@ def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
         raise ValueError(
             f"{_field_name(name, field)}.sample returned shape {arr.shape} for {n} point(s): must be ({n},) concentrations"
         )
-    if not np.isfinite(arr).all():
+    if not all_finite(arr):
         raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: concentrations must be finite")
     return arr
 

@@ -22,7 +22,7 @@ from plumesim.gnc.guidance import GuidanceOutput, LineOfSightGuidance
 from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario
 from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
 from plumesim.vehicle.config import SensorConfig, VehicleConfig
-from plumesim.vehicle.sensors import sensor_points
+from plumesim.vehicle.sensors import sensor_point_floats
 from plumesim.vehicle.state import NavState
 
 __all__ = ["PlannerPolicy", "nav_from_observation"]
@@ -114,7 +114,7 @@ class PlannerPolicy:
         detected = obs["chem_detected"]
         flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.planner.uses_flow_sensor else None
         heading = float(obs["heading"][0])
-        sensors = sensor_points(position, heading, self.sensor_config)
+        left, right = sensor_point_floats(position, heading, self.sensor_config)
         return PlannerInput(
             time_s=float(obs["time"][0]),
             position_xy=(float(position[0]), float(position[1])),
@@ -124,8 +124,8 @@ class PlannerPolicy:
             detect_left=bool(detected[0] > 0.5),
             detect_right=bool(detected[1] > 0.5),
             flow_xy=flow_xy,
-            left_xy=(float(sensors[0, 0]), float(sensors[0, 1])),
-            right_xy=(float(sensors[1, 0]), float(sensors[1, 1])),
+            left_xy=(left[0], left[1]),
+            right_xy=(right[0], right[1]),
         )
 
     def __call__(self, time_step) -> np.ndarray:

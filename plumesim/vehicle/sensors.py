@@ -17,7 +17,7 @@ import numpy as np
 
 from plumesim.vehicle.config import SensorConfig
 
-__all__ = ["SensorReading", "ChemicalSensorPair", "sensor_points", "sensed_concentration"]
+__all__ = ["SensorReading", "ChemicalSensorPair", "sensor_points", "sensor_point_floats", "sensed_concentration"]
 
 
 @dataclass(frozen=True)
@@ -43,11 +43,16 @@ def sensor_points(position_xyz, heading_rad: float, config: SensorConfig | None 
     its heading (counter-clockwise from +x); the sensors sit ``nose_offset_m`` ahead of it,
     ``separation_m / 2`` to port (left, row 0) and to starboard (right, row 1).
     """
+    return np.array(sensor_point_floats(position_xyz, heading_rad, config))
+
+
+def sensor_point_floats(position_xyz, heading_rad: float, config: SensorConfig | None = None):
+    """:func:`sensor_points` as plain floats, ``((xl, yl, zl), (xr, yr, zr))``: the same numbers, no array."""
     cfg = config if config is not None else SensorConfig()
     p = np.asarray(position_xyz, dtype=float)
     if p.shape != (3,):
         raise ValueError(f"position_xyz = {position_xyz!r}: must be 3 finite numbers")
-    x, y, z = float(p[0]), float(p[1]), float(p[2])
+    x, y, z = p.tolist()
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ValueError(f"position_xyz = {position_xyz!r}: must be 3 finite numbers")
     c, s = math.cos(heading_rad), math.sin(heading_rad)
@@ -56,7 +61,7 @@ def sensor_points(position_xyz, heading_rad: float, config: SensorConfig | None 
     off, half = cfg.nose_offset_m, 0.5 * cfg.separation_m
     nx, ny, nz = x + off * c, y + off * s, z + off * 0.0
     lx, ly, lz = half * -s, half * c, half * 0.0
-    return np.array([[nx + lx, ny + ly, nz + lz], [nx - lx, ny - ly, nz - lz]])
+    return (nx + lx, ny + ly, nz + lz), (nx - lx, ny - ly, nz - lz)
 
 
 def sensed_concentration(plume, points, sensing_radius_m: float | None = None) -> np.ndarray:

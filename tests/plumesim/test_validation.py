@@ -38,3 +38,24 @@ def test_invalid_value_names_field_value_and_range():
 def test_check_helpers_messages(call, message):
     with pytest.raises(ConfigError, match=message):
         call()
+
+
+def test_all_finite_is_numpys_test():
+    """``all_finite`` (plain floats for a few numbers) answers as ``np.isfinite(values).all()`` on every size
+    and shape, for NaN, infinities, signed zeros and subnormals anywhere."""
+    import numpy as np
+
+    from plumesim.validation import FEW, all_finite
+
+    rng = np.random.default_rng(5)
+    specials = [math.nan, math.inf, -math.inf, -0.0, 0.0, 5e-324, -1.7976931348623157e308]
+    for size in range(0, 3 * FEW):
+        for _ in range(20):
+            values = rng.normal(0.0, 100.0, size)
+            if size and rng.random() < 0.7:
+                values[rng.integers(size)] = specials[rng.integers(len(specials))]
+            for shaped in (values, values.reshape(1, size), values.reshape(size, 1)):
+                assert all_finite(shaped) is bool(np.isfinite(shaped).all()), shaped
+    assert all_finite(np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])) and not all_finite(
+        np.array([[1.0, 2.0, 3.0], [4.0, math.nan, 6.0]])
+    )

@@ -191,3 +191,17 @@ def test_the_mission_summary_says_why_it_ended():
     summary, _ = run_mission(env, _FullAhead(), task="straight", strategy="dual", seed=0)
     assert summary["end_reason"].startswith("left_area: ") and "area_margin_m = 5 m" in summary["end_reason"]
     assert summary["sim_time_s"] < 3.0 and not summary["declared"]
+
+
+def test_the_action_clip_on_floats_is_numpys_clip_bit_for_bit():
+    """``before_step`` clips the actuator commands as floats: the bits of ``np.clip(action[:3], -1, 1)``
+    for signed zeros, subnormals and values at, just inside and beyond both bounds."""
+    env = tasks.load("straight", seed=0, scenario=_quick())
+    env.reset()
+    values = [-0.0, 0.0, 5e-324, -5e-324, 1.0, -1.0, 1.0000000000000002, -0.9999999999999999, 0.3, -7.0, 1e300, -1e300]
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        action = np.array([*rng.choice(values, 3), 0.0, 0.0, 0.0])
+        env.task.before_step(action, env.physics)
+        want = np.clip(action[:3], -1.0, 1.0)
+        assert env.physics.data.ctrl[:3].tobytes() == want.tobytes(), action

@@ -10,7 +10,7 @@ from plumesim.fields.flow import UniformFlow
 from plumesim.fields.plume import LagrangianPlume
 from plumesim.validation import ConfigError
 from plumesim.vehicle.config import SensorConfig
-from plumesim.vehicle.sensors import ChemicalSensorPair, SensorReading, sensor_points
+from plumesim.vehicle.sensors import ChemicalSensorPair, SensorReading, sensor_point_floats, sensor_points
 
 MASS_G = 0.2  # 2 g/s over 10 particles/s
 
@@ -130,6 +130,9 @@ def test_sensor_points_are_the_array_formula_bit_for_bit():
             left = 0.5 * cfg.separation_m * np.array([-s, c, 0.0])
             want = np.stack([nose + left, nose - left])
             assert sensor_points(p, h, cfg).tobytes() == want.tobytes(), (p, h)
+            floats = sensor_point_floats(p, h, cfg)  # what the policy reads: plain floats, the same numbers
+            assert all(type(v) is float for row in floats for v in row)
+            assert np.array(floats).tobytes() == want.tobytes(), (p, h)
     with pytest.raises(ValueError, match="must be 3 finite numbers"):
         sensor_points([0.0, math.inf, 0.0], 0.0)
 
