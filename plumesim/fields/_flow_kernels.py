@@ -12,10 +12,11 @@ import math
 
 import numba
 import numpy as np
+from numba.core.compiler import Compiler
 
 __all__ = [
     "bilinear_at",
-    "bilinear_rows",
+    "bilinear_cols",
     "is_uniform",
     "is_planar",
     "sample_grid",
@@ -56,12 +57,43 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
     return u, v, w
 
 
+class _NoAliasCompiler(Compiler):
+    """numba's compiler with every array argument marked ``noalias`` (LLVM may then assume that no two
+    overlap): for functions whose callers pass distinct arrays only. numba sets the flag itself for
+    the bodies of parallel loops only; here it lets LLVM gather the corners' values (:func:`_corner_values`)."""
+
+    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
+        flags.noalias = True
+        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
+
+
+@numba.njit(cache=True, pipeline_class=_NoAliasCompiler)
+def _corner_values(velocity, cells, weights, cols, m, planar):
+    """The bilinear (u, v, w) of :func:`bilinear_at` at ``m`` points from their cells and weights (see
+    :func:`bilinear_cols`) into the rows of ``cols`` (3, >= m); its w row untouched when ``planar``.
+    The four arrays must be distinct (noalias)."""
+    if planar:
+        for j in range(m):
+            i, k = cells[0, j], cells[1, j]
+            w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
+            cols[0, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
+            cols[1, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
+    else:
+        for j in range(m):
+            i, k = cells[0, j], cells[1, j]
+            w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
+            cols[0, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
+            cols[1, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
+            cols[2, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 2)
+
+
 @numba.njit(cache=True, inline="always")
-def bilinear_rows(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells, weights, rows):
+def bilinear_cols(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells, weights, cols):
     """:func:`bilinear_at` at points ``lo`` to ``hi`` of ``flat`` (points as one row: x, y, z, x, ...)
-    into ``rows[:hi - lo]``, the same numbers: the cells and weights first (into ``cells`` (2, n) and
-    ``weights`` (4, n), in a loop LLVM vectorises), then the corners' values; w = 0.0 when ``planar``
-    (:func:`is_planar`: what bilinear_at gives there)."""
+    into ``cols[:, :hi - lo]`` (3, n), a row per component, the same numbers: the cells and weights
+    first (into ``cells`` (2, n) and ``weights`` (4, n), in a loop LLVM vectorises), then the corners'
+    values (:func:`_corner_values`, gathered); when ``planar`` (:func:`is_planar`) the w row is left as
+    it is (bilinear_at's w is +0.0 there: the caller keeps +0.0 in it)."""
     p = flat[3 * lo : 3 * hi]
     for j in range(hi - lo):  # one row per quantity (unit strides: LLVM vectorises the stores too)
         i, k, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
@@ -71,12 +103,7 @@ def bilinear_rows(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells,
         weights[1, j] = w10
         weights[2, j] = w01
         weights[3, j] = w11
-    for j in range(hi - lo):
-        i, k = cells[0, j], cells[1, j]
-        w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
-        rows[j, 0] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
-        rows[j, 1] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
-        rows[j, 2] = 0.0 if planar else _bilinear_component(velocity, i, k, w00, w10, w01, w11, 2)
+    _corner_values(velocity, cells, weights, cols, hi - lo, planar)
 
 
 @numba.njit(cache=True)

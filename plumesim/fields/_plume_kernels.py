@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._flow_kernels import bilinear_rows
+from plumesim.fields._flow_kernels import bilinear_cols
 
 __all__ = [
     "CHUNK",
@@ -62,6 +62,8 @@ MODE_ROWS, MODE_GRID, MODE_UNIFORM, MODE_PLANAR = 0, 1, 2, 3
 """Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for
 all, a bilinear grid whose w is +0.0 everywhere (``_flow_kernels.is_planar``: its (u, v) only, w = 0, the same
 numbers as MODE_GRID at every finite position)."""
+_MODE_COLS = 4
+"""For :func:`_move_span` only: particle ``lo + j``'s current is column j of ``rows`` (3, n), a block's."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -128,7 +130,7 @@ def _centred(key, counter):
 def _move_span(flat, age, rows, row0, lo, hi, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax):
     """Move particles ``lo`` to ``hi`` (see :func:`step_particles`; ``flat``: the positions as one row,
     ``s = amp * 2**-21``, see :func:`_centred`) in the current ``(u, v, w)`` (:data:`MODE_UNIFORM`) or,
-    for particle ``lo + j``, the current ``rows[row0 + j]`` (:data:`MODE_ROWS`).
+    for particle ``lo + j``, the current ``rows[row0 + j]`` (:data:`MODE_ROWS`) or ``rows[:, j]`` (:data:`_MODE_COLS`).
 
     The loop runs over slices indexed from 0, so numba needs no negative-index fix-up and LLVM
     can vectorise it; called with constant ``mode``, ``buoyant`` and ``reflect`` it has no branch.
@@ -144,6 +146,10 @@ def _move_span(flat, age, rows, row0, lo, hi, dt, s0, s1, s2, mode, u, v, w, key
             u = rows[r, 0]
             v = rows[r, 1]
             w = rows[r, 2]
+        elif mode == _MODE_COLS:
+            u = rows[0, j]
+            v = rows[1, j]
+            w = rows[2, j]
         m0, m1, m2 = _centred(key, lo + j)
         a = ages[j]
         x += u * dt + s0 * m0
@@ -185,13 +191,14 @@ def _any_listed(flat, age, lo, hi, box, max_age, near_box):
 @numba.njit(cache=True, inline="always")
 def _step_chunk(
     c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count, cells, weights, rows,
+    removed, removed_count, near, near_count, cells, weights, cols,
 ):  # fmt: skip
     """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
 
     Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
-    current, ``_flow_kernels.bilinear_rows``: ``cells`` (2, BLOCK), ``weights`` (4, BLOCK) and ``rows``
-    (BLOCK, 3) are its scratch), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
+    current, ``_flow_kernels.bilinear_cols``: ``cells`` (2, BLOCK), ``weights`` (4, BLOCK) and ``cols``
+    (3, BLOCK), a row per component, are its scratch; ``cols``' w row holds +0.0 for a planar grid,
+    which bilinear_cols leaves alone), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
     gather is scanned particle by particle, so the lists are those of a scan of every particle, in
     the same order.
     """
@@ -223,16 +230,16 @@ def _step_chunk(
         e = min(hi, b + BLOCK)
         gridded = mode == MODE_GRID or mode == MODE_PLANAR
         if gridded:
-            bilinear_rows(flat, b, e, velocity, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cells, weights, rows)
+            bilinear_cols(flat, b, e, velocity, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cells, weights, cols)
         # the common cases with constant arguments, so that each is compiled without branches
         if plain and mode == MODE_UNIFORM:
             _move_span(flat, age, pvel, 0, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, key, False, rise, False, zmin, zmax)
         elif plain and gridded:
-            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
+            _move_span(flat, age, cols, 0, b, e, dt, s0, s1, s2, _MODE_COLS, u, v, w, key, False, rise, False, zmin, zmax)
         elif plain:
             _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, False, rise, False, zmin, zmax)
         elif gridded:
-            _move_span(flat, age, rows, 0, b, e, dt, s0, s1, s2, MODE_ROWS, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
+            _move_span(flat, age, cols, 0, b, e, dt, s0, s1, s2, _MODE_COLS, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
         else:
             _move_span(flat, age, pvel, b, b, e, dt, s0, s1, s2, mode, u, v, w, key, buoyant, rise, reflect, zmin, zmax)
         if not _any_listed(flat, age, b, e, box, max_age, near_box):
@@ -265,8 +272,9 @@ def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
 
 @numba.njit(cache=True, inline="always")
 def _scratch(k):
-    """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, rows), one per chunk moved at once."""
-    return np.empty((k, 2, BLOCK), dtype=np.int64), np.empty((k, 4, BLOCK)), np.empty((k, BLOCK, 3))
+    """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, cols), one per chunk moved at once (cols
+    zeroed: a planar grid's w)."""
+    return np.empty((k, 2, BLOCK), dtype=np.int64), np.empty((k, 4, BLOCK)), np.zeros((k, 3, BLOCK))
 
 
 @numba.njit(cache=True, parallel=True)

@@ -80,9 +80,10 @@ def test_numba_plume_in_a_gridded_current_with_a_vertical_part_is_the_numpy_plum
     assert mean_z[0] > mean_z[1] + 0.5  # the vertical current lifted the particles it reached
 
 
-def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
-    """The two-pass rows (cells and weights, then the corners) equal bilinear_at point by point, inside the
-    grid, on its nodes and beyond its edges; a planar grid's w is bilinear_at's +0.0."""
+def test_bilinear_cols_are_bilinear_at_bit_for_bit(rng):
+    """The two-pass columns (cells and weights, then the corners, gathered in a noalias function) equal
+    bilinear_at point by point, inside the grid, on its nodes and beyond its edges; a planar grid's w
+    row is left as it was (the plume's scratch keeps bilinear_at's +0.0 there)."""
     import numba
 
     @numba.njit
@@ -91,8 +92,8 @@ def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
             out[k, 0], out[k, 1], out[k, 2] = FK.bilinear_at(velocity, x0, y0, idx, idy, pts[k, 0], pts[k, 1])
 
     @numba.njit
-    def rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
-        FK.bilinear_rows(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
+    def cols(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
+        FK.bilinear_cols(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
                          np.empty((2, hi - lo), dtype=np.int64), np.empty((4, hi - lo)), out)  # fmt: skip
 
     grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=50.0), seed=2).grid()
@@ -102,11 +103,16 @@ def test_bilinear_rows_are_bilinear_at_bit_for_bit(rng):
     pts = np.column_stack([rng.uniform(-200, 700, n), rng.uniform(-450, 450, n), rng.uniform(-30, 0, n)])
     pts[:50, :2] = grid.x0 + 10.0 * rng.integers(0, 70, (50, 2))  # on nodes
     for velocity, planar in ((grid.velocity, True), (tilted, False)):
-        want, got = np.zeros((n, 3)), np.zeros((n - 7, 3))
+        want, got = np.zeros((n, 3)), np.full((3, n - 7), 7.5)
         pointwise(velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, pts, want)
-        rows(pts.reshape(-1), 7, n, velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, planar, got)
-        np.testing.assert_array_equal(got.view(np.uint64), want[7:].view(np.uint64))
-        assert np.any(want[:, 2] != 0.0) != planar
+        cols(pts.reshape(-1), 7, n, velocity, grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy, planar, got)
+        np.testing.assert_array_equal(got[:2].view(np.uint64), want[7:, :2].T.view(np.uint64))
+        if planar:
+            assert np.all(got[2] == 7.5) and np.all(want[:, 2] == 0.0)  # untouched; bilinear_at's w is +0.0
+            assert not np.signbit(want[:, 2]).any()
+        else:
+            np.testing.assert_array_equal(got[2].view(np.uint64), want[7:, 2].view(np.uint64))
+            assert np.any(want[:, 2] != 0.0)
 
 
 def test_sample_grid_kernel_matches_numpy_reference(rng):
