@@ -1,5 +1,7 @@
 """The Prestero substeps in one numba call (``_mujoco_native``) against the Python loop they replace, bit for bit."""
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -61,3 +63,17 @@ def test_substeps_rebind_to_new_data_and_fall_back_without_the_library(monkeypat
     h.substeps(a.model, other, current, 10)
     _python_loop(b, current, 10)
     assert other.qpos.tobytes() == b.data.qpos.tobytes() and other.qvel.tobytes() == b.data.qvel.tobytes()
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads the process's memory map (Linux)")
+def test_mj_step_is_the_one_of_the_library_the_bindings_loaded():
+    """Opening libmujoco again by its path maps no second copy (a second copy would have globals of its own):
+    one libmujoco file is mapped, and the address called lies in it."""
+    spans = {}
+    for line in Path("/proc/self/maps").read_text().splitlines():
+        fields = line.split()
+        if len(fields) >= 6 and "libmujoco" in fields[5]:
+            lo, hi = (int(x, 16) for x in fields[0].split("-"))
+            spans.setdefault(fields[5], []).append((lo, hi))
+    assert len(spans) == 1, spans
+    assert any(lo <= _mujoco_native.MJ_STEP < hi for lo, hi in next(iter(spans.values())))
