@@ -60,6 +60,11 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    highest reading nearby is not ``source_gain`` times the far plume's (the first
    ``reference_window_s`` after the first detection) is refused and the plume mapped again.
 
+8. **A D_T that bridges the gaps of a moving plume** (``RobustPlannerConfig.d_t_m`` = 8 m, the
+   paper's 5 m in ``dual``). III.B asks D_T to span the gaps of the intermittent plume; a false
+   loss costs a Track-Out and a Reacquire that usually re-detects down-flow of the LCDP, so in
+   the strongly moving plume the approach was too slow to reach the source in the time limit.
+
 ``ROBUST_TRANSITIONS`` (the paper's table, with five rows changed or added):
 
 ================  ================  ==============  ============================================
@@ -418,7 +423,7 @@ class Verify(Behaviour):
 
 
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-7 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-8 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig

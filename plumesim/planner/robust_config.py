@@ -1,5 +1,5 @@
 """``dual_robust``'s parameters: the paper's (:class:`~plumesim.planner.config.PlannerConfig`) and
-those of its seven rules (each rule is described in :mod:`plumesim.planner.robust`)."""
+those of its eight rules (each rule is described in :mod:`plumesim.planner.robust`)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,15 @@ __all__ = ["RobustPlannerConfig"]
 
 @config
 class RobustPlannerConfig(PlannerConfig):
-    """The paper's parameters (PlannerConfig) and those of the seven rules of ``dual_robust``."""
+    """The paper's parameters (PlannerConfig) and those of the eight rules of ``dual_robust``."""
 
+    d_t_m: float = 8.0
+    """Rule 8, D_T of section III.B (m): Track-In's distance without a detection before the plume
+    is lost, 8 m where the paper flies 5 (``PlannerConfig.d_t_m``). III.B asks D_T to bridge the
+    gaps of an intermittent plume; in the strongly moving plume those gaps are longer, and each
+    false loss costs a Track-Out and a Reacquire that re-detects down-flow. On dynamic_strong
+    seeds 200-299 (rules 1-7): 91 -> 99 of 100 within 5 m, the successes' mean time 1288 ->
+    1213 s (README, "How dual_robust was chosen")."""
     source_estimator: str = "robust"
     """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
     fit_balanced: bool = True

@@ -196,6 +196,21 @@ def test_a_cluster_no_stronger_than_the_far_plume_is_refused_and_the_plume_mappe
         assert driver.planner.log.forgets[-1]["reason"].startswith("readings near the LCDP-S at most 4.0 times")
 
 
+# --- rule 8: a D_T that bridges the gaps of a moving plume ----------------------------------
+
+
+@pytest.mark.parametrize("d_t_m", [None, 5.0])
+def test_track_in_loses_the_plume_after_d_t_8_m_not_the_papers_5(driver_for, d_t_m):
+    driver = driver_for(known_cl_robust(**({} if d_t_m is None else {"d_t_m": d_t_m})))
+    into_track_in(driver)
+    driver.run(5, left=True)
+    last = tuple(driver.position)
+    out = driver.run_until(lambda o: o.behaviour != "track_in", max_steps=60)
+    assert out.behaviour == "track_out"
+    assert math.dist(driver.position, last) == pytest.approx(8.0 if d_t_m is None else 5.0, abs=0.25)
+    assert RobustPlannerConfig().d_t_m == 8.0 and PlannerConfig().d_t_m == 5.0  # dual keeps the paper's
+
+
 def test_losses_near_an_lcdp_s_do_not_count(driver_for):
     # Near the source the plume is left past its end; a centreline fitted down-flow may pass off it.
     driver = driver_for(make_planner("dual_robust"))
