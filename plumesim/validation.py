@@ -25,6 +25,7 @@ __all__ = [
     "all_finite",
     "check_positive",
     "check_nonnegative",
+    "check_bool",
     "check_range",
     "check_int",
     "check_vector",
@@ -102,6 +103,12 @@ def check_positive(owner: Any, field: str, value: float) -> None:
     check_finite(owner, field, value)
     if not value > 0:
         raise ConfigError(field_name(owner, field), value, "must be > 0")
+
+
+def check_bool(owner: Any, field: str, value: Any) -> None:
+    """Raise unless ``value`` is True or False (not 0, 1 or a string)."""
+    if not isinstance(value, bool):
+        raise ConfigError(field_name(owner, field), value, "must be True or False")
 
 
 def check_nonnegative(owner: Any, field: str, value: float) -> None:

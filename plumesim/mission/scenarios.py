@@ -89,6 +89,7 @@ from plumesim.planner import config_class
 from plumesim.planner.config import FlowSensorConfig
 from plumesim.validation import (
     ConfigError,
+    check_bool,
     check_choice,
     check_finite,
     check_interval,
@@ -206,8 +207,7 @@ class Scenario:
                 closed_form_obstacle(self.plume, UniformFlow((self.current_mps, 0.0, 0.0))))  # fmt: skip
             if why is not None:
                 raise ConfigError("Scenario.spin_up_method", self.spin_up_method, why)
-        if not isinstance(self.freeze_after_spin_up, bool):
-            raise ConfigError("Scenario.freeze_after_spin_up", self.freeze_after_spin_up, "must be True or False")
+        check_bool(self, "freeze_after_spin_up", self.freeze_after_spin_up)
         check_positive(self, "time_limit_s", self.time_limit_s)
         check_positive(self, "success_radius_m", self.success_radius_m)
         check_nonnegative(self, "area_margin_m", self.area_margin_m)

@@ -4,7 +4,7 @@ those of its eight rules (each rule is described in :mod:`plumesim.planner.robus
 from __future__ import annotations
 
 from plumesim.planner.config import PlannerConfig
-from plumesim.validation import ConfigError, check_int, check_nonnegative, check_positive, check_range, config
+from plumesim.validation import ConfigError, check_bool, check_int, check_nonnegative, check_positive, check_range, config
 
 __all__ = ["RobustPlannerConfig"]
 
@@ -131,8 +131,7 @@ class RobustPlannerConfig(PlannerConfig):
 
     def validate(self):
         super().validate()
-        if not isinstance(self.fit_balanced, bool):
-            raise ConfigError("RobustPlannerConfig.fit_balanced", self.fit_balanced, "must be True or False")
+        check_bool(self, "fit_balanced", self.fit_balanced)
         check_nonnegative(self, "fit_min_span_m", self.fit_min_span_m)
         check_range(self, "max_track_offset_deg", self.max_track_offset_deg, 0.0, 180.0, low_open=True)
         check_int(self, "remap_after_losses", self.remap_after_losses, low=1)
@@ -144,8 +143,7 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "verify_upflow_m", self.verify_upflow_m)
         check_positive(self, "verify_half_width_m", self.verify_half_width_m)
         check_positive(self, "verify_margin_m", self.verify_margin_m)
-        if not isinstance(self.verify_reuse_sweeps, bool):
-            raise ConfigError("RobustPlannerConfig.verify_reuse_sweeps", self.verify_reuse_sweeps, "must be True or False")
+        check_bool(self, "verify_reuse_sweeps", self.verify_reuse_sweeps)
         check_positive(self, "verify_memory_s", self.verify_memory_s)
         check_nonnegative(self, "verify_band_m", self.verify_band_m)
         check_positive(self, "verify_gap_m", self.verify_gap_m)
@@ -157,8 +155,7 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "reference_window_s", self.reference_window_s)
         check_positive(self, "estimate_near_m", self.estimate_near_m)
         check_positive(self, "estimate_band_m", self.estimate_band_m)
-        if not isinstance(self.estimate_from_track, bool):
-            raise ConfigError("RobustPlannerConfig.estimate_from_track", self.estimate_from_track, "must be True or False")
+        check_bool(self, "estimate_from_track", self.estimate_from_track)
         check_positive(self, "tip_reach_m", self.tip_reach_m)
         check_positive(self, "tip_half_width_m", self.tip_half_width_m)
         check_positive(self, "estimate_memory_s", self.estimate_memory_s)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from plumesim.validation import (
     ConfigError,
+    check_bool,
     check_choice,
     check_int,
     check_interval,
@@ -125,8 +126,7 @@ class RenderConfig:
             check_choice(self, "msaa_samples", self.msaa_samples, (0, 2, 4, 8))
         check_int(self, "sphere_slices", self.sphere_slices, 6, 64)
         for name in ("draw_plume", "fog", "hud"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(field_name(self, name), getattr(self, name), "must be True or False")
+            check_bool(self, name, getattr(self, name))
 
 
 @config

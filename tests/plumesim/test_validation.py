@@ -3,7 +3,7 @@ import math
 import pytest
 
 from plumesim.gnc.config import GuidanceConfig
-from plumesim.validation import ConfigError, check_choice, check_int, check_interval, check_range, check_vector
+from plumesim.validation import ConfigError, check_bool, check_choice, check_int, check_interval, check_range, check_vector
 
 
 def test_config_is_frozen_and_keyword_only():
@@ -59,3 +59,11 @@ def test_all_finite_is_numpys_test():
     assert all_finite(np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])) and not all_finite(
         np.array([[1.0, 2.0, 3.0], [4.0, math.nan, 6.0]])
     )
+
+
+@pytest.mark.parametrize("value", [1, 0, "yes", None, 1.0])
+def test_check_bool_takes_only_true_or_false(value):
+    with pytest.raises(ConfigError, match=r"GuidanceConfig\.flag = .*: must be True or False"):
+        check_bool(GuidanceConfig(), "flag", value)
+    check_bool(GuidanceConfig(), "flag", True)
+    check_bool(GuidanceConfig(), "flag", False)
