@@ -11,9 +11,12 @@ same runner runs on every backend, so a seed gives the same row whichever backen
 
 Missions that fly the same plume (one task and seed: the strategies, and the sweep values that
 leave the plume alone) run as one job, in one process, inside
-:func:`plumesim.mission.scenarios.reusing_plumes`: the plume is spun up once and each mission
-flies a copy of it, bit for bit the plume it would have built (``reuse_plumes=False`` builds one
-per mission). Jobs start longest first (their missions' wall times in the results file, where
+:func:`plumesim.mission.scenarios.reusing_plumes`: the plume is spun up once. A runner with a flight
+form (``runner.flight``, :func:`plumesim.mission.runners.mujoco_flight`) flies them in turn, a control
+step each (:func:`plumesim.mission.missions.fly_together`), in that one plume, each move made once
+(:mod:`plumesim.fields.shared`; a mission's ``wall_time_s`` then counts its own reset and steps);
+any other flies them one after another in copies. Each meets bit for bit the plume it would have
+built (``reuse_plumes=False`` builds one per mission). Jobs start longest first (their missions' wall times in the results file, where
 it has rows of the same task and strategy), so that no worker idles at the end.
 
 Rows are appended to a JSON-lines results file as jobs finish (one line, flushed and fsynced,
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import functools
 import json
 import math
 import multiprocessing
@@ -249,30 +253,54 @@ def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] 
 
 
 def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool = True) -> list[dict]:
-    """Run one job's missions one after another (sharing their plume when ``reuse``); one row each."""
+    """Run one job's missions, sharing their plume when ``reuse`` (module docstring); one row each."""
     if not reuse:
         return [_run_one(runner, d) for d in spec_dicts]
     from plumesim.mission.scenarios import reusing_plumes
 
-    with reusing_plumes():
-        return [_run_one(runner, d) for d in spec_dicts]
+    fly = _flight_of(runner)
+    if fly is None or len(spec_dicts) < 2:
+        with reusing_plumes():
+            return [_run_one(runner, d) for d in spec_dicts]
+    from plumesim.mission.missions import fly_together
+
+    specs, t0 = [MissionSpec.from_dict(d) for d in spec_dicts], time.perf_counter()
+    with reusing_plumes(lockstep=True):
+        results = fly_together([fly(spec) for spec in specs])
+    return [_row(spec, result, time.perf_counter() - t0) for spec, result in zip(specs, results)]
+
+
+def _flight_of(runner) -> Callable | None:
+    """The runner's flight form (``runner.flight``, e.g. ``plumesim.mission.runners.mujoco_flight``; for a
+    ``functools.partial`` of a runner, the same partial of its flight), or None."""
+    if isinstance(runner, functools.partial):
+        fly = getattr(runner.func, "flight", None)
+        return None if fly is None else functools.partial(fly, *runner.args, **runner.keywords)
+    return getattr(runner, "flight", None)
 
 
 def _run_one(runner: Callable[[MissionSpec], dict], spec_dict: dict) -> dict:
     """Run one mission and return its row; an exception becomes an error row."""
-    spec = MissionSpec.from_dict(spec_dict)
-    row = {"key": spec.key, **spec.to_dict()}
-    t0 = time.perf_counter()
+    spec, t0 = MissionSpec.from_dict(spec_dict), time.perf_counter()
     try:
-        summary = runner(spec)
-        row.update({k: v for k, v in summary.items() if k not in row})
+        result = runner(spec)
+    except Exception as exc:  # a failed mission is data, not the end of the batch
+        result = exc
+    return _row(spec, result, time.perf_counter() - t0)
+
+
+def _row(spec: MissionSpec, result, wall_time_s: float) -> dict:
+    """A mission's row: its summary, or for an exception an error row (``wall_time_s`` where the summary has none)."""
+    row = {"key": spec.key, **spec.to_dict()}
+    if isinstance(result, BaseException):
+        row["status"] = "error"
+        row["error"] = f"{type(result).__name__}: {result}"
+        row["traceback"] = "".join(traceback.format_exception(result))
+    else:
+        row.update({k: v for k, v in result.items() if k not in row})
         row["status"] = "ok"
         row["error"] = None
-    except Exception as exc:  # a failed mission is data, not the end of the batch
-        row["status"] = "error"
-        row["error"] = f"{type(exc).__name__}: {exc}"
-        row["traceback"] = traceback.format_exc()
-    row.setdefault("wall_time_s", time.perf_counter() - t0)
+    row.setdefault("wall_time_s", wall_time_s)
     return row
 
 

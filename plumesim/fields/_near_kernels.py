@@ -11,7 +11,7 @@ import numpy as np
 
 from plumesim.fields._plume_kernels import _cell_range, _in_gather
 
-__all__ = ["near_gather_box", "near_candidates", "take_rows", "near_query"]
+__all__ = ["near_gather_box", "near_candidates", "in_gather_box", "take_rows", "near_query"]
 
 
 @numba.njit(cache=True)
@@ -70,6 +70,19 @@ def near_candidates(pos, m, n, near, near_count, chunk, moves, inv_h, gather, ou
             out[k] = i
             k += 1
     out[:k].sort()
+    return k
+
+
+@numba.njit(cache=True)
+def in_gather_box(pos, n, inv_h, gather, out):
+    """The indices of those of the first ``n`` particles that lie in the cell box ``gather``, increasing,
+    into ``out``; returns their count (what :func:`near_candidates` lists, by a scan of every particle)."""
+    g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
+    k = 0
+    for i in range(n):
+        if _in_gather(pos[i, 0], pos[i, 1], pos[i, 2], inv_h, g0, g1, g2, g3, g4, g5):
+            out[k] = i
+            k += 1
     return k
 
 

@@ -92,6 +92,19 @@ class NearSet:
         if len(self.order) < most:
             self._alloc(max(most, 2 * len(self.order), 1024))
         k = NK.near_candidates(pos, m, n, self.near, count, K.CHUNK, moves, self.inv_h, gather, self.idx)
+        self._build(pos, k)
+
+    def index_scan(self, pos: np.ndarray, n: int, gather: np.ndarray) -> None:
+        """Index the particles of the cell box ``gather`` among the first ``n``, found by a scan of them all
+        (a move made for another near set's queries: ``plumesim.fields.shared``); the set is then valid."""
+        k = NK.in_gather_box(pos, n, self.inv_h, gather, self.near)  # self.near: scratch here, as long as the plume
+        if len(self.order) < k:
+            self._alloc(max(k, 2 * len(self.order), 1024))
+        self.idx[:k] = self.near[:k]
+        self._build(pos, k)
+
+    def _build(self, pos: np.ndarray, k: int) -> None:
+        """The small hash of the particles ``idx[:k]`` (increasing indices)."""
         NK.take_rows(pos, self.idx, k, self.pos)
         self.mask = np.uint64(next_pow2(max(k, 64)) - 1)
         K.build_hash(self.pos, self.cell, k, self.inv_h, self.mask, self.starts, self.order)

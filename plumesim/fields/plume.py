@@ -274,8 +274,10 @@ class LagrangianPlume:
             return "the closed form develops a fresh plume only (reset, not stepped, not frozen)"
         return closed_form_obstacle(self.config, self.flow)
 
-    def _advance(self, dt: float) -> None:
+    def _advance(self, dt: float, near: NearSet | None = None) -> None:
+        """Move by ``dt``, release, step the flow; gather for ``near`` (default the plume's own; a ``PlumeView``'s)."""
         cfg = self.config
+        near = self._near if near is None else near
         n = self._n
         grid_fn = getattr(self.flow, "grid", None)
         grid = grid_fn() if callable(grid_fn) else None
@@ -290,6 +292,7 @@ class LagrangianPlume:
         key = K.step_key(self._key, self.step_count)
         reflect = cfg.vertical_boundary == "reflect"
         self._hash_valid = False  # the particles move: the full hash and the near set are void
+        near.valid = False
         if self.backend == "numba":
             nchunks = (n + K.CHUNK - 1) // K.CHUNK
             if uvel is not None:
@@ -300,7 +303,6 @@ class LagrangianPlume:
                 uvel = _ZERO3
             else:
                 mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
-            near = self._near
             gather = near.gather_box(dt)
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
@@ -326,7 +328,7 @@ class LagrangianPlume:
             self._pos[:n], self._age[:n] = pos, age
             self._n = n
             self._release(dt, source_velocity)
-        self._near.moved()
+        near.moved()
         self.flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
         self.ages_time_s = self.time
@@ -380,7 +382,7 @@ class LagrangianPlume:
             K.build_hash(self._pos, self._cell, self._n, self._inv_h, self._mask, self._starts, self._order)
             self._hash_valid = True
 
-    def _index(self, pts: np.ndarray, radius: float) -> tuple:
+    def _index(self, pts: np.ndarray, radius: float, near: NearSet) -> tuple:
         """(pos, cell, mask, starts, order) of a hash that answers the queries of ``radius`` around ``pts`` exactly.
 
         The particles the last move gathered near the sensors, when every cell these queries visit
@@ -390,16 +392,19 @@ class LagrangianPlume:
         no move comes, and the full hash, built once, answers).
         """
         # a frozen plume does not move: its full hash, built once, answers every query
-        near = None if self._frozen else self._near.lookup(pts, radius)
-        if near is not None:
+        hashed = None if self._frozen else near.lookup(pts, radius)
+        if hashed is not None:
             self.near_queries += 1
-            return near
+            return hashed
         self.hash_queries += 1
         self._ensure_hash()
         return self._pos, self._cell, self._mask, self._starts, self._order
 
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
         """Number of particles within ``radius`` (default: the query radius) of each point."""
+        return self._count_within(points, radius, self._near)
+
+    def _count_within(self, points, radius: float | None, near: NearSet) -> np.ndarray:
         pts = as_points(points)
         if not all_finite(pts):
             raise ValueError("points must be finite")
@@ -408,25 +413,31 @@ class LagrangianPlume:
             raise ValueError(f"radius = {radius!r}: must be finite and > 0")
         out = np.zeros(len(pts), dtype=np.int64)
         if self._n:
-            pos, cell, mask, starts, order = self._index(pts, radius)
+            pos, cell, mask, starts, order = self._index(pts, radius, near)
             K.count_in_spheres(pts, radius, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out)
         return out
 
     def concentration(self, points, radius: float | None = None) -> np.ndarray:
         """Mean concentration (g/m^3) in a sphere of ``radius`` (default: the query radius) around each point."""
+        return self._concentration(points, radius, self._near)
+
+    def _concentration(self, points, radius: float | None, near: NearSet) -> np.ndarray:
         radius = self.config.query_radius_m if radius is None else float(radius)
-        counts = self.count_within(points, radius)
+        counts = self._count_within(points, radius, near)
         return counts * (self.config.particle_mass_g / (4.0 / 3.0 * math.pi * radius**3))
 
     def puff_concentration(self, points) -> np.ndarray:
         """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
+        return self._puff_concentration(points, self._near)
+
+    def _puff_concentration(self, points, near: NearSet) -> np.ndarray:
         pts = as_points(points)
         if not all_finite(pts):
             raise ValueError("points must be finite")
         cfg = self.config
         out = np.zeros(len(pts))
         if self._n:
-            pos, cell, mask, starts, order = self._index(pts, cfg.puff_cutoff_m)
+            pos, cell, mask, starts, order = self._index(pts, cfg.puff_cutoff_m, near)
             K.gaussian_puffs_at(
                 pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
             )
@@ -435,9 +446,12 @@ class LagrangianPlume:
     def sample(self, points) -> np.ndarray:
         """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,
         as ``PlumeConfig.sensing_kernel`` says."""
+        return self._sample(points, self._near)
+
+    def _sample(self, points, near: NearSet) -> np.ndarray:
         if self.config.sensing_kernel == "gaussian":
-            return self.puff_concentration(points)
-        return self.concentration(points)
+            return self._puff_concentration(points, near)
+        return self._concentration(points, None, near)
 
     def __repr__(self) -> str:
         return f"LagrangianPlume(n_particles={self._n}, time={self.time:.1f} s, frozen={self._frozen}, flow={self.flow!r})"

@@ -6,6 +6,8 @@ a :class:`~plumesim.mission.log.MissionRecorder` (the same recorder as the kinem
 so both give the same summary). The environment is an argument: plumesim never imports
 ``tasks`` (DESIGN.md); ``scripts/run_mission.py`` builds it with ``tasks.load``. Its files and
 figures are written by :func:`plumesim.evaluation.outputs.write_mission_outputs`.
+:func:`flight` is the same mission as a generator, one control step per ``next``, and
+:func:`fly_together` flies several in turn (a batch's missions that share one plume in lockstep).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Callable
 
 from plumesim.mission.log import MissionRecorder
 
-__all__ = ["run_mission"]
+__all__ = ["run_mission", "flight", "drive", "fly_together"]
 
 StepObserver = Callable[[object, object, object], None]
 """``on_step(env, time_step, policy)``, called after every control step (rendering hooks in here)."""
@@ -27,7 +29,16 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
     The summary's ``wall_time_s`` includes the reset, i.e. the plume's spin-up. ``on_step`` (if
     given) sees the environment after every step; nothing else runs on the mission path.
     """
-    wall_start = time.perf_counter()
+    return drive(flight(env, policy, task=task, strategy=strategy, seed=seed, on_step=on_step))
+
+
+def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: StepObserver | None = None):
+    """:func:`run_mission` as a generator: it yields after the reset and after every control step but
+    the last, and returns ``(summary, recorder)``. The summary's ``wall_time_s`` counts the time spent
+    inside it only (the reset and its own steps), so that missions flown in turn
+    (:func:`fly_together`) each count their own."""
+    clock = time.perf_counter
+    start = clock()
     time_step = env.reset()
     recorder = MissionRecorder(
         task=task,
@@ -39,7 +50,11 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
     )
     if on_step is not None:
         on_step(env, time_step, policy)
+    spent = 0.0
     while True:
+        spent += clock() - start
+        yield
+        start = clock()
         action = policy(time_step)
         obs = time_step.observation
         out = policy.last_output
@@ -64,7 +79,39 @@ def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_s
     reason, detail = env.task.end_reason or "time_limit", env.task.end_detail
     recorder.finish(
         sim_time_s=float(time_step.observation["time"][0]),
-        wall_time_s=time.perf_counter() - wall_start,
+        wall_time_s=spent + clock() - start,
         end_reason=f"{reason}: {detail}" if detail else reason,
     )
     return recorder.summary(), recorder
+
+
+def drive(generator):
+    """Run a flight (a generator such as :func:`flight`) to its end; returns what it returns."""
+    while True:
+        try:
+            next(generator)
+        except StopIteration as stop:
+            return stop.value
+
+
+def fly_together(flights) -> list:
+    """Run flights (generators such as :func:`flight`) in turn, one step of each per round, until each ends:
+    their results in order, an exception in place of the result of a flight that raised it (the others go on).
+
+    The first round takes every flight to its first yield (its reset) before any flight steps, as
+    missions that share one plume in lockstep need (``plumesim.mission.scenarios.reusing_plumes``).
+    """
+    results: list = [None] * len(flights)
+    active = list(range(len(flights)))
+    while active:
+        still = []
+        for i in active:
+            try:
+                next(flights[i])
+                still.append(i)
+            except StopIteration as stop:
+                results[i] = stop.value
+            except Exception as exc:  # noqa: BLE001 - a failed mission is data; the others fly on
+                results[i] = exc
+        active = still
+    return results

@@ -42,6 +42,7 @@ __all__ = [
     "scenario_for",
     "planner_config_for",
     "mujoco_runner",
+    "mujoco_flight",
     "kinematic_runner",
     "check_specs",
 ]
@@ -179,7 +180,16 @@ def _mujoco_configs(spec) -> dict[str, Any]:
 
 def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
     """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
-    from plumesim.mission.missions import run_mission
+    from plumesim.mission.missions import drive
+
+    return drive(mujoco_flight(spec, make_env=make_env))
+
+
+def mujoco_flight(spec, *, make_env: Callable[..., Any]):
+    """:func:`mujoco_runner`'s mission as a flight (``plumesim.mission.missions.flight``): a generator that
+    yields after the reset and each control step and returns the summary. The batch flies the missions
+    that share a plume together this way (``plumesim.evaluation.batch``)."""
+    from plumesim.mission.missions import flight
     from plumesim.mission.policy import PlannerPolicy
 
     configs = _mujoco_configs(spec)
@@ -192,8 +202,12 @@ def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
         control_timestep_s=env.control_timestep(),
         scenario=configs["scenario"],
     )
-    summary, _ = run_mission(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
+    summary, _ = yield from flight(env, policy, task=spec.task, strategy=spec.strategy, seed=spec.seed)
     return summary
+
+
+mujoco_runner.flight = mujoco_flight
+"""The batch finds a runner's flight form here (``plumesim.evaluation.batch``)."""
 
 
 def _kinematic_configs(spec) -> dict[str, Any]:

@@ -237,10 +237,21 @@ class Scenario:
         """
         key = self.plume_key(seed) if flow is None and _REUSE else None
         if key is not None:
-            cache = _REUSE[-1]
+            cache, lockstep = _REUSE[-1]
             if key not in cache:
-                cache[key] = self._develop_plume(seed, None)
-            return copy.deepcopy(cache[key])
+                plume = self._develop_plume(seed, None)
+                cache[key] = (plume, plume.step_count)
+            plume, developed_at = cache[key]
+            if not lockstep:
+                return copy.deepcopy(plume)
+            from plumesim.fields.shared import PlumeView
+
+            if plume.step_count != developed_at:
+                raise RuntimeError(
+                    f"Scenario.build_plume({seed!r}) inside reusing_plumes(lockstep=True): the shared plume has moved; "
+                    "every mission that shares it must be reset before any of them steps"
+                )
+            return PlumeView(plume)
         return self._develop_plume(seed, flow)
 
     def plume_key(self, seed):
@@ -264,19 +275,22 @@ class Scenario:
         )  # fmt: skip
 
 
-_REUSE: list[dict] = []
-"""The stack of active :func:`reusing_plumes` caches (process-local)."""
+_REUSE: list[tuple[dict, bool]] = []
+"""The stack of active :func:`reusing_plumes` caches and their ``lockstep`` (process-local)."""
 
 
 @contextlib.contextmanager
-def reusing_plumes():
+def reusing_plumes(lockstep: bool = False):
     """Within the block, :meth:`Scenario.build_plume` develops each distinct plume once and hands
     out copies (a batch's strategies of one seed fly the same plume: one spin-up, not one each).
 
-    The cache lives as long as the block (nested blocks share nothing) and holds one spun-up
-    plume per set-up; outside it every plume is computed.
+    ``lockstep``: hand out views of that one plume instead of copies
+    (:class:`plumesim.fields.shared.PlumeView`), for missions that are all reset before any of them
+    steps and then step in turn, control step by control step (``plumesim.mission.missions.fly_together``):
+    each move of the plume is then made once for all of them. The cache lives as long as the block
+    (nested blocks share nothing) and holds one spun-up plume per set-up; outside it every plume is computed.
     """
-    _REUSE.append({})
+    _REUSE.append(({}, bool(lockstep)))
     try:
         yield
     finally:

@@ -81,3 +81,47 @@ def test_jobs_group_the_missions_of_one_plume_longest_first():
             {"status": "error", "task": "straight", "strategy": "dual", "wall_time_s": 99.0}]  # fmt: skip
     ordered = plan_jobs(specs, rows)
     assert [j[0].task for j in ordered][:2] == ["meander", "meander"] and len(ordered[-1]) == 1
+
+
+def test_missions_of_one_plume_fly_in_lockstep_with_the_rows_of_their_own(tmp_path, monkeypatch):
+    """The MuJoCo missions of a task and seed fly one plume together (plumesim.fields.shared), each
+    move made once, and their rows are those of missions flown one by one, each in a plume of its own."""
+    import functools
+
+    import tasks
+    from plumesim.fields.plume import LagrangianPlume
+    from plumesim.mission.runners import mujoco_runner
+
+    moves = []
+    real = LagrangianPlume._advance
+    monkeypatch.setattr(LagrangianPlume, "_advance", lambda self, dt, near=None: (moves.append(dt), real(self, dt, near))[1])
+    short = (("scenario.spin_up_s", 300.0), ("scenario.start_xy", (120.0, -30.0)), ("scenario.time_limit_s", 100.0))
+    specs = [MissionSpec(task=t, strategy=s, seed=1, overrides=short) for t in ("straight", "dynamic") for s in ("dual", "flow")]
+    runner = functools.partial(mujoco_runner, make_env=tasks.load)
+    fresh = run_batch(specs, tmp_path / "fresh.jsonl", runner, backend="serial", progress=False, reuse_plumes=False)
+    fresh_moves, moves[:] = len(moves), []
+    together = run_batch(specs, tmp_path / "together.jsonl", runner, backend="serial", progress=False)
+    assert all(r["status"] == "ok" for r in fresh + together)
+    assert _comparable(together) == _comparable(fresh)
+    assert all(r["t_first_detection_s"] is not None for r in fresh)  # the plume mattered
+    # fresh: each mission its spin-up (straight's is drawn, dynamic's 300 moves) and its 200 moves; together: one each
+    assert (fresh_moves, len(moves)) == (2 * 200 + 2 * (300 + 200), 200 + 300 + 200)
+
+
+def test_flights_in_turn_each_go_to_their_end_whatever_the_others_do():
+    from plumesim.mission.missions import drive, fly_together
+
+    log = []
+
+    def flight(name, steps, fail_at=None):
+        for k in range(steps):
+            if k == fail_at:
+                raise ValueError(f"{name} failed")
+            log.append((name, k))
+            yield
+        return f"{name} done"
+
+    results = fly_together([flight("a", 3), flight("b", 1), flight("c", 3, fail_at=1)])
+    assert results[:2] == ["a done", "b done"] and isinstance(results[2], ValueError)
+    assert log == [("a", 0), ("b", 0), ("c", 0), ("a", 1), ("a", 2)]  # one step of each per round
+    assert drive(flight("d", 2)) == "d done"

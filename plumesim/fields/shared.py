@@ -1,0 +1,115 @@
+"""One plume flown by several missions at once, in lockstep (a batch's strategies of one seed).
+
+A plume does not feel the vehicles in it: the missions of one task and seed meet the same
+particles at the same instants, whatever each vehicle does. A :class:`PlumeView` is one
+mission's handle on a :class:`~plumesim.fields.plume.LagrangianPlume` that several missions fly:
+they step their environments in turn, control step by control step, and the first view to reach
+a move of the plume makes it, for all of them; the others find it made. So a batch moves each
+plume once per move, not once per mission.
+
+Each view keeps what is its mission's own:
+
+- its near set (``plumesim.fields._plume_near``): the particles around its own sensors' queries.
+  The view that makes a move has them gathered in the step kernel; another finds them by a scan
+  of every particle after the move (``NearSet.index_scan``), a fraction of the move's cost;
+- its copy of the current, stepped with every move as the plume steps its own: a host samples
+  the current at its vehicle before its step's move (``tasks/plume_tracing.py``, ``Physics.step``),
+  so one shared current would show a view that steps later the current after another's move.
+
+A view's readings and currents are therefore those of a plume of its own, bit for bit
+(tests/plumesim/fields/test_shared_plume.py). Views must be made before the plume moves, and each
+must reach every move before the plume makes the next: a view two moves behind, a move made at
+another instant than the plume's (missions of other control steps cannot share a plume this way),
+or a query of a view that has not yet reached the plume's last move is refused with ``RuntimeError``.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+from plumesim.fields._plume_near import NearSet
+
+__all__ = ["PlumeView"]
+
+
+class PlumeView:
+    """One mission's handle on a plume shared in lockstep (module docstring): the field protocol
+    (``step``, ``sample``, ``concentration``) with the plume's own numbers."""
+
+    def __init__(self, plume):
+        self._plume = plume
+        self.flow = copy.deepcopy(plume.flow)
+        """This mission's current: a copy of the plume's, stepped with its moves."""
+        self.config = plume.config
+        self.time = plume.time
+        self.step_count = plume.step_count
+        self._pending = plume._pending
+        self._near = NearSet(plume.config.max_particles, plume._inv_h, plume._cell_box)
+        """The particles around this mission's sensors, gathered at each move (invalid until the first)."""
+
+    # ------------------------------------------------------------------ the field protocol
+    def reset(self, rng) -> None:
+        raise RuntimeError("PlumeView.reset: a view flies its plume as it is; make a new view for a new episode")
+
+    def step(self, dt: float, t: float | None = None) -> None:
+        """``LagrangianPlume.step`` for this mission: its clock, and each move made once for all views."""
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt = {dt!r}: must be finite and > 0")
+        plume = self._plume
+        self.time += dt
+        if plume.frozen:
+            return
+        self._pending += dt
+        if self._pending < self.config.update_interval_s * (1.0 - 1e-9):
+            return
+        move, self._pending = self._pending, 0.0
+        if plume.step_count == self.step_count:  # the first view here makes the move, gathering for itself
+            plume.time = self.time
+            plume._pending = 0.0
+            plume._advance(move, self._near)
+        elif plume.step_count == self.step_count + 1 and plume.time == self.time:  # made by another view
+            gather = self._near.gather_box(move)
+            self._near.valid = False
+            if self._near.gathering(gather):
+                self._near.index_scan(plume._pos, plume._n, gather)
+            self._near.moved()
+        else:
+            raise RuntimeError(
+                f"PlumeView.step: this view is at move {self.step_count} (t = {self.time:g} s) and the shared plume at "
+                f"move {plume.step_count} (t = {plume.time:g} s): views must step in lockstep"
+            )
+        self.flow.step(t=self.time - move, dt=move)
+        self.step_count += 1
+
+    def _near_set(self) -> NearSet:
+        if self.step_count != self._plume.step_count:
+            raise RuntimeError(
+                f"PlumeView: queried at move {self.step_count} while the shared plume is at move {self._plume.step_count}: "
+                "step this view to the plume's move first (views must step in lockstep)"
+            )
+        return self._near
+
+    def sample(self, points):
+        return self._plume._sample(points, self._near_set())
+
+    def concentration(self, points, radius: float | None = None):
+        return self._plume._concentration(points, radius, self._near_set())
+
+    # ------------------------------------------------------------------ what else a host may read
+    @property
+    def plume(self):
+        """The shared plume (its particles, as every view sees them)."""
+        return self._plume
+
+    @property
+    def n_particles(self) -> int:
+        return self._plume.n_particles
+
+    @property
+    def frozen(self) -> bool:
+        return self._plume.frozen
+
+    def __repr__(self) -> str:
+        return f"PlumeView(move {self.step_count}, t = {self.time:g} s, of {self._plume!r})"
