@@ -8,9 +8,13 @@ speed-ups must leave every one of them identical, bit for bit.
 First recorded before issue 14's host-side speed-ups (which left it identical, as did the step
 kernel and the near set); recorded again after the closed-form spin-up, which draws other straight
 plumes; and again when the evidence gained ``peak_gain`` (None for dual: every other field, column
-and the log without that key checked identical first). Floating point results may differ in the last bits on another CPU (BLAS kernels, libm),
-and a deliberate physics change changes them too: then record it again, on the code before the
-change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write``.
+and the log without that key checked identical first). Floating point results differ in the last
+bits from one CPU to another (an AMD EPYC's missions drift from an Intel Xeon's by about 1e-12 m
+from the first steps, the same decisions and step counts), so the data holds one reference per
+CPU (:func:`cpu_key`). On a CPU with none, the missions are held to every recorded reference
+within ``TOLERANCE`` instead of bit for bit: record this CPU's, on main, before measuring a change
+against it. A deliberate physics change changes them all: record again, on the code before the
+change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write`` (this CPU's).
 """
 
 import hashlib
@@ -23,6 +27,19 @@ import pytest
 
 REFERENCE = Path(__file__).parent / "data" / "mission_reference.json"
 TASKS = ("straight", "meander", "dynamic")
+TOLERANCE = {"rel": 1e-9, "abs": 1e-6}
+"""How close a mission flown on a CPU without a reference of its own must come to the recorded ones:
+each number of its summary within a part in 1e9 or a micrometre (second, degree) of theirs; the
+rest, the step count among it, exactly."""
+
+
+def cpu_key() -> str:
+    """The CPU that numba compiles for (``llvmlite``'s host CPU name) on this machine's architecture."""
+    import platform
+
+    import llvmlite.binding as llvm
+
+    return f"{platform.machine()}/{llvm.get_host_cpu_name()}"
 
 
 def fingerprint(task: str, seed: int = 0) -> dict:
@@ -52,12 +69,37 @@ def fingerprint(task: str, seed: int = 0) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("task", TASKS)
 def test_mission_is_the_recorded_one(task):
-    want = json.loads(REFERENCE.read_text())[task]
+    references = json.loads(REFERENCE.read_text())
     got = fingerprint(task)
-    assert got["summary"] == want["summary"]
-    assert got["steps"] == want["steps"]
-    assert got["columns"] == want["columns"]
-    assert got["planner_log"] == want["planner_log"]
+    if cpu_key() in references:  # bit for bit
+        want = references[cpu_key()][task]
+        assert got["summary"] == want["summary"]
+        assert got["steps"] == want["steps"]
+        assert got["columns"] == want["columns"]
+        assert got["planner_log"] == want["planner_log"]
+    else:
+        for want in (cpu[task] for cpu in references.values()):
+            assert got["steps"] == want["steps"]
+            assert _close(got["summary"], want["summary"]), (got["summary"], want["summary"])
+
+
+def _close(a, b) -> bool:
+    """``a == b`` with every float within TOLERANCE (the types and shapes the same)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == pytest.approx(b, **TOLERANCE)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
+    return type(a) is type(b) and a == b
+
+
+def test_a_mission_on_another_cpu_is_held_close_not_bit_for_bit():
+    want = {"error_m": 1.2756299628387886, "declared": True, "source_estimate": [48.74277513462378, -0.2159107222252452]}
+    drifted = {**want, "error_m": 1.2756299628372822, "source_estimate": [48.7427751346228, -0.21591072221067714]}
+    assert _close(drifted, want) and drifted != want  # the AMD EPYC's straight mission against the Intel Xeon's
+    assert not _close({**want, "error_m": 1.2757}, want)  # a tenth of a millimetre is a change
+    assert not _close({**want, "declared": False}, want) and not _close({**want, "source_estimate": [48.7]}, want)
 
 
 if __name__ == "__main__":
@@ -65,7 +107,8 @@ if __name__ == "__main__":
         sys.exit("usage: PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write")
     from plumesim.atomic import atomic_path
 
-    reference = {task: fingerprint(task) for task in TASKS}
+    reference = json.loads(REFERENCE.read_text()) if REFERENCE.exists() else {}
+    reference[cpu_key()] = {task: fingerprint(task) for task in TASKS}
     with atomic_path(REFERENCE) as tmp:
         Path(tmp).write_text(json.dumps(reference, indent=1, sort_keys=True) + "\n")
-    print(f"wrote {REFERENCE}")
+    print(f"wrote {REFERENCE} ({cpu_key()})")
