@@ -242,23 +242,24 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
-# The angles of the body-to-world rotation r: heading (CCW from world +x), pitch (nose up), roll (starboard down).
-def _heading(r: np.ndarray) -> float:
-    return math.atan2(r[1, 0], r[0, 0])
+# The angles of the body-to-world rotation r, given as its 9 numbers row by row (r[3 * i + j] is
+# row i, column j): heading (CCW from world +x), pitch (nose up), roll (starboard down).
+def _heading(r) -> float:
+    return math.atan2(r[3], r[0])
 
 
-def _pitch(r: np.ndarray) -> float:
-    return math.asin(max(-1.0, min(1.0, r[2, 0])))
+def _pitch(r) -> float:
+    return math.asin(max(-1.0, min(1.0, r[6])))
 
 
-def _roll(r: np.ndarray) -> float:
-    return math.atan2(r[2, 1], r[2, 2])
+def _roll(r) -> float:
+    return math.atan2(r[7], r[8])
 
 
-def _forward_speed(r: np.ndarray, velocity_world: np.ndarray, current_world=None) -> float:
-    """The body-x component of the world velocity relative to the current (m/s)."""
-    v = velocity_world if current_world is None else velocity_world - np.asarray(current_world, dtype=float)
-    return float(r[:, 0] @ v)
+def _forward_speed(r, vx: float, vy: float, vz: float) -> float:
+    """The body-x component ``r[:, 0] @ v`` of the velocity (vx, vy, vz) (m/s), in plain floats: numpy's
+    3-element dot sums the products in order from 0.0 (which makes a -0.0 sum +0.0), and so does this."""
+    return 0.0 + r[0] * vx + r[3] * vy + r[6] * vz
 
 
 class VehicleKinematics(NamedTuple):
@@ -304,12 +305,18 @@ class Remus100Accessors:
                 raise ValueError(f"site {name!r} is not on the hull body")
             self.site_local[name] = model.site_pos[sid].copy()
         self.actuator = {n: mujoco.mj_name2id(model, obj.mjOBJ_ACTUATOR, n) for n in ("propeller", "rudder", "stern_planes")}
+        self._mat = np.empty(9)  # _rotation_floats' scratch
 
     def rotation(self, data) -> np.ndarray:
         """Body-to-world rotation matrix (3, 3)."""
         mat = np.empty(9)
         mujoco.mju_quat2Mat(mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
         return mat.reshape(3, 3)
+
+    def _rotation_floats(self, data) -> list[float]:
+        """:meth:`rotation`'s 9 numbers row by row as plain floats (MuJoCo's, into a scratch array)."""
+        mujoco.mju_quat2Mat(self._mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
+        return self._mat.tolist()
 
     def position(self, data) -> np.ndarray:
         """World position of the CB (m)."""
@@ -324,15 +331,15 @@ class Remus100Accessors:
 
     def heading(self, data) -> float:
         """Heading (rad), counter-clockwise from world +x."""
-        return _heading(self.rotation(data))
+        return _heading(self._rotation_floats(data))
 
     def pitch(self, data) -> float:
         """Pitch (rad), positive nose up (Prestero's theta)."""
-        return _pitch(self.rotation(data))
+        return _pitch(self._rotation_floats(data))
 
     def roll(self, data) -> float:
         """Roll (rad), positive starboard side down (Prestero's phi)."""
-        return _roll(self.rotation(data))
+        return _roll(self._rotation_floats(data))
 
     def velocity_world(self, data) -> np.ndarray:
         """World velocity of the CB (m/s)."""
@@ -371,22 +378,31 @@ class Remus100Accessors:
         """:class:`VehicleKinematics`: what :meth:`position`, :meth:`heading`, :meth:`roll`, :meth:`pitch`,
         :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
         give, the same numbers, from one rotation matrix (a host reading them all each step)."""
-        r = self.rotation(data)
-        velocity = self.velocity_world(data)
+        r = self._rotation_floats(data)
+        dof = self.root_dof
+        qvel = data.qvel
         return VehicleKinematics(
             position=self.position(data),
             heading=_heading(r),
             roll=_roll(r),
             pitch=_pitch(r),
             depth=self.depth(data),
-            velocity_world=velocity,
-            angular_body=data.qvel[self.root_dof + 3 : self.root_dof + 6].copy(),
-            water_speed=_forward_speed(r, velocity, current_world),
+            velocity_world=qvel[dof : dof + 3].copy(),
+            angular_body=qvel[dof + 3 : dof + 6].copy(),
+            water_speed=_forward_speed(r, *self._water_velocity(data, current_world)),
         )
+
+    def _water_velocity(self, data, current_world=None) -> list[float]:
+        """The world velocity of the CB less ``current_world`` (none: still water) as 3 plain floats (m/s)."""
+        v = data.qvel[self.root_dof : self.root_dof + 3].tolist()
+        if current_world is None:
+            return v
+        cx, cy, cz = np.asarray(current_world, dtype=float).tolist()
+        return [v[0] - cx, v[1] - cy, v[2] - cz]
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""
-        return _forward_speed(self.rotation(data), self.velocity_world(data), current_world)
+        return _forward_speed(self._rotation_floats(data), *self._water_velocity(data, current_world))
 
     def nav_state(self, data, current_world=None) -> NavState:
         """The navigation state the autopilots and guidance see (speed through the water)."""

@@ -211,3 +211,34 @@ def test_kinematics_is_every_accessor_at_once(rng):
     assert acc.kinematics(d).water_speed != acc.kinematics(d, np.array([0.3, -0.2, 0.01])).water_speed
     k.position[0] = 1e9  # copies, not views of the state
     assert acc.position(d)[0] != 1e9
+
+
+def test_accessors_in_floats_are_the_numpy_forms_bit_for_bit(rng):
+    # The angles and the water speed from the rotation's 9 plain floats: the numbers of the numpy
+    # forms they replace (r[1, 0], ..., float(r[:, 0] @ (v - current))), on random states.
+    sim = Remus100Sim()
+    acc, d = sim.vehicle, sim.data
+    a, dof = acc.root_qpos, acc.root_dof
+    for i in range(3000):
+        q = rng.normal(size=4)
+        d.qpos[a + 3 : a + 7] = q / np.linalg.norm(q)
+        d.qvel[dof : dof + 6] = rng.normal(size=6) * rng.choice([1e-6, 1.0, 1e3])
+        current = [None, rng.normal(size=3), list(rng.normal(size=3))][i % 3]
+        r = acc.rotation(d)
+        v = d.qvel[dof : dof + 3].copy()
+        w = v if current is None else v - np.asarray(current, dtype=float)
+        old = (
+            math.atan2(r[1, 0], r[0, 0]),
+            math.atan2(r[2, 1], r[2, 2]),
+            math.asin(max(-1.0, min(1.0, r[2, 0]))),
+            float(r[:, 0] @ w),
+        )
+        k = acc.kinematics(d, current)
+        new = (k.heading, k.roll, k.pitch, k.water_speed)
+        assert np.array(new).tobytes() == np.array(old).tobytes()
+        assert (acc.heading(d), acc.roll(d), acc.pitch(d), acc.water_speed(d, current)) == new
+    # A zero velocity: +0.0 as numpy's dot gives, not -0.0.
+    d.qvel[dof : dof + 3] = [-0.0, -0.0, -0.0]
+    assert math.copysign(1.0, acc.water_speed(d)) == math.copysign(1.0, float(acc.rotation(d)[:, 0] @ d.qvel[dof : dof + 3]))
+    with pytest.raises(ValueError):
+        acc.water_speed(d, [0.1, 0.2])
