@@ -82,6 +82,8 @@ class PlannerInput:
     right_xy: tuple[float, float] | None = None
 
     def __post_init__(self):
+        if self._is_plain():
+            return  # the checks below would pass it and their conversions leave it as it is
         object.__setattr__(self, "time_s", _finite("time_s", self.time_s))
         object.__setattr__(self, "position_xy", _xy("position_xy", self.position_xy))
         object.__setattr__(self, "heading_rad", _finite("heading_rad", self.heading_rad))
@@ -94,6 +96,25 @@ class PlannerInput:
                 object.__setattr__(self, name, _xy(name, getattr(self, name)))
         if (self.left_xy is None) != (self.right_xy is None):
             raise ValueError("PlannerInput.left_xy / right_xy: give both sensor positions or neither")
+
+    def _is_plain(self) -> bool:
+        """Whether every field already has the type ``__post_init__`` makes of it (float, bool, a tuple of two
+        floats or None), the numbers are finite and the sensor positions are both given or neither:
+        a host's input (``PlannerPolicy.planner_input``), tested in a few operations. The numbers'
+        sum is finite only if each is (a sum that overflows merely sends them to the full checks)."""
+        values = [self.time_s, self.heading_rad, self.c_left, self.c_right]
+        for xy in (self.position_xy, self.flow_xy, self.left_xy, self.right_xy):
+            if xy is not None:
+                if type(xy) is not tuple or len(xy) != 2:
+                    return False
+                values += xy
+        return (
+            type(self.detect_left) is bool
+            and type(self.detect_right) is bool
+            and (self.left_xy is None) == (self.right_xy is None)
+            and all(type(v) is float for v in values)
+            and math.isfinite(sum(values))
+        )
 
     @property
     def detected(self) -> bool:

@@ -1,6 +1,8 @@
 """The dual-sensor planner, one scripted test per transition of the paper's text (sections III.A-E)."""
 
+import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -529,3 +531,39 @@ def test_log_is_json_ready(driver_for):
     data = json.loads(json.dumps(driver.planner.log.to_dict()))
     assert [t["target"] for t in data["transitions"]] == ["find_plume", "track_in", "track_out"]
     assert data["commands"][0]["command"]["kind"] == "line"
+
+
+def test_planner_input_plain_fast_path_is_the_checked_one(rng):
+    # A host's input (floats, bools, tuples of two floats) skips the conversions: the same fields as
+    # the same numbers given as numpy scalars, lists and 0/1 (which go through every check).
+    def fields(inp):
+        return [(f.name, getattr(inp, f.name)) for f in dataclasses.fields(inp)]
+
+    for i in range(200):
+        v = rng.normal(size=12) * 10.0 ** rng.integers(-5, 300, size=12)
+        plain = dict(time_s=float(v[0]), position_xy=(float(v[1]), float(v[2])), heading_rad=float(v[3]),
+                     c_left=float(v[4]), c_right=float(v[5]), detect_left=bool(i % 2), detect_right=bool(i % 3 == 0),
+                     flow_xy=None if i % 4 else (float(v[6]), float(v[7])),
+                     left_xy=None if i % 5 == 0 else (float(v[8]), float(v[9])),
+                     right_xy=None if i % 5 == 0 else (float(v[10]), float(v[11])))  # fmt: skip
+        mixed = {k: (np.float64(x) if isinstance(x, float) else int(x) if isinstance(x, bool) else
+                     None if x is None else list(map(np.float64, x))) for k, x in plain.items()}  # fmt: skip
+        a, b = PlannerInput(**plain), PlannerInput(**mixed)
+        assert a._is_plain() and not PlannerInput._is_plain(types.SimpleNamespace(**mixed))
+        assert fields(a) == fields(b) and all(type(x) is type(y) for (_, x), (_, y) in zip(fields(a), fields(b)))
+    # Bad input keeps its errors on the fast path's types, each naming the field and the value.
+    good = dict(time_s=0.0, position_xy=(1.0, 2.0), heading_rad=0.0, c_left=0.0, c_right=0.0,
+                detect_left=False, detect_right=False, flow_xy=(0.1, 0.2), left_xy=(1.0, 2.0), right_xy=(1.0, 2.0))  # fmt: skip
+    for name in ("time_s", "heading_rad", "c_left", "c_right"):
+        for bad in (math.nan, math.inf, -math.inf):
+            with pytest.raises(ValueError, match=rf"PlannerInput\.{name} = {bad!r}: must be finite"):
+                PlannerInput(**{**good, name: bad})
+    for name in ("position_xy", "flow_xy", "left_xy", "right_xy"):
+        with pytest.raises(ValueError, match=rf"PlannerInput\.{name}\[1\] = nan: must be finite"):
+            PlannerInput(**{**good, name: (1.0, math.nan)})
+        with pytest.raises(ValueError, match=rf"PlannerInput\.{name} = \(1.0, 2.0, 3.0\): must be two finite numbers"):
+            PlannerInput(**{**good, name: (1.0, 2.0, 3.0)})
+    with pytest.raises(ValueError, match="both sensor positions"):
+        PlannerInput(**{**good, "right_xy": None})
+    big = PlannerInput(**{**good, "time_s": 1e308, "heading_rad": 1e308})  # a sum that overflows: still accepted
+    assert (big.time_s, big.heading_rad) == (1e308, 1e308)
