@@ -313,10 +313,14 @@ class Remus100Accessors:
         mujoco.mju_quat2Mat(mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
         return mat.reshape(3, 3)
 
-    def _rotation_floats(self, data) -> list[float]:
-        """:meth:`rotation`'s 9 numbers row by row as plain floats (MuJoCo's, into a scratch array)."""
+    def _scratch_rotation(self, data) -> np.ndarray:
+        """:meth:`rotation`'s 9 numbers row by row, in a scratch array (9,) that the next call overwrites."""
         mujoco.mju_quat2Mat(self._mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
-        return self._mat.tolist()
+        return self._mat
+
+    def _rotation_floats(self, data) -> list[float]:
+        """:meth:`rotation`'s 9 numbers row by row as plain floats."""
+        return self._scratch_rotation(data).tolist()
 
     def position(self, data) -> np.ndarray:
         """World position of the CB (m)."""
@@ -368,10 +372,10 @@ class Remus100Accessors:
 
     def chem_positions(self, data) -> np.ndarray:
         """(2, 3) world positions of chem_left (port) and chem_right (starboard)."""
-        p, r = self.position(data), self.rotation(data)
+        r, p = self._scratch_rotation(data).reshape(3, 3), data.qpos[self.root_qpos : self.root_qpos + 3]
         out = np.empty((2, 3))
-        out[0] = p + r @ self.site_local["chem_left"]
-        out[1] = p + r @ self.site_local["chem_right"]
+        np.add(p, r @ self.site_local["chem_left"], out=out[0])  # p + r @ local, written in place
+        np.add(p, r @ self.site_local["chem_right"], out=out[1])
         return out
 
     def kinematics(self, data, current_world=None) -> VehicleKinematics:

@@ -214,8 +214,9 @@ def test_kinematics_is_every_accessor_at_once(rng):
 
 
 def test_accessors_in_floats_are_the_numpy_forms_bit_for_bit(rng):
-    # The angles and the water speed from the rotation's 9 plain floats: the numbers of the numpy
-    # forms they replace (r[1, 0], ..., float(r[:, 0] @ (v - current))), on random states.
+    # The angles and the water speed from the rotation's 9 plain floats, and the sensor sites from the
+    # rotation in a scratch array: the numbers of the forms they replace (r[1, 0], ...,
+    # float(r[:, 0] @ (v - current)), p + r @ local), on random states.
     sim = Remus100Sim()
     acc, d = sim.vehicle, sim.data
     a, dof = acc.root_qpos, acc.root_dof
@@ -237,6 +238,9 @@ def test_accessors_in_floats_are_the_numpy_forms_bit_for_bit(rng):
         new = (k.heading, k.roll, k.pitch, k.water_speed)
         assert np.array(new).tobytes() == np.array(old).tobytes()
         assert (acc.heading(d), acc.roll(d), acc.pitch(d), acc.water_speed(d, current)) == new
+        p = acc.position(d)
+        old_chem = np.array([p + r @ acc.site_local["chem_left"], p + r @ acc.site_local["chem_right"]])
+        assert acc.chem_positions(d).tobytes() == old_chem.tobytes()
     # A zero velocity: +0.0 as numpy's dot gives, not -0.0.
     d.qvel[dof : dof + 3] = [-0.0, -0.0, -0.0]
     assert math.copysign(1.0, acc.water_speed(d)) == math.copysign(1.0, float(acc.rotation(d)[:, 0] @ d.qvel[dof : dof + 3]))
