@@ -64,7 +64,7 @@ from dm_env import specs
 from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
 from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.validation import SEED_MAX, ConfigError, all_finite, check_positive, check_seed
+from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
 from plumesim.vehicle import remus100 as remus
 from plumesim.vehicle.config import CONTROL_PERIOD_S, HYDRODYNAMICS_MODELS, SENSOR_SEPARATION_M
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
@@ -180,6 +180,10 @@ class Physics(mujoco.Physics):
     def vehicle_position(self) -> np.ndarray:
         """World position of the vehicle's centre of buoyancy (m)."""
         return self._vehicle.position(self.data.ptr)
+
+    def vehicle_xy(self) -> tuple[float, float]:
+        """The horizontal part of :meth:`vehicle_position` as plain floats (m)."""
+        return self._vehicle.position_xy(self.data.ptr)
 
     def heading(self) -> float:
         """Heading (rad), counter-clockwise from +x."""
@@ -341,9 +345,9 @@ class PlumeTracing(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (N_ACTUATORS + 3,) or not all_finite(action):
+        values = action.tolist()  # plain floats: the checks and the clip without temporary arrays
+        if action.shape != (N_ACTUATORS + 3,) or not all(map(math.isfinite, values)):
             raise ValueError(f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)")
-        values = action.tolist()  # plain floats: the clip without temporary arrays
         physics.set_actuators([min(max(a, -1.0), 1.0) for a in values[:N_ACTUATORS]])  # np.clip's numbers, finite
         if values[N_ACTUATORS] > 0.5 and self.declared_xy is None:
             self.declared_xy = (values[N_ACTUATORS + 1], values[N_ACTUATORS + 2])
@@ -357,22 +361,24 @@ class PlumeTracing(base.Task):
         obs["chem_left"] = reading[0:1]
         obs["chem_right"] = reading[1:2]
         obs["chem_detected"] = reading[2:4]
-        obs["position"] = k.position
-        obs["heading"] = np.array([k.heading])
-        obs["velocity"] = k.velocity_world
-        obs["depth"] = np.array([k.depth])
         # The physics clock sums 0.01 s steps; rounding to 1 us removes the float dust.
-        obs["time"] = np.array([round(float(physics.data.time), 6)])
+        time_s = round(float(physics.data.time), 6)
+        scalars = np.array([k.heading, k.depth, time_s, k.roll, k.pitch, k.water_speed])  # one array, viewed below
+        obs["position"] = k.position
+        obs["heading"] = scalars[0:1]
+        obs["velocity"] = k.velocity_world
+        obs["depth"] = scalars[1:2]
+        obs["time"] = scalars[2:3]
         obs["current"] = physics.measured_current()
-        obs["attitude"] = np.array([k.roll, k.pitch])
+        obs["attitude"] = scalars[3:5]
         obs["angular_velocity"] = k.angular_body
-        obs["speed"] = np.array([k.water_speed])
+        obs["speed"] = scalars[5:6]
         return obs
 
     def get_reward(self, physics: Physics) -> float:
         if self.declared_xy is not None:
             return 1.0 if self.success else 0.0
-        distance = math.dist(physics.vehicle_position()[:2], self.source_xy)
+        distance = math.dist(physics.vehicle_xy(), self.source_xy)
         return float(math.exp(-distance / REWARD_DISTANCE_SCALE_M))
 
     def get_termination(self, physics: Physics):
@@ -382,13 +388,13 @@ class PlumeTracing(base.Task):
             self.end_reason = "declared"
             return 0.0
         scn = self.scenario
-        position = physics.vehicle_position()
-        outside = scn.outside_area_m(position[:2])
+        x, y = physics.vehicle_xy()
+        outside = scn.outside_area_m((x, y))
         if outside > scn.area_margin_m:
             self.end_reason = "left_area"
             self.end_detail = (
                 f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
-                f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(physics.data.time):.1f} s"
+                f"at ({x:.1f}, {y:.1f}) m, t = {float(physics.data.time):.1f} s"
             )
             return 1.0
         return None

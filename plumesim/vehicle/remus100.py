@@ -326,6 +326,11 @@ class Remus100Accessors:
         """World position of the CB (m)."""
         return data.qpos[self.root_qpos : self.root_qpos + 3].copy()
 
+    def position_xy(self, data) -> tuple[float, float]:
+        """The horizontal part of :meth:`position` as plain floats (m)."""
+        q, a = data.qpos, self.root_qpos
+        return float(q[a]), float(q[a + 1])
+
     def quaternion(self, data) -> np.ndarray:
         return data.qpos[self.root_qpos + 3 : self.root_qpos + 7].copy()
 

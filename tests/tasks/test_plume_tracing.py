@@ -286,3 +286,38 @@ def test_the_scenarios_speed_depth_and_area_reach_the_planner(seed):
     assert policy.guidance.command.speed_mps == 1.5 and policy.guidance.command.depth_m == 6.0
     speed = float(env.task.get_observation(env.physics)["speed"][0])
     assert abs(speed - 1.5) < 0.15  # the vehicle flies the scenario's speed (the default is 2.0)
+
+
+def test_observation_reward_and_termination_are_the_accessors_numbers_bit_for_bit(seed):
+    # The observation's scalars are views of one array, the reward and the area test read the
+    # position as two floats: the numbers of the forms they replace, each its own array.
+    scn = _quick("dynamic", area_margin_m=5.0)
+    env = tasks.load("dynamic", seed=seed, scenario=scn)
+    ts = env.reset()
+    ph, task = env.physics, env.task
+    for action in _random_actions(env, np.random.default_rng(seed), 40):
+        ts = env.step(action)
+        old = {
+            "position": ph.vehicle_position(),
+            "heading": np.array([ph.heading()]),
+            "velocity": ph.velocity(),
+            "depth": np.array([ph.depth()]),
+            "time": np.array([round(float(ph.data.time), 6)]),
+            "attitude": ph.attitude(),
+            "angular_velocity": ph.angular_velocity(),
+            "speed": np.array([ph.water_speed()]),
+        }
+        obs = ts.observation
+        for key, value in old.items():
+            assert (obs[key].dtype, obs[key].shape, obs[key].tobytes()) == (value.dtype, value.shape, value.tobytes()), key
+        distance = math.dist(ph.vehicle_position()[:2], task.source_xy)
+        assert ts.reward == float(math.exp(-distance / 100.0))
+    # Out of the area by more than its margin: the same detail, from the same numbers.
+    ph.place_vehicle((600.0, 0.0, -10.0), 0.0, 2.0)
+    position = ph.vehicle_position()
+    assert task.get_termination(ph) == 1.0 and task.end_reason == "left_area"
+    outside = scn.outside_area_m(position[:2])
+    assert task.end_detail == (
+        f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
+        f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(ph.data.time):.1f} s"
+    )
