@@ -145,12 +145,27 @@ class Physics(mujoco.Physics):
         m, d = self.model.ptr, self.data.ptr
         t0 = float(d.time)
         self._update_current()
-        with self.check_invalid_state():
-            self._hydro.substeps(m, d, self._current, nstep)  # the hydrodynamics, then mj_step, nstep times
-            mj.mj_forward(m, d)  # site and body poses of the new state (cameras, renderers)
+        warnings_before = self._warnings.tolist()  # MuJoCo's warning counters (dm_control's view of them)
+        self._hydro.substeps(m, d, self._current, nstep)  # the hydrodynamics, then mj_step, nstep times
+        mj.mj_forward(m, d)  # site and body poses of the new state (cameras, renderers)
+        if self._warnings.tolist() != warnings_before:
+            self._check_new_warnings(warnings_before)
         if self._fields is not None:
             self._fields.step(t=t0, dt=float(d.time) - t0)
         self._sense()
+
+    def _check_new_warnings(self, before: list[int]) -> None:
+        """dm_control's ``check_invalid_state`` over a change of the warning counters from ``before``: a
+        ``PhysicsError`` naming the warnings that grew (logged instead inside ``suppress_physics_errors``).
+
+        :meth:`step` compares the counters itself, as plain ints, and only when they changed replays
+        the change inside dm_control's check (their old values back, then the new ones), so the test,
+        the message and the error are dm_control's own.
+        """
+        after = self._warnings.copy()
+        self._warnings[:] = before
+        with self.check_invalid_state():
+            self._warnings[:] = after
 
     def after_reset(self):
         super().after_reset()

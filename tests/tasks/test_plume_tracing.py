@@ -321,3 +321,29 @@ def test_observation_reward_and_termination_are_the_accessors_numbers_bit_for_bi
         f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
         f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(ph.data.time):.1f} s"
     )
+
+
+@pytest.mark.filterwarnings("ignore:The 'warn' function is deprecated")  # dm_control's logging.warn
+def test_a_mujoco_warning_in_a_step_is_dm_controls_physics_error(caplog):
+    # The step compares the warning counters itself and replays a change inside dm_control's check:
+    # its PhysicsError and message; inside suppress_physics_errors a log line, no error.
+    from dm_control.rl.control import PhysicsError
+
+    def blown_up():
+        env = tasks.load("straight", seed=0, scenario=_quick("straight"))
+        env.reset()
+        env.physics.step(10)  # no warning: nothing raised
+        env.physics.data.qvel[:] = 1e12  # velocities beyond MuJoCo's bound: mjWARN_BADQVEL
+        return env.physics
+
+    ph = blown_up()
+    with pytest.raises(PhysicsError, match=r"^Physics state is invalid. Warning\(s\) raised: mjWARN_BADQVEL$"):
+        ph.step(10)
+    assert ph.data.warning.number[mujoco.mjtWarning.mjWARN_BADQVEL] == 1  # left as MuJoCo set them
+    ph = blown_up()
+    caplog.clear()
+    # Logged, not raised: the step goes on, to the plume, which refuses the clock MuJoCo reset.
+    with ph.suppress_physics_errors(), pytest.raises(ValueError, match="dt = 0.0: must be finite and > 0"):
+        ph.step(10)
+    assert "Physics state is invalid. Warning(s) raised: mjWARN_BADQVEL" in caplog.text
+    assert ph.data.warning.number[mujoco.mjtWarning.mjWARN_BADQVEL] == 1
