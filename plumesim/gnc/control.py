@@ -50,7 +50,10 @@ class ActuatorCommand:
 
 
 def _clip(x: float, bound: float) -> float:
-    return min(max(x, -bound), bound)
+    """``min(max(x, -bound), bound)`` in two comparisons, without the calls: the same result, bit for bit
+    (a bound replaces only a value beyond it; a NaN stays NaN)."""
+    x = -bound if -bound > x else x
+    return bound if bound < x else x
 
 
 def _integrate(state: float, error: float, dt: float, output: float, output_limit: float, bound: float) -> float:

@@ -114,7 +114,7 @@ class MissionRecorder:
         rows["time_s"].append(float(time_s))
         rows["position_xy"].append((float(position_xy[0]), float(position_xy[1])))
         rows["heading_rad"].append(float(heading_rad))
-        velocity = tuple(float(v) for v in velocity_xyz)
+        velocity = tuple(map(float, velocity_xyz))
         if len(velocity) != 3:
             raise ValueError(f"velocity_xyz = {velocity_xyz!r}: must be 3 numbers")
         rows["velocity_xyz"].append(velocity)

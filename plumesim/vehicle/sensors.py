@@ -107,11 +107,11 @@ class ChemicalSensorPair:
         if pts.shape != (2, 3):
             raise ValueError(f"points_lr has shape {pts.shape}: expected (2, 3), the left then the right sensor")
         cfg = self.config
-        values = sensed_concentration(self.plume, pts, self.config.sensing_radius_m)
+        values = sensed_concentration(self.plume, pts, cfg.sensing_radius_m)
         left, right = float(values[0]), float(values[1])
         if cfg.noise_std_gpm3 > 0:
-            noise = self._rng.standard_normal(2)
-            left, right = left + cfg.noise_std_gpm3 * float(noise[0]), right + cfg.noise_std_gpm3 * float(noise[1])
+            noise_left, noise_right = self._rng.standard_normal(2).tolist()
+            left, right = left + cfg.noise_std_gpm3 * noise_left, right + cfg.noise_std_gpm3 * noise_right
         high = math.inf if cfg.saturation_gpm3 is None else cfg.saturation_gpm3
         left, right = _clip(left, 0.0, high), _clip(right, 0.0, high)
         threshold = cfg.threshold_gpm3

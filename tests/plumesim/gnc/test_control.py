@@ -109,3 +109,15 @@ def test_turn_rate_limit_keeps_the_cruise_speed_through_a_u_turn(limit_deg_s):
 def test_turn_rate_limit_is_validated():
     with pytest.raises(ValueError, match=r"AutopilotConfig\.max_turn_rate_deg_s = -1\.0: must be > 0"):
         AutopilotConfig(max_turn_rate_deg_s=-1.0)
+
+
+def test_clip_is_min_of_max_bit_for_bit(rng):
+    # The autopilots' clip in two comparisons: min(max(x, -bound), bound)'s result, signs of zero and NaN included.
+    from plumesim.gnc.control import _clip
+
+    specials = [0.0, -0.0, math.nan, math.inf, -math.inf, 1e-300, -1e-300]
+    xs = [*specials, *rng.normal(size=2000).tolist(), *(rng.normal(size=200) * 1e6).tolist()]
+    for bound in (0.0, 0.26, 1.0, 10.7, math.inf):
+        for x in xs:
+            got, want = _clip(x, bound), min(max(x, -bound), bound)
+            assert np.array(got).tobytes() == np.array(want).tobytes(), (x, bound)
