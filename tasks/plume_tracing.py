@@ -113,7 +113,8 @@ class Physics(mujoco.Physics):
         self._current_measured = np.zeros(3)
         self._reading = np.zeros(4)  # left, right, left detected, right detected
         super()._reload_from_data(data)
-        self._vehicle = remus.Remus100Accessors(self.model.ptr)
+        self._mj_model, self._mj_data = self.model.ptr, self.data.ptr  # MuJoCo's own structs, for the accessors
+        self._vehicle = remus.Remus100Accessors(self._mj_model)
         # The model says which hydrodynamics it was built for: MuJoCo's fluid model needs a medium.
         self._hydro = make_hydrodynamics(self.model.ptr, "mujoco" if self.model.opt.density > 0 else "prestero")
 
@@ -142,7 +143,7 @@ class Physics(mujoco.Physics):
         The current is sampled at the vehicle once per control step (the vehicle moves 0.2 m in
         it; the current varies over its 10 m grid cells).
         """
-        m, d = self.model.ptr, self.data.ptr
+        m, d = self._mj_model, self._mj_data
         t0 = float(d.time)
         self._update_current()
         warnings_before = self._warnings.tolist()  # MuJoCo's warning counters (dm_control's view of them)
@@ -183,7 +184,7 @@ class Physics(mujoco.Physics):
     def _sense(self) -> None:
         """Sample the chemical sensors at the MJCF sites and measure the current (flow sensor)."""
         if self._sensors is not None:
-            r = self._sensors.update(float(self.data.time), self.chem_positions())
+            r = self._sensors.update(float(self._mj_data.time), self.chem_positions())
             reading = self._reading  # element by element: no array from a tuple
             reading[0], reading[1], reading[2], reading[3] = r.left, r.right, float(r.left_detected), float(r.right_detected)
         if self._flow_sensor is not None:
@@ -194,44 +195,44 @@ class Physics(mujoco.Physics):
     # --------------------------------------------------------------- the accessors
     def vehicle_position(self) -> np.ndarray:
         """World position of the vehicle's centre of buoyancy (m)."""
-        return self._vehicle.position(self.data.ptr)
+        return self._vehicle.position(self._mj_data)
 
     def vehicle_xy(self) -> tuple[float, float]:
         """The horizontal part of :meth:`vehicle_position` as plain floats (m)."""
-        return self._vehicle.position_xy(self.data.ptr)
+        return self._vehicle.position_xy(self._mj_data)
 
     def heading(self) -> float:
         """Heading (rad), counter-clockwise from +x."""
-        return self._vehicle.heading(self.data.ptr)
+        return self._vehicle.heading(self._mj_data)
 
     def attitude(self) -> np.ndarray:
         """(roll, pitch) in rad: roll positive starboard down, pitch positive nose up."""
-        d = self.data.ptr
+        d = self._mj_data
         return np.array([self._vehicle.roll(d), self._vehicle.pitch(d)])
 
     def depth(self) -> float:
-        return self._vehicle.depth(self.data.ptr)
+        return self._vehicle.depth(self._mj_data)
 
     def velocity(self) -> np.ndarray:
         """World velocity over ground (m/s)."""
-        return self._vehicle.velocity_world(self.data.ptr)
+        return self._vehicle.velocity_world(self._mj_data)
 
     def angular_velocity(self) -> np.ndarray:
         """Body rates (rad/s) in the body axes: x forward, y port, z up."""
-        return self._vehicle.body_velocity(self.data.ptr)[1]
+        return self._vehicle.body_velocity(self._mj_data)[1]
 
     def water_speed(self) -> float:
         """Forward speed through the water (m/s)."""
-        return self._vehicle.water_speed(self.data.ptr, self._current)
+        return self._vehicle.water_speed(self._mj_data, self._current)
 
     def kinematics(self) -> remus.VehicleKinematics:
         """Position, heading, roll, pitch, depth, velocity, body rates and water speed at once
         (the accessors above, the same numbers: plumesim.vehicle.remus100.VehicleKinematics)."""
-        return self._vehicle.kinematics(self.data.ptr, self._current)
+        return self._vehicle.kinematics(self._mj_data, self._current)
 
     def chem_positions(self) -> np.ndarray:
         """(2, 3) world positions of the sites chem_left (port) and chem_right (starboard)."""
-        return self._vehicle.chem_positions(self.data.ptr)
+        return self._vehicle.chem_positions(self._mj_data)
 
     def chemical_reading(self) -> np.ndarray:
         """(c_left, c_right, left detected, right detected) of the last 10 Hz sample."""
@@ -247,13 +248,13 @@ class Physics(mujoco.Physics):
     def place_vehicle(self, position, heading_rad: float, speed_mps: float) -> None:
         """Put the vehicle at ``position`` on ``heading_rad``, moving ``speed_mps`` through the water
         (and with the current there), fins centred."""
-        d = self.data.ptr
+        d = self._mj_data
         self._vehicle.set_pose(d, position, heading_rad)
         self._update_current()
         self._vehicle.set_water_speed(d, speed_mps, self._current)
 
     def set_actuators(self, ctrl) -> None:
-        np.copyto(self.data.ctrl[:N_ACTUATORS], ctrl)
+        np.copyto(self._mj_data.ctrl[:N_ACTUATORS], ctrl)
 
 
 class PlumeTracing(base.Task):

@@ -347,3 +347,17 @@ def test_a_mujoco_warning_in_a_step_is_dm_controls_physics_error(caplog):
         ph.step(10)
     assert "Physics state is invalid. Warning(s) raised: mjWARN_BADQVEL" in caplog.text
     assert ph.data.warning.number[mujoco.mjtWarning.mjWARN_BADQVEL] == 1
+
+
+def test_a_copied_physics_reads_its_own_state():
+    # The accessors hold MuJoCo's structs from _reload_from_data: a copy's are the copy's.
+    env = tasks.load("straight", seed=0, scenario=_quick("straight"))
+    env.reset()
+    ph = env.physics
+    twin = ph.copy(share_model=True)
+    before = twin.vehicle_position()
+    ph.step(10)
+    assert twin.vehicle_position().tobytes() == before.tobytes() and twin.vehicle_xy() == tuple(before[:2].tolist())
+    assert ph.vehicle_position().tobytes() != before.tobytes() and ph.vehicle_xy() == tuple(ph.vehicle_position()[:2].tolist())
+    twin.set_actuators([0.5, 0.1, -0.2])
+    assert twin.data.ctrl[:3].tolist() == [0.5, 0.1, -0.2] and ph.data.ctrl[:3].tolist() != [0.5, 0.1, -0.2]
