@@ -41,6 +41,9 @@ RETURN = "return"
 BEHAVIOURS = (FIND_PLUME, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE_SOURCE, VERIFY, RETURN)
 
 
+_FLOAT_TYPE = {float}
+
+
 def _finite(name: str, value: float) -> float:
     value = float(value)
     if not math.isfinite(value):
@@ -112,7 +115,7 @@ class PlannerInput:
             type(self.detect_left) is bool
             and type(self.detect_right) is bool
             and (self.left_xy is None) == (self.right_xy is None)
-            and all(type(v) is float for v in values)
+            and {*map(type, values)} == _FLOAT_TYPE
             and math.isfinite(sum(values))
         )
 
