@@ -242,23 +242,17 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
-# The angles of the body-to-world rotation r, given as its 9 numbers row by row (r[3 * i + j] is
-# row i, column j): heading (CCW from world +x), pitch (nose up), roll (starboard down).
-def _heading(r) -> float:
-    return math.atan2(r[3], r[0])
+def _angles(r) -> tuple[float, float, float]:
+    """(heading CCW from +x, roll starboard down, pitch nose up) of the body-to-world rotation r, its 9 floats row by row."""
+    return math.atan2(r[3], r[0]), math.atan2(r[7], r[8]), math.asin(max(-1.0, min(1.0, r[6])))
 
 
-def _pitch(r) -> float:
-    return math.asin(max(-1.0, min(1.0, r[6])))
-
-
-def _roll(r) -> float:
-    return math.atan2(r[7], r[8])
-
-
-def _forward_speed(r, vx: float, vy: float, vz: float) -> float:
-    """The body-x component ``r[:, 0] @ v`` of the velocity (vx, vy, vz) (m/s), in plain floats: numpy's
-    3-element dot sums the products in order from 0.0 (which makes a -0.0 sum +0.0), and so does this."""
+def _forward_speed(r, velocity_world: np.ndarray, current_world=None) -> float:
+    """The body-x velocity relative to the current (m/s): ``r[:, 0] @ v`` in floats, summed from 0.0 as numpy's dot does."""
+    vx, vy, vz = velocity_world.tolist()
+    if current_world is not None:
+        cx, cy, cz = np.asarray(current_world, dtype=float).tolist()
+        vx, vy, vz = vx - cx, vy - cy, vz - cz
     return 0.0 + r[0] * vx + r[3] * vy + r[6] * vz
 
 
@@ -313,14 +307,10 @@ class Remus100Accessors:
         mujoco.mju_quat2Mat(mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
         return mat.reshape(3, 3)
 
-    def _scratch_rotation(self, data) -> np.ndarray:
-        """:meth:`rotation`'s 9 numbers row by row, in a scratch array (9,) that the next call overwrites."""
-        mujoco.mju_quat2Mat(self._mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
-        return self._mat
-
     def _rotation_floats(self, data) -> list[float]:
-        """:meth:`rotation`'s 9 numbers row by row as plain floats."""
-        return self._scratch_rotation(data).tolist()
+        """:meth:`rotation`'s 9 numbers row by row as plain floats (computed in a scratch array)."""
+        mujoco.mju_quat2Mat(self._mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
+        return self._mat.tolist()
 
     def position(self, data) -> np.ndarray:
         """World position of the CB (m)."""
@@ -328,8 +318,7 @@ class Remus100Accessors:
 
     def position_xy(self, data) -> tuple[float, float]:
         """The horizontal part of :meth:`position` as plain floats (m)."""
-        q, a = data.qpos, self.root_qpos
-        return float(q[a]), float(q[a + 1])
+        return tuple(data.qpos[self.root_qpos : self.root_qpos + 2].tolist())
 
     def quaternion(self, data) -> np.ndarray:
         return data.qpos[self.root_qpos + 3 : self.root_qpos + 7].copy()
@@ -340,15 +329,15 @@ class Remus100Accessors:
 
     def heading(self, data) -> float:
         """Heading (rad), counter-clockwise from world +x."""
-        return _heading(self._rotation_floats(data))
+        return _angles(self._rotation_floats(data))[0]
 
     def pitch(self, data) -> float:
         """Pitch (rad), positive nose up (Prestero's theta)."""
-        return _pitch(self._rotation_floats(data))
+        return _angles(self._rotation_floats(data))[2]
 
     def roll(self, data) -> float:
         """Roll (rad), positive starboard side down (Prestero's phi)."""
-        return _roll(self._rotation_floats(data))
+        return _angles(self._rotation_floats(data))[1]
 
     def velocity_world(self, data) -> np.ndarray:
         """World velocity of the CB (m/s)."""
@@ -377,7 +366,7 @@ class Remus100Accessors:
 
     def chem_positions(self, data) -> np.ndarray:
         """(2, 3) world positions of chem_left (port) and chem_right (starboard)."""
-        r, p = self._scratch_rotation(data).reshape(3, 3), data.qpos[self.root_qpos : self.root_qpos + 3]
+        r, p = self.rotation(data), data.qpos[self.root_qpos : self.root_qpos + 3]
         out = np.empty((2, 3))
         np.add(p, r @ self.site_local["chem_left"], out=out[0])  # p + r @ local, written in place
         np.add(p, r @ self.site_local["chem_right"], out=out[1])
@@ -387,31 +376,22 @@ class Remus100Accessors:
         """:class:`VehicleKinematics`: what :meth:`position`, :meth:`heading`, :meth:`roll`, :meth:`pitch`,
         :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
         give, the same numbers, from one rotation matrix (a host reading them all each step)."""
-        r = self._rotation_floats(data)
-        dof = self.root_dof
-        qvel = data.qvel
+        r, velocity = self._rotation_floats(data), self.velocity_world(data)
+        heading, roll, pitch = _angles(r)
         return VehicleKinematics(
             position=self.position(data),
-            heading=_heading(r),
-            roll=_roll(r),
-            pitch=_pitch(r),
+            heading=heading,
+            roll=roll,
+            pitch=pitch,
             depth=self.depth(data),
-            velocity_world=qvel[dof : dof + 3].copy(),
-            angular_body=qvel[dof + 3 : dof + 6].copy(),
-            water_speed=_forward_speed(r, *self._water_velocity(data, current_world)),
+            velocity_world=velocity,
+            angular_body=data.qvel[self.root_dof + 3 : self.root_dof + 6].copy(),
+            water_speed=_forward_speed(r, velocity, current_world),
         )
-
-    def _water_velocity(self, data, current_world=None) -> list[float]:
-        """The world velocity of the CB less ``current_world`` (none: still water) as 3 plain floats (m/s)."""
-        v = data.qvel[self.root_dof : self.root_dof + 3].tolist()
-        if current_world is None:
-            return v
-        cx, cy, cz = np.asarray(current_world, dtype=float).tolist()
-        return [v[0] - cx, v[1] - cy, v[2] - cz]
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""
-        return _forward_speed(self._rotation_floats(data), *self._water_velocity(data, current_world))
+        return _forward_speed(self._rotation_floats(data), self.velocity_world(data), current_world)
 
     def nav_state(self, data, current_world=None) -> NavState:
         """The navigation state the autopilots and guidance see (speed through the water)."""

@@ -214,9 +214,9 @@ def test_kinematics_is_every_accessor_at_once(rng):
 
 
 def test_accessors_in_floats_are_the_numpy_forms_bit_for_bit(rng):
-    # The angles and the water speed from the rotation's 9 plain floats, and the sensor sites from the
-    # rotation in a scratch array: the numbers of the forms they replace (r[1, 0], ...,
-    # float(r[:, 0] @ (v - current)), p + r @ local), on random states.
+    # The angles and the water speed from the rotation's 9 plain floats, and the sensor sites added in
+    # place: the numbers of the forms they replace (r[1, 0], ..., float(r[:, 0] @ (v - current)),
+    # p + r @ local), on random states.
     sim = Remus100Sim()
     acc, d = sim.vehicle, sim.data
     a, dof = acc.root_qpos, acc.root_dof
