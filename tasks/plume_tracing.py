@@ -64,7 +64,7 @@ from dm_env import specs
 from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
 from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.validation import SEED_MAX, ConfigError, all_finite, check_positive, check_seed
+from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
 from plumesim.vehicle import remus100 as remus
 from plumesim.vehicle.config import CONTROL_PERIOD_S, HYDRODYNAMICS_MODELS, SENSOR_SEPARATION_M
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
@@ -113,7 +113,8 @@ class Physics(mujoco.Physics):
         self._current_measured = np.zeros(3)
         self._reading = np.zeros(4)  # left, right, left detected, right detected
         super()._reload_from_data(data)
-        self._vehicle = remus.Remus100Accessors(self.model.ptr)
+        self._mj_model, self._mj_data = self.model.ptr, self.data.ptr  # MuJoCo's own structs, for the accessors
+        self._vehicle = remus.Remus100Accessors(self._mj_model)
         # The model says which hydrodynamics it was built for: MuJoCo's fluid model needs a medium.
         self._hydro = make_hydrodynamics(self.model.ptr, "mujoco" if self.model.opt.density > 0 else "prestero")
 
@@ -142,15 +143,30 @@ class Physics(mujoco.Physics):
         The current is sampled at the vehicle once per control step (the vehicle moves 0.2 m in
         it; the current varies over its 10 m grid cells).
         """
-        m, d = self.model.ptr, self.data.ptr
+        m, d = self._mj_model, self._mj_data
         t0 = float(d.time)
         self._update_current()
-        with self.check_invalid_state():
-            self._hydro.substeps(m, d, self._current, nstep)  # the hydrodynamics, then mj_step, nstep times
-            mj.mj_forward(m, d)  # site and body poses of the new state (cameras, renderers)
+        warnings_before = self._warnings.tolist()  # MuJoCo's warning counters (dm_control's view of them)
+        self._hydro.substeps(m, d, self._current, nstep)  # the hydrodynamics, then mj_step, nstep times
+        mj.mj_forward(m, d)  # site and body poses of the new state (cameras, renderers)
+        if self._warnings.tolist() != warnings_before:
+            self._check_new_warnings(warnings_before)
         if self._fields is not None:
             self._fields.step(t=t0, dt=float(d.time) - t0)
         self._sense()
+
+    def _check_new_warnings(self, before: list[int]) -> None:
+        """dm_control's ``check_invalid_state`` over a change of the warning counters from ``before``: a
+        ``PhysicsError`` naming the warnings that grew (logged instead inside ``suppress_physics_errors``).
+
+        :meth:`step` compares the counters itself, as plain ints, and only when they changed replays
+        the change inside dm_control's check (their old values back, then the new ones), so the test,
+        the message and the error are dm_control's own.
+        """
+        after = self._warnings.copy()
+        self._warnings[:] = before
+        with self.check_invalid_state():
+            self._warnings[:] = after
 
     def after_reset(self):
         super().after_reset()
@@ -168,7 +184,7 @@ class Physics(mujoco.Physics):
     def _sense(self) -> None:
         """Sample the chemical sensors at the MJCF sites and measure the current (flow sensor)."""
         if self._sensors is not None:
-            r = self._sensors.update(float(self.data.time), self.chem_positions())
+            r = self._sensors.update(float(self._mj_data.time), self.chem_positions())
             reading = self._reading  # element by element: no array from a tuple
             reading[0], reading[1], reading[2], reading[3] = r.left, r.right, float(r.left_detected), float(r.right_detected)
         if self._flow_sensor is not None:
@@ -179,40 +195,44 @@ class Physics(mujoco.Physics):
     # --------------------------------------------------------------- the accessors
     def vehicle_position(self) -> np.ndarray:
         """World position of the vehicle's centre of buoyancy (m)."""
-        return self._vehicle.position(self.data.ptr)
+        return self._vehicle.position(self._mj_data)
+
+    def vehicle_xy(self) -> tuple[float, float]:
+        """The horizontal part of :meth:`vehicle_position` as plain floats (m)."""
+        return self._vehicle.position_xy(self._mj_data)
 
     def heading(self) -> float:
         """Heading (rad), counter-clockwise from +x."""
-        return self._vehicle.heading(self.data.ptr)
+        return self._vehicle.heading(self._mj_data)
 
     def attitude(self) -> np.ndarray:
         """(roll, pitch) in rad: roll positive starboard down, pitch positive nose up."""
-        d = self.data.ptr
+        d = self._mj_data
         return np.array([self._vehicle.roll(d), self._vehicle.pitch(d)])
 
     def depth(self) -> float:
-        return self._vehicle.depth(self.data.ptr)
+        return self._vehicle.depth(self._mj_data)
 
     def velocity(self) -> np.ndarray:
         """World velocity over ground (m/s)."""
-        return self._vehicle.velocity_world(self.data.ptr)
+        return self._vehicle.velocity_world(self._mj_data)
 
     def angular_velocity(self) -> np.ndarray:
         """Body rates (rad/s) in the body axes: x forward, y port, z up."""
-        return self._vehicle.body_velocity(self.data.ptr)[1]
+        return self._vehicle.body_velocity(self._mj_data)[1]
 
     def water_speed(self) -> float:
         """Forward speed through the water (m/s)."""
-        return self._vehicle.water_speed(self.data.ptr, self._current)
+        return self._vehicle.water_speed(self._mj_data, self._current)
 
     def kinematics(self) -> remus.VehicleKinematics:
         """Position, heading, roll, pitch, depth, velocity, body rates and water speed at once
         (the accessors above, the same numbers: plumesim.vehicle.remus100.VehicleKinematics)."""
-        return self._vehicle.kinematics(self.data.ptr, self._current)
+        return self._vehicle.kinematics(self._mj_data, self._current)
 
     def chem_positions(self) -> np.ndarray:
         """(2, 3) world positions of the sites chem_left (port) and chem_right (starboard)."""
-        return self._vehicle.chem_positions(self.data.ptr)
+        return self._vehicle.chem_positions(self._mj_data)
 
     def chemical_reading(self) -> np.ndarray:
         """(c_left, c_right, left detected, right detected) of the last 10 Hz sample."""
@@ -228,13 +248,13 @@ class Physics(mujoco.Physics):
     def place_vehicle(self, position, heading_rad: float, speed_mps: float) -> None:
         """Put the vehicle at ``position`` on ``heading_rad``, moving ``speed_mps`` through the water
         (and with the current there), fins centred."""
-        d = self.data.ptr
+        d = self._mj_data
         self._vehicle.set_pose(d, position, heading_rad)
         self._update_current()
         self._vehicle.set_water_speed(d, speed_mps, self._current)
 
     def set_actuators(self, ctrl) -> None:
-        np.copyto(self.data.ctrl[:N_ACTUATORS], ctrl)
+        np.copyto(self._mj_data.ctrl[:N_ACTUATORS], ctrl)
 
 
 class PlumeTracing(base.Task):
@@ -341,9 +361,9 @@ class PlumeTracing(base.Task):
 
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (N_ACTUATORS + 3,) or not all_finite(action):
+        values = action.tolist()  # plain floats: the checks and the clip without temporary arrays
+        if action.shape != (N_ACTUATORS + 3,) or not all(map(math.isfinite, values)):
             raise ValueError(f"action = {action!r}: must be 6 finite numbers (propeller, rudder, stern_planes, declare, x, y)")
-        values = action.tolist()  # plain floats: the clip without temporary arrays
         physics.set_actuators([min(max(a, -1.0), 1.0) for a in values[:N_ACTUATORS]])  # np.clip's numbers, finite
         if values[N_ACTUATORS] > 0.5 and self.declared_xy is None:
             self.declared_xy = (values[N_ACTUATORS + 1], values[N_ACTUATORS + 2])
@@ -357,22 +377,24 @@ class PlumeTracing(base.Task):
         obs["chem_left"] = reading[0:1]
         obs["chem_right"] = reading[1:2]
         obs["chem_detected"] = reading[2:4]
-        obs["position"] = k.position
-        obs["heading"] = np.array([k.heading])
-        obs["velocity"] = k.velocity_world
-        obs["depth"] = np.array([k.depth])
         # The physics clock sums 0.01 s steps; rounding to 1 us removes the float dust.
-        obs["time"] = np.array([round(float(physics.data.time), 6)])
+        time_s = round(float(physics.data.time), 6)
+        scalars = np.array([k.heading, k.depth, time_s, k.roll, k.pitch, k.water_speed])  # one array, viewed below
+        obs["position"] = k.position
+        obs["heading"] = scalars[0:1]
+        obs["velocity"] = k.velocity_world
+        obs["depth"] = scalars[1:2]
+        obs["time"] = scalars[2:3]
         obs["current"] = physics.measured_current()
-        obs["attitude"] = np.array([k.roll, k.pitch])
+        obs["attitude"] = scalars[3:5]
         obs["angular_velocity"] = k.angular_body
-        obs["speed"] = np.array([k.water_speed])
+        obs["speed"] = scalars[5:6]
         return obs
 
     def get_reward(self, physics: Physics) -> float:
         if self.declared_xy is not None:
             return 1.0 if self.success else 0.0
-        distance = math.dist(physics.vehicle_position()[:2], self.source_xy)
+        distance = math.dist(physics.vehicle_xy(), self.source_xy)
         return float(math.exp(-distance / REWARD_DISTANCE_SCALE_M))
 
     def get_termination(self, physics: Physics):
@@ -382,13 +404,13 @@ class PlumeTracing(base.Task):
             self.end_reason = "declared"
             return 0.0
         scn = self.scenario
-        position = physics.vehicle_position()
-        outside = scn.outside_area_m(position[:2])
+        x, y = physics.vehicle_xy()
+        outside = scn.outside_area_m((x, y))
         if outside > scn.area_margin_m:
             self.end_reason = "left_area"
             self.end_detail = (
                 f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
-                f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(physics.data.time):.1f} s"
+                f"at ({x:.1f}, {y:.1f}) m, t = {float(physics.data.time):.1f} s"
             )
             return 1.0
         return None

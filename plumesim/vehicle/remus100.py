@@ -242,23 +242,18 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
 # --------------------------------------------------------------------------------------- accessors
 
 
-# The angles of the body-to-world rotation r: heading (CCW from world +x), pitch (nose up), roll (starboard down).
-def _heading(r: np.ndarray) -> float:
-    return math.atan2(r[1, 0], r[0, 0])
+def _angles(r) -> tuple[float, float, float]:
+    """(heading CCW from +x, roll starboard down, pitch nose up) of the body-to-world rotation r, its 9 floats row by row."""
+    return math.atan2(r[3], r[0]), math.atan2(r[7], r[8]), math.asin(max(-1.0, min(1.0, r[6])))
 
 
-def _pitch(r: np.ndarray) -> float:
-    return math.asin(max(-1.0, min(1.0, r[2, 0])))
-
-
-def _roll(r: np.ndarray) -> float:
-    return math.atan2(r[2, 1], r[2, 2])
-
-
-def _forward_speed(r: np.ndarray, velocity_world: np.ndarray, current_world=None) -> float:
-    """The body-x component of the world velocity relative to the current (m/s)."""
-    v = velocity_world if current_world is None else velocity_world - np.asarray(current_world, dtype=float)
-    return float(r[:, 0] @ v)
+def _forward_speed(r, velocity_world: np.ndarray, current_world=None) -> float:
+    """The body-x velocity relative to the current (m/s): ``r[:, 0] @ v`` in floats, summed from 0.0 as numpy's dot does."""
+    vx, vy, vz = velocity_world.tolist()
+    if current_world is not None:
+        cx, cy, cz = np.asarray(current_world, dtype=float).tolist()
+        vx, vy, vz = vx - cx, vy - cy, vz - cz
+    return 0.0 + r[0] * vx + r[3] * vy + r[6] * vz
 
 
 class VehicleKinematics(NamedTuple):
@@ -304,6 +299,7 @@ class Remus100Accessors:
                 raise ValueError(f"site {name!r} is not on the hull body")
             self.site_local[name] = model.site_pos[sid].copy()
         self.actuator = {n: mujoco.mj_name2id(model, obj.mjOBJ_ACTUATOR, n) for n in ("propeller", "rudder", "stern_planes")}
+        self._mat = np.empty(9)  # _rotation_floats' scratch
 
     def rotation(self, data) -> np.ndarray:
         """Body-to-world rotation matrix (3, 3)."""
@@ -311,9 +307,18 @@ class Remus100Accessors:
         mujoco.mju_quat2Mat(mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
         return mat.reshape(3, 3)
 
+    def _rotation_floats(self, data) -> list[float]:
+        """:meth:`rotation`'s 9 numbers row by row as plain floats (computed in a scratch array)."""
+        mujoco.mju_quat2Mat(self._mat, data.qpos[self.root_qpos + 3 : self.root_qpos + 7])
+        return self._mat.tolist()
+
     def position(self, data) -> np.ndarray:
         """World position of the CB (m)."""
         return data.qpos[self.root_qpos : self.root_qpos + 3].copy()
+
+    def position_xy(self, data) -> tuple[float, float]:
+        """The horizontal part of :meth:`position` as plain floats (m)."""
+        return tuple(data.qpos[self.root_qpos : self.root_qpos + 2].tolist())
 
     def quaternion(self, data) -> np.ndarray:
         return data.qpos[self.root_qpos + 3 : self.root_qpos + 7].copy()
@@ -324,15 +329,15 @@ class Remus100Accessors:
 
     def heading(self, data) -> float:
         """Heading (rad), counter-clockwise from world +x."""
-        return _heading(self.rotation(data))
+        return _angles(self._rotation_floats(data))[0]
 
     def pitch(self, data) -> float:
         """Pitch (rad), positive nose up (Prestero's theta)."""
-        return _pitch(self.rotation(data))
+        return _angles(self._rotation_floats(data))[2]
 
     def roll(self, data) -> float:
         """Roll (rad), positive starboard side down (Prestero's phi)."""
-        return _roll(self.rotation(data))
+        return _angles(self._rotation_floats(data))[1]
 
     def velocity_world(self, data) -> np.ndarray:
         """World velocity of the CB (m/s)."""
@@ -361,23 +366,23 @@ class Remus100Accessors:
 
     def chem_positions(self, data) -> np.ndarray:
         """(2, 3) world positions of chem_left (port) and chem_right (starboard)."""
-        p, r = self.position(data), self.rotation(data)
+        r, p = self.rotation(data), data.qpos[self.root_qpos : self.root_qpos + 3]
         out = np.empty((2, 3))
-        out[0] = p + r @ self.site_local["chem_left"]
-        out[1] = p + r @ self.site_local["chem_right"]
+        np.add(p, r @ self.site_local["chem_left"], out=out[0])  # p + r @ local, written in place
+        np.add(p, r @ self.site_local["chem_right"], out=out[1])
         return out
 
     def kinematics(self, data, current_world=None) -> VehicleKinematics:
         """:class:`VehicleKinematics`: what :meth:`position`, :meth:`heading`, :meth:`roll`, :meth:`pitch`,
         :meth:`depth`, :meth:`velocity_world`, :meth:`body_velocity` (angular) and :meth:`water_speed`
         give, the same numbers, from one rotation matrix (a host reading them all each step)."""
-        r = self.rotation(data)
-        velocity = self.velocity_world(data)
+        r, velocity = self._rotation_floats(data), self.velocity_world(data)
+        heading, roll, pitch = _angles(r)
         return VehicleKinematics(
             position=self.position(data),
-            heading=_heading(r),
-            roll=_roll(r),
-            pitch=_pitch(r),
+            heading=heading,
+            roll=roll,
+            pitch=pitch,
             depth=self.depth(data),
             velocity_world=velocity,
             angular_body=data.qvel[self.root_dof + 3 : self.root_dof + 6].copy(),
@@ -386,7 +391,7 @@ class Remus100Accessors:
 
     def water_speed(self, data, current_world=None) -> float:
         """Forward speed through the water (m/s): the body-x component of the velocity relative to the current."""
-        return _forward_speed(self.rotation(data), self.velocity_world(data), current_world)
+        return _forward_speed(self._rotation_floats(data), self.velocity_world(data), current_world)
 
     def nav_state(self, data, current_world=None) -> NavState:
         """The navigation state the autopilots and guidance see (speed through the water)."""

@@ -286,3 +286,78 @@ def test_the_scenarios_speed_depth_and_area_reach_the_planner(seed):
     assert policy.guidance.command.speed_mps == 1.5 and policy.guidance.command.depth_m == 6.0
     speed = float(env.task.get_observation(env.physics)["speed"][0])
     assert abs(speed - 1.5) < 0.15  # the vehicle flies the scenario's speed (the default is 2.0)
+
+
+def test_observation_reward_and_termination_are_the_accessors_numbers_bit_for_bit(seed):
+    # The observation's scalars are views of one array, the reward and the area test read the
+    # position as two floats: the numbers of the forms they replace, each its own array.
+    scn = _quick("dynamic", area_margin_m=5.0)
+    env = tasks.load("dynamic", seed=seed, scenario=scn)
+    ts = env.reset()
+    ph, task = env.physics, env.task
+    for action in _random_actions(env, np.random.default_rng(seed), 40):
+        ts = env.step(action)
+        old = {
+            "position": ph.vehicle_position(),
+            "heading": np.array([ph.heading()]),
+            "velocity": ph.velocity(),
+            "depth": np.array([ph.depth()]),
+            "time": np.array([round(float(ph.data.time), 6)]),
+            "attitude": ph.attitude(),
+            "angular_velocity": ph.angular_velocity(),
+            "speed": np.array([ph.water_speed()]),
+        }
+        obs = ts.observation
+        for key, value in old.items():
+            assert (obs[key].dtype, obs[key].shape, obs[key].tobytes()) == (value.dtype, value.shape, value.tobytes()), key
+        distance = math.dist(ph.vehicle_position()[:2], task.source_xy)
+        assert ts.reward == float(math.exp(-distance / 100.0))
+    # Out of the area by more than its margin: the same detail, from the same numbers.
+    ph.place_vehicle((600.0, 0.0, -10.0), 0.0, 2.0)
+    position = ph.vehicle_position()
+    assert task.get_termination(ph) == 1.0 and task.end_reason == "left_area"
+    outside = scn.outside_area_m(position[:2])
+    assert task.end_detail == (
+        f"left the operational area by {outside:.1f} m (more than area_margin_m = {scn.area_margin_m:g} m) "
+        f"at ({position[0]:.1f}, {position[1]:.1f}) m, t = {float(ph.data.time):.1f} s"
+    )
+
+
+@pytest.mark.filterwarnings("ignore:The 'warn' function is deprecated")  # dm_control's logging.warn
+def test_a_mujoco_warning_in_a_step_is_dm_controls_physics_error(caplog):
+    # The step compares the warning counters itself and replays a change inside dm_control's check:
+    # its PhysicsError and message; inside suppress_physics_errors a log line, no error.
+    from dm_control.rl.control import PhysicsError
+
+    def blown_up():
+        env = tasks.load("straight", seed=0, scenario=_quick("straight"))
+        env.reset()
+        env.physics.step(10)  # no warning: nothing raised
+        env.physics.data.qvel[:] = 1e12  # velocities beyond MuJoCo's bound: mjWARN_BADQVEL
+        return env.physics
+
+    ph = blown_up()
+    with pytest.raises(PhysicsError, match=r"^Physics state is invalid. Warning\(s\) raised: mjWARN_BADQVEL$"):
+        ph.step(10)
+    assert ph.data.warning.number[mujoco.mjtWarning.mjWARN_BADQVEL] == 1  # left as MuJoCo set them
+    ph = blown_up()
+    caplog.clear()
+    # Logged, not raised: the step goes on, to the plume, which refuses the clock MuJoCo reset.
+    with ph.suppress_physics_errors(), pytest.raises(ValueError, match="dt = 0.0: must be finite and > 0"):
+        ph.step(10)
+    assert "Physics state is invalid. Warning(s) raised: mjWARN_BADQVEL" in caplog.text
+    assert ph.data.warning.number[mujoco.mjtWarning.mjWARN_BADQVEL] == 1
+
+
+def test_a_copied_physics_reads_its_own_state():
+    # The accessors hold MuJoCo's structs from _reload_from_data: a copy's are the copy's.
+    env = tasks.load("straight", seed=0, scenario=_quick("straight"))
+    env.reset()
+    ph = env.physics
+    twin = ph.copy(share_model=True)
+    before = twin.vehicle_position()
+    ph.step(10)
+    assert twin.vehicle_position().tobytes() == before.tobytes() and twin.vehicle_xy() == tuple(before[:2].tolist())
+    assert ph.vehicle_position().tobytes() != before.tobytes() and ph.vehicle_xy() == tuple(ph.vehicle_position()[:2].tolist())
+    twin.set_actuators([0.5, 0.1, -0.2])
+    assert twin.data.ctrl[:3].tolist() == [0.5, 0.1, -0.2] and ph.data.ctrl[:3].tolist() != [0.5, 0.1, -0.2]
