@@ -37,6 +37,7 @@ from plumesim.geometry import wrap_angle
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
 from plumesim.gnc.guidance import LineOfSightGuidance
 from plumesim.mission.log import MissionRecorder
+from plumesim.mission.missions import drive
 from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
@@ -44,7 +45,14 @@ from plumesim.validation import check_int, check_positive, config
 from plumesim.vehicle.config import CONTROL_PERIOD_S, SensorConfig
 from plumesim.vehicle.sensors import ChemicalSensorPair, sensor_points
 
-__all__ = ["KinematicVehicleConfig", "KinematicVehicle", "fly_mission", "run_kinematic_mission"]
+__all__ = [
+    "KinematicVehicleConfig",
+    "KinematicVehicle",
+    "fly_mission",
+    "flight_steps",
+    "run_kinematic_mission",
+    "kinematic_flight",
+]
 
 
 @config
@@ -116,7 +124,7 @@ ChemicalReader = Callable[[float, np.ndarray], tuple[float, float, bool, bool]]
 """``read(time_s, sensor_points (2, 3)) -> (c_left, c_right, detect_left, detect_right)``."""
 
 
-def fly_mission(
+def flight_steps(
     *,
     planner: BasePlanner,
     vehicle: KinematicVehicle,
@@ -131,18 +139,23 @@ def fly_mission(
     dt_s: float = CONTROL_PERIOD_S,
     stop_on_declaration: bool = True,
     wall_start_s: float | None = None,
-) -> MissionRecorder:
-    """The control loop of the harness over any fields and sensors (see the module docstring).
+):
+    """The control loop of the harness over any fields and sensors (see the module docstring), as a
+    generator (:func:`fly_mission` runs it to its end): it yields after each control step's vehicle
+    move, before the fields advance, so that missions flown in turn (``plumesim.mission.missions.fly_together``)
+    read a plume shared in lockstep at the same move; returns the recorder.
 
     ``current_at(point (3,)) -> (3,)`` is the current at the vehicle; ``advance_fields(t, dt)``
     steps the fields; ``measure_flow(true_current_xy)`` gives the baseline's flow measurement.
     The mission ends at the declaration (recorded) or at ``time_limit_s``. The recorded wall
-    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now).
+    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now), the time
+    spent inside the generator only.
     """
     check_positive("fly_mission", "dt_s", dt_s)
     check_positive("fly_mission", "time_limit_s", time_limit_s)
     guidance = guidance if guidance is not None else LineOfSightGuidance(GuidanceConfig())
-    wall_start = time.perf_counter() if wall_start_s is None else float(wall_start_s)
+    clock = time.perf_counter
+    spent, resumed = 0.0, clock() if wall_start_s is None else float(wall_start_s)
     n_steps = int(round(time_limit_s / dt_s))
     t = 0.0
     for k in range(n_steps):
@@ -182,16 +195,24 @@ def fly_mission(
             sub_behaviour=out.sub_behaviour,
         )
         if out.declared and stop_on_declaration:
-            recorder.finish(sim_time_s=t, wall_time_s=time.perf_counter() - wall_start, end_reason="declared")
+            recorder.finish(sim_time_s=t, wall_time_s=spent + clock() - resumed, end_reason="declared")
             return recorder
         vehicle.step(ref.heading_ref_rad, current[:2], dt_s)
+        spent += clock() - resumed
+        yield
+        resumed = clock()
         advance_fields(t, dt_s)
     end = "declared" if planner.declared else "time_limit"
-    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=time.perf_counter() - wall_start, end_reason=end)
+    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=spent + clock() - resumed, end_reason=end)
     return recorder
 
 
-def run_kinematic_mission(
+def fly_mission(**kwargs) -> MissionRecorder:
+    """:func:`flight_steps` (the same keyword arguments) run to its end: the recorder."""
+    return drive(flight_steps(**kwargs))
+
+
+def kinematic_flight(
     scenario: str | Scenario = "straight",
     strategy: str = "dual",
     seed: int = 0,
@@ -201,8 +222,9 @@ def run_kinematic_mission(
     vehicle_config: KinematicVehicleConfig | None = None,
     guidance_config: GuidanceConfig | None = None,
     dt_s: float = CONTROL_PERIOD_S,
-) -> tuple[dict, MissionRecorder]:
-    """One whole mission with the point vehicle: ``(summary, recorder)``.
+):
+    """One whole mission with the point vehicle, as a generator (:func:`flight_steps`; :func:`run_kinematic_mission`
+    runs it to its end): ``(summary, recorder)``.
 
     The plume of ``scenario`` (a name of :data:`plumesim.mission.scenarios.SCENARIOS` or a
     :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
@@ -241,7 +263,7 @@ def run_kinematic_mission(
         r = sensors.update(t, points)
         return r.left, r.right, r.left_detected, r.right_detected
 
-    fly_mission(
+    yield from flight_steps(
         planner=planner,
         vehicle=vehicle,
         read_chemicals=read,
@@ -256,3 +278,8 @@ def run_kinematic_mission(
         wall_start_s=wall_start,  # the summary's wall time includes the spin-up
     )
     return recorder.summary(), recorder
+
+
+def run_kinematic_mission(*args, **kwargs) -> tuple[dict, MissionRecorder]:
+    """:func:`kinematic_flight` (the same arguments) run to its end: ``(summary, recorder)``."""
+    return drive(kinematic_flight(*args, **kwargs))

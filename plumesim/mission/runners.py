@@ -44,6 +44,7 @@ __all__ = [
     "mujoco_runner",
     "mujoco_flight",
     "kinematic_runner",
+    "kinematic_runner_flight",
     "check_specs",
 ]
 
@@ -230,10 +231,17 @@ def _kinematic_configs(spec) -> dict[str, Any]:
 
 def kinematic_runner(spec) -> dict:
     """One mission of the kinematic harness's point vehicle (plumesim.mission.kinematic), the same plume and sensors."""
-    from plumesim.mission.kinematic import run_kinematic_mission
+    from plumesim.mission.missions import drive
+
+    return drive(kinematic_runner_flight(spec))
+
+
+def kinematic_runner_flight(spec):
+    """:func:`kinematic_runner`'s mission as a flight (see :func:`mujoco_flight`)."""
+    from plumesim.mission.kinematic import kinematic_flight
 
     configs = _kinematic_configs(spec)
-    summary, _ = run_kinematic_mission(
+    summary, _ = yield from kinematic_flight(
         configs["scenario"],
         spec.strategy,
         spec.seed,
@@ -242,6 +250,9 @@ def kinematic_runner(spec) -> dict:
         guidance_config=configs["guidance"],
     )
     return summary
+
+
+kinematic_runner.flight = kinematic_runner_flight
 
 
 def check_specs(specs) -> None:

@@ -28,7 +28,7 @@ def developments(monkeypatch):
     return seen
 
 
-def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, developments):
+def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, developments, monkeypatch):
     # Start 40 m off a plume spun up to x = 350 m: the missions detect it within their 150 s.
     short = (("scenario.spin_up_s", 600.0), ("scenario.start_xy", (250.0, -40.0)), ("scenario.time_limit_s", 150.0))
     specs = [
@@ -42,8 +42,16 @@ def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, devel
     fresh = run_batch(specs, tmp_path / "fresh.jsonl", kinematic_runner, backend="serial", progress=False, reuse_plumes=False)
     assert len(developments) == len(specs)
     developments.clear()
+    from plumesim.fields.plume import LagrangianPlume
+
+    moves = []
+    real = LagrangianPlume._advance
+    monkeypatch.setattr(LagrangianPlume, "_advance", lambda self, dt, near=None: (moves.append(dt), real(self, dt, near))[1])
     reused = run_batch(specs, tmp_path / "reused.jsonl", kinematic_runner, backend="serial", progress=False)
     assert sorted(developments) == [("dynamic", 0), ("meander", 0), ("straight", 0)]  # once each
+    # flown together (kinematic_runner.flight): each plume's 150 s of moves once, not once per mission
+    # (straight's spin-up is drawn, dynamic's and meander's 600 moves once; meander's plume is frozen)
+    assert len(moves) <= 300 + (600 + 300) + 600
     assert all(r["status"] == "ok" for r in fresh + reused)
     assert _comparable(reused) == _comparable(fresh)
     assert all(r["t_first_detection_s"] is not None for r in fresh)  # the plume mattered
