@@ -43,6 +43,7 @@ import numpy as np
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
 from plumesim.fields._flow_kernels import is_planar, is_uniform
+from plumesim.fields._plume_clock import move_due
 from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
@@ -229,17 +230,9 @@ class LagrangianPlume:
         (``step(t=..., dt=...)``) and not used: the plume keeps its own clock, :attr:`time`,
         which also counts the spin-up.
         """
-        dt = float(dt)
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt = {dt!r}: must be finite and > 0")
-        self.time += dt
-        if self._frozen:
-            return
-        self._pending += dt
-        if self._pending < self.config.update_interval_s * (1.0 - 1e-9):
-            return
-        self._advance(self._pending)
-        self._pending = 0.0
+        move = move_due(self, dt)
+        if move:
+            self._advance(move)
 
     def spin_up(self, duration: float, dt: float = 1.0, method: str = "stepped") -> None:
         """Develop the plume for ``duration`` seconds.

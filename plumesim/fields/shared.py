@@ -26,8 +26,8 @@ or a query of a view that has not yet reached the plume's last move is refused w
 from __future__ import annotations
 
 import copy
-import math
 
+from plumesim.fields._plume_clock import move_due
 from plumesim.fields._plume_near import NearSet
 
 __all__ = ["PlumeView"]
@@ -54,17 +54,10 @@ class PlumeView:
 
     def step(self, dt: float, t: float | None = None) -> None:
         """``LagrangianPlume.step`` for this mission: its clock, and each move made once for all views."""
-        dt = float(dt)
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt = {dt!r}: must be finite and > 0")
+        move = move_due(self, dt)
+        if not move:
+            return
         plume = self._plume
-        self.time += dt
-        if plume.frozen:
-            return
-        self._pending += dt
-        if self._pending < self.config.update_interval_s * (1.0 - 1e-9):
-            return
-        move, self._pending = self._pending, 0.0
         if plume.step_count == self.step_count:  # the first view here makes the move, gathering for itself
             plume.time = self.time
             plume._pending = 0.0
