@@ -37,7 +37,7 @@ from plumesim.geometry import wrap_angle
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
 from plumesim.gnc.guidance import LineOfSightGuidance
 from plumesim.mission.log import MissionRecorder
-from plumesim.mission.missions import drive
+from plumesim.mission.missions import Stopwatch, drive
 from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
@@ -154,8 +154,7 @@ def flight_steps(
     check_positive("fly_mission", "dt_s", dt_s)
     check_positive("fly_mission", "time_limit_s", time_limit_s)
     guidance = guidance if guidance is not None else LineOfSightGuidance(GuidanceConfig())
-    clock = time.perf_counter
-    spent, resumed = 0.0, clock() if wall_start_s is None else float(wall_start_s)
+    watch = Stopwatch(wall_start_s)
     n_steps = int(round(time_limit_s / dt_s))
     t = 0.0
     for k in range(n_steps):
@@ -195,15 +194,15 @@ def flight_steps(
             sub_behaviour=out.sub_behaviour,
         )
         if out.declared and stop_on_declaration:
-            recorder.finish(sim_time_s=t, wall_time_s=spent + clock() - resumed, end_reason="declared")
+            recorder.finish(sim_time_s=t, wall_time_s=watch.elapsed(), end_reason="declared")
             return recorder
         vehicle.step(ref.heading_ref_rad, current[:2], dt_s)
-        spent += clock() - resumed
+        watch.pause()
         yield
-        resumed = clock()
+        watch.resume()
         advance_fields(t, dt_s)
     end = "declared" if planner.declared else "time_limit"
-    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=spent + clock() - resumed, end_reason=end)
+    recorder.finish(sim_time_s=n_steps * dt_s, wall_time_s=watch.elapsed(), end_reason=end)
     return recorder
 
 

@@ -17,7 +17,7 @@ from typing import Callable
 
 from plumesim.mission.log import MissionRecorder
 
-__all__ = ["run_mission", "flight", "drive", "fly_together"]
+__all__ = ["run_mission", "flight", "drive", "fly_together", "Stopwatch"]
 
 StepObserver = Callable[[object, object, object], None]
 """``on_step(env, time_step, policy)``, called after every control step (rendering hooks in here)."""
@@ -37,8 +37,7 @@ def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: 
     the last, and returns ``(summary, recorder)``. The summary's ``wall_time_s`` counts the time spent
     inside it only (the reset and its own steps), so that missions flown in turn
     (:func:`fly_together`) each count their own."""
-    clock = time.perf_counter
-    start = clock()
+    watch = Stopwatch()
     time_step = env.reset()
     recorder = MissionRecorder(
         task=task,
@@ -50,11 +49,10 @@ def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: 
     )
     if on_step is not None:
         on_step(env, time_step, policy)
-    spent = 0.0
     while True:
-        spent += clock() - start
+        watch.pause()
         yield
-        start = clock()
+        watch.resume()
         action = policy(time_step)
         obs = time_step.observation
         out = policy.last_output
@@ -79,10 +77,29 @@ def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: 
     reason, detail = env.task.end_reason or "time_limit", env.task.end_detail
     recorder.finish(
         sim_time_s=float(time_step.observation["time"][0]),
-        wall_time_s=spent + clock() - start,
+        wall_time_s=watch.elapsed(),
         end_reason=f"{reason}: {detail}" if detail else reason,
     )
     return recorder.summary(), recorder
+
+
+class Stopwatch:
+    """The wall time spent inside a flight: running from ``start`` (a ``time.perf_counter()`` reading,
+    default now), stopped by :meth:`pause` across each yield, so missions flown in turn count their own."""
+
+    def __init__(self, start: float | None = None):
+        self._spent = 0.0
+        self._since = time.perf_counter() if start is None else float(start)
+
+    def pause(self) -> None:
+        self._spent += time.perf_counter() - self._since
+
+    def resume(self) -> None:
+        self._since = time.perf_counter()
+
+    def elapsed(self) -> float:
+        """The time counted so far (s); call it while running."""
+        return self._spent + time.perf_counter() - self._since
 
 
 def drive(generator):
