@@ -4,6 +4,8 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out/demo
+# Every install takes the versions of constraints.txt (the set the README's figures were measured with).
+PIP    := $(PY) -m pip install --quiet -c constraints.txt
 
 .PHONY: demo test test-all lint bench clean
 
@@ -11,18 +13,18 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
-# One stamp per set of extras; a change to pyproject.toml reinstalls.
-$(VENV)/.installed-base: pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e .
+# One stamp per set of extras; a change to pyproject.toml or constraints.txt reinstalls.
+$(VENV)/.installed-base: pyproject.toml constraints.txt | $(PY)
+	$(PIP) -e .
 	touch $@
 
 # The tests cover the optional adapters too (Gymnasium, tables, gridded fields): the suite installs their extras.
-$(VENV)/.installed-dev: pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[dev,gym,data]'
+$(VENV)/.installed-dev: pyproject.toml constraints.txt | $(PY)
+	$(PIP) -e '.[dev,gym,data]'
 	touch $@ $(VENV)/.installed-base
 
-$(VENV)/.installed-all: pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet -e '.[dev,gym,data,cluster]'
+$(VENV)/.installed-all: pyproject.toml constraints.txt | $(PY)
+	$(PIP) -e '.[dev,gym,data,cluster]'
 	touch $@ $(VENV)/.installed-dev $(VENV)/.installed-base
 
 demo: $(VENV)/.installed-base

@@ -15,6 +15,13 @@ CPU (:func:`cpu_key`). On a CPU with none, the missions are held to every record
 within ``TOLERANCE`` instead of bit for bit: record this CPU's, on main, before measuring a change
 against it. A deliberate physics change changes them all: record again, on the code before the
 change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write`` (this CPU's).
+
+The references are grouped by MuJoCo version (:func:`mujoco_key`): MuJoCo 4.2.0 moves the fin
+servos differently from 4.1.0 (about 1e-7 rad in a second of the bare MJCF, 1e-4 rad/s of yaw
+rate after one control step with the hydrodynamics), enough to change the missions' decisions
+(straight seed 0: 6195 steps against 6696). So a MuJoCo without references of its own is not held
+to another's: the test fails, saying so. ``make`` installs the versions of ``constraints.txt``,
+the set the references (and the README's figures) were recorded with.
 """
 
 import hashlib
@@ -42,6 +49,13 @@ def cpu_key() -> str:
     return f"{platform.machine()}/{llvm.get_host_cpu_name()}"
 
 
+def mujoco_key() -> str:
+    """The MuJoCo version the references of this machine's missions are grouped under."""
+    import mujoco
+
+    return f"mujoco {mujoco.__version__}"
+
+
 def fingerprint(task: str, seed: int = 0) -> dict:
     """The mission's summary less its wall time, the SHA-256 of each recorded column and of the planner log."""
     import tasks
@@ -66,21 +80,54 @@ def fingerprint(task: str, seed: int = 0) -> dict:
     )
 
 
+def references_for(references: dict, version: str, cpu: str) -> tuple[dict | None, list[dict]]:
+    """(this CPU's references, or None; the other CPUs') recorded under MuJoCo ``version``; a
+    ``LookupError`` saying why when that version has none (another version's missions differ)."""
+    if version not in references:
+        raise LookupError(
+            f"no mission reference for {version} (recorded: {', '.join(sorted(references))}): missions differ "
+            "between MuJoCo versions, so they are not compared; install constraints.txt's versions "
+            "(make test does) or record this version's with --write on main"
+        )
+    cpus = references[version]
+    return cpus.get(cpu), [v for k, v in cpus.items() if k != cpu]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("task", TASKS)
 def test_mission_is_the_recorded_one(task):
-    references = json.loads(REFERENCE.read_text())
+    try:
+        own, others = references_for(json.loads(REFERENCE.read_text()), mujoco_key(), cpu_key())
+    except LookupError as exc:
+        pytest.fail(str(exc))
     got = fingerprint(task)
-    if cpu_key() in references:  # bit for bit
-        want = references[cpu_key()][task]
+    if own is not None:  # bit for bit
+        want = own[task]
         assert got["summary"] == want["summary"]
         assert got["steps"] == want["steps"]
         assert got["columns"] == want["columns"]
         assert got["planner_log"] == want["planner_log"]
     else:
-        for want in (cpu[task] for cpu in references.values()):
+        for want in (cpu[task] for cpu in others):
             assert got["steps"] == want["steps"]
             assert _close(got["summary"], want["summary"]), (got["summary"], want["summary"])
+
+
+def test_references_are_looked_up_by_mujoco_version_then_cpu():
+    refs = {"mujoco 4.1.0": {"x86_64/znver2": {"a": 1}, "x86_64/znver3": {"a": 2}}}
+    assert references_for(refs, "mujoco 4.1.0", "x86_64/znver3") == ({"a": 2}, [{"a": 1}])
+    assert references_for(refs, "mujoco 4.1.0", "aarch64/neoverse-v2") == (None, [{"a": 1}, {"a": 2}])
+    with pytest.raises(LookupError, match=r"no mission reference for mujoco 4\.2\.0 \(recorded: mujoco 4\.1\.0\)"):
+        references_for(refs, "mujoco 4.2.0", "x86_64/znver2")
+
+
+def test_the_pinned_mujoco_has_references():
+    """``constraints.txt`` (what make installs) pins a MuJoCo whose missions are recorded."""
+    pins = dict(
+        line.split("==") for line in (Path(__file__).parents[2] / "constraints.txt").read_text().split() if "==" in line
+    )
+    assert f"mujoco {pins['mujoco']}" in json.loads(REFERENCE.read_text())
+    assert pins["mujoco-core"] == pins["mujoco"]
 
 
 def _close(a, b) -> bool:
@@ -108,7 +155,7 @@ if __name__ == "__main__":
     from plumesim.atomic import atomic_path
 
     reference = json.loads(REFERENCE.read_text()) if REFERENCE.exists() else {}
-    reference[cpu_key()] = {task: fingerprint(task) for task in TASKS}
+    reference.setdefault(mujoco_key(), {})[cpu_key()] = {task: fingerprint(task) for task in TASKS}
     with atomic_path(REFERENCE) as tmp:
         Path(tmp).write_text(json.dumps(reference, indent=1, sort_keys=True) + "\n")
-    print(f"wrote {REFERENCE} ({cpu_key()})")
+    print(f"wrote {REFERENCE} ({mujoco_key()}, {cpu_key()})")
