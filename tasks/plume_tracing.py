@@ -51,6 +51,7 @@ sample one finite concentration per sensor; anything else raises ``ValueError`` 
 from __future__ import annotations
 
 import collections
+import functools
 import math
 
 import mujoco as mj
@@ -84,6 +85,21 @@ SUITE = containers.TaggedTasks()
 def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydrodynamics: str = "prestero"):
     """The scene MJCF (vehicle, seabed, light, cameras) and its mesh assets."""
     return remus.get_model_xml_and_assets(sensor_separation_m=sensor_separation_m, hydrodynamics=hydrodynamics, scene=True)
+
+
+@functools.lru_cache(maxsize=8)
+def _compiled_scene(sensor_separation_m: float, hydrodynamics: str) -> mujoco.wrapper.MjModel:
+    """The scene of :func:`get_model_and_assets` compiled, once per (separation, hydrodynamics): building
+    the MJCF and compiling it took about 80 of the 95 ms of a ``tasks.load``, which a batch paid for
+    every mission. Each environment gets its own copy (:func:`_scene_physics`)."""
+    xml, assets = get_model_and_assets(sensor_separation_m, hydrodynamics)
+    return mujoco.wrapper.MjModel.from_xml_string(xml, assets)
+
+
+def _scene_physics(sensor_separation_m: float, hydrodynamics: str) -> Physics:
+    """A :class:`Physics` of its own (a copy of the compiled model: the MuJoCo fluid model's
+    hydrodynamics rescales the model's coefficients at the surface) on the scene."""
+    return Physics.from_model(_compiled_scene(float(sensor_separation_m), hydrodynamics).copy())
 
 
 def episode_seed(seed: int, episode: int):
@@ -456,8 +472,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
             "SensorConfig.nose_offset_m", scn.chem_sensor.nose_offset_m,
             f"must be {remus.SENSOR_X_M:g} m for the MuJoCo REMUS 100 (its chem_left/chem_right sites; the kinematic vehicle takes any)",
         )  # fmt: skip
-    xml, assets = get_model_and_assets(scn.chem_sensor.separation_m, hydrodynamics)
-    physics = Physics.from_xml_string(xml, assets)
+    physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps)
     return control.Environment(
         physics,

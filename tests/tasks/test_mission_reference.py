@@ -123,9 +123,7 @@ def test_references_are_looked_up_by_mujoco_version_then_cpu():
 
 def test_the_pinned_mujoco_has_references():
     """``constraints.txt`` (what make installs) pins a MuJoCo whose missions are recorded."""
-    pins = dict(
-        line.split("==") for line in (Path(__file__).parents[2] / "constraints.txt").read_text().split() if "==" in line
-    )
+    pins = dict(line.split("==") for line in (Path(__file__).parents[2] / "constraints.txt").read_text().split() if "==" in line)
     assert f"mujoco {pins['mujoco']}" in json.loads(REFERENCE.read_text())
     assert pins["mujoco-core"] == pins["mujoco"]
 

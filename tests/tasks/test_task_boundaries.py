@@ -43,7 +43,7 @@ def _quick(name="straight", **changes):
 )
 def test_load_refuses_bad_arguments_before_building(monkeypatch, kwargs, error, match):
     built = []
-    monkeypatch.setattr(plume_tracing, "get_model_and_assets", lambda *a, **k: built.append(a))
+    monkeypatch.setattr(plume_tracing, "_scene_physics", lambda *a, **k: built.append(a))
     with pytest.raises(error, match=match):
         tasks.load("straight", **kwargs)
     assert not built  # refused before the model (or a plume) was built
@@ -205,3 +205,16 @@ def test_the_action_clip_on_floats_is_numpys_clip_bit_for_bit():
         env.task.before_step(action, env.physics)
         want = np.clip(action[:3], -1.0, 1.0)
         assert env.physics.data.ctrl[:3].tobytes() == want.tobytes(), action
+
+
+def test_the_scene_is_compiled_once_and_each_environment_has_its_own_model(monkeypatch):
+    calls = []
+    build = plume_tracing.get_model_and_assets
+    monkeypatch.setattr(plume_tracing, "get_model_and_assets", lambda *a: calls.append(a) or build(*a))
+    plume_tracing._compiled_scene.cache_clear()
+    a, b = tasks.load("straight", seed=0), tasks.load("straight", seed=1, scenario=_quick())
+    assert len(calls) == 1  # one build and compile for the two
+    assert a.physics.model.ptr is not b.physics.model.ptr
+    a.physics.model.geom_rgba[0, 0] = 0.25  # a change to one environment's model stays there
+    assert b.physics.model.geom_rgba[0, 0] != 0.25
+    plume_tracing._compiled_scene.cache_clear()
