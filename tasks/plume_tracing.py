@@ -89,9 +89,8 @@ def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydro
 
 @functools.lru_cache(maxsize=8)
 def _compiled_scene(sensor_separation_m: float, hydrodynamics: str) -> mujoco.wrapper.MjModel:
-    """The scene of :func:`get_model_and_assets` compiled, once per (separation, hydrodynamics): building
-    the MJCF and compiling it took about 80 of the 95 ms of a ``tasks.load``, which a batch paid for
-    every mission. Each environment gets its own copy (:func:`_scene_physics`)."""
+    """The scene of :func:`get_model_and_assets` compiled once per (separation, hydrodynamics), about 80
+    of a ``tasks.load``'s 95 ms, paid by a batch's every mission; copied for each environment."""
     xml, assets = get_model_and_assets(sensor_separation_m, hydrodynamics)
     return mujoco.wrapper.MjModel.from_xml_string(xml, assets)
 
