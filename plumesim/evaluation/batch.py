@@ -38,14 +38,12 @@ import json
 import math
 import multiprocessing
 import os
-import signal
 import statistics
-import sys
-import threading
 import time
 import traceback
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
+from plumesim.evaluation._workers import cancel_ray, die_with_parent, numba_threads_per_worker, pin_numba_threads, stop_pool
 from plumesim.evaluation.results import ResultsFile
 from plumesim.validation import SEED_MAX
 
@@ -252,8 +250,10 @@ def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] 
     return [jobs[i] for i in order]
 
 
-def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool = True) -> list[dict]:
-    """Run one job's missions, sharing their plume when ``reuse`` (module docstring); one row each."""
+def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool = True, threads=None) -> list[dict]:
+    """Run one job's missions, sharing their plume when ``reuse`` (module docstring), numba on ``threads``
+    threads (None: as they are); one row each."""
+    pin_numba_threads(threads)
     if not reuse:
         return [_run_one(runner, d) for d in spec_dicts]
     from plumesim.mission.scenarios import reusing_plumes
@@ -315,6 +315,7 @@ def run_batch(
     progress: bool = True,
     say: Callable[[str], None] | None = None,
     reuse_plumes: bool = True,
+    numba_threads: int | None = None,
 ) -> list[dict]:
     """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
 
@@ -322,6 +323,9 @@ def run_batch(
     many, and what a repair of the file dropped). ``runner`` must be picklable (a module-level
     function or a ``functools.partial`` of one) for the ``local`` and ``ray`` backends.
     ``reuse_plumes``: run the missions that share a plume as one job and spin it up once (module docstring).
+    ``numba_threads``: each worker's numba threads (``local``: default the cores shared out among the
+    workers, at least one, :mod:`plumesim.evaluation._workers`; ``ray``: default one, a Ray task's CPU;
+    ``serial`` leaves this process's alone).
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
@@ -354,56 +358,16 @@ def run_batch(
                 for row in _run_job(runner, [s.to_dict() for s in job], reuse_plumes):
                     record(row)
         elif backend == "local":
-            _run_local(jobs, runner, workers, record, reuse_plumes)
+            _run_local(jobs, runner, workers, record, reuse_plumes, numba_threads or numba_threads_per_worker(workers))
         else:
-            _run_ray(jobs, runner, workers, address, record, reuse_plumes)
+            _run_ray(jobs, runner, workers, address, record, reuse_plumes, numba_threads or 1)
     finally:
         bar.close()
     wanted = {s.key for s in specs}
     return [row for row in results.rows if row.get("key") in wanted]
 
 
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """Pool-worker initializer: exit as soon as the batch's process is gone, however it died.
-
-    On Linux the kernel sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG); everywhere a
-    daemon thread also polls the parent's pid once a second (and covers the race of a parent that
-    died before the prctl).
-    """
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        except (OSError, AttributeError):
-            pass
-
-    def watch() -> None:
-        while os.getppid() == parent_pid:
-            time.sleep(1.0)
-        os._exit(1)  # the parent is gone: nobody will read this worker's rows
-
-    if os.getppid() != parent_pid:
-        os._exit(1)
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
-
-
-def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
-    """Cancel what has not started and end the workers now (an interrupted batch resumes from its file)."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in processes:
-        if proc.is_alive():
-            proc.terminate()
-    for proc in processes:
-        proc.join(timeout=5)
-
-
-def _run_local(jobs, runner, workers, record, reuse=True) -> None:
+def _run_local(jobs, runner, workers, record, reuse=True, threads=None) -> None:
     """A process pool; a pool broken by a dying worker is rebuilt and the unfinished jobs resubmitted.
 
     A failure to record a row (a full disk) or Ctrl-C stops the pool at once instead of waiting
@@ -415,9 +379,11 @@ def _run_local(jobs, runner, workers, record, reuse=True) -> None:
         if not remaining:
             return
         pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context,
-                                      initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+                                      initializer=die_with_parent, initargs=(os.getpid(),))  # fmt: skip
         try:
-            futures = {pool.submit(_run_job, runner, [s.to_dict() for s in job], reuse): k for k, job in remaining.items()}
+            futures = {
+                pool.submit(_run_job, runner, [s.to_dict() for s in job], reuse, threads): k for k, job in remaining.items()
+            }
             for fut in cf.as_completed(futures):
                 rows = fut.result()
                 remaining.pop(futures[fut])
@@ -438,13 +404,13 @@ def _run_local(jobs, runner, workers, record, reuse=True) -> None:
                         )
                 return
         except BaseException:
-            _stop_pool(pool)
+            stop_pool(pool)
             raise
         else:
             pool.shutdown(wait=True)
 
 
-def _run_ray(jobs, runner, workers, address, record, reuse=True) -> None:
+def _run_ray(jobs, runner, workers, address, record, reuse=True, threads=None) -> None:
     try:
         import ray
     except ImportError:
@@ -459,26 +425,17 @@ def _run_ray(jobs, runner, workers, address, record, reuse=True) -> None:
     try:
         remote = ray.remote(_run_job)
         runner_ref = ray.put(runner)
-        refs = [remote.remote(runner_ref, [s.to_dict() for s in job], reuse) for job in jobs]
+        refs = [remote.remote(runner_ref, [s.to_dict() for s in job], reuse, threads) for job in jobs]
         while refs:
             ready, refs = ray.wait(refs, num_returns=1)
             for row in ray.get(ready[0]):
                 record(row)
     except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
-        _cancel_ray(ray, refs)
+        cancel_ray(ray, refs)
         raise
     finally:
         if started_here:
             ray.shutdown()
-
-
-def _cancel_ray(ray, refs) -> None:
-    """Cancel every unfinished Ray task (force: a mission in numba code does not see a KeyboardInterrupt)."""
-    for ref in refs:
-        try:
-            ray.cancel(ref, force=True)
-        except Exception:  # noqa: BLE001 - a task that finished meanwhile cannot be cancelled; nothing to do
-            pass
 
 
 class _NoBar:
