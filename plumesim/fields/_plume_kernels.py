@@ -43,6 +43,7 @@ GAMMA_STEP = 0xD1B54A32D192ED03
 RELEASE_SALT = 0x243F6A8885A308D3
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
+_M1_INT, _M2_INT = int(_M1), int(_M2)
 _S30 = np.uint64(30)
 _S27 = np.uint64(27)
 _S31 = np.uint64(31)
@@ -75,8 +76,11 @@ def mix64(z):
 
 
 def step_key(key: int, step: int, salt: int = 0) -> np.uint64:
-    """Stream key of one step: ``mix64(key + (step + 1) * GAMMA_STEP) ^ salt`` (Python ints, wrapped to 64 bits)."""
-    return np.uint64(int(mix64(np.uint64((key + (step + 1) * GAMMA_STEP) & MASK64))) ^ salt)
+    """Stream key of one step: ``mix64(key + (step + 1) * GAMMA_STEP) ^ salt``, :func:`mix64` on Python ints wrapped to 64 bits."""
+    z = (key + (step + 1) * GAMMA_STEP) & MASK64
+    z = ((z ^ (z >> 30)) * _M1_INT) & MASK64
+    z = ((z ^ (z >> 27)) * _M2_INT) & MASK64
+    return np.uint64(z ^ (z >> 31) ^ salt)
 
 
 @numba.njit(cache=True, inline="always")

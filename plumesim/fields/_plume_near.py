@@ -29,6 +29,7 @@ NEAR_MAX_CELLS = 48
 
 _NO_GATHER = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 0.0])  # an empty cell box: the kernel gathers nothing
 _NO_MOVES = np.zeros((0, 2), dtype=np.int64)  # compact records no moves
+_NO_QUERIES = np.array([np.inf, -np.inf] * 3)  # the empty query box
 
 
 def next_pow2(n: int) -> int:
@@ -46,7 +47,7 @@ class NearSet:
         self.count = np.zeros((capacity + K.CHUNK - 1) // K.CHUNK, dtype=np.int64)
         self.cells = np.zeros(6, dtype=np.int64)  # the gathered cells, inclusive: (ix0, ix1, iy0, iy1, iz0, iz1)
         self.valid = False
-        self.query_box = np.array([np.inf, -np.inf] * 3)
+        self.query_box = _NO_QUERIES.copy()
         self._gather = np.zeros(6)  # what gather_box returns when the move gathers
         self._moves = _NO_MOVES
         self._alloc(0)
@@ -77,7 +78,7 @@ class NearSet:
         """The ``moves`` array for ``compact`` after a step: a row per hole when the step gathered, else none."""
         if not self.gathering(gather):
             return _NO_MOVES
-        total = int(removed_count.sum())
+        total = sum(removed_count.tolist())  # a few chunks: Python's sum of ints beats an array reduction
         if len(self._moves) < total:
             self._moves = np.zeros((max(total, 2 * len(self._moves), 64), 2), dtype=np.int64)
         return self._moves[:total]
@@ -88,7 +89,7 @@ class NearSet:
         ``nchunks``: the chunks the step's kernel wrote (the counts of higher ones are an earlier,
         larger plume's)."""
         count = self.count[:nchunks]
-        most = int(count.sum()) + n - m
+        most = sum(count.tolist()) + n - m
         if len(self.order) < most:
             self._alloc(max(most, 2 * len(self.order), 1024))
         k = NK.near_candidates(pos, m, n, self.near, count, K.CHUNK, moves, self.inv_h, gather, self.idx)
@@ -112,7 +113,7 @@ class NearSet:
 
     def moved(self) -> None:
         """A move happened: the queries noted so far steered it; the next ones steer the next move."""
-        self.query_box[0::2], self.query_box[1::2] = np.inf, -np.inf
+        self.query_box[:] = _NO_QUERIES
 
     def lookup(self, pts: np.ndarray, radius: float):
         """Note a query of ``radius`` around ``pts``; (pos, cell, mask, starts, order) of the near set's hash
