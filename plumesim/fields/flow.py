@@ -3,9 +3,12 @@
 Every current implements the field protocol of :mod:`plumesim.fields.protocol` (``reset(rng)``,
 ``step(t=..., dt=...)``, ``sample(points) -> (n, 3)`` m/s in the world frame). The currents
 here also offer a *fast path*: ``grid()`` returns a :class:`FlowGrid`, the gridded velocity
-that the plume kernel interpolates inside numba without a Python call per particle. A
+that the plume kernel interpolates inside numba without a Python call per particle, and
+``grid_version``, an int that changes whenever ``grid()`` would describe another current (the plume
+then keeps what it works out from a grid until it changes, ``plumesim.fields._plume_flow``). A
 user-defined current without ``grid()`` still works: the plume then calls ``sample()`` once
-per step for all its particles.
+per step for all its particles; one with ``grid()`` and no ``grid_version`` has its grid read
+afresh at every plume move.
 """
 
 from __future__ import annotations
@@ -64,7 +67,11 @@ class UniformFlow:
         check_vector("UniformFlow", "velocity", velocity, 3)
         self.velocity = np.array(velocity, dtype=float)
         grid_velocity = np.ascontiguousarray(np.broadcast_to(self.velocity, (2, 2, 3)))
+        grid_velocity.flags.writeable = False  # the grid never changes (grid_version)
         self._grid = FlowGrid(0.0, 0.0, 1.0, 1.0, grid_velocity)
+
+    grid_version = 0
+    """The grid never changes."""
 
     def reset(self, rng: np.random.Generator) -> None:
         """Nothing to draw: the current is deterministic."""
@@ -99,6 +106,9 @@ class FrozenFlow:
         check_positive("FlowGrid", "dy", grid.dy)
         self._grid = FlowGrid(float(grid.x0), float(grid.y0), float(grid.dx), float(grid.dy), velocity.copy())
         self._grid.velocity.flags.writeable = False
+
+    grid_version = 0
+    """A snapshot's grid never changes."""
 
     def reset(self, rng: np.random.Generator) -> None:
         """A snapshot draws nothing."""
@@ -201,6 +211,8 @@ class MeanderingFlow:
         self.noise = ColouredNoise(8, cfg.noise_gain, cfg.noise_damping, cfg.noise_bandwidth_radps)
         self._ramp_x = np.linspace(0.0, 1.0, shape[0])
         self._ramp_y = np.linspace(0.0, 1.0, shape[1])
+        self.grid_version = 0
+        """Counts the grid's changes (every grid step, every reset): see the module docstring."""
         self.reset(np.random.default_rng(seed))
 
     @property
@@ -223,6 +235,13 @@ class MeanderingFlow:
             self._advance()
         self._time = 0.0
         self._pending = 0.0
+        self._new_grid()
+
+    def _new_grid(self) -> None:
+        """The grid has changed (its velocity written, or the other buffer's): a new ``FlowGrid`` and version."""
+        cfg = self.config
+        self._grid = FlowGrid(float(self.x_nodes[0]), float(self.y_nodes[0]), cfg.cell_size_m, cfg.cell_size_m, self._velocity)
+        self.grid_version += 1
 
     def corner_velocity(self) -> np.ndarray:
         """(u, v) at the grid's four corners, (4, 2) m/s: mean plus coloured noise."""
@@ -255,6 +274,7 @@ class MeanderingFlow:
         self._velocity, self._scratch = self._scratch, self._velocity
         self.noise.step(dt)
         self._apply_boundary()
+        self._new_grid()
 
     def step(self, t: float, dt: float) -> None:
         """Advance the clock by ``dt`` s, running every grid step that falls due."""
@@ -271,8 +291,7 @@ class MeanderingFlow:
         return self.grid().sample(points)
 
     def grid(self) -> FlowGrid:
-        cfg = self.config
-        return FlowGrid(float(self.x_nodes[0]), float(self.y_nodes[0]), cfg.cell_size_m, cfg.cell_size_m, self._velocity)
+        return self._grid
 
     def freeze(self) -> FrozenFlow:
         """A snapshot of the current as it is now."""

@@ -42,8 +42,8 @@ import numpy as np
 
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields._flow_kernels import is_planar, is_uniform
 from plumesim.fields._plume_clock import move_due
+from plumesim.fields._plume_flow import FlowReader
 from plumesim.fields._plume_near import NearSet, next_pow2
 from plumesim.fields.config import SPIN_UP_METHODS, PlumeConfig
 from plumesim.fields.protocol import as_points, check_field
@@ -64,18 +64,6 @@ __all__ = [
 
 class PlumeCapacityWarning(RuntimeWarning):
     """The plume reached ``max_particles`` and dropped its oldest particles to keep releasing."""
-
-
-_NO_GRID = np.zeros((2, 2, 3))
-_NO_GRIDP = np.zeros(4)
-_ZERO3 = np.zeros(3)
-
-
-def _uniform_velocity(grid) -> np.ndarray | None:
-    """The velocity of a gridded current that is the same at every node (a uniform current), else None."""
-    if grid is None or not is_uniform(grid.velocity):
-        return None
-    return np.array(grid.velocity[0, 0], dtype=float)
 
 
 class LagrangianPlume:
@@ -118,6 +106,8 @@ class LagrangianPlume:
         self._puff_scale = config.particle_mass_g / puff_normaliser(config.puff_sigma_m, config.puff_cutoff_sigmas)
         """g/m^3 per unit of the puff sum (:meth:`puff_concentration`); the config is frozen."""
         self._near = NearSet(cap, self._inv_h, self._cell_box)
+        self._flow_reader = FlowReader(self._source)
+        self._amp_dt = self._amp = None  # the turbulent step's amplitudes, sqrt(6 K dt), for the last move's dt
         self.reset(np.random.default_rng(seed))
 
     @staticmethod
@@ -272,36 +262,30 @@ class LagrangianPlume:
         cfg = self.config
         near = self._near if near is None else near
         n = self._n
-        grid_fn = getattr(self.flow, "grid", None)
-        grid = grid_fn() if callable(grid_fn) else None
-        uvel = _uniform_velocity(grid)
-        if grid is not None:
-            source_velocity = uvel if uvel is not None else grid.sample(self._source)[0]
+        flow = self.flow
+        terms = self._flow_reader.terms(flow)  # the grid's terms, kept while the grid is the same (_plume_flow)
+        if terms.grid is not None:
+            source_velocity = terms.source_velocity
             pvel = self._pos[:0]
         else:
-            velocity = np.asarray(self.flow.sample(np.vstack([self._pos[:n], self._source])), dtype=float)
+            velocity = np.asarray(flow.sample(np.vstack([self._pos[:n], self._source])), dtype=float)
             pvel, source_velocity = np.ascontiguousarray(velocity[:n]), velocity[n]
-        amp = np.sqrt(6.0 * self._diffusivity * dt)
+        if dt != self._amp_dt:
+            self._amp, self._amp_dt = np.sqrt(6.0 * self._diffusivity * dt), dt
+        amp = self._amp
         key = K.step_key(self._key, self.step_count)
         reflect = cfg.vertical_boundary == "reflect"
         self._hash_valid = False  # the particles move: the full hash and the near set are void
         near.valid = False
         if self.backend == "numba":
             nchunks = (n + K.CHUNK - 1) // K.CHUNK
-            if uvel is not None:
-                mode, velocity, gridp = K.MODE_UNIFORM, _NO_GRID, _NO_GRIDP
-            elif grid is not None:
-                mode = K.MODE_PLANAR if is_planar(grid.velocity) else K.MODE_GRID
-                velocity, gridp = grid.velocity, np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
-                uvel = _ZERO3
-            else:
-                mode, velocity, gridp, uvel = K.MODE_ROWS, _NO_GRID, _NO_GRIDP, _ZERO3
             gather = near.gather_box(dt)
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
-                self._pos, self._age, n, dt, amp, mode, uvel, velocity, gridp, pvel, self._box, cfg.max_age, self._rise,
-                reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near, near.count,
+                self._pos, self._age, n, dt, amp, terms.mode, terms.uvel, terms.velocity, terms.gridp, pvel, self._box,
+                cfg.max_age, self._rise, reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near,
+                near.count,
             )  # fmt: skip
             removed_count = self._removed_count[:nchunks]
             moves = near.moves(removed_count, gather)
@@ -313,8 +297,8 @@ class LagrangianPlume:
                 near.index(self._pos, m, self._n, moves, gather, nchunks)
         else:
             new = R.step_reference(
-                self._pos[:n], self._age[:n], dt, amp, grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
-                uniform=uvel,
+                self._pos[:n], self._age[:n], dt, amp, terms.grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
+                uniform=terms.uniform,
             )  # fmt: skip
             pos, age = R.compact_reference(*new[:2], new[2])
             n = len(age)
@@ -322,7 +306,7 @@ class LagrangianPlume:
             self._n = n
             self._release(dt, source_velocity)
         near.moved()
-        self.flow.step(t=self.time - dt, dt=dt)
+        flow.step(t=self.time - dt, dt=dt)
         self.step_count += 1
         self.ages_time_s = self.time
 
