@@ -23,6 +23,8 @@ __all__ = [
     "sample_grid_reference",
     "advance_interior",
     "advance_interior_reference",
+    "apply_boundary",
+    "apply_boundary_reference",
 ]
 
 
@@ -261,3 +263,38 @@ def advance_interior_reference(old, dt, dx, dy, half_kx, half_ky):
         )
         new[ii, jj, c] = total + lap
     return new
+
+
+@numba.njit(cache=True)
+def apply_boundary(velocity, noise, mean, ramp_x, ramp_y):
+    """The edges' (u, v) of ``velocity`` (nx, ny, 3), each the linear blend of its corners' (u, v) = ``noise[k] + mean[0],
+    noise[4 + k] + mean[1]`` (corner k = (x0, y0), (x1, y0), (x0, y1), (x1, y1)) along ``ramp_x`` (nx,) or ``ramp_y``
+    (ny,): :func:`apply_boundary_reference`'s numbers, edge after edge in its order (the x edges overwrite the corners)."""
+    nx, ny = velocity.shape[0], velocity.shape[1]
+    c = np.empty((4, 2))
+    for k in range(4):
+        c[k, 0] = noise[k] + mean[0]
+        c[k, 1] = noise[4 + k] + mean[1]
+    for a in range(2):
+        for i in range(nx):
+            velocity[i, 0, a] = c[0, a] + ramp_x[i] * (c[1, a] - c[0, a])
+    for a in range(2):
+        for i in range(nx):
+            velocity[i, ny - 1, a] = c[2, a] + ramp_x[i] * (c[3, a] - c[2, a])
+    for a in range(2):
+        for j in range(ny):
+            velocity[0, j, a] = c[0, a] + ramp_y[j] * (c[2, a] - c[0, a])
+    for a in range(2):
+        for j in range(ny):
+            velocity[nx - 1, j, a] = c[1, a] + ramp_y[j] * (c[3, a] - c[1, a])
+
+
+def apply_boundary_reference(velocity, noise, mean, ramp_x, ramp_y):
+    """NumPy reference of :func:`apply_boundary` (what ``MeanderingFlow._apply_boundary`` ran before it)."""
+    c = np.stack([noise[:4], noise[4:]], axis=1) + np.asarray(mean, dtype=float)
+    rx = ramp_x[:, None]
+    ry = ramp_y[:, None]
+    velocity[:, 0, :2] = c[0] + rx * (c[1] - c[0])  # edge y = y0
+    velocity[:, -1, :2] = c[2] + rx * (c[3] - c[2])  # edge y = y1
+    velocity[0, :, :2] = c[0] + ry * (c[2] - c[0])  # edge x = x0
+    velocity[-1, :, :2] = c[1] + ry * (c[3] - c[1])  # edge x = x1

@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from plumesim.fields._flow_kernels import advance_interior, sample_grid
+from plumesim.fields._flow_kernels import advance_interior, apply_boundary, sample_grid
 from plumesim.fields.config import MeanderingFlowConfig
 from plumesim.fields.protocol import as_points
 from plumesim.validation import ConfigError, all_finite, check_positive, check_vector
@@ -211,6 +211,7 @@ class MeanderingFlow:
         self.noise = ColouredNoise(8, cfg.noise_gain, cfg.noise_damping, cfg.noise_bandwidth_radps)
         self._ramp_x = np.linspace(0.0, 1.0, shape[0])
         self._ramp_y = np.linspace(0.0, 1.0, shape[1])
+        self._mean = np.array(cfg.mean_velocity_mps, dtype=float)
         self.grid_version = 0
         """Counts the grid's changes (every grid step, every reset): see the module docstring."""
         self.reset(np.random.default_rng(seed))
@@ -250,14 +251,8 @@ class MeanderingFlow:
         return np.stack([out[:4], out[4:]], axis=1) + mean
 
     def _apply_boundary(self) -> None:
-        c = self.corner_velocity()
-        vel = self._velocity
-        rx = self._ramp_x[:, None]
-        ry = self._ramp_y[:, None]
-        vel[:, 0, :2] = c[0] + rx * (c[1] - c[0])  # edge y = y0
-        vel[:, -1, :2] = c[2] + rx * (c[3] - c[2])  # edge y = y1
-        vel[0, :, :2] = c[0] + ry * (c[2] - c[0])  # edge x = x0
-        vel[-1, :, :2] = c[1] + ry * (c[3] - c[1])  # edge x = x1
+        """Each edge the linear blend of its corners' :meth:`corner_velocity` (one kernel)."""
+        apply_boundary(self._velocity, self.noise.output, self._mean, self._ramp_x, self._ramp_y)
 
     def _advance(self) -> None:
         cfg = self.config

@@ -215,6 +215,27 @@ def test_meandering_flow_boundary_is_the_linear_blend_of_the_corners(seed):
     assert np.all(vel[..., 2] == 0.0)
 
 
+@pytest.mark.parametrize("shape", [(2, 2), (3, 7), (41, 31)])
+def test_apply_boundary_kernel_is_the_numpy_blend_bit_for_bit(rng, shape):
+    velocity = rng.normal(size=(*shape, 3))
+    noise, mean = rng.normal(scale=0.3, size=8), rng.normal(size=2)
+    ramp_x, ramp_y = np.linspace(0.0, 1.0, shape[0]), np.linspace(0.0, 1.0, shape[1])
+    want = velocity.copy()
+    FK.apply_boundary_reference(want, noise, tuple(mean), ramp_x, ramp_y)
+    got = velocity.copy()
+    FK.apply_boundary(got, noise, mean, ramp_x, ramp_y)
+    assert got.tobytes() == want.tobytes()
+
+
+def test_meandering_flow_steps_its_boundary_as_the_numpy_blend(seed):
+    flow = MeanderingFlow(MeanderingFlowConfig.dynamic(**SMALL), seed=seed)
+    for k in range(4):
+        flow.step(t=flow.time, dt=flow.config.time_step_s)
+        want = flow.grid().velocity.copy()
+        FK.apply_boundary_reference(want, flow.noise.output, flow.config.mean_velocity_mps, flow._ramp_x, flow._ramp_y)
+        assert flow.grid().velocity.tobytes() == want.tobytes()
+
+
 def test_meandering_flow_is_deterministic_for_a_seed_and_varies_in_space_and_time(seed):
     cfg = MeanderingFlowConfig.meander(**SMALL)
     a, b, other = MeanderingFlow(cfg, seed=seed), MeanderingFlow(cfg, seed=seed), MeanderingFlow(cfg, seed=seed + 1)
