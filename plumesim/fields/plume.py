@@ -418,7 +418,8 @@ class LagrangianPlume:
             K.gaussian_puffs_at(
                 pts, cfg.puff_sigma_m, cfg.puff_cutoff_m, pos, cell, mask, starts, order, self._inv_h, self._cell_box, out
             )
-        return out * self._puff_scale
+        out *= self._puff_scale  # in place: the same products, no second array
+        return out
 
     def sample(self, points) -> np.ndarray:
         """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,
