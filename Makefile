@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out/demo
-# Every install takes the versions of constraints.txt (the set the README's figures were measured with).
+# Every install takes the versions of constraints.txt (a set that reproduces the README's figures).
 PIP    := $(PY) -m pip install --quiet -c constraints.txt
 
 .PHONY: demo test test-all lint bench clean
