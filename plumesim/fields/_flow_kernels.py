@@ -12,11 +12,11 @@ import math
 
 import numba
 import numpy as np
-from numba.core.compiler import Compiler
 
 __all__ = [
     "bilinear_at",
     "bilinear_cols",
+    "cell_corners",
     "is_uniform",
     "is_planar",
     "sample_grid",
@@ -29,10 +29,9 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always")
-def _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y):
-    """The cell (i, j) holding (x, y) (clamped to the grid) and its corners' weights (w00, w10, w01, w11)."""
-    nx = velocity.shape[0]
-    ny = velocity.shape[1]
+def _cell_weights(nx, ny, x0, y0, inv_dx, inv_dy, x, y):
+    """The cell (i, j) of an ``nx`` x ``ny`` grid holding (x, y) (clamped to the grid) and its corners'
+    weights (w00, w10, w01, w11)."""
     fx = (x - x0) * inv_dx
     fy = (y - y0) * inv_dy
     fx = min(max(fx, 0.0), nx - 1.0)
@@ -42,6 +41,12 @@ def _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y):
     tx = fx - i
     ty = fy - j
     return i, j, (1.0 - tx) * (1.0 - ty), tx * (1.0 - ty), (1.0 - tx) * ty, tx * ty
+
+
+@numba.njit(cache=True, inline="always")
+def _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, x, y):
+    """:func:`_cell_weights` in the grid ``velocity`` (nx, ny, 3)."""
+    return _cell_weights(velocity.shape[0], velocity.shape[1], x0, y0, inv_dx, inv_dy, x, y)
 
 
 @numba.njit(cache=True, inline="always")
@@ -59,53 +64,54 @@ def bilinear_at(velocity, x0, y0, inv_dx, inv_dy, x, y):
     return u, v, w
 
 
-class _NoAliasCompiler(Compiler):
-    """numba's compiler with every array argument marked ``noalias`` (LLVM may then assume that no two
-    overlap): for functions whose callers pass distinct arrays only. numba sets the flag itself for
-    the bodies of parallel loops only; here it lets LLVM gather the corners' values (:func:`_corner_values`)."""
+@numba.njit(cache=True)
+def cell_corners(velocity, planar):
+    """The grid ``velocity`` (nx, ny, 3) cell by cell, for :func:`bilinear_cols`: ``corners[i, j]`` holds
+    the values of cell (i, j)'s corners (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1), u's four, then
+    v's, then (unless ``planar``, see :func:`is_planar`) w's: shape (nx - 1, ny - 1, 8 or 12).
 
-    def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
-        flags.noalias = True
-        super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
-
-
-@numba.njit(cache=True, pipeline_class=_NoAliasCompiler)
-def _corner_values(velocity, cells, weights, cols, m, planar):
-    """The bilinear (u, v, w) of :func:`bilinear_at` at ``m`` points from their cells and weights (see
-    :func:`bilinear_cols`) into the rows of ``cols`` (3, >= m); its w row untouched when ``planar``.
-    The four arrays must be distinct (noalias)."""
-    if planar:
-        for j in range(m):
-            i, k = cells[0, j], cells[1, j]
-            w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
-            cols[0, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
-            cols[1, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
-    else:
-        for j in range(m):
-            i, k = cells[0, j], cells[1, j]
-            w00, w10, w01, w11 = weights[0, j], weights[1, j], weights[2, j], weights[3, j]
-            cols[0, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 0)
-            cols[1, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 1)
-            cols[2, j] = _bilinear_component(velocity, i, k, w00, w10, w01, w11, 2)
+    A point's current then reads one contiguous run of 64 or 96 bytes instead of four rows of the
+    grid (a plume move of 1e5 particles in the meander's 71 x 71 grid: about 2 ns a particle less)."""
+    nx, ny = velocity.shape[0], velocity.shape[1]
+    ncomp = 2 if planar else 3
+    out = np.empty((nx - 1, ny - 1, 4 * ncomp))
+    for i in range(nx - 1):
+        for j in range(ny - 1):
+            for c in range(ncomp):
+                out[i, j, 4 * c] = velocity[i, j, c]
+                out[i, j, 4 * c + 1] = velocity[i + 1, j, c]
+                out[i, j, 4 * c + 2] = velocity[i, j + 1, c]
+                out[i, j, 4 * c + 3] = velocity[i + 1, j + 1, c]
+    return out
 
 
 @numba.njit(cache=True, inline="always")
-def bilinear_cols(flat, lo, hi, velocity, x0, y0, inv_dx, inv_dy, planar, cells, weights, cols):
+def _corner_sum(c, k, w00, w10, w01, w11):
+    """:func:`_bilinear_component`'s sum, in its order, over the corner values ``c[k : k + 4]``."""
+    return w00 * c[k] + w10 * c[k + 1] + w01 * c[k + 2] + w11 * c[k + 3]
+
+
+@numba.njit(cache=True, inline="always")
+def bilinear_cols(flat, lo, hi, corners, x0, y0, inv_dx, inv_dy, planar, cols):
     """:func:`bilinear_at` at points ``lo`` to ``hi`` of ``flat`` (points as one row: x, y, z, x, ...)
-    into ``cols[:, :hi - lo]`` (3, n), a row per component, the same numbers: the cells and weights
-    first (into ``cells`` (2, n) and ``weights`` (4, n), in a loop LLVM vectorises), then the corners'
-    values (:func:`_corner_values`, gathered); when ``planar`` (:func:`is_planar`) the w row is left as
-    it is (bilinear_at's w is +0.0 there: the caller keeps +0.0 in it)."""
+    into ``cols[:, :hi - lo]`` (3, n), a row per component, the same numbers, from the grid's
+    :func:`cell_corners` (made with the same ``planar``); when ``planar`` the w row is left as it is
+    (bilinear_at's w is +0.0 there: the caller keeps +0.0 in it)."""
+    nx, ny = corners.shape[0] + 1, corners.shape[1] + 1
     p = flat[3 * lo : 3 * hi]
-    for j in range(hi - lo):  # one row per quantity (unit strides: LLVM vectorises the stores too)
-        i, k, w00, w10, w01, w11 = _bilinear_weights(velocity, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
-        cells[0, j] = i
-        cells[1, j] = k
-        weights[0, j] = w00
-        weights[1, j] = w10
-        weights[2, j] = w01
-        weights[3, j] = w11
-    _corner_values(velocity, cells, weights, cols, hi - lo, planar)
+    if planar:
+        for j in range(hi - lo):
+            i, k, w00, w10, w01, w11 = _cell_weights(nx, ny, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
+            c = corners[i, k]
+            cols[0, j] = _corner_sum(c, 0, w00, w10, w01, w11)
+            cols[1, j] = _corner_sum(c, 4, w00, w10, w01, w11)
+    else:
+        for j in range(hi - lo):
+            i, k, w00, w10, w01, w11 = _cell_weights(nx, ny, x0, y0, inv_dx, inv_dy, p[3 * j], p[3 * j + 1])
+            c = corners[i, k]
+            cols[0, j] = _corner_sum(c, 0, w00, w10, w01, w11)
+            cols[1, j] = _corner_sum(c, 4, w00, w10, w01, w11)
+            cols[2, j] = _corner_sum(c, 8, w00, w10, w01, w11)
 
 
 @numba.njit(cache=True)

@@ -17,11 +17,11 @@ from typing import NamedTuple
 import numpy as np
 
 from plumesim.fields import _plume_kernels as K
-from plumesim.fields._flow_kernels import is_planar, is_uniform
+from plumesim.fields._flow_kernels import cell_corners, is_planar, is_uniform
 
 __all__ = ["FlowTerms", "FlowReader", "flow_terms"]
 
-_NO_GRID = np.zeros((2, 2, 3))
+_NO_GRID = np.zeros((1, 1, 12))
 _NO_GRIDP = np.zeros(4)
 _ZERO3 = np.zeros(3)
 
@@ -36,9 +36,10 @@ class FlowTerms(NamedTuple):
     source_velocity: np.ndarray | None
     """The current at the source (None without a grid: it is sampled with the particles)."""
     mode: int
-    """The step kernel's ``mode`` (``_plume_kernels.MODE_*``), and its ``uvel``, ``velocity`` and ``grid`` arguments."""
+    """The step kernel's ``mode`` (``_plume_kernels.MODE_*``), and its ``uvel``, ``corners`` and ``grid`` arguments
+    (``corners``: the grid's ``_flow_kernels.cell_corners`` in a gridded mode)."""
     uvel: np.ndarray
-    velocity: np.ndarray
+    corners: np.ndarray
     gridp: np.ndarray
 
 
@@ -58,9 +59,10 @@ def flow_terms(flow, source: np.ndarray) -> FlowTerms:
     uniform = _uniform_velocity(grid)
     if uniform is not None:
         return FlowTerms(grid, uniform, uniform, K.MODE_UNIFORM, uniform, _NO_GRID, _NO_GRIDP)
-    mode = K.MODE_PLANAR if is_planar(grid.velocity) else K.MODE_GRID
+    planar = is_planar(grid.velocity)
+    mode = K.MODE_PLANAR if planar else K.MODE_GRID
     gridp = np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy])
-    return FlowTerms(grid, None, grid.sample(source)[0], mode, _ZERO3, grid.velocity, gridp)
+    return FlowTerms(grid, None, grid.sample(source)[0], mode, _ZERO3, cell_corners(grid.velocity, planar), gridp)
 
 
 class FlowReader:

@@ -194,15 +194,14 @@ def _any_listed(flat, age, lo, hi, box, max_age, near_box):
 
 @numba.njit(cache=True, inline="always")
 def _step_chunk(
-    c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count, cells, weights, cols,
+    c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    removed, removed_count, near, near_count, cols,
 ):  # fmt: skip
     """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
 
     Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
-    current, ``_flow_kernels.bilinear_cols``: ``cells`` (2, BLOCK), ``weights`` (4, BLOCK) and ``cols``
-    (3, BLOCK), a row per component, are its scratch; ``cols``' w row holds +0.0 for a planar grid,
-    which bilinear_cols leaves alone), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
+    current, ``_flow_kernels.bilinear_cols``: ``cols`` (3, BLOCK), a row per component, is its scratch;
+    its w row holds +0.0 for a planar grid, which bilinear_cols leaves alone), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
     gather is scanned particle by particle, so the lists are those of a scan of every particle, in
     the same order.
     """
@@ -234,7 +233,7 @@ def _step_chunk(
         e = min(hi, b + BLOCK)
         gridded = mode == MODE_GRID or mode == MODE_PLANAR
         if gridded:
-            bilinear_cols(flat, b, e, velocity, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cells, weights, cols)
+            bilinear_cols(flat, b, e, corners, x0, y0, inv_dx, inv_dy, mode == MODE_PLANAR, cols)
         # the common cases with constant arguments, so that each is compiled without branches
         if plain and mode == MODE_UNIFORM:
             _move_span(flat, age, pvel, 0, b, e, dt, s0, s1, s2, MODE_UNIFORM, u, v, w, key, False, rise, False, zmin, zmax)
@@ -276,23 +275,22 @@ def _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
 
 @numba.njit(cache=True, inline="always")
 def _scratch(k):
-    """``k`` sets of :func:`_step_chunk`'s scratch (cells, weights, cols), one per chunk moved at once (cols
-    zeroed: a planar grid's w)."""
-    return np.empty((k, 2, BLOCK), dtype=np.int64), np.empty((k, 4, BLOCK)), np.zeros((k, 3, BLOCK))
+    """``k`` of :func:`_step_chunk`'s scratch ``cols``, one per chunk moved at once (zeroed: a planar grid's w)."""
+    return np.zeros((k, 3, BLOCK))
 
 
 @numba.njit(cache=True, parallel=True)
 def step_particles(
-    pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
     removed, removed_count, near, near_count,
 ):  # fmt: skip
     """Move the first ``n`` particles by one step of ``dt`` seconds, in parallel over fixed chunks.
 
     Each particle is advected by the current (``mode``: :data:`MODE_UNIFORM`, the velocity
-    ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on ``velocity`` with ``grid = (x0, y0, 1/dx,
-    1/dy)``, or :data:`MODE_PLANAR` on a grid whose w is +0.0 everywhere; :data:`MODE_ROWS`, the
-    row of ``pvel``), takes a turbulent step uniform on
-    ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
+    ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on a grid given by its cells' ``corners``
+    (``_flow_kernels.cell_corners(velocity, False)``) with ``grid = (x0, y0, 1/dx, 1/dy)``, or
+    :data:`MODE_PLANAR` on a grid whose w is +0.0 everywhere (``cell_corners(velocity, True)``);
+    :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
     key, see :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
     ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in ``removed[c * CHUNK : c * CHUNK
     + removed_count[c]]`` for chunk c, in increasing order; the survivors whose cell (of size
@@ -301,26 +299,26 @@ def step_particles(
     """
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
     nchunks = (n + CHUNK - 1) // CHUNK
-    cells, weights, rows = _scratch(nchunks)
+    cols = _scratch(nchunks)
     for c in numba.prange(nchunks):
         _step_chunk(
-            c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count, cells[c], weights[c], rows[c],
+            c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+            removed, removed_count, near, near_count, cols[c],
         )  # fmt: skip
 
 
 @numba.njit(cache=True)
 def step_particles_serial(
-    pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+    pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
     removed, removed_count, near, near_count,
 ):  # fmt: skip
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
-    cells, weights, rows = _scratch(1)
+    cols = _scratch(1)
     for c in range((n + CHUNK - 1) // CHUNK):
         _step_chunk(
-            c, pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count, cells[0], weights[0], rows[0],
+            c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
+            removed, removed_count, near, near_count, cols[0],
         )  # fmt: skip
 
 

@@ -283,7 +283,7 @@ class LagrangianPlume:
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
-                self._pos, self._age, n, dt, amp, terms.mode, terms.uvel, terms.velocity, terms.gridp, pvel, self._box,
+                self._pos, self._age, n, dt, amp, terms.mode, terms.uvel, terms.corners, terms.gridp, pvel, self._box,
                 cfg.max_age, self._rise, reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near,
                 near.count,
             )  # fmt: skip

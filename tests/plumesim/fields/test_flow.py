@@ -81,9 +81,9 @@ def test_numba_plume_in_a_gridded_current_with_a_vertical_part_is_the_numpy_plum
 
 
 def test_bilinear_cols_are_bilinear_at_bit_for_bit(rng):
-    """The two-pass columns (cells and weights, then the corners, gathered in a noalias function) equal
-    bilinear_at point by point, inside the grid, on its nodes and beyond its edges; a planar grid's w
-    row is left as it was (the plume's scratch keeps bilinear_at's +0.0 there)."""
+    """The columns read from the grid's cell corners (cell_corners) equal bilinear_at point by point,
+    inside the grid, on its nodes and beyond its edges; a planar grid's w row is left as it was (the
+    plume's scratch keeps bilinear_at's +0.0 there)."""
     import numba
 
     @numba.njit
@@ -93,8 +93,7 @@ def test_bilinear_cols_are_bilinear_at_bit_for_bit(rng):
 
     @numba.njit
     def cols(flat, lo, hi, velocity, x0, y0, idx, idy, planar, out):
-        FK.bilinear_cols(flat, lo, hi, velocity, x0, y0, idx, idy, planar,
-                         np.empty((2, hi - lo), dtype=np.int64), np.empty((4, hi - lo)), out)  # fmt: skip
+        FK.bilinear_cols(flat, lo, hi, FK.cell_corners(velocity, planar), x0, y0, idx, idy, planar, out)
 
     grid = MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=50.0), seed=2).grid()
     tilted = grid.velocity.copy()
@@ -113,6 +112,19 @@ def test_bilinear_cols_are_bilinear_at_bit_for_bit(rng):
         else:
             np.testing.assert_array_equal(got[2].view(np.uint64), want[7:, 2].view(np.uint64))
             assert np.any(want[:, 2] != 0.0)
+
+
+def test_cell_corners_hold_each_cells_four_nodes_per_component(rng):
+    """cell_corners(velocity, planar)[i, j] is u's, then v's (then w's) values at the nodes (i, j), (i + 1, j),
+    (i, j + 1), (i + 1, j + 1): what bilinear_cols weighs by w00, w10, w01, w11."""
+    velocity = rng.normal(size=(5, 4, 3))
+    for planar, ncomp in ((True, 2), (False, 3)):
+        corners = FK.cell_corners(velocity, planar)
+        assert corners.shape == (4, 3, 4 * ncomp)
+        for i in range(4):
+            for j in range(3):
+                want = [velocity[a, b, c] for c in range(ncomp) for a, b in ((i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1))]
+                assert corners[i, j].tolist() == want
 
 
 def test_sample_grid_kernel_matches_numpy_reference(rng):

@@ -418,6 +418,7 @@ def test_a_uniform_current_moves_the_particles_as_its_grid_did():
     bilinear 2 x 2 grid of UniformFlow did (the weights of a constant sum to it exactly here), so missions
     fly as before; another current still matches the grid to round-off."""
     from plumesim.fields import _plume_kernels as K
+    from plumesim.fields._flow_kernels import cell_corners
 
     rng = np.random.default_rng(5)
     n = 20_000
@@ -430,7 +431,7 @@ def test_a_uniform_current_moves_the_particles_as_its_grid_did():
         for mode in (K.MODE_GRID, K.MODE_UNIFORM):
             pos = pos0.copy()
             K.step_particles_serial(
-                pos, np.zeros(n), n, 0.5, np.full(3, 0.3), mode, np.array(velocity), grid.velocity,
+                pos, np.zeros(n), n, 0.5, np.full(3, 0.3), mode, np.array(velocity), cell_corners(grid.velocity, False),
                 np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]), pos[:0], box, 1e9, np.zeros(4), False,
                 K.step_key(9, 2), 1.0, np.array([1.0, 0, 1, 0, 1, 0]), np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),
                 np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),

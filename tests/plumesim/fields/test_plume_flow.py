@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from plumesim.fields import _plume_kernels as K
+from plumesim.fields._flow_kernels import cell_corners
 from plumesim.fields._plume_flow import FlowReader, flow_terms
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import FrozenFlow, MeanderingFlow, UniformFlow
@@ -112,7 +113,8 @@ def test_flow_terms_are_the_arguments_the_move_passed_before(seed, name):
         assert t.source_velocity is t.uvel and t.uniform is t.uvel
     else:
         assert t.mode == (K.MODE_GRID if name == "tilted" else K.MODE_PLANAR) and t.uniform is None
-        assert t.velocity is grid.velocity and t.uvel.tobytes() == np.zeros(3).tobytes()
+        corners = cell_corners(grid.velocity, t.mode == K.MODE_PLANAR)
+        assert t.corners.tobytes() == corners.tobytes() and t.uvel.tobytes() == np.zeros(3).tobytes()
         assert t.gridp.tobytes() == np.array([grid.x0, grid.y0, 1.0 / grid.dx, 1.0 / grid.dy]).tobytes()
         assert t.source_velocity.tobytes() == grid.sample(source)[0].tobytes()
 

@@ -9,7 +9,7 @@ import pytest
 from plumesim.fields import _near_kernels as NK
 from plumesim.fields import _plume_kernels as K
 from plumesim.fields import _plume_reference as R
-from plumesim.fields._flow_kernels import bilinear_at, is_planar
+from plumesim.fields._flow_kernels import bilinear_at, cell_corners, is_planar
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume
@@ -42,11 +42,11 @@ def _step(kernel, pos, age, n, dt, amp, *, mode=K.MODE_ROWS, uvel=np.zeros(3), g
     nchunks = (n + K.CHUNK - 1) // K.CHUNK
     removed, counts = np.zeros(n, dtype=np.int64), np.zeros(nchunks, dtype=np.int64)
     near, near_counts = np.zeros(n, dtype=np.int64), np.zeros(nchunks, dtype=np.int64)
-    velocity, gridp = (
-        (grid.velocity, np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]))
-        if grid is not None
-        else (np.zeros((2, 2, 3)), np.zeros(4))
-    )
+    if grid is None:
+        velocity, gridp = np.zeros((1, 1, 12)), np.zeros(4)
+    else:  # the kernels read the grid cell by cell; the one-by-one reference reads the grid itself
+        gridp = np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy])
+        velocity = grid.velocity if kernel is _one_by_one else cell_corners(grid.velocity, mode == K.MODE_PLANAR)
     kernel(
         pos, age, n, dt, amp, mode, uvel, velocity, gridp, np.zeros((0, 3)) if pvel is None else pvel, box, max_age, rise,
         reflect, K.step_key(1, 0) if key is None else key, inv_h, np.array([1.0, 0, 1, 0, 1, 0]) if gather is None else gather,
