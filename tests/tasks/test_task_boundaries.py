@@ -88,8 +88,8 @@ def test_leaving_the_area_by_more_than_the_margin_truncates():
             break
     assert ts.last() and ts.discount == 1.0  # a truncation, not a termination
     assert env.task.end_reason == "left_area" and "area_margin_m = 5 m" in env.task.end_detail
-    t_end = float(ts.observation["time"][0])
-    assert 1.6 <= t_end <= 2.8
+    simulated_s = float(ts.observation["time"][0])  # the mission clock, not wall time
+    assert 1.6 <= simulated_s <= 2.8
     assert scn.outside_area_m(ts.observation["position"][:2]) == pytest.approx(5.0, abs=0.3)
     env.reset()
     assert env.task.end_reason is None
