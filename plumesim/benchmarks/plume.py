@@ -1,7 +1,7 @@
 """Plume benchmark: particle-steps per second (numba, 1 and all threads, against the vectorised NumPy
 step in the same run), the one-thread step in a uniform current against a minimal NumPy random
-walk, the two-point concentration query, peak memory, the warm-cache start, and the mission
-scenarios' spin-up and per-control-step cost.
+walk, the two-point concentration query, peak memory, the warm-cache start, the mission
+scenarios' spin-up and per-control-step cost, and what a coarser stepped spin-up costs in accuracy.
 
 Each step figure is the median over several repeats of the mean time of five back-to-back
 ``LagrangianPlume.step(0.1)`` calls from the same state: a developed-looking plume of N particles spread from the source down the
@@ -235,6 +235,57 @@ def _scenario_figures(repeats: int, mission_s: float) -> dict:
     return out
 
 
+SPIN_UP_STEPS_S = (1.0, 2.0, 5.0, 10.0, 30.0)
+"""The stepped spin-up's steps whose accuracy :func:`_spin_up_step_figures` measures (the default is 1 s)."""
+
+
+def _spin_up_step_figures(seeds) -> dict:
+    """What a coarser stepped spin-up costs in accuracy, in the meandering scenarios (no closed form there).
+
+    For each seed, the plume at t = 0 (its 1200 s spin-up) stepped every 0.5 s is the reference; the
+    noise floor is a second particle realisation at 0.5 s in the same current (another plume stream,
+    the same flow stream); every step of :data:`SPIN_UP_STEPS_S` is compared with the reference: the
+    relative L1 difference of the puff field over x 100-500 m, y -120-120 m (2 m x 1 m) at the mission
+    depth, the points on the other side of the sensors' threshold (as a share of the points above it in
+    the reference), the relative difference of the live particle count, and the spin-up's time.
+    """
+    from plumesim.fields.flow import current_from_config
+    from plumesim.mission.scenarios import SCENARIOS
+
+    out = {}
+    for name in ("meander", "dynamic"):
+        scn = SCENARIOS[name]
+        x, y = np.meshgrid(np.arange(100.0, 501.0, 2.0), np.arange(-120.0, 121.0, 1.0), indexing="ij")
+        points = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, -scn.depth_m)])
+        threshold = scn.chem_sensor.threshold_gpm3
+        rows = {}
+        for seed in seeds:
+            flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
+
+            def field(dt, stream):
+                flow = current_from_config(scn.flow, seed=flow_seq, speed_mps=scn.current_mps)
+                plume = LagrangianPlume(scn.plume, flow, seed=stream)
+                t0 = time.perf_counter()
+                plume.spin_up(scn.spin_up_s, dt=dt, method="stepped")
+                return plume.puff_concentration(points), plume.n_particles, time.perf_counter() - t0
+
+            ref, n_ref, _ = field(0.5, plume_seq)
+            above = ref > threshold
+            other = np.random.SeedSequence([seed, 1]).spawn(2)[1]
+            for label, dt, stream in [("floor", 0.5, other)] + [(f"{dt:g} s", dt, plume_seq) for dt in SPIN_UP_STEPS_S]:
+                c, n, spin_s = field(dt, stream)
+                rows.setdefault(label, []).append(
+                    {
+                        "relative_l1": float(np.abs(c - ref).sum() / ref.sum()),
+                        "threshold_flips": float(((c > threshold) != above).sum() / above.sum()),
+                        "particles_relative": n / n_ref - 1.0,
+                        "spin_up_s": spin_s,
+                    }
+                )
+        out[name] = {label: {k: [r[k] for r in runs] for k in runs[0]} for label, runs in rows.items()}
+    return {"seeds": list(seeds), "reference_step_s": 0.5, **out}
+
+
 _CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter()
@@ -300,6 +351,7 @@ def run(quick: bool = False) -> dict:
         "query": _query_figures(100_000, repeats),
         "mission_step": _mission_step_figures(repeats, all_threads),
         "scenarios": _scenario_figures(3 if quick else 5, 120.0 if quick else 600.0),
+        "spin_up_step_accuracy": _spin_up_step_figures((0,) if quick else (0, 1)),
         "start": _start_figures(3 if quick else 5),
         "memory": _memory_figures(sizes[-1]),
     }

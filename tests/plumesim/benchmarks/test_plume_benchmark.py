@@ -1,0 +1,24 @@
+"""The plume benchmark's spin-up step figures: a coarser stepped spin-up of the meandering plumes stays at
+the noise floor of a second particle realisation (the README's "Spin-up" quotes these figures)."""
+
+import pytest
+
+from plumesim.benchmarks.plume import SPIN_UP_STEPS_S, _spin_up_step_figures
+
+
+@pytest.mark.slow
+def test_a_coarser_stepped_spin_up_stays_at_the_particle_noise_floor():
+    figures = _spin_up_step_figures((0,))
+    assert figures["seeds"] == [0] and figures["reference_step_s"] == 0.5
+    for name in ("meander", "dynamic"):
+        rows = figures[name]
+        assert list(rows) == ["floor"] + [f"{dt:g} s" for dt in SPIN_UP_STEPS_S]
+        (floor,) = rows["floor"]["relative_l1"]
+        (flips,) = rows["floor"]["threshold_flips"]
+        # another realisation of 1e5 (dynamic 5e4) particles differs, point by point, by about half the field
+        assert 0.3 < floor < 0.7 and 0.1 < flips < 0.4
+        for dt in SPIN_UP_STEPS_S:
+            row = rows[f"{dt:g} s"]
+            assert row["relative_l1"][0] < 1.1 * floor, (name, dt, row)
+            assert row["threshold_flips"][0] < 1.15 * flips, (name, dt, row)
+            assert abs(row["particles_relative"][0]) < 0.005, (name, dt, row)
