@@ -201,9 +201,9 @@ def _step_chunk(
 
     Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
     current, ``_flow_kernels.bilinear_cols``: ``cols`` (3, BLOCK), a row per component, is its scratch;
-    its w row holds +0.0 for a planar grid, which bilinear_cols leaves alone), then tested by :func:`_any_listed`; only a block with a particle to remove or possibly to
-    gather is scanned particle by particle, so the lists are those of a scan of every particle, in
-    the same order.
+    its w row holds +0.0 for a planar grid, which bilinear_cols leaves alone), then tested by
+    :func:`_any_listed`; only a block with a particle to remove or possibly to gather is scanned
+    particle by particle, so the lists are those of a scan of every particle, in the same order.
     """
     lo = c * CHUNK
     hi = min(n, lo + CHUNK)
@@ -290,8 +290,9 @@ def step_particles(
     ``uvel`` everywhere; :data:`MODE_GRID`, bilinear on a grid given by its cells' ``corners``
     (``_flow_kernels.cell_corners(velocity, False)``) with ``grid = (x0, y0, 1/dx, 1/dy)``, or
     :data:`MODE_PLANAR` on a grid whose w is +0.0 everywhere (``cell_corners(velocity, True)``);
-    :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on ``[-amp, amp]`` per axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's
-    key, see :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
+    :data:`MODE_ROWS`, the row of ``pvel``), takes a turbulent step uniform on ``[-amp, amp]`` per
+    axis (``amp = sqrt(6 K dt)``) drawn from the stream ``key`` (one step's key, see
+    :func:`step_key`), and rises if buoyant. Particles that leave ``box = (xmin, xmax,
     ymin, ymax, zmin, zmax)`` or outgrow ``max_age`` are listed in ``removed[c * CHUNK : c * CHUNK
     + removed_count[c]]`` for chunk c, in increasing order; the survivors whose cell (of size
     ``1 / inv_h``) lies in the cell box ``gather`` (see :func:`_in_gather`; empty when

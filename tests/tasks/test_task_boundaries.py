@@ -82,13 +82,18 @@ def test_leaving_the_area_by_more_than_the_margin_truncates():
     env = tasks.load("straight", seed=0, scenario=scn)
     env.reset()
     action = np.array([0.35, 0.0, 0.0, 0.0, 0.0, 0.0])
+    outside = []  # how far outside the area the vehicle is after each control step (m)
     for k in range(200):
         ts = env.step(action)
+        outside.append(scn.outside_area_m(ts.observation["position"][:2]))
         if ts.last():
             break
     assert ts.last() and ts.discount == 1.0  # a truncation, not a termination
     assert env.task.end_reason == "left_area" and "area_margin_m = 5 m" in env.task.end_detail
+    # the truncation comes on the first control step more than the margin outside, not before or after
+    assert outside[-1] > 5.0 and max(outside[:-1]) <= 5.0
     simulated_s = float(ts.observation["time"][0])  # the mission clock, not wall time
+    assert simulated_s == pytest.approx(0.1 * len(outside), abs=1e-9)
     assert 1.6 <= simulated_s <= 2.8
     assert scn.outside_area_m(ts.observation["position"][:2]) == pytest.approx(5.0, abs=0.3)
     env.reset()
