@@ -12,7 +12,10 @@ pinned to one, so the figures are one-core figures). Reported per task (medians 
   no hydrodynamics, no plume, no scene) stepped as many physics steps in the same process
   (issue 14's target: at most 6);
 - ``per_step_us``: where a control step's time goes, from a second, instrumented flight of the
-  same mission (:func:`breakdown`).
+  same mission (:func:`breakdown`);
+- ``plume_free_realtime_cap``: the real-time factor the control steps would reach if the plume's
+  move cost nothing (:func:`plume_free_realtime_cap`): the bound that the physics and the Python
+  of a step set on issue 14's real-time target (at least 400x), whatever the plume does.
 
 The breakdown wraps methods of that one environment's instances (its physics, fields,
 hydrodynamics, sensors, the policy and its planner) with ``time.perf_counter`` accumulators;
@@ -28,7 +31,7 @@ import numba
 
 from plumesim.benchmarks import median_time
 
-__all__ = ["run", "breakdown", "CATEGORIES", "format_table"]
+__all__ = ["run", "breakdown", "CATEGORIES", "format_table", "plume_free_realtime_cap"]
 
 TASKS = ("straight", "meander", "dynamic")
 
@@ -45,6 +48,13 @@ CATEGORIES = {
     "hook": "this breakdown's own timing wrappers (calibrated per call, taken out of the parts above)",
 }
 """The breakdown's parts, in the order shown."""
+
+
+def plume_free_realtime_cap(per_step_us: dict, control_timestep_s: float) -> float:
+    """Simulated over wall time of control steps whose plume move is free: ``control_timestep_s`` over
+    a step's parts less ``plume`` and ``hook`` (the spin-up, which only makes it lower, left out)."""
+    rest_us = sum(v for k, v in per_step_us.items() if k not in ("plume", "hook"))
+    return control_timestep_s * 1e6 / rest_us
 
 
 class _Timer:
@@ -201,6 +211,7 @@ def run(quick: bool = False, make_env=None) -> dict:
                 b = breakdown(env, policy, task=task, seed=seed, hook_s=hook_s)
                 per_step.append(b["per_step_us"])
                 shares.append(b["share"])
+            per_step_median = {k: statistics.median(p[k] for p in per_step) for k in CATEGORIES}
             out[task] = {
                 "sim_time_s": sims,
                 "wall_time_s_median": statistics.median(walls),
@@ -209,8 +220,9 @@ def run(quick: bool = False, make_env=None) -> dict:
                 "realtime_ratio_min": min(ratios),
                 "bare_ratio_median": statistics.median(bare_ratios),
                 "bare_ratio_max": max(bare_ratios),
-                "per_step_us_median": {k: statistics.median(p[k] for p in per_step) for k in CATEGORIES},
+                "per_step_us_median": per_step_median,
                 "share_median": {k: statistics.median(s[k] for s in shares) for k in CATEGORIES},
+                "plume_free_realtime_cap": plume_free_realtime_cap(per_step_median, env.control_timestep()),
             }
     finally:
         numba.set_num_threads(threads)
@@ -233,4 +245,6 @@ def format_table(figures: dict) -> str:
     lines.append("| spin-up alone (s) | " + " | ".join(f"{figures[t]['spin_up_s_median']:.2f}" for t in tasks) + " |")
     lines.append("| mission / bare MJCF steps | " + " | ".join(f"{figures[t]['bare_ratio_median']:.1f}x" for t in tasks) + " |")
     lines.append("| faster than real time | " + " | ".join(f"{figures[t]['realtime_ratio_median']:.0f}x" for t in tasks) + " |")
+    cells = " | ".join(f"{figures[t]['plume_free_realtime_cap']:.0f}x" for t in tasks)
+    lines.append(f"| faster than real time if the plume's move were free | {cells} |")
     return "\n".join(lines)

@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 import tasks
-from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table
+from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table, plume_free_realtime_cap
 from plumesim.mission.missions import run_mission
 from plumesim.mission.policy import PlannerPolicy
 from plumesim.mission.scenarios import get_scenario
@@ -59,6 +59,7 @@ def test_format_table_shows_every_part_and_the_targets():
             "spin_up_s_median": 0.9,
             "bare_ratio_median": 7.25,
             "realtime_ratio_median": 260.4,
+            "plume_free_realtime_cap": 371.4,
         }
     }
     table = format_table(figures)
@@ -66,3 +67,13 @@ def test_format_table_shows_every_part_and_the_targets():
         assert f"| {name} | " in table
     assert "| mission / bare MJCF steps | 7.2x |" in table and "| faster than real time | 260x |" in table
     assert f"| sum of the medians | {sum(per_step.values()):.1f} |" in table
+    assert "| faster than real time if the plume's move were free | 371x |" in table
+
+
+def test_plume_free_cap_leaves_out_the_plume_and_the_hook_only():
+    per_step = dict.fromkeys(CATEGORIES, 0.0) | {"plume": 200.0, "sensing": 70.0, "physics": 120.0, "planner": 10.0,
+                                                 "policy": 50.0, "host": 70.0, "hook": 4.0}  # fmt: skip
+    assert plume_free_realtime_cap(per_step, 0.1) == pytest.approx(0.1 / 320e-6, rel=1e-12)  # 312.5x
+    # every other part counts, hydrodynamics included (the Python loop of substeps where MuJoCo's library is missing)
+    assert plume_free_realtime_cap(per_step | {"hydrodynamics": 80.0}, 0.1) == pytest.approx(250.0, rel=1e-12)
+    assert plume_free_realtime_cap(per_step | {"plume": 5000.0, "hook": 99.0}, 0.1) == pytest.approx(312.5, rel=1e-12)
