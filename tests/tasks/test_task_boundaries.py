@@ -92,9 +92,9 @@ def test_leaving_the_area_by_more_than_the_margin_truncates():
     assert env.task.end_reason == "left_area" and "area_margin_m = 5 m" in env.task.end_detail
     # the truncation comes on the first control step more than the margin outside, not before or after
     assert outside[-1] > 5.0 and max(outside[:-1]) <= 5.0
-    simulated_s = float(ts.observation["time"][0])  # the mission clock, not wall time
-    assert simulated_s == pytest.approx(0.1 * len(outside), abs=1e-9)
-    assert 1.6 <= simulated_s <= 2.8
+    # the observation's clock is the steps flown, and the crossing comes after 16-28 of them (1.6-2.8 s)
+    assert float(ts.observation["time"][0]) == pytest.approx(0.1 * len(outside), abs=1e-9)
+    assert len(outside) in range(16, 29)
     assert scn.outside_area_m(ts.observation["position"][:2]) == pytest.approx(5.0, abs=0.3)
     env.reset()
     assert env.task.end_reason is None
