@@ -247,7 +247,9 @@ def _spin_up_step_figures(seeds) -> dict:
     the same flow stream); every step of :data:`SPIN_UP_STEPS_S` is compared with the reference: the
     relative L1 difference of the puff field over x 100-500 m, y -120-120 m (2 m x 1 m) at the mission
     depth, the points on the other side of the sensors' threshold (as a share of the points above it in
-    the reference), the relative difference of the live particle count, and the spin-up's time.
+    the reference), the relative difference of the live particle count, and the spin-up's time; and
+    the same two differences near the source, where the missions declare it (``_near_source``: from
+    5 m up-flow to 60 m down-flow of it, 30 m either side, every 0.5 m).
     """
     from plumesim.fields.flow import current_from_config
     from plumesim.mission.scenarios import SCENARIOS
@@ -256,7 +258,12 @@ def _spin_up_step_figures(seeds) -> dict:
     for name in ("meander", "dynamic"):
         scn = SCENARIOS[name]
         x, y = np.meshgrid(np.arange(100.0, 501.0, 2.0), np.arange(-120.0, 121.0, 1.0), indexing="ij")
-        points = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, -scn.depth_m)])
+        sx, sy = scn.source_xy
+        xs, ys = np.meshgrid(np.arange(sx - 5.0, sx + 60.1, 0.5), np.arange(sy - 30.0, sy + 30.1, 0.5), indexing="ij")
+        far = x.size
+        points = np.column_stack(
+            [np.r_[x.ravel(), xs.ravel()], np.r_[y.ravel(), ys.ravel()], np.full(far + xs.size, -scn.depth_m)]
+        )
         threshold = scn.chem_sensor.threshold_gpm3
         rows = {}
         for seed in seeds:
@@ -270,20 +277,29 @@ def _spin_up_step_figures(seeds) -> dict:
                 return plume.puff_concentration(points), plume.n_particles, time.perf_counter() - t0
 
             ref, n_ref, _ = field(0.5, plume_seq)
-            above = ref > threshold
             other = np.random.SeedSequence([seed, 1]).spawn(2)[1]
             for label, dt, stream in [("floor", 0.5, other)] + [(f"{dt:g} s", dt, plume_seq) for dt in SPIN_UP_STEPS_S]:
                 c, n, spin_s = field(dt, stream)
                 rows.setdefault(label, []).append(
                     {
-                        "relative_l1": float(np.abs(c - ref).sum() / ref.sum()),
-                        "threshold_flips": float(((c > threshold) != above).sum() / above.sum()),
+                        **_differences(c[:far], ref[:far], threshold),
+                        **_differences(c[far:], ref[far:], threshold, "_near_source"),
                         "particles_relative": n / n_ref - 1.0,
                         "spin_up_s": spin_s,
                     }
                 )
         out[name] = {label: {k: [r[k] for r in runs] for k in runs[0]} for label, runs in rows.items()}
     return {"seeds": list(seeds), "reference_step_s": 0.5, **out}
+
+
+def _differences(c: np.ndarray, ref: np.ndarray, threshold: float, suffix: str = "") -> dict:
+    """A puff field ``c`` against the reference ``ref`` at the same points: the relative L1 difference and
+    the points on the other side of ``threshold``, as a share of those above it in ``ref``."""
+    above = ref > threshold
+    return {
+        "relative_l1" + suffix: float(np.abs(c - ref).sum() / ref.sum()),
+        "threshold_flips" + suffix: float(((c > threshold) != above).sum() / above.sum()),
+    }
 
 
 _CHILD = r"""
