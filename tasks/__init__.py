@@ -10,7 +10,8 @@ its preset's full amplitude). Keyword arguments go to the task: ``time_limit`` (
 and ``plume`` (any object implementing plumesim.fields.protocol.Field, in place of the built-in
 fields), ``hydrodynamics`` ('prestero' or 'mujoco'), ``scenario`` (a
 plumesim.mission.scenarios.Scenario replacing the named one's values), ``max_current_mps`` (the
-fastest current a field may give, 10 m/s) and ``environment_kwargs``.
+fastest current a field may give, 10 m/s), ``timestep_s`` (the physics step, 0.01 s: ten substeps
+a 0.1 s control step; 0.02 s halves them, see the README's "Speed") and ``environment_kwargs``.
 """
 
 import numpy as np

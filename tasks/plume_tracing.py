@@ -65,11 +65,12 @@ from dm_env import specs
 from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
 from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
+from plumesim.validation import ConfigError, check_positive
 from plumesim.vehicle import remus100 as remus
-from plumesim.vehicle.config import CONTROL_PERIOD_S, HYDRODYNAMICS_MODELS, SENSOR_SEPARATION_M
+from plumesim.vehicle.config import CONTROL_PERIOD_S, SENSOR_SEPARATION_M, VehicleConfig
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
 from plumesim.vehicle.sensors import ChemicalSensorPair
+from tasks._arguments import check_arguments, check_seed_arg
 
 __all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed"]
 
@@ -82,23 +83,25 @@ ACTUATORS = ("propeller", "rudder", "stern_planes")
 SUITE = containers.TaggedTasks()
 
 
-def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydrodynamics: str = "prestero"):
-    """The scene MJCF (vehicle, seabed, light, cameras) and its mesh assets."""
-    return remus.get_model_xml_and_assets(sensor_separation_m=sensor_separation_m, hydrodynamics=hydrodynamics, scene=True)
+def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydrodynamics: str = "prestero",
+                         timestep_s: float = VehicleConfig.timestep_s):  # fmt: skip
+    """The scene MJCF (vehicle, seabed, light, cameras) and its mesh assets; ``timestep_s`` its physics step."""
+    config = VehicleConfig(sensor_separation_m=sensor_separation_m, hydrodynamics=hydrodynamics, timestep_s=timestep_s)
+    return remus.get_model_xml_and_assets(config=config, scene=True)
 
 
 @functools.lru_cache(maxsize=8)
-def _compiled_scene(sensor_separation_m: float, hydrodynamics: str) -> mujoco.wrapper.MjModel:
-    """The scene of :func:`get_model_and_assets` compiled once per (separation, hydrodynamics), about 80
+def _compiled_scene(sensor_separation_m: float, hydrodynamics: str, timestep_s: float) -> mujoco.wrapper.MjModel:
+    """The scene of :func:`get_model_and_assets` compiled once per (separation, hydrodynamics, step), about 80
     of a ``tasks.load``'s 95 ms, paid by a batch's every mission; copied for each environment."""
-    xml, assets = get_model_and_assets(sensor_separation_m, hydrodynamics)
+    xml, assets = get_model_and_assets(sensor_separation_m, hydrodynamics, timestep_s)
     return mujoco.wrapper.MjModel.from_xml_string(xml, assets)
 
 
-def _scene_physics(sensor_separation_m: float, hydrodynamics: str) -> Physics:
+def _scene_physics(sensor_separation_m: float, hydrodynamics: str, timestep_s: float) -> Physics:
     """A :class:`Physics` of its own (a copy of the compiled model: the MuJoCo fluid model's
     hydrodynamics rescales the model's coefficients at the surface) on the scene."""
-    return Physics.from_model(_compiled_scene(float(sensor_separation_m), hydrodynamics).copy())
+    return Physics.from_model(_compiled_scene(float(sensor_separation_m), hydrodynamics, float(timestep_s)).copy())
 
 
 def episode_seed(seed: int, episode: int):
@@ -295,7 +298,7 @@ class PlumeTracing(base.Task):
         check_field("plume", plume, optional=True)
         if random is None:
             random = int(np.random.SeedSequence().entropy % (2**31))
-        _check_seed_arg("random", random)
+        check_seed_arg("random", random)
         check_positive("PlumeTracing", "max_current_mps", max_current_mps)
         super().__init__(random=int(random))
         self.scenario = scenario
@@ -343,7 +346,7 @@ class PlumeTracing(base.Task):
     def reseed(self, seed) -> None:
         """Make the next reset the first episode of ``seed``: the episode ``tasks.load(name, seed=seed)``
         flies first (later resets then go on as that environment's would)."""
-        _check_seed_arg("seed", seed)
+        check_seed_arg("seed", seed)
         self.seed = int(seed)
         self._episode = 0
 
@@ -431,38 +434,11 @@ class PlumeTracing(base.Task):
         return None
 
 
-def _check_seed_arg(name: str, value) -> None:
-    """A seed argument: ``TypeError`` unless an integer, ``ConfigError`` outside [0, SEED_MAX]."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} = {value!r}: the seed must be an integer in [0, {SEED_MAX}] (or None)")
-    check_seed("tasks.load", name, value)
-
-
-def _check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps) -> None:
-    """The keyword arguments of a task, before anything is built: TypeError for a wrong type,
-    ConfigError (a ValueError) for a value out of range."""
-    if time_limit is not None:
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.integer, np.floating)):
-            raise TypeError(f"time_limit = {time_limit!r}: must be a number of seconds (or None for the scenario's)")
-        check_positive("tasks.load", "time_limit", time_limit)
-    if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
-        raise TypeError(f"environment_kwargs = {environment_kwargs!r}: must be a dict (or None)")
-    if not isinstance(hydrodynamics, str):
-        raise TypeError(f"hydrodynamics = {hydrodynamics!r}: must be a str, 'prestero' or 'mujoco'")
-    if hydrodynamics not in HYDRODYNAMICS_MODELS:
-        raise ConfigError("tasks.load.hydrodynamics", hydrodynamics, "must be 'prestero' or 'mujoco'")
-    if scenario is not None and not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
-    if isinstance(max_current_mps, bool) or not isinstance(max_current_mps, (int, float, np.integer, np.floating)):
-        raise TypeError(f"max_current_mps = {max_current_mps!r}: must be a number (m/s)")
-    check_positive("tasks.load", "max_current_mps", max_current_mps)
-
-
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
-          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float):  # fmt: skip
-    _check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps)
+          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float):  # fmt: skip
+    check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s)
     if random is not None:
-        _check_seed_arg("random", random)
+        check_seed_arg("random", random)
     check_field("flow", flow, optional=True)
     check_field("plume", plume, optional=True)
     scn = scenario if scenario is not None else get_scenario(scenario_name)
@@ -471,7 +447,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
             "SensorConfig.nose_offset_m", scn.chem_sensor.nose_offset_m,
             f"must be {remus.SENSOR_X_M:g} m for the MuJoCo REMUS 100 (its chem_left/chem_right sites; the kinematic vehicle takes any)",
         )  # fmt: skip
-    physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics)
+    physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics, timestep_s)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps)
     return control.Environment(
         physics,
@@ -484,11 +460,12 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
 
 def _make_task(name: str):
     def task(time_limit=None, random=None, environment_kwargs=None, *, flow=None, plume=None,
-             hydrodynamics="prestero", scenario=None, max_current_mps=MAX_CURRENT_MPS):  # fmt: skip
+             hydrodynamics="prestero", scenario=None, max_current_mps=MAX_CURRENT_MPS,
+             timestep_s=VehicleConfig.timestep_s):  # fmt: skip
         """The named scenario (see the module docstring); ``scenario`` replaces its values."""
         return _load(name, time_limit=time_limit, random=random, environment_kwargs=environment_kwargs,
                      flow=flow, plume=plume, hydrodynamics=hydrodynamics, scenario=scenario,
-                     max_current_mps=max_current_mps)  # fmt: skip
+                     max_current_mps=max_current_mps, timestep_s=timestep_s)  # fmt: skip
 
     task.__name__ = name
     return task

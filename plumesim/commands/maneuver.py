@@ -1,7 +1,7 @@
 """Run one manoeuvring trial of the MuJoCo REMUS 100 and print its figures.
 
 ``plumesim maneuver {speed,turn,zigzag,dive} --thrust-n T [--rudder-deg D]
-[--pitch-ref-deg P] [--duration SECONDS] [--hydrodynamics prestero|mujoco] --json``
+[--pitch-ref-deg P] [--duration SECONDS] [--hydrodynamics prestero|mujoco] [--timestep-s S] --json``
 (in a checkout also ``python scripts/maneuver.py``, the same options; the laws are in
 plumesim.vehicle.maneuvers). --rudder-deg is for turn and zigzag, --pitch-ref-deg for dive:
 giving one to a trial that does not use it is refused. Every value is checked before the trial
@@ -30,6 +30,8 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     parser.add_argument("--duration", type=cli.number(ge=MIN_DURATION_S, le=MAX_DURATION_S, why="seconds; the figures need a second, every trial settles well within an hour"),
                         default=None, help="seconds (defaults: speed 60, turn 120, zigzag 60, dive 30)")  # fmt: skip
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
+    parser.add_argument("--timestep-s", type=cli.number(gt=0.0, why="seconds"), default=VehicleConfig.timestep_s,
+                        help="the physics step (default 0.01 s; it must divide the 0.1 s control step)")  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print one JSON object (the default output too)")
     return parser
 
@@ -50,13 +52,17 @@ def main(argv=None, prog: str | None = None) -> int:
             who = f"the {users[0]} trial does" if len(users) == 1 else f"the {' and '.join(users)} trials do"
             parser.fail(cli.UsageError(option, value, f"the {args.maneuver} trial does not use it ({who})"))
     try:
+        config = VehicleConfig(hydrodynamics=args.hydrodynamics, timestep_s=args.timestep_s)
+    except ConfigError as exc:
+        parser.fail(cli.UsageError("--timestep-s", args.timestep_s, str(exc)))
+    try:
         report = maneuver_report(
             args.maneuver,
             args.thrust_n,
             rudder_deg=args.rudder_deg,
             pitch_ref_deg=args.pitch_ref_deg,
             duration_s=args.duration,
-            config=VehicleConfig(hydrodynamics=args.hydrodynamics),
+            config=config,
         )
     except (ValueError, ConfigError) as exc:
         return cli.fail(cli.EXIT_USAGE, str(exc))

@@ -11,7 +11,8 @@ A spec's overrides are dotted paths ``section.field`` applied to the mission's c
 ``flow_sensor.*``   the baseline's flow sensor (FlowSensorConfig)
 ``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...)
 ``vehicle.*``       the kinematic harness's point vehicle (KinematicVehicleConfig), or for the
-                    MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco')
+                    MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco') and
+                    ``vehicle.timestep_s`` (the physics step, VehicleConfig's)
 ``guidance.*``      the line-of-sight guidance (GuidanceConfig), both vehicles
 ``autopilot.*``     the MuJoCo vehicle's autopilots (AutopilotConfig)
 ==================  ====================================================================
@@ -156,23 +157,30 @@ def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]],
     return planner_config_for_scenario(scenario, strategy, apply_overrides(config_class(strategy)(), changes, "planner"))
 
 
+MUJOCO_VEHICLE_FIELDS = ("hydrodynamics", "timestep_s")
+"""The ``vehicle.*`` overrides of a MuJoCo mission (VehicleConfig's fields the task builds its scene from)."""
+
+
 def _mujoco_configs(spec) -> dict[str, Any]:
     """What :func:`mujoco_runner` builds from a spec before it makes the environment."""
     sections = split_overrides(spec.overrides)
     vehicle = dict(sections["vehicle"])
-    hydrodynamics = vehicle.pop("hydrodynamics", "prestero")
+    known = {k: vehicle.pop(k) for k in MUJOCO_VEHICLE_FIELDS if k in vehicle}
     if vehicle:
         raise ConfigError(
-            "overrides", sorted(f"vehicle.{k}" for k in vehicle), "the MuJoCo runner knows vehicle.hydrodynamics only"
-        )
+            "overrides", sorted(f"vehicle.{k}" for k in vehicle),
+            f"the MuJoCo runner knows {' and '.join(f'vehicle.{k}' for k in MUJOCO_VEHICLE_FIELDS)} only",
+        )  # fmt: skip
     from plumesim.validation import check_choice
-    from plumesim.vehicle.config import HYDRODYNAMICS_MODELS
+    from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 
-    check_choice("vehicle", "hydrodynamics", hydrodynamics, HYDRODYNAMICS_MODELS)
+    check_choice("vehicle", "hydrodynamics", known.get("hydrodynamics", "prestero"), HYDRODYNAMICS_MODELS)
+    vehicle_config = apply_overrides(VehicleConfig(), known, "vehicle")
     scenario = scenario_for(spec.task, sections)
     return {
         "scenario": scenario,
-        "hydrodynamics": hydrodynamics,
+        "hydrodynamics": vehicle_config.hydrodynamics,
+        "timestep_s": vehicle_config.timestep_s,
         "planner": planner_config_for(spec.strategy, sections, scenario),
         "guidance": apply_overrides(GuidanceConfig(), sections["guidance"], "guidance"),
         "autopilot": apply_overrides(AutopilotConfig(), sections["autopilot"], "autopilot"),
@@ -194,7 +202,8 @@ def mujoco_flight(spec, *, make_env: Callable[..., Any]):
     from plumesim.mission.policy import PlannerPolicy
 
     configs = _mujoco_configs(spec)
-    env = make_env(spec.task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"])
+    env = make_env(spec.task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"],
+                   timestep_s=configs["timestep_s"])  # fmt: skip
     policy = PlannerPolicy(
         spec.strategy,
         configs["planner"],

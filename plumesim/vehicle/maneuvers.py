@@ -218,7 +218,7 @@ def maneuver_report(kind: str, thrust_n: float, **kwargs) -> dict:
     config = kwargs.get("config") or VehicleConfig()
     record = run_maneuver(kind, thrust_n, **kwargs)
     report = {"maneuver": kind, "thrust_n": thrust_n, "hydrodynamics": config.hydrodynamics,
-              "duration_s": float(record["t"][-1])}  # fmt: skip
+              "timestep_s": config.timestep_s, "duration_s": float(record["t"][-1])}  # fmt: skip
     for key in ("rudder_deg", "pitch_ref_deg"):
         if kwargs.get(key) is not None:
             report[key] = kwargs[key]

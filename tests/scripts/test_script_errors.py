@@ -139,6 +139,15 @@ CASES = {
         (["dive", "--thrust-n", "3.9", "--pitch-ref-deg", "nan"], "--pitch-ref-deg: nan: must be a finite number > -90 and < 90"),
         (["dive", "--thrust-n", "3.9", "--pitch-ref-deg=-inf"], "--pitch-ref-deg: -inf: must be a finite number"),
         (["speed", "--thrust-n", "nan"], "--thrust-n: nan: must be a finite number > 0"),
+        (["speed", "--thrust-n", "3.9", "--timestep-s", "nan"], "--timestep-s: nan: must be a finite number > 0"),
+        (
+            ["speed", "--thrust-n", "3.9", "--timestep-s", "0.03"],
+            "--timestep-s 0.03: VehicleConfig.timestep_s = 0.03: must be in [0.0005, 0.02]",
+        ),
+        (
+            ["speed", "--thrust-n", "3.9", "--timestep-s", "0.015"],
+            "--timestep-s 0.015: VehicleConfig.control_period_s = 0.1: must be a whole multiple of timestep_s = 0.015",
+        ),
         (["speed", "--thrust-n", "3.9", "--duration", "inf"], "--duration: inf: must be a finite number >= 1 and <= 3600"),
         (["speed", "--thrust-n", "3.9", "--duration", "1e-9"], "--duration: 1e-9: must be a finite number >= 1 and <= 3600"),
         (["speed", "--thrust-n", "3.9", "--duration", "1e12"], "--duration: 1e12: must be a finite number >= 1 and <= 3600"),

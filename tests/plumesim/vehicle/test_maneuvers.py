@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from plumesim.vehicle.config import VehicleConfig
 from plumesim.vehicle.maneuvers import DEFAULT_DURATION_S, maneuver_metrics, run_maneuver
 
 _spec = importlib.util.spec_from_file_location(
@@ -90,3 +91,20 @@ def test_dive(thrust_n, pitch_ref_deg):
         assert mj[key] == pytest.approx(ref[key], rel=0.15), key
     # nose down dives (depth rate > 0 downwards), nose up climbs
     assert math.copysign(1.0, mj["depth_rate_mps"]) == -math.copysign(1.0, pitch_ref_deg)
+
+
+@pytest.mark.parametrize(
+    "kind, kwargs, keys",
+    [
+        ("turn", {"rudder_deg": 10.0}, ("yaw_rate_deg_s", "turn_diameter_m")),
+        ("zigzag", {"rudder_deg": 20.0}, ("overshoot_deg",)),
+        ("dive", {"pitch_ref_deg": -10.0}, ("stern_plane_deg", "pitch_deg", "depth_rate_mps")),
+    ],
+)
+def test_a_physics_step_of_0_02_s_stays_within_3_percent_of_the_oracle(kind, kwargs, keys):
+    """Half the substeps (``VehicleConfig.timestep_s`` 0.02, 5 a control step): the fins' servo (about 60
+    rad/s, its damping implicit) and the roll mode are still followed (the README's "Speed" quotes it)."""
+    coarse = maneuver_metrics(kind, run_maneuver(kind, 3.86, config=VehicleConfig(timestep_s=0.02), **kwargs))
+    ref = maneuver_metrics(kind, _oracle_record(kind, 3.86, kwargs.get("rudder_deg"), kwargs.get("pitch_ref_deg", 0.0)))
+    for key in keys:
+        assert coarse[key] == pytest.approx(ref[key], rel=0.03), key
