@@ -44,20 +44,6 @@ def test_a_coarser_step_keeps_the_control_clock_and_moves_the_vehicle_alike():
     np.testing.assert_allclose(coarse, fine, atol=0.03)  # ...of the same 5 m of cruise, within 3 cm
 
 
-@pytest.mark.parametrize(
-    "value, error, message",
-    [
-        (0.03, ConfigError, r"tasks\.load\.timestep_s = 0\.03: must be a step VehicleConfig takes \(VehicleConfig\.timestep_s = 0\.03: must be in \[0\.0005, 0\.02\]\)"),
-        (0.015, ConfigError, r"tasks\.load\.timestep_s = 0\.015: .*whole multiple of timestep_s = 0\.015"),
-        (True, TypeError, r"timestep_s = True: must be a number of seconds"),
-        ("0.02", TypeError, r"timestep_s = '0\.02': must be a number of seconds"),
-    ],
-)  # fmt: skip
-def test_a_step_that_does_not_divide_the_control_step_or_is_out_of_range_is_refused(value, error, message):
-    with pytest.raises(error, match=message):
-        tasks.load("straight", seed=0, timestep_s=value)
-
-
 def test_the_mujoco_runner_takes_vehicle_timestep_s():
     spec = MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("vehicle.timestep_s", 0.02),))
     assert _mujoco_configs(spec)["timestep_s"] == 0.02

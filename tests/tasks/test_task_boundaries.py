@@ -39,6 +39,15 @@ def _quick(name="straight", **changes):
         (dict(plume=np.zeros(3)), TypeError, r"plume = .*: must implement the field protocol"),
         (dict(flow="uniform"), TypeError, r"flow = 'uniform': must implement the field protocol"),
         (dict(max_current_mps=0.0), ConfigError, r"max_current_mps = 0.0: must be > 0"),
+        (
+            dict(timestep_s=0.03),
+            ConfigError,
+            r"tasks\.load\.timestep_s = 0\.03: must be a step VehicleConfig takes "
+            r"\(VehicleConfig\.timestep_s = 0\.03: must be in \[0\.0005, 0\.02\]\)",
+        ),
+        (dict(timestep_s=0.015), ConfigError, r"tasks\.load\.timestep_s = 0\.015: .*whole multiple of timestep_s = 0\.015"),
+        (dict(timestep_s=True), TypeError, r"timestep_s = True: must be a number of seconds"),
+        (dict(timestep_s="0.02"), TypeError, r"timestep_s = '0\.02': must be a number of seconds"),
     ],
 )
 def test_load_refuses_bad_arguments_before_building(monkeypatch, kwargs, error, match):
