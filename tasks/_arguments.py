@@ -12,6 +12,11 @@ from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 __all__ = ["check_arguments", "check_seed_arg"]
 
 
+def _is_number(value) -> bool:
+    """A real number (int, float or their NumPy kinds), not a bool."""
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+
+
 def check_seed_arg(name: str, value) -> None:
     """A seed argument: ``TypeError`` unless an integer, ``ConfigError`` outside [0, SEED_MAX]."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -23,7 +28,7 @@ def check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max
     """The keyword arguments of a task, before anything is built: TypeError for a wrong type,
     ConfigError (a ValueError) for a value out of range."""
     if time_limit is not None:
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.integer, np.floating)):
+        if not _is_number(time_limit):
             raise TypeError(f"time_limit = {time_limit!r}: must be a number of seconds (or None for the scenario's)")
         check_positive("tasks.load", "time_limit", time_limit)
     if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
@@ -34,10 +39,10 @@ def check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max
         raise ConfigError("tasks.load.hydrodynamics", hydrodynamics, "must be 'prestero' or 'mujoco'")
     if scenario is not None and not isinstance(scenario, Scenario):
         raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
-    if isinstance(max_current_mps, bool) or not isinstance(max_current_mps, (int, float, np.integer, np.floating)):
+    if not _is_number(max_current_mps):
         raise TypeError(f"max_current_mps = {max_current_mps!r}: must be a number (m/s)")
     check_positive("tasks.load", "max_current_mps", max_current_mps)
-    if isinstance(timestep_s, bool) or not isinstance(timestep_s, (int, float, np.integer, np.floating)):
+    if not _is_number(timestep_s):
         raise TypeError(f"timestep_s = {timestep_s!r}: must be a number of seconds (the physics step)")
     try:
         VehicleConfig(timestep_s=float(timestep_s))  # its range, and a whole number of steps a control step

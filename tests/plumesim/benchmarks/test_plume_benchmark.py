@@ -19,7 +19,7 @@ def test_a_coarser_stepped_spin_up_stays_at_the_particle_noise_floor():
         (floor_near,) = rows["floor"]["relative_l1_near_source"]
         (flips_near,) = rows["floor"]["threshold_flips_near_source"]
         # another realisation of 1e5 (dynamic 5e4) particles differs, point by point, by about half the field;
-        # near the source, where the plume is young and dense, by a sixth (dynamic: a fifth)
+        # near the source, where the plume is young and dense, by about a seventh (dynamic: a fifth)
         assert 0.3 < floor < 0.7 and 0.1 < flips < 0.4
         assert 0.08 < floor_near < 0.3 and 0.03 < flips_near < 0.25
         for dt in SPIN_UP_STEPS_S:
