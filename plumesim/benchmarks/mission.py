@@ -6,7 +6,9 @@ dual-sensor strategy on a few seeds, one mission at a time in this process (numb
 pinned to one, so the figures are one-core figures). Reported per task (medians over the seeds):
 
 - the wall time of the whole mission (``env.reset()``, i.e. the plume's spin-up, computed, included),
-  the spin-up alone (a first reset of a separate environment) and the real-time factor
+  the spin-up alone (the first reset of a separate environment, once the task's kernels are loaded:
+  :func:`spin_up_times`), the first reset of the task in the process (its kernels' load from numba's
+  cache included, and for the first task numba's own start-up) and the real-time factor
   (simulated / wall time);
 - ``bare_ratio``: the mission's wall time over that of the bare vehicle MJCF (``mj_step`` alone,
   no hydrodynamics, no plume, no scene) stepped as many physics steps in the same process
@@ -31,7 +33,7 @@ import numba
 
 from plumesim.benchmarks import median_time
 
-__all__ = ["run", "breakdown", "CATEGORIES", "format_table", "plume_free_realtime_cap"]
+__all__ = ["run", "breakdown", "spin_up_times", "CATEGORIES", "format_table", "plume_free_realtime_cap"]
 
 TASKS = ("straight", "meander", "dynamic")
 
@@ -177,6 +179,24 @@ def breakdown(env, policy, *, task: str, seed: int, hook_s: float | None = None)
     }
 
 
+def spin_up_times(make_env, task: str, seeds) -> tuple[float, list[float]]:
+    """(the first reset of ``task`` in this process, [the spin-up of each seed]) in seconds, each the
+    first reset of a separate environment.
+
+    The first reset loads the task's kernels from numba's cache (and, the first time numba
+    dispatches in the process, numba's own type registries: 0.3-0.5 s here), a cost a process pays
+    once, not the spin-up's; it is timed apart, on the first seed, before the seeds' spin-ups.
+    """
+
+    def reset_s(seed):
+        t0 = time.perf_counter()
+        make_env(task, seed=seed).reset()  # a separate environment: a second reset is another episode
+        return time.perf_counter() - t0
+
+    first = reset_s(seeds[0])
+    return first, [reset_s(seed) for seed in seeds]
+
+
 def run(quick: bool = False, make_env=None) -> dict:
     if make_env is None:
         raise ValueError("the mission benchmark needs make_env (tasks.load): run it through scripts/benchmark.py")
@@ -191,11 +211,9 @@ def run(quick: bool = False, make_env=None) -> dict:
     try:
         hook_s = _hook_overhead_s()
         for task in TASKS:
-            walls, resets, ratios, sims, bare_ratios, per_step, shares = [], [], [], [], [], [], []
+            walls, ratios, sims, bare_ratios, per_step, shares = [], [], [], [], [], []
+            first_reset, resets = spin_up_times(make_env, task, seeds)
             for seed in seeds:
-                t0 = time.perf_counter()
-                make_env(task, seed=seed).reset()  # a separate environment: a second reset is another episode
-                resets.append(time.perf_counter() - t0)
                 env = make_env(task, seed=seed)
                 policy = PlannerPolicy("dual", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
                 summary, recorder = run_mission(env, policy, task=task, strategy="dual", seed=seed)
@@ -216,6 +234,7 @@ def run(quick: bool = False, make_env=None) -> dict:
                 "sim_time_s": sims,
                 "wall_time_s_median": statistics.median(walls),
                 "spin_up_s_median": statistics.median(resets),
+                "first_reset_s": first_reset,
                 "realtime_ratio_median": statistics.median(ratios),
                 "realtime_ratio_min": min(ratios),
                 "bare_ratio_median": statistics.median(bare_ratios),
@@ -243,6 +262,11 @@ def format_table(figures: dict) -> str:
     lines.append("| sum of the medians | " + " | ".join(f"{v:.1f}" for v in total) + " |")
     lines.append("| whole mission, wall (s) | " + " | ".join(f"{figures[t]['wall_time_s_median']:.2f}" for t in tasks) + " |")
     lines.append("| spin-up alone (s) | " + " | ".join(f"{figures[t]['spin_up_s_median']:.2f}" for t in tasks) + " |")
+    lines.append(
+        "| first reset in the process, kernels' load included (s) | "
+        + " | ".join(f"{figures[t]['first_reset_s']:.2f}" for t in tasks)
+        + " |"
+    )
     lines.append("| mission / bare MJCF steps | " + " | ".join(f"{figures[t]['bare_ratio_median']:.1f}x" for t in tasks) + " |")
     lines.append("| faster than real time | " + " | ".join(f"{figures[t]['realtime_ratio_median']:.0f}x" for t in tasks) + " |")
     cells = " | ".join(f"{figures[t]['plume_free_realtime_cap']:.0f}x" for t in tasks)

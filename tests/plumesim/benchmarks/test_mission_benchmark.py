@@ -1,11 +1,12 @@
 """The mission benchmark's per-control-step breakdown: its parts add up, and timing a mission does not change it."""
 
 import dataclasses
+import time
 
 import pytest
 
 import tasks
-from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table, plume_free_realtime_cap
+from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table, plume_free_realtime_cap, spin_up_times
 from plumesim.mission.missions import run_mission
 from plumesim.mission.policy import PlannerPolicy
 from plumesim.mission.scenarios import get_scenario
@@ -57,6 +58,7 @@ def test_format_table_shows_every_part_and_the_targets():
             "share_median": share,
             "wall_time_s_median": 2.5,
             "spin_up_s_median": 0.9,
+            "first_reset_s": 1.4,
             "bare_ratio_median": 7.25,
             "realtime_ratio_median": 260.4,
             "plume_free_realtime_cap": 371.4,
@@ -68,6 +70,29 @@ def test_format_table_shows_every_part_and_the_targets():
     assert "| mission / bare MJCF steps | 7.2x |" in table and "| faster than real time | 260x |" in table
     assert f"| sum of the medians | {sum(per_step.values()):.1f} |" in table
     assert "| faster than real time if the plume's move were free | 371x |" in table
+    assert "| spin-up alone (s) | 0.90 |" in table
+    assert "| first reset in the process, kernels' load included (s) | 1.40 |" in table
+
+
+def test_spin_up_times_leave_the_first_reset_in_the_process_out_of_the_spin_up():
+    # A bug mended: with one seed (--quick) the spin-up figure was the process's first reset, i.e.
+    # numba's start-up and the kernels' load (0.3-0.5 s) beside a 0.03 s straight spin-up.
+    made = []
+
+    class Env:
+        def __init__(self, seed):
+            self.seed = seed
+
+        def reset(self):
+            made.append(self.seed)
+            time.sleep(0.2 if len(made) == 1 else 0.001)  # only the first reset in the process loads the kernels
+
+    first, resets = spin_up_times(lambda task, seed: Env(seed), "straight", [7])
+    assert made == [7, 7]  # each timed reset is a separate environment's first
+    assert first >= 0.2 and len(resets) == 1 and resets[0] < 0.1
+    made.clear()
+    first, resets = spin_up_times(lambda task, seed: Env(seed), "meander", [0, 1, 2])
+    assert made == [0, 0, 1, 2] and max(resets) < 0.1 <= 0.2 <= first
 
 
 def test_plume_free_cap_leaves_out_the_plume_and_the_hook_only():
