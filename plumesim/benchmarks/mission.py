@@ -184,7 +184,7 @@ def spin_up_times(make_env, task: str, seeds) -> tuple[float, list[float]]:
     first reset of a separate environment.
 
     The first reset loads the task's kernels from numba's cache (and, the first time numba
-    dispatches in the process, numba's own type registries: 0.3-0.5 s here), a cost a process pays
+    dispatches in the process, numba's own type registries: 0.3-0.8 s here), a cost a process pays
     once, not the spin-up's; it is timed apart, on the first seed, before the seeds' spin-ups.
     """
 

@@ -76,7 +76,7 @@ def test_format_table_shows_every_part_and_the_targets():
 
 def test_spin_up_times_leave_the_first_reset_in_the_process_out_of_the_spin_up():
     # A bug mended: with one seed (--quick) the spin-up figure was the process's first reset, i.e.
-    # numba's start-up and the kernels' load (0.3-0.5 s) beside a 0.03 s straight spin-up.
+    # numba's start-up and the kernels' load (0.3-0.8 s) beside a 0.04-0.08 s straight spin-up.
     made = []
 
     class Env:
