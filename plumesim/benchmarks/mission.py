@@ -260,15 +260,14 @@ def format_table(figures: dict) -> str:
         lines.append(f"| {part} | " + " | ".join(cells) + " |")
     total = [sum(figures[t]["per_step_us_median"].values()) for t in tasks]
     lines.append("| sum of the medians | " + " | ".join(f"{v:.1f}" for v in total) + " |")
-    lines.append("| whole mission, wall (s) | " + " | ".join(f"{figures[t]['wall_time_s_median']:.2f}" for t in tasks) + " |")
-    lines.append("| spin-up alone (s) | " + " | ".join(f"{figures[t]['spin_up_s_median']:.2f}" for t in tasks) + " |")
-    lines.append(
-        "| first reset in the process, kernels' load included (s) | "
-        + " | ".join(f"{figures[t]['first_reset_s']:.2f}" for t in tasks)
-        + " |"
+    rows = (
+        ("whole mission, wall (s)", "wall_time_s_median", "{:.2f}"),
+        ("spin-up alone (s)", "spin_up_s_median", "{:.2f}"),
+        ("first reset in the process, kernels' load included (s)", "first_reset_s", "{:.2f}"),
+        ("mission / bare MJCF steps", "bare_ratio_median", "{:.1f}x"),
+        ("faster than real time", "realtime_ratio_median", "{:.0f}x"),
+        ("faster than real time if the plume's move were free", "plume_free_realtime_cap", "{:.0f}x"),
     )
-    lines.append("| mission / bare MJCF steps | " + " | ".join(f"{figures[t]['bare_ratio_median']:.1f}x" for t in tasks) + " |")
-    lines.append("| faster than real time | " + " | ".join(f"{figures[t]['realtime_ratio_median']:.0f}x" for t in tasks) + " |")
-    cells = " | ".join(f"{figures[t]['plume_free_realtime_cap']:.0f}x" for t in tasks)
-    lines.append(f"| faster than real time if the plume's move were free | {cells} |")
+    for label, key, fmt in rows:
+        lines.append(f"| {label} | " + " | ".join(fmt.format(figures[t][key]) for t in tasks) + " |")
     return "\n".join(lines)

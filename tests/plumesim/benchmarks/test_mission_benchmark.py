@@ -92,7 +92,7 @@ def test_spin_up_times_leave_the_first_reset_in_the_process_out_of_the_spin_up()
     assert first >= 0.2 and len(resets) == 1 and resets[0] < 0.1
     made.clear()
     first, resets = spin_up_times(lambda task, seed: Env(seed), "meander", [0, 1, 2])
-    assert made == [0, 0, 1, 2] and max(resets) < 0.1 <= 0.2 <= first
+    assert made == [0, 0, 1, 2] and first >= 0.2 and len(resets) == 3 and max(resets) < 0.1
 
 
 def test_plume_free_cap_leaves_out_the_plume_and_the_hook_only():
