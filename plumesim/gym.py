@@ -45,7 +45,7 @@ try:
 except ImportError as exc:  # the extra is not installed
     raise ImportError(f"plumesim.gym needs gymnasium: pip install 'plumesim[gym]' ({exc})") from exc
 
-from plumesim.mission.scenarios import SCENARIOS
+from plumesim.mission.registry import SCENARIOS
 from plumesim.render import RenderConfig
 from plumesim.render.backend import select_backend
 

@@ -9,7 +9,10 @@ from plumesim.mission.scenarios import Scenario
 from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
 from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 
-__all__ = ["check_arguments", "check_seed_arg"]
+__all__ = ["check_arguments", "check_seed_arg", "check_reward", "REWARDS"]
+
+REWARDS = ("outcome", "distance")
+"""The reward options: the declaration's outcome only, or with the privileged distance shaping."""
 
 
 def _is_number(value) -> bool:
@@ -48,3 +51,11 @@ def check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max
         VehicleConfig(timestep_s=float(timestep_s))  # its range, and a whole number of steps a control step
     except ConfigError as exc:
         raise ConfigError("tasks.load.timestep_s", timestep_s, f"must be a step VehicleConfig takes ({exc})") from None
+
+
+def check_reward(reward) -> None:
+    """``reward`` is one of :data:`REWARDS`: TypeError for a non-string, ConfigError otherwise."""
+    if not isinstance(reward, str):
+        raise TypeError(f"reward = {reward!r}: must be a str, one of {', '.join(map(repr, REWARDS))}")
+    if reward not in REWARDS:
+        raise ConfigError("tasks.load.reward", reward, f"must be one of {', '.join(map(repr, REWARDS))}")

@@ -1,51 +1,20 @@
 """The plume-tracing domain: a REMUS 100 finds a chemical plume, traces it and declares its source.
 
-dm_control suite style. The tasks are the three scenarios of the seed paper's section IV
-(Tian, Li and Zhang 2015), defined as data in :mod:`plumesim.mission.scenarios`:
+dm_control suite style. The tasks are the scenarios of :mod:`plumesim.mission.scenarios`, one per
+entry of its registry: the seed paper's three missions of section IV (``straight``, ``meander``,
+``dynamic``; Tian, Li and Zhang 2015), the stress test ``dynamic_strong``, and their random twins
+(``random_straight`` ...), whose every episode draws its geometry from its seed.
 
-- ``straight``: a uniform steady current along +x and a turbulent straight plume (Figs. 5-7);
-- ``meander``: a meandering plume, static once developed (Figs. 8-9);
-- ``dynamic``: a time-varying current; a more intermittent plume whose location changes (Figs. 10-11).
+The :class:`Physics` hosts the environmental fields as plug-ins (plumesim.fields.protocol): the
+current and the plume advance on the physics clock after each control step; the hydrodynamics act
+before every physics substep with the current at the vehicle; the two chemical sensors sample the
+plume at the MJCF sites ``chem_left`` / ``chem_right`` at 10 Hz. Any object with the field protocol
+may replace the built-in current or plume (``tasks.load("straight", plume=my_field)``).
 
-All share the paper's set-up: area [0, 500] x [-250, 250] m, source (50, 0) m of 1 m diameter at
-10 m depth, start at (500, -250) m, 0.1 s control step, and a time limit of 1800 s.
-
-The :class:`Physics` hosts the environmental fields as plug-ins (plumesim.fields.protocol): the current
-and the plume advance on the physics clock after each control step; the hydrodynamics
-(plumesim.vehicle.hydrodynamics) act before every physics substep with the current at the vehicle; the
-two chemical sensors sample the plume at the MJCF sites ``chem_left`` / ``chem_right`` at 10 Hz.
-Any object implementing the field protocol may replace the built-in current or plume
-(``tasks.load("straight", plume=my_field)``).
-
-Observations (an OrderedDict of float64 arrays):
-``chem_left``, ``chem_right`` (1,) sensor readings (g/m^3); ``chem_detected`` (2,) detection flags
-(left, right) as 0/1; ``position`` (3,) world m; ``heading`` (1,) rad CCW from +x; ``velocity`` (3,)
-world m/s over ground; ``depth`` (1,) m; ``time`` (1,) s; ``current`` (3,) the flow sensor's
-measurement of the current (m/s; only the flow-sensor baseline reads it); and for the autopilots
-``attitude`` (2,) roll, pitch (rad), ``angular_velocity`` (3,) body rates (rad/s; x forward, y
-port, z up) and ``speed`` (1,) forward speed through the water (m/s, the vehicle's speed log).
-
-Action (6,): the actuators' controls in their normalised ranges, propeller, rudder and stern planes
-in [-1, 1] (1 = 10.7 N of thrust, 20 deg of fin), then the declaration channel: a flag in
-[0, 1] (> 0.5 declares) and the estimated source x, y (m). The action spec states these bounds;
-dm_control does not enforce them, and this task does: the three actuator values are clipped to
-[-1, 1] (5 is full thrust, -7 full rudder the other way); the flag is compared with 0.5, whatever
-its value (2 declares, -1 does not); the declared x, y are taken as given, not clipped to the
-area (a point outside it is simply far from the source). Only the first declaration counts, and
-it ends the episode. An action that is not 6 finite numbers (NaN, inf, another shape) raises
-``ValueError``.
-
-Reward in [0, 1]: ``exp(-d / 100 m)`` for the vehicle's distance d to the true source while the
-search goes on; on the step of a declaration, 1 if the estimate is within the success radius
-(5 m) of the true source and 0 otherwise. A declaration ends the episode (discount 0); the time
-limit truncates it (discount 1), and so does leaving the operational area by more than the
-scenario's ``area_margin_m`` (100 m by default). ``task.end_reason`` says why an episode ended:
-``'declared'``, ``'left_area'`` (``task.end_detail`` gives where) or None (the time limit, or not ended).
-
-The water surface is z = 0 (depth = -z); the vehicle floats there (plumesim.vehicle.hydrodynamics,
-the free surface). The fields are checked where the physics reads them: a current sample must
-be a finite (1, 3) velocity no faster than ``max_current_mps`` (10 m/s by default), a plume
-sample one finite concentration per sensor; anything else raises ``ValueError`` naming the field.
+The observations (the vehicle's navigation, its two chemical sensors, the flow sensor's current
+and the mission brief), the six-channel action (propeller, rudder, stern planes, and the
+declaration flag with its x, y), the reward options (:data:`REWARDS`) and the episode's end are
+described, key by key, in docs/guide/observations.md.
 """
 
 from __future__ import annotations
@@ -63,20 +32,24 @@ from dm_control.utils import containers
 from dm_env import specs
 
 from plumesim.fields.protocol import CheckedPlume, Field, FieldSet, check_current_sample, check_field
-from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, get_scenario, scenario_streams
+from plumesim.mission.brief import brief_array
+from plumesim.mission.registry import PAPER_TASKS, RANDOM_TASKS, SCENARIOS, STRESS_TASKS, get_scenario
+from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, scenario_streams
 from plumesim.planner import FlowSensor
 from plumesim.validation import ConfigError, check_positive
 from plumesim.vehicle import remus100 as remus
 from plumesim.vehicle.config import CONTROL_PERIOD_S, SENSOR_SEPARATION_M, VehicleConfig
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
 from plumesim.vehicle.sensors import ChemicalSensorPair
-from tasks._arguments import check_arguments, check_seed_arg
+from tasks._arguments import REWARDS, check_arguments, check_reward, check_seed_arg
 
-__all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed"]
+__all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed", "REWARDS", "TASK_TAGS"]
 
 CONTROL_TIMESTEP_S = CONTROL_PERIOD_S
 """The paper's planning and control cycle (section IV), plumesim.vehicle.config.CONTROL_PERIOD_S."""
 REWARD_DISTANCE_SCALE_M = 100.0
+"""The privileged shaping's length scale (``reward="distance"``)."""
+
 N_ACTUATORS = 3
 ACTUATORS = ("propeller", "rudder", "stern_planes")
 
@@ -279,7 +252,8 @@ class PlumeTracing(base.Task):
     """Find the plume, trace it to its source and declare the source (one of the scenarios).
 
     Args:
-        scenario: a :class:`plumesim.mission.scenarios.Scenario` (its plume, sensors, area, start, limits).
+        scenario: a :class:`plumesim.mission.scenarios.Scenario` (its plume, sensors, area, start, limits);
+            one with a random geometry draws each episode's (:meth:`Scenario.for_seed`).
         flow: a current field replacing the scenario's (field protocol); None for the scenario's.
         plume: a plume field replacing the scenario's (field protocol, ``sample(points)`` gives
             concentrations); None for the scenario's Lagrangian plume. User fields are reset
@@ -288,10 +262,15 @@ class PlumeTracing(base.Task):
         random: the seed (int in [0, 2**32 - 1]) of the first episode; None draws one.
         max_current_mps: the fastest current the vehicle may meet (m/s); a field's sample above it
             is refused (``ValueError`` naming the field).
+        reward: one of :data:`REWARDS` (module docstring).
+
+    Raises:
+        TypeError: a wrong type.
+        ConfigError: a value out of range.
     """
 
     def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None,
-                 max_current_mps: float = MAX_CURRENT_MPS):  # fmt: skip
+                 max_current_mps: float = MAX_CURRENT_MPS, reward: str = "outcome"):  # fmt: skip
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario")
         check_field("flow", flow, optional=True)
@@ -300,8 +279,13 @@ class PlumeTracing(base.Task):
             random = int(np.random.SeedSequence().entropy % (2**31))
         check_seed_arg("random", random)
         check_positive("PlumeTracing", "max_current_mps", max_current_mps)
+        check_reward(reward)
         super().__init__(random=int(random))
+        self.task_scenario = scenario
+        """The task's scenario as given (with a random geometry, undrawn)."""
         self.scenario = scenario
+        """The episode's scenario (the task's own before the first reset; its draw for the seed after)."""
+        self.reward = reward
         self.seed = int(random)
         self.max_current_mps = float(max_current_mps)
         self._user_flow = flow
@@ -312,6 +296,7 @@ class PlumeTracing(base.Task):
         self.end_reason: str | None = None
         """Why the episode ended: 'declared', 'left_area', or None (the time limit, or still running)."""
         self.end_detail: str | None = None
+        self._brief = brief_array(scenario)
 
     # --------------------------------------------------------------------- episode
     @property
@@ -339,8 +324,8 @@ class PlumeTracing(base.Task):
             flow = scn.build_flow(flow_seq)
         plume = self._user_plume
         plume.reset(np.random.default_rng(plume_seq))
-        if callable(getattr(plume, "spin_up", None)) and scn.spin_up_s > 0:
-            plume.spin_up(scn.spin_up_s)
+        if callable(getattr(plume, "spin_up", None)) and scn.spin_up_time_s > 0:
+            plume.spin_up(scn.spin_up_time_s)
         return FieldSet(flow, plume)
 
     def reseed(self, seed) -> None:
@@ -351,8 +336,9 @@ class PlumeTracing(base.Task):
         self._episode = 0
 
     def initialize_episode(self, physics: Physics) -> None:
-        scn = self.scenario
         seed = episode_seed(self.seed, self._episode)
+        self.scenario = scn = self.task_scenario.for_seed(seed)
+        self._brief = brief_array(scn)
         self._episode += 1
         fields = self._build_fields(seed)
         chem_stream, flow_stream = scenario_streams(seed)
@@ -369,9 +355,9 @@ class PlumeTracing(base.Task):
 
     # ---------------------------------------------------------------------- action
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
-        scn = self.scenario
-        low = np.array([-1.0] * N_ACTUATORS + [0.0, scn.area_x_m[0], scn.area_y_m[0]])
-        high = np.array([1.0] * N_ACTUATORS + [1.0, scn.area_x_m[1], scn.area_y_m[1]])
+        (x0, x1), (y0, y1) = self.task_scenario.area.bounds
+        low = np.array([-1.0] * N_ACTUATORS + [0.0, x0, y0])
+        high = np.array([1.0] * N_ACTUATORS + [1.0, x1, y1])
         return specs.BoundedArray(
             shape=(N_ACTUATORS + 3,), dtype=np.float64, minimum=low, maximum=high,
             name="propeller,rudder,stern_planes,declare,declare_x,declare_y",
@@ -407,11 +393,18 @@ class PlumeTracing(base.Task):
         obs["attitude"] = scalars[3:5]
         obs["angular_velocity"] = k.angular_body
         obs["speed"] = scalars[5:6]
+        brief = self._brief.copy()
+        obs["area"] = brief[0:5]
+        obs["flow_dir_prior"] = brief[5:6]
+        obs["mission_speed"] = brief[6:7]
+        obs["mission_depth"] = brief[7:8]
         return obs
 
     def get_reward(self, physics: Physics) -> float:
         if self.declared_xy is not None:
             return 1.0 if self.success else 0.0
+        if self.reward == "outcome":
+            return 0.0
         distance = math.dist(physics.vehicle_xy(), self.source_xy)
         return float(math.exp(-distance / REWARD_DISTANCE_SCALE_M))
 
@@ -435,7 +428,8 @@ class PlumeTracing(base.Task):
 
 
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
-          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float):  # fmt: skip
+          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float,
+          reward: str = "outcome"):  # fmt: skip
     check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s)
     if random is not None:
         check_seed_arg("random", random)
@@ -448,7 +442,8 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
             f"must be {remus.SENSOR_X_M:g} m for the MuJoCo REMUS 100 (its chem_left/chem_right sites; the kinematic vehicle takes any)",
         )  # fmt: skip
     physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics, timestep_s)
-    task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps)
+    check_reward(reward)
+    task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps, reward=reward)
     return control.Environment(
         physics,
         task,
@@ -461,17 +456,18 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
 def _make_task(name: str):
     def task(time_limit=None, random=None, environment_kwargs=None, *, flow=None, plume=None,
              hydrodynamics="prestero", scenario=None, max_current_mps=MAX_CURRENT_MPS,
-             timestep_s=VehicleConfig.timestep_s):  # fmt: skip
+             timestep_s=VehicleConfig.timestep_s, reward="outcome"):  # fmt: skip
         """The named scenario (see the module docstring); ``scenario`` replaces its values."""
         return _load(name, time_limit=time_limit, random=random, environment_kwargs=environment_kwargs,
                      flow=flow, plume=plume, hydrodynamics=hydrodynamics, scenario=scenario,
-                     max_current_mps=max_current_mps, timestep_s=timestep_s)  # fmt: skip
+                     max_current_mps=max_current_mps, timestep_s=timestep_s, reward=reward)  # fmt: skip
 
     task.__name__ = name
     return task
 
 
-for _name in ("straight", "meander", "dynamic"):
-    SUITE.add("paper")(_make_task(_name))
-# Issue 11: the dynamic scenario at the preset's full amplitude, a stress test beyond the paper.
-SUITE.add("stress")(_make_task("dynamic_strong"))
+TASK_TAGS = {**dict.fromkeys(PAPER_TASKS, "paper"), **dict.fromkeys(STRESS_TASKS, "stress"),
+             **dict.fromkeys(RANDOM_TASKS, "random")}  # fmt: skip
+"""The suite's tag of each scenario of the registry (plumesim.mission.registry.SCENARIOS)."""
+for _name in SCENARIOS:
+    SUITE.add(TASK_TAGS[_name])(_make_task(_name))

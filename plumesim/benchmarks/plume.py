@@ -203,7 +203,7 @@ def _scenario_figures(repeats: int, mission_s: float) -> dict:
     ``mission_s`` of mission time; medians over ``repeats`` seeds.
     """
     from plumesim.fields.protocol import FieldSet
-    from plumesim.mission.scenarios import SCENARIOS
+    from plumesim.mission.registry import SCENARIOS
     from plumesim.vehicle.sensors import ChemicalSensorPair
 
     out = {}
@@ -252,7 +252,7 @@ def _spin_up_step_figures(seeds) -> dict:
     5 m up-flow to 60 m down-flow of it, 30 m either side, every 0.5 m).
     """
     from plumesim.fields.flow import current_from_config
-    from plumesim.mission.scenarios import SCENARIOS
+    from plumesim.mission.registry import SCENARIOS
 
     out = {}
     for name in ("meander", "dynamic"):
@@ -270,10 +270,10 @@ def _spin_up_step_figures(seeds) -> dict:
             flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
 
             def field(dt, stream):
-                flow = current_from_config(scn.flow, seed=flow_seq, speed_mps=scn.current_mps)
-                plume = LagrangianPlume(scn.plume, flow, seed=stream)
+                flow = current_from_config(scn.flow_config, seed=flow_seq, velocity_xy=scn.mean_current_xy)
+                plume = LagrangianPlume(scn.plume_config, flow, seed=stream)
                 t0 = time.perf_counter()
-                plume.spin_up(scn.spin_up_s, dt=dt, method="stepped")
+                plume.spin_up(scn.spin_up_time_s, dt=dt, method="stepped")
                 return plume.puff_concentration(points), plume.n_particles, time.perf_counter() - t0
 
             ref, n_ref, _ = field(0.5, plume_seq)

@@ -15,7 +15,7 @@ from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
-    from plumesim.mission.scenarios import get_scenario
+    from plumesim.mission.registry import get_scenario
 
     max_fly_to_s = get_scenario("straight").time_limit_s  # the mission ends there: a later --fly-to has nothing to fly to
     parser = cli.ArgumentParser(prog=prog, description=__doc__)

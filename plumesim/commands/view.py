@@ -20,7 +20,7 @@ from plumesim import cli  # imports no MuJoCo: the viewer's backend (glfw) is ch
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
-    from plumesim.mission.scenarios import SCENARIOS
+    from plumesim.mission.registry import SCENARIOS
     from plumesim.planner import STRATEGIES
     from plumesim.render.viewer import VIEWER_STYLES
 

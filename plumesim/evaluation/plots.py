@@ -25,7 +25,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 
 from plumesim.atomic import atomic_path  # noqa: E402
 from plumesim.mission.log import BEHAVIOUR_COLOURS  # noqa: E402
-from plumesim.mission.scenarios import scenario_order  # noqa: E402
+from plumesim.mission.registry import scenario_order  # noqa: E402
 
 __all__ = [
     "OPERATIONAL_AREA",
@@ -263,7 +263,7 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
     ]
 
 
-STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue"}
+STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue", "blind": "0.45"}
 
 
 def _groups(summary):

@@ -9,7 +9,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from plumesim.mission.scenarios import get_scenario, scenario_order
+from plumesim.mission.registry import get_scenario, scenario_order
 
 __all__ = ["FAR_OFF_M", "wilson_interval", "summarize", "paper_estimators"]
 

@@ -293,13 +293,25 @@ class MeanderingFlow:
         return FrozenFlow(self.grid())
 
 
-def current_from_config(config: MeanderingFlowConfig | None, *, seed=None, speed_mps: float = 0.5):
-    """A current described as data: ``None`` is the uniform steady flow of ``speed_mps`` along +x
-    (the paper's straight plume, Figs. 5-7); a :class:`MeanderingFlowConfig` is that meandering
-    current (with its own mean, ``speed_mps`` then does not apply), seeded with ``seed``.
+def current_from_config(config: MeanderingFlowConfig | None, *, seed=None, speed_mps: float = 0.5, velocity_xy=None):
+    """A current described as data.
+
+    Args:
+        config: None for a uniform steady flow, or a :class:`MeanderingFlowConfig` (whose own mean
+            it flows about).
+        seed: the meandering current's seed (an int, a ``SeedSequence`` or a ``Generator``).
+        speed_mps: the uniform flow's speed along +x (the paper's straight plume, Figs. 5-7).
+        velocity_xy: the uniform flow's (u, v) in m/s, in place of ``speed_mps`` along +x.
+
+    Returns:
+        A :class:`UniformFlow` or a :class:`MeanderingFlow`.
+
+    Raises:
+        ConfigError: ``config`` is neither.
     """
     if config is None:
-        return UniformFlow((speed_mps, 0.0, 0.0))
+        u, v = (speed_mps, 0.0) if velocity_xy is None else velocity_xy
+        return UniformFlow((u, v, 0.0))
     if not isinstance(config, MeanderingFlowConfig):
         raise ConfigError("current_from_config.config", config, "must be None (uniform flow) or a MeanderingFlowConfig")
     return MeanderingFlow(config, seed=seed)

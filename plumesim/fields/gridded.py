@@ -33,7 +33,7 @@ zero beyond the grid's x, y, z extent (no tracer is known there); a current hold
 Nothing in a file is random: ``reset(rng)`` only restarts the clock.
 
 :func:`export_fields` writes any plume and current (the built-in ones included) to this format by
-sampling them on a grid over a time span; plumesim.mission.scenarios.export_scenario does it for a scenario's plume
+sampling them on a grid over a time span; plumesim.mission.scenario_files.export_scenario does it for a scenario's plume
 (so a user can see the format, and the round trip is a test).
 """
 

@@ -449,6 +449,7 @@ def developed_plume(
     spin_up_s: float = 1200.0,
     dt: float = 1.0,
     current_mps: float = 0.5,
+    current_xy=None,
     flow_config=None,
     flow=None,
     freeze: bool = False,
@@ -457,8 +458,8 @@ def developed_plume(
     """A plume spun up for ``spin_up_s`` (in steps of ``dt``, or drawn: ``spin_up_method``, see
     :meth:`LagrangianPlume.spin_up`), ready for a mission.
 
-    The current is ``current_from_config(flow_config, speed_mps=current_mps)`` (None: uniform
-    flow of ``current_mps`` along +x). The flow and the plume get their own child streams of
+    The current is ``current_from_config(flow_config, speed_mps=current_mps, velocity_xy=current_xy)``
+    (None: a uniform flow of ``current_xy``, or of ``current_mps`` along +x). The flow and the plume get their own child streams of
     ``seed``. ``freeze`` freezes the plume after its spin-up (the paper's meandering run uses a
     static plume, section IV, Fig. 8). ``flow``, when given, is any current field to use instead
     (``current_mps`` and ``flow_config`` then do not apply); it is reset with the flow's stream.
@@ -468,7 +469,7 @@ def developed_plume(
     check_choice("developed_plume", "spin_up_method", spin_up_method, SPIN_UP_METHODS)
     flow_seq, plume_seq = np.random.SeedSequence(seed).spawn(2)
     if flow is None:
-        flow = current_from_config(flow_config, seed=flow_seq, speed_mps=current_mps)
+        flow = current_from_config(flow_config, seed=flow_seq, speed_mps=current_mps, velocity_xy=current_xy)
     else:
         flow.reset(np.random.default_rng(flow_seq))
     plume = LagrangianPlume(config if config is not None else PlumeConfig(), flow, seed=plume_seq)

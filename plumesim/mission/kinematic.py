@@ -36,9 +36,11 @@ from plumesim.fields.protocol import FieldSet
 from plumesim.geometry import wrap_angle
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
 from plumesim.gnc.guidance import LineOfSightGuidance
+from plumesim.mission.brief import planner_config_for_scenario
 from plumesim.mission.log import MissionRecorder
 from plumesim.mission.missions import Stopwatch, drive
-from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario, scenario_streams
+from plumesim.mission.registry import get_scenario
+from plumesim.mission.scenarios import Scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
 from plumesim.validation import check_int, check_positive, config
@@ -225,7 +227,7 @@ def kinematic_flight(
     """One whole mission with the point vehicle, as a generator (:func:`flight_steps`; :func:`run_kinematic_mission`
     runs it to its end): ``(summary, recorder)``.
 
-    The plume of ``scenario`` (a name of :data:`plumesim.mission.scenarios.SCENARIOS` or a
+    The plume of ``scenario`` (a name of :data:`plumesim.mission.registry.SCENARIOS` or a
     :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
     at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
     (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
@@ -236,6 +238,7 @@ def kinematic_flight(
     wall_start = time.perf_counter()
     scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
     check_int("run_kinematic_mission", "seed", seed, low=0)
+    scn = scn.for_seed(seed)
     limit = scn.time_limit_s if time_limit_s is None else time_limit_s
     planner = make_planner(strategy, planner_config_for_scenario(scn, strategy, planner_config))
     plume = scn.build_plume(seed)

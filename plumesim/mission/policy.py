@@ -12,6 +12,7 @@ flow sensor's ``current``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,13 +20,15 @@ import numpy as np
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
 from plumesim.gnc.control import Autopilot
 from plumesim.gnc.guidance import GuidanceOutput, LineOfSightGuidance
-from plumesim.mission.scenarios import Scenario, get_scenario, planner_config_for_scenario
+from plumesim.mission.brief import brief_from_array, planner_config_for_scenario
+from plumesim.mission.registry import get_scenario
+from plumesim.mission.scenarios import Scenario
 from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
 from plumesim.vehicle.config import SensorConfig, VehicleConfig
 from plumesim.vehicle.sensors import sensor_point_floats
 from plumesim.vehicle.state import NavState
 
-__all__ = ["PlannerPolicy", "nav_from_observation"]
+__all__ = ["PlannerPolicy", "nav_from_observation", "brief_from_observation"]
 
 
 def nav_from_observation(obs) -> NavState:
@@ -48,6 +51,15 @@ def nav_from_observation(obs) -> NavState:
     )
 
 
+def brief_from_observation(obs) -> dict | None:
+    """The mission brief a planner is told (plumesim.mission.brief.MISSION_FIELDS) from a ``tasks``
+    observation's ``area``, ``flow_dir_prior``, ``mission_speed`` and ``mission_depth``; None when
+    the observation has no brief."""
+    if "area" not in obs:
+        return None
+    return brief_from_array(obs["area"], obs["flow_dir_prior"][0], obs["mission_speed"][0], obs["mission_depth"][0])
+
+
 class PlannerPolicy:
     """Planner -> guidance -> autopilots, as ``policy(time_step) -> action``.
 
@@ -60,9 +72,17 @@ class PlannerPolicy:
         sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
             sensors' positions are computed from the navigation pose, as a vehicle does;
             default the scenario's (``scenario.chem_sensor``).
-        scenario: the mission's scenario (``env.task.scenario``): the planner's area, speed
-            and depth are taken from it (plumesim.mission.scenarios.planner_config_for_scenario),
-            and its chemical sensors' mounting; default the ``straight`` scenario's values.
+        scenario: the mission's scenario (``env.task.scenario``): its chemical sensors' mounting, and
+            the planner's brief until an episode starts; default the ``straight`` scenario's values.
+
+    At the first time step of each episode the planner takes the mission brief of the observation
+    (area, prior f_dir, speed, depth: :func:`brief_from_observation`), as a learning agent would:
+    a random task's episodes each brief their own.
+
+    Raises:
+        ValueError: an unknown strategy or a bad control step.
+        TypeError: ``scenario`` is not a Scenario.
+        ConfigError: ``planner_config`` sets a brief field to another value than the scenario's.
     """
 
     def __init__(
@@ -128,9 +148,20 @@ class PlannerPolicy:
             right_xy=(right[0], right[1]),
         )
 
+    def take_brief(self, obs) -> None:
+        """Fly the planner on the mission brief of observation ``obs`` (a new config only when it changed)."""
+        brief = brief_from_observation(obs)
+        if brief is None:
+            return
+        current = self.planner.config
+        changes = {name: value for name, value in brief.items() if getattr(current, name) != value}
+        if changes:
+            self.planner.configure(dataclasses.replace(current, **changes))
+
     def __call__(self, time_step) -> np.ndarray:
         if time_step.first():
             self.reset()
+            self.take_brief(time_step.observation)
         obs = time_step.observation
         out = self.planner.step(self.planner_input(obs))
         self.last_output = out

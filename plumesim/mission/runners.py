@@ -32,7 +32,9 @@ import numbers
 from typing import Any, Callable, Mapping
 
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
-from plumesim.mission.scenarios import MISSION_FIELDS, Scenario, get_scenario, planner_config_for_scenario
+from plumesim.mission.brief import MISSION_FIELDS, planner_config_for_scenario
+from plumesim.mission.registry import get_scenario
+from plumesim.mission.scenarios import Scenario
 from plumesim.planner import config_class
 from plumesim.validation import ConfigError
 

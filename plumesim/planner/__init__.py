@@ -17,6 +17,7 @@ whose ``command`` (a :class:`~plumesim.gnc.guidance.LineCommand` or
 
 from __future__ import annotations
 
+from plumesim.planner.blind import BlindConfig, BlindPlanner
 from plumesim.planner.config import FlowMothConfig, FlowSensorConfig, PlannerConfig
 from plumesim.planner.flow_moth import FLOW_TRANSITIONS, FlowSensor, FlowSensorPlanner
 from plumesim.planner.fsm import DUAL_TRANSITIONS, BasePlanner, Coordinator, DualSensorPlanner
@@ -40,6 +41,8 @@ __all__ = [
     "RobustPlannerConfig",
     "FlowMothConfig",
     "FlowSensorConfig",
+    "BlindConfig",
+    "BlindPlanner",
     "PlannerInput",
     "PlannerOutput",
     "PlannerLog",
@@ -66,8 +69,9 @@ __all__ = [
     "config_class",
 ]
 
-PLANNERS = {"dual": DualSensorPlanner, "dual_robust": RobustDualPlanner, "flow": FlowSensorPlanner}
-"""Every strategy by name: the paper's (``dual``), the one past it (``dual_robust``), the baseline (``flow``)."""
+PLANNERS = {"dual": DualSensorPlanner, "dual_robust": RobustDualPlanner, "flow": FlowSensorPlanner, "blind": BlindPlanner}
+"""Every strategy by name: the paper's (``dual``), the one past it (``dual_robust``), the flow-sensor
+baseline (``flow``) and the baseline that declares without sensing (``blind``)."""
 STRATEGIES = tuple(PLANNERS)
 
 

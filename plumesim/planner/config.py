@@ -59,6 +59,12 @@ class _SharedPlannerFields:
     """Operational area [X_min, X_max] (m), sections II and IV."""
     area_y_m: tuple[float, float] = (-250.0, 250.0)
     """Operational area [Y_min, Y_max] (m), sections II and IV."""
+    area_rotation_deg: float = 0.0
+    """The area is the rectangle ``area_x_m`` x ``area_y_m`` turned by this angle about the world origin (deg, CCW)."""
+    assumed_flow_dir_deg: float = 0.0
+    """f_dir, the assumed direction of plume development (deg, world CCW from +x): the plume frame's
+    x axis (III.A), in which every rule works (plumesim.planner.frame). The flow baseline steers by
+    its measured flow and lays out the area in this frame."""
     speed_mps: float = 2.0
     """Commanded speed v_c (m/s), constant in every behaviour (sections III.A, IV)."""
     depth_m: float = 10.0
@@ -75,6 +81,10 @@ class _SharedPlannerFields:
     """Movement direction relative to the down-flow direction during down-flow search (deg); paper silent: the mirror of the up-flow value."""
     find_start_mode: str = "up"
     """'up' or 'down': the search starts up-flow (the first detection of section IV implies it)."""
+    find_min_leg_m: float = 40.0
+    """Find-Plume switches between up- and down-flow search where the area across the flow is
+    shorter than this (m), as well as at the area's up- and down-flow ends (paper silent: its area
+    is a rectangle along f_dir, whose width across the flow never shrinks). Two turning circles."""
 
     # --- Track-In, Track-Out (sections III.B-C) ----------------------------------------
     d_t_m: float = 5.0
@@ -98,6 +108,8 @@ class _SharedPlannerFields:
     def _validate_shared(self) -> None:
         check_interval(self, "area_x_m", self.area_x_m)
         check_interval(self, "area_y_m", self.area_y_m)
+        check_range(self, "area_rotation_deg", self.area_rotation_deg, -360.0, 360.0)
+        check_range(self, "assumed_flow_dir_deg", self.assumed_flow_dir_deg, -360.0, 360.0)
         check_positive(self, "speed_mps", self.speed_mps)
         check_nonnegative(self, "depth_m", self.depth_m)
         check_vector(self, "return_xy", self.return_xy, 2)
@@ -105,6 +117,7 @@ class _SharedPlannerFields:
         check_range(self, "find_offset_up_deg", self.find_offset_up_deg, 0.0, 180.0, low_open=True, high_open=True)
         check_range(self, "find_offset_down_deg", self.find_offset_down_deg, 0.0, 180.0, low_open=True, high_open=True)
         check_choice(self, "find_start_mode", self.find_start_mode, ("up", "down"))
+        check_positive(self, "find_min_leg_m", self.find_min_leg_m)
         check_positive(self, "d_t_m", self.d_t_m)
         check_positive(self, "d_o_m", self.d_o_m)
         check_positive(self, "d_r_m", self.d_r_m)
@@ -116,8 +129,6 @@ class _SharedPlannerFields:
 class PlannerConfig(_SharedPlannerFields):
     """The dual-sensor moth-inspired planner (seed paper, sections III and IV)."""
 
-    assumed_flow_dir_deg: float = 0.0
-    """The assumed direction of plume development f_dir (deg, world CCW from +x): the x axis (III.A)."""
     initial_cl_dir_deg: float | None = None
     """A prior CL_dir (deg, world); None runs the adaptive plume-mapping sub-behaviour (III.B)."""
     d_f_m: float = 10.0
@@ -154,7 +165,6 @@ class PlannerConfig(_SharedPlannerFields):
     def validate(self):
         self._validate_shared()
         check_choice(self, "source_estimator", self.source_estimator, self.source_estimators())
-        check_range(self, "assumed_flow_dir_deg", self.assumed_flow_dir_deg, -360.0, 360.0)
         if self.initial_cl_dir_deg is not None:
             check_range(self, "initial_cl_dir_deg", self.initial_cl_dir_deg, -360.0, 360.0)
         check_positive(self, "d_f_m", self.d_f_m)

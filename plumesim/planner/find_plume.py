@@ -10,6 +10,13 @@ the up-flow direction, i.e. ``Delta_psi_up = 180 - 80 = 100`` deg from ``f_dir``
 search at ``find_offset_down_deg`` from the down-flow direction. The search switches to
 down-flow at X_min and back to up-flow at X_max.
 
+Everything is in the plume frame (x along f_dir, plumesim.planner.frame), where the paper's area
+is the rectangle [X_min, X_max] x [Y_min, Y_max]. An area in any other orientation is a convex
+polygon there, and the same rules read it where the vehicle is: Y_min and Y_max are the ends of
+the polygon's chord across the flow at the vehicle's x (so a leg reverses at whichever edge it
+meets), X_min and X_max the up- and down-flow ends of the part of the polygon at least
+``find_min_leg_m`` wide. For the paper's rectangle these are its own four numbers.
+
 From the paper's start (500, -250) this heads 100 deg (CCW from +x), toward +y and slightly
 up-flow, which is the course that reaches the paper's first detection (452.6, -21.3) at 120 s.
 The dual-sensor planner's ``f_dir`` is the x axis (III.A); the baseline's is its measured flow.
@@ -19,10 +26,42 @@ from __future__ import annotations
 
 import math
 
+from plumesim.geometry import ConvexArea
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.types import FIND_PLUME, PlannerInput
 
-__all__ = ["FindPlume"]
+__all__ = ["FindPlume", "searchable_x_range"]
+
+
+def searchable_x_range(area: ConvexArea, min_width_m: float) -> tuple[float, float]:
+    """The x interval over which ``area`` is at least ``min_width_m`` wide across y.
+
+    The width of a convex polygon is a concave, piecewise linear function of x with its breaks at
+    the vertices; where the polygon is nowhere that wide, its widest x (both ends).
+    """
+    xs = sorted({float(x) for x in area.vertices[:, 0]})
+    widths = []
+    for x in xs:
+        lo, hi = area.chord_y(x)
+        widths.append(hi - lo)
+    best = max(range(len(xs)), key=lambda i: widths[i])
+    if widths[best] < min_width_m:
+        return (xs[best], xs[best])
+
+    def crossing(i: int, j: int) -> float:
+        """Where the width between breaks i (below the minimum) and j (at or above it) reaches it."""
+        t = (min_width_m - widths[i]) / (widths[j] - widths[i])
+        return xs[i] + t * (xs[j] - xs[i])
+
+    i = best
+    while i > 0 and widths[i - 1] >= min_width_m:
+        i -= 1
+    low = xs[i] if i == 0 else crossing(i - 1, i)
+    j = best
+    while j < len(xs) - 1 and widths[j + 1] >= min_width_m:
+        j += 1
+    high = xs[j] if j == len(xs) - 1 else crossing(j + 1, j)
+    return (low, high)
 
 
 class FindPlume(Behaviour):
@@ -31,16 +70,25 @@ class FindPlume(Behaviour):
     name = FIND_PLUME
     outcomes = ("detected",)
 
-    def __init__(self, *, area_x_m, area_y_m, find_offset_up_deg: float, find_offset_down_deg: float):
-        self.x_min, self.x_max = (float(v) for v in area_x_m)
-        self.y_min, self.y_max = (float(v) for v in area_y_m)
+    def __init__(self, *, area: ConvexArea, find_offset_up_deg: float, find_offset_down_deg: float, min_leg_m: float):
+        self.area = area
+        """The operational area in the plume frame."""
+        self.x_min, self.x_max = searchable_x_range(area, min_leg_m)
+        self._x_bounds = area.bounds[0]
         self.delta_up_rad = math.pi - math.radians(find_offset_up_deg)
         self.delta_down_rad = math.radians(find_offset_down_deg)
         self._flow_basis: float | None = None
         self._command_dir: float | None = None
 
-    def _eta_sign(self, y: float, previous: int) -> int:
-        eta = 0.5 * (self.y_max + self.y_min) - y
+    def y_edges(self, x: float) -> tuple[float, float]:
+        """(Y_min, Y_max): the area's chord across the flow at ``x`` (at its nearest end beyond it)."""
+        lo, hi = self._x_bounds
+        return self.area.chord_y(min(max(x, lo), hi))
+
+    def eta_sign(self, x: float, y: float, previous: int) -> int:
+        """sign(eta), eta = 0.5 (Y_max + Y_min) - y at (x, y) (section II); ``previous`` where eta is 0."""
+        y_min, y_max = self.y_edges(x)
+        eta = 0.5 * (y_max + y_min) - y
         return previous if eta == 0.0 else (1 if eta > 0.0 else -1)
 
     def heading(self, ctx: PlannerContext) -> float:
@@ -62,7 +110,7 @@ class FindPlume(Behaviour):
             ctx.find_toward_xy = None
             ctx.find_sign = 1 if target_y >= inp.position_xy[1] else -1
             return self._issue(ctx, f"search {ctx.find_mode}-flow toward the plume just left, sign = {ctx.find_sign:+d}")
-        ctx.find_sign = self._eta_sign(inp.position_xy[1], ctx.find_sign)
+        ctx.find_sign = self.eta_sign(inp.position_xy[0], inp.position_xy[1], ctx.find_sign)
         return self._issue(ctx, f"search {ctx.find_mode}-flow, sign(eta) = {ctx.find_sign:+d}")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
@@ -79,11 +127,13 @@ class FindPlume(Behaviour):
             if (y >= high and ctx.find_sign > 0) or (y <= low and ctx.find_sign < 0):
                 ctx.find_sign = -ctx.find_sign
                 reasons.append("reached the edge of the re-mapping search: leg reversed")
-        elif y >= self.y_max or y <= self.y_min:
-            sign = self._eta_sign(y, ctx.find_sign)
-            if sign != ctx.find_sign:
-                ctx.find_sign = sign
-                reasons.append(f"reached the {'Y_max' if y >= self.y_max else 'Y_min'} edge: leg reversed")
+        else:
+            y_min, y_max = self.y_edges(x)
+            if y >= y_max or y <= y_min:
+                sign = self.eta_sign(x, y, ctx.find_sign)
+                if sign != ctx.find_sign:
+                    ctx.find_sign = sign
+                    reasons.append(f"reached the {'Y_max' if y >= y_max else 'Y_min'} edge: leg reversed")
         if ctx.find_mode == "up" and x <= self.x_min:
             ctx.find_mode = "down"
             reasons.append("reached X_min: down-flow search")

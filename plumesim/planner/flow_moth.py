@@ -108,15 +108,15 @@ class FlowSensorPlanner(BasePlanner):
 
     def _new_context(self) -> PlannerContext:
         ctx = self._base_context(replan_threshold_rad=math.radians(self.config.replan_threshold_deg))
-        # Until a flow is measured the x axis stands in for it (the assumed development direction).
+        # Until a flow is measured f_dir (the plume frame's x axis) stands in for it.
         ctx.flow_dir_rad = 0.0
         ctx.reference_dir_rad = math.pi
         return ctx
 
     @property
     def flow_estimate_xy(self) -> tuple[float, float] | None:
-        """The filtered measured current (m/s), None before the first measurement."""
-        return None if self._flow_filtered is None else (float(self._flow_filtered[0]), float(self._flow_filtered[1]))
+        """The filtered measured current (m/s, world), None before the first measurement."""
+        return None if self._flow_filtered is None else self.frame.to_world(self._flow_filtered)
 
     def _before_step(self, inp: PlannerInput) -> None:
         if inp.flow_xy is None:

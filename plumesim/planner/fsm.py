@@ -31,11 +31,13 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
+from plumesim.geometry import ConvexArea, rectangle_corners
 from plumesim.gnc.guidance import GuidanceCommand
 from plumesim.planner.config import PlannerConfig
 from plumesim.planner.context import Behaviour, PlannerContext
 from plumesim.planner.declare_source import DeclareSource, LcdpSClusterRule, Return
 from plumesim.planner.find_plume import FindPlume
+from plumesim.planner.frame import PlumeFrame
 from plumesim.planner.reacquire import Reacquire
 from plumesim.planner.track_in import TrackIn
 from plumesim.planner.track_out import TrackOut
@@ -51,7 +53,7 @@ from plumesim.planner.types import (
     PlannerOutput,
 )
 
-__all__ = ["Coordinator", "BasePlanner", "DualSensorPlanner", "DUAL_TRANSITIONS"]
+__all__ = ["Coordinator", "BasePlanner", "DualSensorPlanner", "DUAL_TRANSITIONS", "planner_area"]
 
 DUAL_TRANSITIONS: dict[tuple[str, str], str] = {
     (FIND_PLUME, "detected"): TRACK_IN,
@@ -109,16 +111,46 @@ class Coordinator:
         return self.transitions[(behaviour, outcome)]
 
 
+def planner_area(config) -> ConvexArea:
+    """The operational area of a planner config in the world: the rectangle ``area_x_m`` x ``area_y_m``
+    turned by ``area_rotation_deg`` about the world origin."""
+    return ConvexArea(rectangle_corners(config.area_x_m, config.area_y_m, math.radians(config.area_rotation_deg)))
+
+
 class BasePlanner:
-    """What every planner does each cycle: observe, step the active behaviour, hand over on outcomes."""
+    """What every planner does each cycle: observe, step the active behaviour, hand over on outcomes.
+
+    The behaviours work in the plume frame of ``config.assumed_flow_dir_deg`` (:mod:`plumesim.planner.frame`):
+    each input is turned into it, each command, estimate and log record back into the world.
+    """
 
     strategy = ""
     uses_flow_sensor = False
     """Whether the planner reads ``PlannerInput.flow_xy`` (only the baseline has a flow sensor)."""
 
     def __init__(self, config):
-        self.config = config
         self.log = PlannerLog()
+        self._take(config)
+        self.reset()
+
+    def _take(self, config) -> None:
+        self.config = config
+        self.frame = PlumeFrame(math.radians(config.assumed_flow_dir_deg))
+        self.area = planner_area(config).transformed(self.frame.to_plume)
+        """The operational area in the plume frame."""
+        self.log.frame = self.frame
+
+    def configure(self, config) -> None:
+        """Take ``config`` (a new mission brief: another area, speed, depth or f_dir) and forget the mission.
+
+        The log stays the same object (a recorder that holds it goes on reading it), emptied.
+
+        Raises:
+            TypeError: ``config`` is not of the planner's config class.
+        """
+        if not isinstance(config, type(self.config)):
+            raise TypeError(f"config = {config!r}: must be a {type(self.config).__name__}")
+        self._take(config)
         self.reset()
 
     # Subclasses say which behaviours, which table, and how the context starts.
@@ -134,10 +166,10 @@ class BasePlanner:
         """Find-Plume, Reacquire-Plume and Return: one implementation for both strategies."""
         cfg = self.config
         find = FindPlume(
-            area_x_m=cfg.area_x_m,
-            area_y_m=cfg.area_y_m,
+            area=self.area,
             find_offset_up_deg=cfg.find_offset_up_deg,
             find_offset_down_deg=cfg.find_offset_down_deg,
+            min_leg_m=cfg.find_min_leg_m,
         )
         reacquire = Reacquire(
             d_r_m=cfg.d_r_m,
@@ -146,7 +178,7 @@ class BasePlanner:
             record_lcdp_s=record_lcdp_s,
             forget_on_exhausted=forget_on_exhausted,
         )
-        return find, reacquire, Return(return_xy=cfg.return_xy)
+        return find, reacquire, Return(return_xy=self.frame.to_plume(cfg.return_xy))
 
     def _base_context(self, **kwargs) -> PlannerContext:
         cfg = self.config
@@ -175,13 +207,31 @@ class BasePlanner:
     def declared(self) -> bool:
         return self.context.source_estimate_xy is not None
 
+    @property
+    def source_estimate_xy(self) -> tuple[float, float] | None:
+        """The declared source position in the world (None before a declaration)."""
+        estimate = self.context.source_estimate_xy
+        return None if estimate is None else self.frame.to_world(estimate)
+
     def step(self, inp: PlannerInput) -> PlannerOutput:
-        """One planning cycle (call every 0.1 s, once per chemical sample)."""
+        """One planning cycle (call every 0.1 s, once per chemical sample).
+
+        Args:
+            inp: the cycle's observation, in the world frame.
+
+        Returns:
+            The guidance command to follow (world frame) and the declaration, if any.
+
+        Raises:
+            TypeError: ``inp`` is not a :class:`PlannerInput`.
+            ValueError: its time goes back.
+        """
         if not isinstance(inp, PlannerInput):
             raise TypeError(f"inp = {inp!r}: must be a PlannerInput")
         if self._last_time is not None and inp.time_s < self._last_time:
             raise ValueError(f"PlannerInput.time_s = {inp.time_s!r}: must not go back (last {self._last_time!r})")
         self._last_time = inp.time_s
+        inp = self.frame.input_to_plume(inp)
         ctx = self.context
         ctx.observe(inp)
         self._before_step(inp)
@@ -205,14 +255,14 @@ class BasePlanner:
         else:
             raise RuntimeError(f"more than {_MAX_HANDOVERS} hand-overs in one cycle at t = {inp.time_s}")
         if new_command is not None:
-            self._command = new_command
-            self.log.command(inp.time_s, self._active.name, ctx.sub_behaviour, new_command)
+            self._command = self.frame.command_to_world(new_command)
+            self.log.command(inp.time_s, self._active.name, ctx.sub_behaviour, self._command)
         return PlannerOutput(
             command=self._command,
             new_command=new_command is not None,
             behaviour=self._active.name,
             declared=self.declared,
-            source_estimate_xy=ctx.source_estimate_xy,
+            source_estimate_xy=self.source_estimate_xy,
             sub_behaviour=ctx.sub_behaviour,
         )
 
@@ -239,7 +289,8 @@ class DualSensorPlanner(BasePlanner):
     def _new_context(self) -> PlannerContext:
         cfg = self.config
         ctx = self._base_context()
-        ctx.flow_dir_rad = math.radians(cfg.assumed_flow_dir_deg)
+        ctx.flow_dir_rad = 0.0  # f_dir is the plume frame's x axis
         if cfg.initial_cl_dir_deg is not None:
-            ctx.reference_dir_rad = ctx.prior_reference_dir_rad = math.radians(cfg.initial_cl_dir_deg)
+            prior = self.frame.heading_to_plume(math.radians(cfg.initial_cl_dir_deg))
+            ctx.reference_dir_rad = ctx.prior_reference_dir_rad = prior
         return ctx

@@ -88,7 +88,7 @@ import math
 
 import numpy as np
 
-from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
+from plumesim.geometry import ConvexArea, from_local, signed_offset, to_local, wrap_angle
 from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import (
@@ -246,8 +246,10 @@ class GuardedDeclareSource(Behaviour):
     name = DECLARE_SOURCE
     outcomes = ("candidate", "not_declared", "wrong_cl_dir", "drifting", "weak_plume")
 
-    def __init__(self, cfg: RobustPlannerConfig):
+    def __init__(self, cfg: RobustPlannerConfig, area: ConvexArea):
         self.cfg = cfg
+        self.area = area
+        """The operational area in the plume frame."""
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         cfg = self.cfg
@@ -293,7 +295,7 @@ class GuardedDeclareSource(Behaviour):
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
         x, y = estimate.xy
-        if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
+        if not self.area.contains(estimate.xy):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
         ctx.candidate = {
             "estimate_xy": estimate.xy,
@@ -445,7 +447,7 @@ class RobustDualPlanner(DualSensorPlanner):
         cfg = self.config
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
-        declare = GuardedDeclareSource(cfg)
+        declare = GuardedDeclareSource(cfg, self.area)
         verify = Verify(cfg)
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
         return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)

@@ -1,6 +1,6 @@
 """What goes into a planner, what comes out, and the structured log of what it decided.
 
-A planner sees only what a real vehicle has (DESIGN.md): time, its navigation position and
+A planner sees only what a real vehicle has: time, its navigation position and
 heading, the two chemical readings with their detection flags, and, for the flow-sensor
 baseline only, a measured current. It never reads the plume, the flow field or the source.
 """
@@ -180,7 +180,10 @@ def _point(xy) -> list[float]:
 
 
 class PlannerLog:
-    """Everything a planner decides, in order, as plain JSON-ready records.
+    """Everything a planner decides, in order, as plain JSON-ready records, in the world frame.
+
+    The behaviours record in the plume frame; ``frame`` (a :class:`plumesim.planner.frame.PlumeFrame`,
+    None for the world itself) turns every point and direction back into the world as it is recorded.
 
     - ``transitions``: behaviour changes ``{time_s, position_xy, source, target, outcome, reason}``;
     - ``sub_transitions``: Track-In sub-behaviour changes (mapping -> right/left, right <-> left);
@@ -194,8 +197,15 @@ class PlannerLog:
     - ``mappings``: ``{time_s, position_xy}`` each time the plume mapping started (III.B).
     """
 
-    def __init__(self):
+    def __init__(self, frame=None):
+        self.frame = frame
         self.clear()
+
+    def _pt(self, xy) -> list[float]:
+        return _point(xy if self.frame is None else self.frame.to_world(xy))
+
+    def _dir_deg(self, direction_rad: float) -> float:
+        return math.degrees(direction_rad if self.frame is None else self.frame.heading_to_world(direction_rad))
 
     def clear(self) -> None:
         self.transitions: list[dict] = []
@@ -213,7 +223,7 @@ class PlannerLog:
         self.transitions.append(
             {
                 "time_s": float(time_s),
-                "position_xy": _point(position_xy),
+                "position_xy": self._pt(position_xy),
                 "source": source,
                 "target": target,
                 "outcome": outcome,
@@ -223,23 +233,24 @@ class PlannerLog:
 
     def sub_transition(self, time_s, position_xy, source, target, reason) -> None:
         self.sub_transitions.append(
-            {"time_s": float(time_s), "position_xy": _point(position_xy), "source": source, "target": target, "reason": reason}
+            {"time_s": float(time_s), "position_xy": self._pt(position_xy), "source": source, "target": target, "reason": reason}
         )
 
     def command(self, time_s, behaviour, sub_behaviour, command: GuidanceCommand) -> None:
+        """Record a new guidance command, given in the world frame (as the planner hands it to the guidance)."""
         self.commands.append(
             {"time_s": float(time_s), "behaviour": behaviour, "sub_behaviour": sub_behaviour, "command": command_to_dict(command)}
         )
 
     def lt_point(self, time_s, position_xy, kind: str) -> None:
-        self.lt_points.append({"time_s": float(time_s), "position_xy": _point(position_xy), "kind": kind})
+        self.lt_points.append({"time_s": float(time_s), "position_xy": self._pt(position_xy), "kind": kind})
 
     def cl_estimate(self, time_s, cl_dir_rad, slope, n_points, status, source) -> None:
         cl_angle = math.degrees(math.atan(slope)) if slope is not None else None
         self.cl_estimates.append(
             {
                 "time_s": float(time_s),
-                "cl_dir_deg": math.degrees(cl_dir_rad),
+                "cl_dir_deg": self._dir_deg(cl_dir_rad),
                 "cl_angle_deg": cl_angle,
                 "slope": None if slope is None else float(slope),
                 "n_points": int(n_points),
@@ -249,16 +260,16 @@ class PlannerLog:
         )
 
     def forget(self, time_s, position_xy, reason: str) -> None:
-        self.forgets.append({"time_s": float(time_s), "position_xy": _point(position_xy), "reason": reason})
+        self.forgets.append({"time_s": float(time_s), "position_xy": self._pt(position_xy), "reason": reason})
 
     def mapping(self, time_s, position_xy) -> None:
-        self.mappings.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
+        self.mappings.append({"time_s": float(time_s), "position_xy": self._pt(position_xy)})
 
     def lcdp(self, time_s, position_xy) -> None:
-        self.lcdps.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
+        self.lcdps.append({"time_s": float(time_s), "position_xy": self._pt(position_xy)})
 
     def add_lcdp_s(self, time_s, position_xy) -> None:
-        self.lcdp_s.append({"time_s": float(time_s), "position_xy": _point(position_xy)})
+        self.lcdp_s.append({"time_s": float(time_s), "position_xy": self._pt(position_xy)})
 
     def declare(
         self,
@@ -276,14 +287,14 @@ class PlannerLog:
     ) -> None:
         self.declaration = {
             "time_s": float(time_s),
-            "estimate_xy": _point(estimate_xy),
-            "points_xy": [_point(p) for p in points_xy],
+            "estimate_xy": self._pt(estimate_xy),
+            "points_xy": [self._pt(p) for p in points_xy],
             "span_m": float(span_m),
             "rule": rule,
             "estimator": estimator,
-            "cl_dir_deg": math.degrees(cl_dir_rad),
+            "cl_dir_deg": self._dir_deg(cl_dir_rad),
             "radius_m": None if radius_m is None else float(radius_m),
-            "lcdp_s_all": [_point(p) for p in lcdp_s_all],
+            "lcdp_s_all": [self._pt(p) for p in lcdp_s_all],
             "peak_gain": None if peak_gain is None else float(peak_gain),
         }
 

@@ -11,7 +11,7 @@ gym = pytest.importorskip("gymnasium")
 import plumesim.gym as pgym  # noqa: E402
 import tasks  # noqa: E402
 from plumesim.mission.policy import PlannerPolicy  # noqa: E402
-from plumesim.mission.scenarios import get_scenario  # noqa: E402
+from plumesim.mission.registry import get_scenario  # noqa: E402
 from plumesim.render import RenderConfig  # noqa: E402
 
 TINY = RenderConfig(width_px=160, height_px=120, view="overview", max_particles_overview=500, hud=False)
@@ -19,7 +19,7 @@ TINY = RenderConfig(width_px=160, height_px=120, view="overview", max_particles_
 
 def quick(name="straight", **changes):
     """The scenario with a short spin-up (a reset then costs a few tenths of a second, not ~1 s)."""
-    return dataclasses.replace(get_scenario(name), **{"spin_up_s": 60.0, **changes})
+    return dataclasses.replace(get_scenario(name), **{"spin_up_s": 60.0, "allow_short_spin_up": True, **changes})
 
 
 def test_one_id_per_task():

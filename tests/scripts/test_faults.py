@@ -16,9 +16,9 @@ _WRITE = """
 import resource, signal, sys
 from plumesim.mission.kinematic import run_kinematic_mission
 from plumesim.evaluation.outputs import write_mission_outputs
-from plumesim.mission.scenarios import get_scenario
+from plumesim.mission.registry import get_scenario
 import dataclasses
-scenario = dataclasses.replace(get_scenario("straight"), time_limit_s=60.0, spin_up_s=30.0)
+scenario = dataclasses.replace(get_scenario("straight"), time_limit_s=60.0, spin_up_s=30.0, allow_short_spin_up=True)
 summary, recorder = run_kinematic_mission(scenario, "dual", 0)
 limit = int(sys.argv[2])
 if limit:
@@ -90,7 +90,7 @@ def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
     # without the parent-death watch the workers fly on that long after the batch died.
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
                "--seeds", "0-3", "--backend", "local", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
     )
@@ -133,7 +133,7 @@ def test_ray_tasks_are_cancelled_on_sigint(tmp_path):
     # check below looked for tasks named _run_one, which no longer exist, so it always passed.
     command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
                "--seeds", "0-7", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
     )

@@ -8,11 +8,11 @@ import pytest
 
 import tasks
 from plumesim.evaluation.batch import MissionSpec
+from plumesim.mission.registry import get_scenario
 from plumesim.mission.runners import _mujoco_configs, mujoco_runner
-from plumesim.mission.scenarios import get_scenario
 from plumesim.validation import ConfigError
 
-QUICK = dataclasses.replace(get_scenario("straight"), spin_up_s=30.0)
+QUICK = dataclasses.replace(get_scenario("straight"), spin_up_s=30.0, allow_short_spin_up=True)
 
 
 def _fly(n, **kwargs):
@@ -48,7 +48,12 @@ def test_the_mujoco_runner_takes_vehicle_timestep_s():
     spec = MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("vehicle.timestep_s", 0.02),))
     assert _mujoco_configs(spec)["timestep_s"] == 0.02
     assert _mujoco_configs(MissionSpec(task="straight", strategy="dual", seed=0))["timestep_s"] == 0.01
-    short = (("scenario.spin_up_s", 10.0), ("scenario.time_limit_s", 2.0), ("vehicle.timestep_s", 0.02))
+    short = (
+        ("scenario.spin_up_s", 10.0),
+        ("scenario.allow_short_spin_up", True),
+        ("scenario.time_limit_s", 2.0),
+        ("vehicle.timestep_s", 0.02),
+    )
     row = mujoco_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=short), make_env=tasks.load)
     assert row["sim_time_s"] == pytest.approx(2.0)
     with pytest.raises(ConfigError, match=r"VehicleConfig\.timestep_s = 0\.05: must be in \[0\.0005, 0\.02\]"):

@@ -13,12 +13,12 @@ from plumesim.fields.flow import UniformFlow
 from plumesim.gnc.control import Autopilot
 from plumesim.mission.missions import run_mission
 from plumesim.mission.policy import PlannerPolicy, nav_from_observation
-from plumesim.mission.scenarios import get_scenario
+from plumesim.mission.registry import get_scenario
 
 
 def _quick(name, **changes):
     """The named scenario with a short spin-up, for tests that only need a few steps."""
-    return dataclasses.replace(get_scenario(name), spin_up_s=changes.pop("spin_up_s", 60.0), **changes)
+    return dataclasses.replace(get_scenario(name), spin_up_s=changes.pop("spin_up_s", 60.0), allow_short_spin_up=True, **changes)
 
 
 def _random_actions(env, rng, n):
@@ -28,11 +28,14 @@ def _random_actions(env, rng, n):
     return [rng.uniform(low, high) for _ in range(n)]
 
 
-def test_all_tasks_are_the_papers_three_and_the_stress_test():
-    assert tasks.ALL_TASKS == ("straight", "meander", "dynamic", "dynamic_strong")
+def test_all_tasks_are_the_papers_three_the_stress_test_and_their_random_twins():
+    paper = ("straight", "meander", "dynamic", "dynamic_strong")
+    assert tasks.ALL_TASKS == paper + tuple(f"random_{name}" for name in paper)
     assert tasks.SUITE.tagged("paper").keys() == {"straight", "meander", "dynamic"}
+    assert tasks.SUITE.tagged("stress").keys() == {"dynamic_strong"}
+    assert tasks.SUITE.tagged("random").keys() == {f"random_{name}" for name in paper}
     with pytest.raises(
-        ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic', 'dynamic_strong'"
+        ValueError, match=r"task_name = 'swim': must be one of 'straight', 'meander', 'dynamic', 'dynamic_strong', 'random_"
     ):
         tasks.load("swim")
 
@@ -45,7 +48,7 @@ def test_task_conforms_to_its_specs(name, seed):
     obs_spec = env.observation_spec()
     assert list(obs_spec) == list(ts.observation) == [
         "chem_left", "chem_right", "chem_detected", "position", "heading", "velocity", "depth", "time",
-        "current", "attitude", "angular_velocity", "speed",
+        "current", "attitude", "angular_velocity", "speed", "area", "flow_dir_prior", "mission_speed", "mission_depth",
     ]  # fmt: skip
     action_spec = env.action_spec()
     assert isinstance(action_spec, specs.BoundedArray) and action_spec.shape == (6,)
@@ -278,7 +281,7 @@ def test_a_renamed_scenario_loads_and_flies_as_the_original(seed):
         flights[name] = (recorder.arrays()["position_xy"], summary)
     np.testing.assert_array_equal(flights["meander"][0], flights["renamed"][0])
     assert len(flights["renamed"][0]) == 200 and flights["renamed"][1]["task"] == "renamed"
-    straight = dataclasses.replace(get_scenario("straight"), name="renamed", spin_up_s=60.0)
+    straight = dataclasses.replace(get_scenario("straight"), name="renamed", spin_up_s=60.0, allow_short_spin_up=True)
     env = tasks.load("straight", seed=seed, scenario=straight, time_limit=1.0)
     run_mission(env, PlannerPolicy("dual", scenario=straight), task="renamed", strategy="dual", seed=seed)
     assert not env.physics.plume.frozen and isinstance(env.physics.plume.flow, UniformFlow)
@@ -300,7 +303,7 @@ def test_observation_reward_and_termination_are_the_accessors_numbers_bit_for_bi
     # The observation's scalars are views of one array, the reward and the area test read the
     # position as two floats: the numbers of the forms they replace, each its own array.
     scn = _quick("dynamic", area_margin_m=5.0)
-    env = tasks.load("dynamic", seed=seed, scenario=scn)
+    env = tasks.load("dynamic", seed=seed, scenario=scn, reward="distance")
     ts = env.reset()
     ph, task = env.physics, env.task
     for action in _random_actions(env, np.random.default_rng(seed), 40):

@@ -10,13 +10,13 @@ import pytest
 
 import tasks
 from plumesim.fields.flow import UniformFlow
-from plumesim.mission.scenarios import get_scenario
+from plumesim.mission.registry import get_scenario
 from plumesim.validation import ConfigError
 from tasks import plume_tracing
 
 
 def _quick(name="straight", **changes):
-    return dataclasses.replace(get_scenario(name), spin_up_s=changes.pop("spin_up_s", 20.0), **changes)
+    return dataclasses.replace(get_scenario(name), spin_up_s=changes.pop("spin_up_s", 20.0), allow_short_spin_up=True, **changes)
 
 
 @pytest.mark.parametrize(

@@ -9,13 +9,13 @@ import tasks
 from plumesim.benchmarks.mission import CATEGORIES, breakdown, format_table, plume_free_realtime_cap, spin_up_times
 from plumesim.mission.missions import run_mission
 from plumesim.mission.policy import PlannerPolicy
-from plumesim.mission.scenarios import get_scenario
+from plumesim.mission.registry import get_scenario
 from plumesim.vehicle import hydrodynamics
 
 
 def _mission(task="dynamic", seed=3):
     # A short spin-up and time limit: 150 control steps of a live plume in a time-varying current.
-    scenario = dataclasses.replace(get_scenario(task), spin_up_s=30.0, time_limit_s=15.0)
+    scenario = dataclasses.replace(get_scenario(task), spin_up_s=30.0, allow_short_spin_up=True, time_limit_s=15.0)
     env = tasks.load(task, seed=seed, scenario=scenario)
     policy = PlannerPolicy("dual", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     return env, policy

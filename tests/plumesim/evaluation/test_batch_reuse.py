@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from plumesim.evaluation.batch import MissionSpec, expand_batch, plan_jobs, run_batch
-from plumesim.mission import scenarios
+from plumesim.mission import registry, scenarios
 from plumesim.mission.runners import kinematic_runner
 
 TIMING = ("wall_time_s",)
@@ -59,8 +59,8 @@ def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, devel
 
 
 def test_a_reused_plume_is_a_copy_the_mission_cannot_spoil():
-    scn = scenarios.get_scenario("dynamic")
-    short = scenarios.dataclasses.replace(scn, spin_up_s=100.0)
+    scn = registry.get_scenario("dynamic")
+    short = scenarios.dataclasses.replace(scn, spin_up_s=100.0, allow_short_spin_up=True)
     with scenarios.reusing_plumes():
         a = short.build_plume(4)
         a.step(5.0)
@@ -73,7 +73,7 @@ def test_a_reused_plume_is_a_copy_the_mission_cannot_spoil():
     b.step(5.0), c.step(5.0)  # and they go on alike: the flow's random stream was copied too
     np.testing.assert_array_equal(b.positions, c.positions)
     assert not np.array_equal(np.sort(other.positions[:, 1]), np.sort(c.positions[:, 1])[: other.n_particles])
-    assert scenarios.SCENARIOS["straight"].plume_key(np.random.SeedSequence(1)) is None  # not a cacheable seed
+    assert registry.SCENARIOS["straight"].plume_key(np.random.SeedSequence(1)) is None  # not a cacheable seed
 
 
 def test_jobs_group_the_missions_of_one_plume_longest_first():

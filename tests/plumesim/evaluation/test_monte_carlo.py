@@ -18,7 +18,7 @@ from plumesim.mission.runners import mujoco_runner, split_overrides
 
 SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "monte_carlo.py"
 # Short missions of the real MuJoCo vehicle: a 60 s plume spin-up and a 40 s time limit.
-QUICK = ["--set", "scenario.time_limit_s=40", "--set", "scenario.spin_up_s=60"]
+QUICK = ["--set", "scenario.time_limit_s=40", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]
 
 
 def _command(out, backend, seeds="0-7", extra=()):
@@ -101,7 +101,10 @@ def test_bad_arguments_exit_2(tmp_path):
 def test_overrides_reach_the_mission_and_unknown_ones_are_refused():
     runner = functools.partial(mujoco_runner, make_env=tasks.load)
     spec = MissionSpec(
-        task="straight", strategy="dual", seed=0, overrides=(("scenario.time_limit_s", 5.0), ("scenario.spin_up_s", 10.0))
+        task="straight",
+        strategy="dual",
+        seed=0,
+        overrides=(("scenario.time_limit_s", 5.0), ("scenario.spin_up_s", 10.0), ("scenario.allow_short_spin_up", True)),
     )
     assert runner(spec)["sim_time_s"] == pytest.approx(5.0)
     with pytest.raises(ValueError, match=r"planner\.bogus = 1: is not a field of PlannerConfig"):
@@ -113,7 +116,12 @@ def test_overrides_reach_the_mission_and_unknown_ones_are_refused():
 @pytest.mark.slow
 def test_ray_gives_the_same_rows_as_the_local_backend(tmp_path):
     pytest.importorskip("ray", reason="the Ray backend needs the cluster extra (make test-all installs it)")
-    specs = expand_batch(["straight"], ["dual", "flow"], [0, 1], {"scenario.time_limit_s": [40.0], "scenario.spin_up_s": [60.0]})
+    specs = expand_batch(
+        ["straight"],
+        ["dual", "flow"],
+        [0, 1],
+        {"scenario.time_limit_s": [40.0], "scenario.spin_up_s": [60.0], "scenario.allow_short_spin_up": [True]},
+    )
     runner = functools.partial(mujoco_runner, make_env=tasks.load)
     local = run_batch(specs, tmp_path / "local.jsonl", runner, backend="local", workers=2, progress=False)
     remote = run_batch(specs, tmp_path / "ray.jsonl", runner, backend="ray", workers=2, progress=False)

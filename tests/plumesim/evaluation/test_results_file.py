@@ -16,7 +16,7 @@ from plumesim.evaluation.statistics import summarize
 ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / "scripts" / "monte_carlo.py"
 KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
-             "--set", "scenario.time_limit_s=60", "--set", "scenario.spin_up_s=30"]  # fmt: skip
+             "--set", "scenario.time_limit_s=60", "--set", "scenario.spin_up_s=30", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
 
 
 def _line(key, status="ok", **extra):
@@ -155,7 +155,7 @@ def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
 def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
     from plumesim.evaluation.batch import MissionSpec
 
-    overrides = (("scenario.spin_up_s", 30), ("scenario.time_limit_s", 60))
+    overrides = (("scenario.spin_up_s", 30), ("scenario.allow_short_spin_up", True), ("scenario.time_limit_s", 60))
     spec = MissionSpec(task="straight", strategy="dual", seed=0, vehicle="kinematic", overrides=overrides)
     path = tmp_path / "results.jsonl"
     path.write_text(json.dumps({"key": spec.key, **spec.to_dict(), "status": "error", "error": "RuntimeError: earlier"}) + "\n")

@@ -13,7 +13,7 @@ from plumesim.evaluation.reports import write_report
 from plumesim.mission.log import SUMMARY_KEYS, MissionRecorder, load_npz
 from plumesim.mission.runners import kinematic_runner
 
-QUICK = (("scenario.spin_up_s", 60.0), ("scenario.time_limit_s", 120.0))
+QUICK = (("scenario.spin_up_s", 60.0), ("scenario.allow_short_spin_up", True), ("scenario.time_limit_s", 120.0))
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,8 @@ import tasks  # noqa: E402
 from plumesim.fields._gridded_kernels import interpolate, interpolate_reference  # noqa: E402
 from plumesim.fields.gridded import GriddedCurrent, GriddedPlume, export_fields  # noqa: E402
 from plumesim.mission.policy import PlannerPolicy  # noqa: E402
-from plumesim.mission.scenarios import export_scenario, get_scenario  # noqa: E402
+from plumesim.mission.registry import get_scenario  # noqa: E402
+from plumesim.mission.scenario_files import export_scenario  # noqa: E402
 
 
 def _axes(rng):
@@ -151,7 +152,7 @@ def test_cf_conversions(tmp_path):
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     """A small export of the dynamic scenario (60 s spin-up) and the numbers it was made of, sampled independently."""
-    scn = dataclasses.replace(get_scenario("dynamic"), spin_up_s=60.0)
+    scn = dataclasses.replace(get_scenario("dynamic"), spin_up_s=60.0, allow_short_spin_up=True)
     x, y, z = np.arange(0.0, 101.0, 10.0), np.arange(-20.0, 21.0, 5.0), np.array([-11.0, -10.0])
     times = np.arange(0.0, 10.1, 2.5)
     folder = tmp_path_factory.mktemp("export")
@@ -205,7 +206,9 @@ def test_export_checks_its_arguments(tmp_path):
 
 def _quiet(name="straight"):
     scn = get_scenario(name)
-    return dataclasses.replace(scn, spin_up_s=0.0, chem_sensor=dataclasses.replace(scn.chem_sensor, noise_std_gpm3=0.0))
+    return dataclasses.replace(
+        scn, spin_up_s=0.0, allow_short_spin_up=True, chem_sensor=dataclasses.replace(scn.chem_sensor, noise_std_gpm3=0.0)
+    )
 
 
 def test_a_mission_flies_in_a_file_plume_and_current(tmp_path):

@@ -11,7 +11,7 @@ from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume
 from plumesim.fields.shared import PlumeView
-from plumesim.mission import scenarios
+from plumesim.mission import registry, scenarios
 from tests.plumesim.fields.test_plume import _nose_path
 
 
@@ -104,7 +104,7 @@ def test_views_out_of_step_are_refused(seed):
 
 
 def test_lockstep_hands_out_views_only_before_the_plume_moves():
-    short = scenarios.dataclasses.replace(scenarios.get_scenario("straight"), spin_up_s=100.0)
+    short = scenarios.dataclasses.replace(registry.get_scenario("straight"), spin_up_s=100.0, allow_short_spin_up=True)
     with scenarios.reusing_plumes(lockstep=True):
         a, b = short.build_plume(3), short.build_plume(3)
         assert isinstance(a, PlumeView) and a.plume is b.plume

@@ -15,7 +15,7 @@ import pytest
 from plumesim.fields.config import MeanderingFlowConfig, PlumeConfig
 from plumesim.fields.flow import MeanderingFlow, UniformFlow
 from plumesim.fields.plume import LagrangianPlume, PlumeCapacityWarning, developed_plume
-from plumesim.mission.scenarios import SCENARIOS
+from plumesim.mission.registry import SCENARIOS
 from plumesim.validation import ConfigError
 
 U = 0.5
@@ -165,7 +165,7 @@ def test_scenario_spin_up_method_is_validated_and_used():
         dataclasses.replace(straight, spin_up_method="fast")
     with pytest.raises(ConfigError, match="spin_up_step_s"):
         dataclasses.replace(straight, spin_up_step_s=0.0)
-    short = dataclasses.replace(straight, spin_up_s=200.0)
+    short = dataclasses.replace(straight, spin_up_s=200.0, allow_short_spin_up=True)
     drawn = short.build_plume(3)
     stepped = dataclasses.replace(short, spin_up_method="stepped").build_plume(3)
     assert drawn.time == stepped.time == 200.0

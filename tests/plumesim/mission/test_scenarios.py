@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from plumesim.fields.flow import FrozenFlow, MeanderingFlow, UniformFlow
-from plumesim.mission.scenarios import SCENARIOS, get_scenario, scenario_streams
+from plumesim.mission.registry import SCENARIOS, get_scenario
+from plumesim.mission.scenarios import scenario_streams
 from plumesim.validation import ConfigError
 
 
@@ -14,7 +15,7 @@ from plumesim.validation import ConfigError
 def test_each_plume_is_spun_up_past_x_460_m_at_t_0(name):
     scn = get_scenario(name)
     plume = scn.build_plume(0)
-    assert plume.time == pytest.approx(scn.spin_up_s)
+    assert plume.time == pytest.approx(scn.spin_up_time_s) == 1200.0
     pos = plume.positions
     mission_depth = np.abs(pos[:, 2] + scn.depth_m) < 2.0
     # the plume reaches the far end of the area at the mission depth, and the source is still releasing
@@ -101,8 +102,8 @@ def test_scenario_defaults_are_valid_and_the_outside_distance():
 
 
 def test_the_planner_config_takes_the_missions_quantities_from_the_scenario():
+    from plumesim.mission.brief import planner_config_for_scenario
     from plumesim.mission.runners import planner_config_for, split_overrides
-    from plumesim.mission.scenarios import planner_config_for_scenario
     from plumesim.planner import RobustPlannerConfig
 
     scn = dataclasses.replace(SCENARIOS["straight"], speed_mps=1.2, depth_m=4.0, area_x_m=(-10.0, 520.0))

@@ -12,7 +12,7 @@ import pytest
 
 import tasks
 from plumesim.mission.policy import PlannerPolicy
-from plumesim.mission.scenarios import get_scenario
+from plumesim.mission.registry import get_scenario
 from plumesim.render.viewer import KEY_R, KEY_RIGHT, KEY_SPACE, MissionScene, ViewerKeys, display_available
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -57,7 +57,7 @@ def test_display_available():
 
 @pytest.fixture(scope="module")
 def flown():
-    scn = dataclasses.replace(get_scenario("straight"), spin_up_s=300.0)
+    scn = dataclasses.replace(get_scenario("straight"), spin_up_s=300.0, allow_short_spin_up=True)
     env = tasks.load("straight", seed=0, scenario=scn)
     policy = PlannerPolicy("dual")
     ts = env.reset()
