@@ -117,7 +117,7 @@ class ConvexArea:
         self._offsets = np.einsum("ij,ij->i", self._normals, v)
         self._edges = [(float(a[0]), float(a[1]), float(b[0]), float(b[1])) for a, b in zip(v, np.roll(v, -1, axis=0))]
         self._planes = [(float(n[0]), float(n[1]), float(o)) for n, o in zip(self._normals, self._offsets)]
-        self._tol = 1e-9 * max(1.0, float(np.abs(v).max()))
+        self.tolerance_m = 1e-9 * max(1.0, float(np.abs(v).max()))
         """Points this close outside an edge count as on it: a corner turned and turned back is still a corner."""
 
     def __repr__(self) -> str:
@@ -143,7 +143,7 @@ class ConvexArea:
         return (float(((x + xn) * cross).sum() / (6.0 * area)), float(((y + yn) * cross).sum() / (6.0 * area)))
 
     def _inside(self, x: float, y: float, margin_m: float = 0.0) -> bool:
-        return all(nx * x + ny * y - o <= self._tol - margin_m for nx, ny, o in self._planes)
+        return all(nx * x + ny * y - o <= self.tolerance_m - margin_m for nx, ny, o in self._planes)
 
     def nearest(self, xy) -> tuple[float, float]:
         """The point of the polygon nearest to ``xy``: ``xy`` itself inside or on the boundary."""

@@ -81,9 +81,13 @@ class FindPlume(Behaviour):
         self._command_dir: float | None = None
 
     def y_edges(self, x: float) -> tuple[float, float]:
-        """(Y_min, Y_max): the area's chord across the flow at ``x`` (at its nearest end beyond it)."""
+        """(Y_min, Y_max): the area's chord across the flow at ``x`` (beyond its ends, just inside the nearer).
+
+        "Just inside" by the area's tolerance: at an end that is an edge across the flow, the chord
+        is the whole edge even when the turns into the plume frame have tilted it by a rounding."""
         lo, hi = self._x_bounds
-        return self.area.chord_y(min(max(x, lo), hi))
+        eps = self.area.tolerance_m
+        return self.area.chord_y(min(max(x, lo + eps), hi - eps))
 
     def eta_sign(self, x: float, y: float, previous: int) -> int:
         """sign(eta), eta = 0.5 (Y_max + Y_min) - y at (x, y) (section II); ``previous`` where eta is 0."""
