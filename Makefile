@@ -7,7 +7,7 @@ OUT    ?= out/demo
 # Every install takes the versions of constraints.txt (a set that reproduces the README's figures).
 PIP    := $(PY) -m pip install --quiet -c constraints.txt
 
-.PHONY: demo test test-all lint bench clean
+.PHONY: demo test test-all lint docs bench clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -18,13 +18,14 @@ $(VENV)/.installed-base: pyproject.toml constraints.txt | $(PY)
 	$(PIP) -e .
 	touch $@
 
-# The tests cover the optional adapters too (Gymnasium, tables, gridded fields): the suite installs their extras.
+# The tests cover the optional adapters too (Gymnasium, tables, gridded fields) and build the
+# documentation: the suite installs their extras.
 $(VENV)/.installed-dev: pyproject.toml constraints.txt | $(PY)
-	$(PIP) -e '.[dev,gym,data]'
+	$(PIP) -e '.[dev,gym,data,docs]'
 	touch $@ $(VENV)/.installed-base
 
 $(VENV)/.installed-all: pyproject.toml constraints.txt | $(PY)
-	$(PIP) -e '.[dev,gym,data,cluster]'
+	$(PIP) -e '.[dev,gym,data,docs,cluster]'
 	touch $@ $(VENV)/.installed-dev $(VENV)/.installed-base
 
 demo: $(VENV)/.installed-base
@@ -37,12 +38,20 @@ lint: $(VENV)/.installed-dev
 
 test: lint
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
+	$(MAKE) --no-print-directory docs
 
 test-all: $(VENV)/.installed-all lint
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -m ''
+	$(MAKE) --no-print-directory docs
+
+# The documentation site (mkdocs.yml): the generated pages from their JSON, then a build in which
+# any warning (a broken link, an unresolved reference, a bad docstring) fails.
+docs: $(VENV)/.installed-dev
+	$(PY) scripts/docs_pages.py
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
 bench: $(VENV)/.installed-base
 	$(PY) scripts/benchmark.py
 
 clean:
-	rm -rf $(VENV) build dist out .pytest_cache
+	rm -rf $(VENV) build dist out site .pytest_cache
