@@ -47,7 +47,7 @@ test-all: $(VENV)/.installed-all lint
 # The documentation site (mkdocs.yml): the generated pages from their JSON, then a build in which
 # any warning (a broken link, an unresolved reference, a bad docstring) fails.
 docs: $(VENV)/.installed-dev
-	$(PY) scripts/docs_pages.py
+	$(PY) scripts/docs/pages.py
 	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
 bench: $(VENV)/.installed-base

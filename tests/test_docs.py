@@ -4,6 +4,8 @@ name resolves, the generated pages match their JSON, and the text speaks of the 
 import importlib
 import importlib.util
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -92,8 +94,28 @@ def test_the_dating_check_sees_what_it_looks_for():
 
 
 def test_the_generated_pages_match_their_json():
-    spec = importlib.util.spec_from_file_location("docs_pages", ROOT / "scripts" / "docs_pages.py")
+    spec = importlib.util.spec_from_file_location("docs_pages", ROOT / "scripts" / "docs" / "pages.py")
     docs_pages = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(docs_pages)
     for path, make in docs_pages.PAGES.items():
-        assert path.read_text() == make(), f"{path.relative_to(ROOT)} is out of date: run python scripts/docs_pages.py"
+        assert path.read_text() == make(), f"{path.relative_to(ROOT)} is out of date: run python scripts/docs/pages.py"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--runs", "0", "--out", "x.json"], "--runs '0': must be in [1, 20]"),
+        (["--only", "plume,render", "--out", "x.json"], "--only 'plume,render': each must be one of plume, vehicle, mission"),
+        (["--out", "x.txt"], "must end in .json"),
+    ],
+)
+def test_the_benchmark_recorder_refuses_bad_arguments_before_any_run(tmp_path, args, message):
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "docs" / "record_benchmark.py"), *args],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert not list(tmp_path.iterdir())  # nothing written, no benchmark run

@@ -1,11 +1,11 @@
 """Run the benchmark several times and keep its figures, with the machine and the command, as JSON.
 
-    python scripts/record_benchmark.py --runs 3 --quick --out docs/data/benchmark.json
+    python scripts/docs/record_benchmark.py --runs 3 --quick --out docs/data/benchmark.json
 
 Each run is a fresh ``plumesim bench`` process (``python -m plumesim bench``), so every run pays
 the same start-up. The file holds the command line, the machine (CPU model, cores, load average
 before the first run, operating system, the versions of Python, MuJoCo, numba and numpy) and
-every run's JSON; ``scripts/docs_pages.py`` turns it into the documentation's performance page
+every run's JSON; ``scripts/docs/pages.py`` turns it into the documentation's performance page
 (medians over the runs). Exit code 0 when written, 2 on bad arguments or an output that cannot
 be written (checked before any run), 1 when a run failed (nothing is written then), 4 when the
 file could not be written.
@@ -83,7 +83,7 @@ def main(argv=None) -> int:
 
     bench = [sys.executable, "-m", "plumesim", "bench", "--only", ",".join(names)] + (["--quick"] if args.quick else [])
     record = {
-        "command": "python scripts/record_benchmark.py " + shlex.join(sys.argv[1:] if argv is None else list(argv)),
+        "command": "python scripts/docs/record_benchmark.py " + shlex.join(sys.argv[1:] if argv is None else list(argv)),
         "benchmark_command": "plumesim bench --only " + ",".join(names) + (" --quick" if args.quick else ""),
         "machine": machine(),
         "runs": [],
