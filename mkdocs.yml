@@ -68,6 +68,8 @@ nav:
   - Getting started: getting-started.md
   - User guide:
       - Tasks and scenarios: guide/tasks.md
+      - Why the scenarios' values: guide/scenario_values.md
+      - Observations, actions, rewards: guide/observations.md
       - Fields: guide/fields.md
       - The vehicle: guide/vehicle.md
       - Planners: guide/planners.md

@@ -1,7 +1,7 @@
 """The named scenarios: the seed paper's three missions, the stress test and their random twins.
 
 :data:`SCENARIOS` is the one registry of tasks: the dm_control suite (``tasks``) and the Gymnasium
-ids (plumesim.gym) are made from it. Why each value was chosen: docs/validation/scenario_choices.md.
+ids (plumesim.gym) are made from it. Why each value was chosen: docs/guide/scenario_values.md.
 """
 
 from __future__ import annotations

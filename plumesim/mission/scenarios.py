@@ -8,7 +8,7 @@ limit. The kinematic harness and the MuJoCo missions read the same table, so bot
 plume for a seed. :data:`SCENARIOS` holds the paper's three missions (``straight``, ``meander``,
 ``dynamic``; Figs. 5-11), the stress test ``dynamic_strong`` (the dynamic preset at full amplitude)
 and their random twins, whose geometry each episode draws (:class:`RandomGeometry`). The values and
-why they were chosen: docs/validation/scenario_choices.md.
+why they were chosen: docs/guide/scenario_values.md.
 
 Seeds: ``SeedSequence(seed).spawn(5)`` gives the current and the plume (children 0 and 1, the
 streams ``developed_plume(seed=seed)`` itself uses), the chemical sensors' noise (2), the flow
