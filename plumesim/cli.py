@@ -158,6 +158,14 @@ TIME_LIMIT_S = number(gt=0.0, le=MAX_TIME_LIMIT_S, why="seconds; at most a day, 
 """The argparse type of a mission's time limit on a command line."""
 
 
+def input_path(text: str) -> Path:
+    """An argparse type for a file to read: it must exist (a Zarr store may be a folder)."""
+    path = Path(text)
+    if not text.strip() or not path.exists():
+        raise argparse.ArgumentTypeError(f"{text!r}: no such file")
+    return path
+
+
 def output_path(text: str) -> Path:
     """An argparse type for an output path: refuses ``''`` (which would write into the current folder)."""
     if not text.strip():

@@ -99,9 +99,14 @@ def main(argv=None, prog: str | None = None) -> int:
                 summary, recorder = run_mission(
                     env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video
                 )
-            paths = write_mission_outputs(recorder, stage, plume=env.physics.plume)
+            paths = write_mission_outputs(recorder, stage, plume=env.physics.plume, area=env.task.scenario.area.vertices)
             paths.append(
-                plume_figure(env.physics.plume, stage / "plume.png", title=f"{args.task} plume at the end of the mission")
+                plume_figure(
+                    env.physics.plume,
+                    stage / "plume.png",
+                    title=f"{args.task} plume at the end of the mission",
+                    area=env.task.scenario.area.vertices,
+                )  # fmt: skip
             )
             if video is not None:
                 result = video.close()

@@ -37,13 +37,33 @@ def _names(text, allowed, what):
     return names
 
 
+def scenario_files(paths) -> dict[str, str]:
+    """Each ``--scenario`` file's scenario, by its name, as the canonical JSON a mission spec carries."""
+    from plumesim.mission.scenario_files import load_scenario, scenario_json
+    from plumesim.validation import ConfigError
+
+    out: dict[str, str] = {}
+    for path in paths:
+        try:
+            scenario = load_scenario(path)
+        except (ConfigError, OSError) as err:
+            raise cli.UsageError("--scenario", str(path), f"holds no scenario: {err}") from None
+        if scenario.name in out:
+            raise cli.UsageError("--scenario", str(path), f"names {scenario.name!r}, as another --scenario does")
+        out[scenario.name] = scenario_json(scenario)
+    return out
+
+
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     import tasks
     from plumesim.evaluation.batch import BACKENDS
     from plumesim.planner import STRATEGIES
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
-    parser.add_argument("--tasks", default="straight,meander,dynamic", help="comma-separated, from " + ", ".join(tasks.ALL_TASKS))
+    parser.add_argument("--tasks", default=None, help="comma-separated, from " + ", ".join(tasks.ALL_TASKS)
+                        + " (default straight,meander,dynamic; none with --scenario)")  # fmt: skip
+    parser.add_argument("--scenario", action="append", default=[], metavar="FILE", type=cli.input_path,
+                        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) as a task of its name (repeatable)")  # fmt: skip
     parser.add_argument("--strategies", default="dual,flow", help="comma-separated, from " + ", ".join(STRATEGIES))
     parser.add_argument("--seeds", default="0-9", help="e.g. 0-99 or 0,3,5-7 (each in [0, 2**32 - 1])")
     parser.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2",
@@ -75,12 +95,19 @@ def main(argv=None, prog: str | None = None) -> int:
 
     try:
         sweeps = parse_sweeps(args.set)
+        files = scenario_files(args.scenario)
+        default = "" if files and args.tasks is None else "straight,meander,dynamic"
+        names = _names(args.tasks or default, tasks.ALL_TASKS, "tasks") if (args.tasks or default) else []
+        for name in files:
+            if name in names:
+                raise cli.UsageError("--scenario", name, "names a task of the batch already: give each scenario its own name")
         specs = expand_batch(
-            _names(args.tasks, tasks.ALL_TASKS, "tasks"),
+            names + list(files),
             _names(args.strategies, STRATEGIES, "strategies"),
             parse_seeds(args.seeds),
             sweeps,
             vehicle=args.vehicle,
+            scenarios=files,
         )
         if args.backend == "ray" and importlib.util.find_spec("ray") is None:
             raise cli.UsageError("--backend", "ray", "needs Ray, which is not installed: pip install 'plumesim[cluster]'")

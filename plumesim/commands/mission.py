@@ -23,6 +23,8 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     add_flight_options(parser)
+    parser.add_argument("--scenario", type=cli.input_path, default=None, metavar="FILE",
+                        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) instead of --task")  # fmt: skip
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
     parser.add_argument("--out", type=cli.output_path, default=None, help="folder for the log, summary and figures")
@@ -36,22 +38,31 @@ def main(argv=None, prog: str | None = None) -> int:
     args = parser.parse_args(argv)
 
     import tasks
+    from plumesim.commands.mc import scenario_files
     from plumesim.evaluation.outputs import MISSION_OUTPUTS, write_mission_outputs
     from plumesim.mission.missions import run_mission
     from plumesim.mission.policy import PlannerPolicy
 
-    if args.out is not None:
-        try:
-            cli.check_output_dir("--out", args.out, files=MISSION_OUTPUTS)
-        except cli.UsageError as err:
-            parser.fail(err)
+    try:
+        scenario, task = None, args.task
+        if args.scenario is not None:
+            from plumesim.mission.scenario_files import load_scenario
 
-    env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics)
+            (task,) = scenario_files([args.scenario])
+            scenario = load_scenario(args.scenario)
+        if args.out is not None:
+            cli.check_output_dir("--out", args.out, files=MISSION_OUTPUTS)
+    except cli.UsageError as err:
+        parser.fail(err)
+
+    # A file's scenario replaces the task's own (the task then only names the suite's entry it is loaded in).
+    env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics,
+                     scenario=scenario)  # fmt: skip
     policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
-    summary, recorder = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed)
+    summary, recorder = run_mission(env, policy, task=task, strategy=args.strategy, seed=args.seed)
     if args.out is not None:
         try:
-            paths = write_mission_outputs(recorder, args.out, plume=env.physics.plume)
+            paths = write_mission_outputs(recorder, args.out, plume=env.physics.plume, area=env.task.scenario.area.vertices)
         except OSError as err:
             return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
         for path in paths:
@@ -67,7 +78,7 @@ def main(argv=None, prog: str | None = None) -> int:
             else "no declaration"
         )
         first, where = summary["t_first_detection_s"], summary["first_detection_xy"]
-        print(f"{args.task} / {args.strategy} / seed {args.seed}: {outcome}")
+        print(f"{task} / {args.strategy} / seed {args.seed}: {outcome}")
         print("first detection: " + ("none" if first is None else f"{first:.1f} s at ({where[0]:.1f}, {where[1]:.1f})"))
         print(
             f"simulated {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s of wall time "

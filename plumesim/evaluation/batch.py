@@ -34,6 +34,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import functools
+import hashlib
 import json
 import math
 import multiprocessing
@@ -79,37 +80,53 @@ class MissionSpec:
     vehicle: str = "mujoco"
     """``mujoco`` (the full vehicle) or ``kinematic`` (the fast point-vehicle harness)."""
     overrides: tuple[tuple[str, Any], ...] = ()
-    """Dotted-path parameter overrides, e.g. ``(("planner.theta_tr_deg", 15.0),)``, sorted by path."""
+    """Dotted-path parameter overrides, e.g. ``(("planner.theta_tr_deg", 15.0),)``, sorted by path; a
+    vector is a tuple."""
+    scenario: str | None = None
+    """A scenario of its own, as the canonical JSON of plumesim.mission.scenario_files.scenario_json
+    (``plumesim mc --scenario FILE``), named ``task``; None flies the registry's task."""
 
     def __post_init__(self):
-        object.__setattr__(self, "overrides", tuple(sorted((str(k), v) for k, v in self.overrides)))
+        object.__setattr__(self, "overrides", tuple(sorted((str(k), _hashable(v)) for k, v in self.overrides)))
 
     @property
     def key(self) -> str:
         """A canonical string naming this mission; equal specs have equal keys."""
-        return json.dumps(
-            [self.task, self.strategy, int(self.seed), self.vehicle, [list(o) for o in self.overrides]],
-            separators=(",", ":"),
-        )
+        parts = [self.task, self.strategy, int(self.seed), self.vehicle, [list(o) for o in self.overrides]]
+        if self.scenario is not None:
+            parts.append(hashlib.sha256(self.scenario.encode()).hexdigest()[:16])
+        return json.dumps(parts, separators=(",", ":"))
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "task": self.task,
             "strategy": self.strategy,
             "seed": int(self.seed),
             "vehicle": self.vehicle,
             "overrides": dict(self.overrides),
         }
+        if self.scenario is not None:
+            out["scenario"] = json.loads(self.scenario)
+        return out
 
     @classmethod
     def from_dict(cls, row: Mapping[str, Any]) -> "MissionSpec":
+        scenario = row.get("scenario")
         return cls(
             task=row["task"],
             strategy=row["strategy"],
             seed=int(row["seed"]),
             vehicle=row.get("vehicle", "mujoco"),
             overrides=tuple(dict(row.get("overrides") or {}).items()),
+            scenario=None if scenario is None else json.dumps(scenario, sort_keys=True, separators=(",", ":")),
         )
+
+
+def _hashable(value):
+    """An override's value with its JSON lists as tuples (a vector: ``scenario.start_xy=[480,-200]``)."""
+    if isinstance(value, list):
+        return tuple(_hashable(v) for v in value)
+    return value
 
 
 def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
@@ -152,10 +169,30 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+def _split_values(text: str, values: str) -> list[str]:
+    """The sweep's values: ``values`` split at the commas outside brackets (``[480,-200],[400,0]`` is two)."""
+    parts, depth, start = [], 0, 0
+    for i, ch in enumerate(values):
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+            if depth < 0:
+                raise ValueError(f"--set {text!r}: a {ch!r} closes nothing")
+        elif ch == "," and depth == 0:
+            parts.append(values[start:i])
+            start = i + 1
+    if depth != 0:
+        raise ValueError(f"--set {text!r}: a bracket is not closed")
+    parts.append(values[start:])
+    return [p.strip() for p in parts if p.strip()]
+
+
 def parse_sweep(text: str) -> tuple[str, list[Any]]:
     """A ``--set`` argument ``"planner.theta_tr_deg=15,25,35"`` as ``("planner.theta_tr_deg", [15, 25, 35])``.
 
-    A value that is not JSON stays a string (``sensor.kind=gaussian``); a value given twice is refused.
+    A vector is written in brackets, ``scenario.start_xy=[480,-200]`` (and ``[480,-200],[400,0]`` sweeps
+    two); a value that is not JSON stays a string (``sensor.kind=gaussian``); a value given twice is refused.
     """
     if "=" not in text:
         raise ValueError(f"--set {text!r}: expected PATH=V1[,V2...], e.g. planner.theta_tr_deg=15,25,35")
@@ -163,7 +200,7 @@ def parse_sweep(text: str) -> tuple[str, list[Any]]:
     path = path.strip()
     if not path or "." not in path:
         raise ValueError(f"--set {text!r}: PATH must be section.field, e.g. planner.theta_tr_deg")
-    parsed = [_parse_value(v.strip()) for v in values.split(",") if v.strip()]
+    parsed = [_hashable(_parse_value(v)) for v in _split_values(text, values)]
     if not parsed:
         raise ValueError(f"--set {text!r}: no values after '='")
     seen = set()
@@ -192,8 +229,13 @@ def expand_batch(
     seeds: Sequence[int],
     sweeps: Mapping[str, Sequence[Any]] | None = None,
     vehicle: str = "mujoco",
+    scenarios: Mapping[str, str] | None = None,
 ) -> list[MissionSpec]:
-    """Every combination of tasks, strategies, sweep values and seeds, as mission specs (at most :data:`MAX_MISSIONS`)."""
+    """Every combination of tasks, strategies, sweep values and seeds, as mission specs (at most :data:`MAX_MISSIONS`).
+
+    ``scenarios`` maps a task of ``tasks`` to its own scenario's JSON (:attr:`MissionSpec.scenario`).
+    """
+    scenarios = dict(scenarios or {})
     total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
     if total > MAX_MISSIONS:
         raise ValueError(f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most "
@@ -202,7 +244,7 @@ def expand_batch(
     for path, values in (sweeps or {}).items():
         combos = [c + ((path, v),) for c in combos for v in values]
     return [
-        MissionSpec(task=t, strategy=s, seed=int(seed), vehicle=vehicle, overrides=combo)
+        MissionSpec(task=t, strategy=s, seed=int(seed), vehicle=vehicle, overrides=combo, scenario=scenarios.get(t))
         for t in tasks
         for s in strategies
         for combo in combos
@@ -218,7 +260,7 @@ a plume is reused is decided by the plume's own key (Scenario.plume_key)."""
 
 def _group_key(spec: MissionSpec) -> tuple:
     plume_overrides = tuple(o for o in spec.overrides if o[0].startswith(_PLUME_SECTIONS))
-    return (spec.task, int(spec.seed), spec.vehicle, json.dumps(plume_overrides, sort_keys=True, default=str))
+    return (spec.task, spec.scenario, int(spec.seed), spec.vehicle, json.dumps(plume_overrides, sort_keys=True, default=str))
 
 
 def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] = ()) -> list[list[MissionSpec]]:

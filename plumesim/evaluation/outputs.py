@@ -7,14 +7,15 @@ from pathlib import Path
 import numpy as np
 
 from plumesim.atomic import staged_folder, write_json
-from plumesim.evaluation.plots import mission_figures
+from plumesim.evaluation.plots import OPERATIONAL_AREA, mission_figures
 from plumesim.mission.log import MissionRecorder
 
 __all__ = ["MISSION_OUTPUTS", "write_mission_outputs"]
 
 
-def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None) -> list[Path]:
-    """The mission's log (``mission.npz``), summary (``summary.json``) and the paper's figures, in ``out_dir``.
+def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None, area=OPERATIONAL_AREA) -> list[Path]:
+    """The mission's log (``mission.npz``), summary (``summary.json``) and the paper's figures, in ``out_dir``;
+    ``area`` is the operational area the figures outline (ranges, or the corners of ``Scenario.area``).
 
     They appear together or not at all (:func:`plumesim.atomic.staged_folder`): a full disk
     leaves ``out_dir`` as it was and raises the OSError.
@@ -25,7 +26,7 @@ def write_mission_outputs(recorder: MissionRecorder, out_dir, *, plume=None) -> 
             Path(recorder.save_npz(stage / "mission.npz")),
             write_json(stage / "summary.json", _jsonable(recorder.summary())),
         ]
-        paths += mission_figures(recorder, stage, plume=plume)
+        paths += mission_figures(recorder, stage, plume=plume, area=area)
     return [out_dir / p.name for p in paths]
 
 

@@ -21,7 +21,7 @@ matplotlib.use("Agg")  # figures are files; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
 
 from plumesim.atomic import atomic_path  # noqa: E402
 from plumesim.mission.log import BEHAVIOUR_COLOURS  # noqa: E402
@@ -44,6 +44,22 @@ __all__ = [
 
 OPERATIONAL_AREA = ((0.0, 500.0), (-250.0, 250.0))
 """The paper's operational area [Xmin, Xmax] x [Ymin, Ymax] (m), section IV."""
+
+
+def area_corners(area) -> np.ndarray:
+    """An area as its corners (n, 2): ``((x0, x1), (y0, y1))`` ranges, or a polygon's vertices as they are."""
+    arr = np.asarray(area, dtype=float)
+    if arr.shape == (2, 2):
+        (x0, x1), (y0, y1) = arr
+        return np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+    return arr.reshape(-1, 2)
+
+
+def _outline(ax, area, **kwargs):
+    corners = area_corners(area)
+    ax.add_patch(Polygon(corners, closed=True, fill=False, ec="k", lw=1.0, ls="--", **kwargs))
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    return (float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1]))
 
 
 def save_figure(fig, path) -> Path:
@@ -76,13 +92,15 @@ def plot_plume_plan(ax, plume, *, area=OPERATIONAL_AREA, depth_band_m=None, cell
     """Plan view (x, y) of the plume over the operational area, with the source and the current.
 
     Colour: tracer mass per volume (g/m^3) averaged over the depth band ``(z_low, z_high)``
-    (default: the whole water column of the plume's domain), on ``cell_m`` square cells.
+    (default: the whole water column of the plume's domain), on ``cell_m`` square cells. ``area``:
+    ranges ``((x0, x1), (y0, y1))`` or the polygon's corners (:func:`area_corners`).
     """
     cfg = plume.config
     pos = plume.positions
     zlo, zhi = depth_band_m if depth_band_m is not None else cfg.domain[2]
     sel = pos[(pos[:, 2] >= zlo) & (pos[:, 2] <= zhi)]
-    (x0, x1), (y0, y1) = area
+    corners = area_corners(area)
+    (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
     pad = 0.05 * (x1 - x0)
     view = ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
     mesh = None
@@ -94,7 +112,7 @@ def plot_plume_plan(ax, plume, *, area=OPERATIONAL_AREA, depth_band_m=None, cell
         pts = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, zmid)], axis=1)
         vel = plume.flow.sample(pts)
         ax.quiver(gx.ravel(), gy.ravel(), vel[:, 0], vel[:, 1], color="0.45", width=0.002, scale=12, scale_units="width")
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.0, ls="--", label="operational area"))
+    _outline(ax, corners, label="operational area")
     ax.plot(*cfg.source[:2], marker="*", ms=14, mfc="red", mec="k", ls="none", label=f"source {tuple(cfg.source[:2])}")
     ax.set_xlim(view[0])
     ax.set_ylim(view[1])
@@ -106,10 +124,12 @@ def plot_plume_plan(ax, plume, *, area=OPERATIONAL_AREA, depth_band_m=None, cell
 
 
 def plot_plume_side(ax, plume, *, area=OPERATIONAL_AREA, cell_m=2.0):
-    """Side view (x, z) of the plume: tracer mass per volume averaged over the operational area's width."""
+    """Side view (x, z) of the plume: tracer mass per volume averaged over the operational area's width
+    (the y extent of its bounding box)."""
     cfg = plume.config
     pos = plume.positions
-    (x0, x1), (y0, y1) = area
+    corners = area_corners(area)
+    (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
     zlo, zhi = cfg.domain[2]
     mesh = None
     if len(pos):
@@ -125,16 +145,16 @@ def plot_plume_side(ax, plume, *, area=OPERATIONAL_AREA, cell_m=2.0):
     return mesh
 
 
-def plume_figure(plume, path, *, title: str = "", depth_band_m=None):
+def plume_figure(plume, path, *, title: str = "", depth_band_m=None, area=OPERATIONAL_AREA):
     """Write the plume figure (plan view over the operational area and side view) to ``path``; returns the path."""
     fig, (ax_plan, ax_side) = plt.subplots(
         2, 1, figsize=(8.5, 10.5), gridspec_kw={"height_ratios": [4.2, 1.3]}, layout="constrained"
     )
-    mesh = plot_plume_plan(ax_plan, plume, depth_band_m=depth_band_m)
+    mesh = plot_plume_plan(ax_plan, plume, depth_band_m=depth_band_m, area=area)
     band = depth_band_m if depth_band_m is not None else plume.config.domain[2]
     if mesh is not None:
         fig.colorbar(mesh, ax=ax_plan, shrink=0.8, label=f"tracer (g/m$^3$), mean over z in [{band[0]:g}, {band[1]:g}] m")
-    side = plot_plume_side(ax_side, plume)
+    side = plot_plume_side(ax_side, plume, area=area)
     if side is not None:
         fig.colorbar(side, ax=ax_side, label="tracer (g/m$^3$), mean over y")
     ax_plan.set_title(title or f"Lagrangian plume at t = {plume.time:.0f} s, {plume.n_particles} particles")
@@ -155,16 +175,16 @@ def _behaviour_segments(ax, xy, behaviours, lw=1.2):
             start = i
 
 
-def trajectory_figure(arrays, planner_log, summary, path, *, plume=None, title="", zoom=False):
+def trajectory_figure(arrays, planner_log, summary, path, *, plume=None, title="", zoom=False, area=OPERATIONAL_AREA):
     """Figs. 5, 8, 10: the trajectory over the plume, detections, LCDP-S, declared and true source.
 
     ``arrays`` and ``planner_log`` are a mission recorder's ``arrays()`` and ``planner_log.to_dict()``;
     ``plume`` (optional) is drawn as a plan view under the trajectory; ``zoom`` frames the
-    trajectory's end around the source instead of the whole area.
+    trajectory's end around the source instead of the whole area; ``area`` is outlined (ranges or corners).
     """
     fig, ax = plt.subplots(figsize=(8.5, 8.0), layout="constrained")
     if plume is not None:
-        mesh = plot_plume_plan(ax, plume, flow_arrows=False, cell_m=2.0 if zoom else 5.0)
+        mesh = plot_plume_plan(ax, plume, flow_arrows=False, cell_m=2.0 if zoom else 5.0, area=area)
         if mesh is not None:
             fig.colorbar(mesh, ax=ax, shrink=0.75, label="tracer (g/m$^3$), depth mean")
     xy = np.asarray(arrays["position_xy"])
@@ -189,8 +209,7 @@ def trajectory_figure(arrays, planner_log, summary, path, *, plume=None, title="
         ax.set_xlim(centre[0] - 40, centre[0] + 80)
         ax.set_ylim(centre[1] - 60, centre[1] + 60)
     elif plume is None:
-        (x0, x1), (y0, y1) = OPERATIONAL_AREA
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.0, ls="--"))
+        (x0, x1), (y0, y1) = _outline(ax, area)
         ax.set_xlim(x0 - 25, x1 + 25)
         ax.set_ylim(y0 - 25, y1 + 25)
     ax.set_aspect("equal")
@@ -239,8 +258,9 @@ def heading_figure(arrays, path, *, title=""):
     return _save_and_close(fig, path)
 
 
-def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
-    """All of a mission's figures (see the module docstring) into ``out_dir``; returns their paths."""
+def mission_figures(recorder, out_dir, *, plume=None, prefix="", area=OPERATIONAL_AREA) -> list[Path]:
+    """All of a mission's figures (see the module docstring) into ``out_dir``; returns their paths.
+    ``area``: the operational area, ranges or the polygon's corners (``Scenario.area.vertices``)."""
     out_dir = Path(out_dir)
     arrays, log, summary = recorder.arrays(), recorder.planner_log.to_dict(), recorder.summary()
     name = f"{summary['task']} / {summary['strategy']} / seed {summary['seed']}"
@@ -248,7 +268,9 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
     if summary["declared"]:
         result += f" at {summary['t_declared_s']:.0f} s, error {summary['error_m']:.1f} m"
     return [
-        trajectory_figure(arrays, log, summary, out_dir / f"{prefix}trajectory.png", plume=plume, title=f"{name}: {result}"),
+        trajectory_figure(
+            arrays, log, summary, out_dir / f"{prefix}trajectory.png", plume=plume, title=f"{name}: {result}", area=area
+        ),  # fmt: skip
         trajectory_figure(
             arrays,
             log,
@@ -257,6 +279,7 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="") -> list[Path]:
             plume=plume,
             title=f"{name}: near the source",
             zoom=True,
+            area=area,
         ),  # fmt: skip
         cl_dir_figure(log, summary, out_dir / f"{prefix}cl_dir.png"),
         heading_figure(arrays, out_dir / f"{prefix}heading.png", title=f"{name}: heading"),

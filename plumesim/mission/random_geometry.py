@@ -14,13 +14,20 @@ import math
 import numpy as np
 
 from plumesim.geometry import ConvexArea, rotate_xy, wrap_angle
-from plumesim.validation import ConfigError, check_int, check_interval, check_nonnegative, check_positive, config
+from plumesim.validation import ConfigError, check_int, check_nonnegative, check_positive, check_vector, config
 
 __all__ = ["RandomGeometry", "GEOMETRY_STREAM"]
 
 GEOMETRY_STREAM = 4
 """The child of ``SeedSequence(seed)`` the geometry is drawn from; children 0-3 are the current, the
 plume and the two sensors' noise (plumesim.mission.scenarios)."""
+
+
+def _check_span(owner, field: str, value) -> None:
+    """A range (low, high) with low <= high: equal ends fix the value."""
+    check_vector(owner, field, value, 2)
+    if not value[0] <= value[1]:
+        raise ConfigError(f"RandomGeometry.{field}", value, "must be (low, high) with low <= high")
 
 
 @config
@@ -31,7 +38,8 @@ class RandomGeometry:
     flows toward any direction of ``current_dir_deg`` at a speed in ``current_speed_mps``; the start
     lies ``start_distance_m`` down-flow of the source and ``start_offset_m`` across the flow, at least
     ``start_margin_m`` inside the area; the vehicle's prior of the flow direction is the true mean
-    direction plus an error in [-``prior_error_deg``, ``prior_error_deg``].
+    direction plus an error in [-``prior_error_deg``, ``prior_error_deg``]. A range with equal ends fixes
+    its value.
     """
 
     source_margin_m: float = 50.0
@@ -57,16 +65,16 @@ class RandomGeometry:
 
     def validate(self):
         check_nonnegative(self, "source_margin_m", self.source_margin_m)
-        check_interval(self, "current_speed_mps", self.current_speed_mps)
+        _check_span(self, "current_speed_mps", self.current_speed_mps)
         if self.current_speed_mps[0] <= 0.0:
             raise ConfigError(
                 "RandomGeometry.current_speed_mps", self.current_speed_mps, "must be > 0 (a current to develop the plume)"
             )
-        check_interval(self, "current_dir_deg", self.current_dir_deg)
-        check_interval(self, "start_distance_m", self.start_distance_m)
+        _check_span(self, "current_dir_deg", self.current_dir_deg)
+        _check_span(self, "start_distance_m", self.start_distance_m)
         if self.start_distance_m[0] <= 0.0:
             raise ConfigError("RandomGeometry.start_distance_m", self.start_distance_m, "must be > 0 (down-flow of the source)")
-        check_interval(self, "start_offset_m", self.start_offset_m)
+        _check_span(self, "start_offset_m", self.start_offset_m)
         check_nonnegative(self, "start_margin_m", self.start_margin_m)
         check_nonnegative(self, "prior_error_deg", self.prior_error_deg)
         if self.prior_error_deg >= 90.0:

@@ -9,7 +9,9 @@ A spec's overrides are dotted paths ``section.field`` applied to the mission's c
                     also moves the MJCF sites ``chem_left`` / ``chem_right``)
 ``plume.*``         the scenario's plume (PlumeConfig)
 ``flow_sensor.*``   the baseline's flow sensor (FlowSensorConfig)
-``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...)
+``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...;
+                    a vector in brackets, ``scenario.start_xy=[480,-200]``)
+``geometry.*``      a random task's distributions (RandomGeometry: current speed range, ...)
 ``vehicle.*``       the kinematic harness's point vehicle (KinematicVehicleConfig), or for the
                     MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco') and
                     ``vehicle.timestep_s`` (the physics step, VehicleConfig's)
@@ -27,6 +29,7 @@ a wrong type, a value out of range) is refused once, before the batch starts.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import numbers
 from typing import Any, Callable, Mapping
@@ -51,7 +54,10 @@ __all__ = [
     "check_specs",
 ]
 
-SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "vehicle", "guidance", "autopilot")
+SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "geometry", "vehicle", "guidance", "autopilot")
+DRAWN_FIELDS = {"scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
+                "plume": ("source",)}  # fmt: skip
+"""The fields a random task draws for each episode: an override of them is refused there."""
 
 
 def _check_type(config, section: str, field: str, value):
@@ -137,9 +143,32 @@ def split_overrides(overrides) -> dict[str, dict[str, Any]]:
     return out
 
 
-def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]]) -> Scenario:
-    """The named scenario with the ``scenario``, ``sensor``, ``plume`` and ``flow_sensor`` overrides applied."""
-    scn = get_scenario(name)
+def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_json: str | None = None) -> Scenario:
+    """The named scenario (or the one of ``scenario_json``, a file's) with the ``scenario``, ``geometry``,
+    ``sensor``, ``plume`` and ``flow_sensor`` overrides applied.
+
+    Raises:
+        ConfigError: an override that is not a field, of the wrong type or out of range; an override of a
+            field a random task draws; ``geometry.*`` on a scenario without a random geometry.
+    """
+    if scenario_json is None:
+        scn = get_scenario(name)
+    else:
+        from plumesim.mission.scenario_files import scenario_from_dict
+
+        scn = scenario_from_dict(json.loads(scenario_json)["scenario"])
+    if scn.geometry is not None:
+        for section, fields in DRAWN_FIELDS.items():
+            for field in fields:
+                if field in sections.get(section, {}):
+                    raise ConfigError(f"{section}.{field}", sections[section][field],
+                                      f"is drawn for each episode of {name!r} (a random task): set geometry.* instead")  # fmt: skip
+    if sections.get("geometry"):
+        if scn.geometry is None:
+            raise ConfigError(
+                "geometry", dict(sections["geometry"]), f"applies to random tasks only ({name!r} has its own geometry)"
+            )
+        scn = dataclasses.replace(scn, geometry=apply_overrides(scn.geometry, sections["geometry"], "geometry"))
     scn = dataclasses.replace(
         scn,
         chem_sensor=apply_overrides(scn.chem_sensor, sections.get("sensor", {}), "sensor"),
@@ -178,7 +207,7 @@ def _mujoco_configs(spec) -> dict[str, Any]:
 
     check_choice("vehicle", "hydrodynamics", known.get("hydrodynamics", "prestero"), HYDRODYNAMICS_MODELS)
     vehicle_config = apply_overrides(VehicleConfig(), known, "vehicle")
-    scenario = scenario_for(spec.task, sections)
+    scenario = scenario_for(spec.task, sections, spec.scenario)
     return {
         "scenario": scenario,
         "hydrodynamics": vehicle_config.hydrodynamics,
@@ -204,7 +233,9 @@ def mujoco_flight(spec, *, make_env: Callable[..., Any]):
     from plumesim.mission.policy import PlannerPolicy
 
     configs = _mujoco_configs(spec)
-    env = make_env(spec.task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"],
+    # A file's scenario replaces a task's own: the name then only picks a task of the suite to load it in.
+    task = spec.task if spec.scenario is None else "straight"
+    env = make_env(task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"],
                    timestep_s=configs["timestep_s"])  # fmt: skip
     policy = PlannerPolicy(
         spec.strategy,
@@ -231,7 +262,7 @@ def _kinematic_configs(spec) -> dict[str, Any]:
         raise ConfigError(
             "overrides", sorted(f"autopilot.{k}" for k in sections["autopilot"]), "the point vehicle has no autopilots"
         )
-    scenario = scenario_for(spec.task, sections)
+    scenario = scenario_for(spec.task, sections, spec.scenario)
     return {
         "scenario": scenario,
         "planner": planner_config_for(spec.strategy, sections, scenario),
@@ -274,7 +305,7 @@ def check_specs(specs) -> None:
     """
     seen = set()
     for spec in specs:
-        kind = (spec.task, spec.strategy, spec.vehicle, spec.overrides)
+        kind = (spec.task, spec.strategy, spec.vehicle, spec.overrides, spec.scenario)
         if kind in seen:
             continue
         seen.add(kind)

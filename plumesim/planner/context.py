@@ -109,9 +109,10 @@ class PlannerContext:
         self.reference_window_s = float(reference_window_s)
         """How long after the first detection the reference reading is gathered (s); 0: not gathered."""
         self.first_detection_s: float | None = None
-        self.reference_reading = 0.0
-        """The highest reading of the first ``reference_window_s`` after the first detection (g/m^3):
-        the far plume's level, which dual_robust's rule 7 compares a candidate's with."""
+        self.reference_samples: list[tuple[float, float, float]] = []
+        """(x, y, reading) at the nose of every positive reading of the first ``reference_window_s`` after
+        the first detection: the far plume's level, which dual_robust's rule 7 compares a candidate's with
+        (:meth:`reference_reading`)."""
 
         self.flow_dir_rad = 0.0
         """f_dir: the (assumed or measured) direction the plume develops along, for Find-Plume."""
@@ -159,8 +160,13 @@ class PlannerContext:
                 self._track.popleft()
         if inp.detected and self.first_detection_s is None:
             self.first_detection_s = inp.time_s
-        if self.first_detection_s is not None and inp.time_s <= self.first_detection_s + self.reference_window_s:
-            self.reference_reading = max(self.reference_reading, reading)
+        if (
+            self.first_detection_s is not None
+            and inp.time_s <= self.first_detection_s + self.reference_window_s
+            and reading > 0.0
+        ):
+            nose = inp.nose_xy
+            self.reference_samples.append((nose[0], nose[1], reading))
         if inp.detected:
             # Section III.B: the detected location is where the detecting sensor was (the nose).
             self.last_detection_xy = inp.detection_xy
@@ -184,6 +190,11 @@ class PlannerContext:
         if memory_s is not None:
             rows = rows[rows[:, 0] >= self.time_s - memory_s]
         return rows
+
+    def reference_reading(self, down_flow_of_x: float = -math.inf) -> float:
+        """The highest reading of the reference window (g/m^3) among those taken at plume-frame x of at least
+        ``down_flow_of_x`` (down the flow of a point there); 0 when there are none."""
+        return max((r for x, _, r in self.reference_samples if x >= down_flow_of_x), default=0.0)
 
     @property
     def distance_since_detection_m(self) -> float:

@@ -58,7 +58,9 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    was first met, hundreds of metres down-flow. A plume end far from the source (a meander
    bent across the area or torn off it) reads no more than the far plume. A candidate whose
    highest reading nearby is not ``source_gain`` times the far plume's (the first
-   ``reference_window_s`` after the first detection) is refused and the plume mapped again.
+   ``reference_window_s`` after the first detection, taken at least ``reference_min_distance_m``
+   down-flow of the candidate) is refused and the plume mapped again. A plume first met near
+   the candidate has no far plume to compare with: the rule does not apply.
 
 8. **A D_T that bridges the gaps of a moving plume** (``RobustPlannerConfig.d_t_m`` = 8 m, the
    paper's 5 m in ``dual``). III.B asks D_T to span the gaps of the intermittent plume; a false
@@ -275,8 +277,11 @@ class GuardedDeclareSource(Behaviour):
                 outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
             )
         track_xy, readings = ctx.recent_readings(cfg.estimate_memory_s)
-        gain = peak_gain(track_xy, readings, chosen, cfg.estimate_near_m, ctx.reference_reading)
-        if gain < cfg.source_gain:
+        far_x = max(p[0] for p in chosen) + cfg.reference_min_distance_m  # plume frame: x runs down the flow
+        reference = ctx.reference_reading(far_x)
+        # None: the plume was first met near the candidate, there is no far plume to compare it with.
+        gain = peak_gain(track_xy, readings, chosen, cfg.estimate_near_m, reference) if reference > 0.0 else None
+        if gain is not None and gain < cfg.source_gain:
             reason = f"readings near the LCDP-S at most {gain:.1f} times the far plume's < {cfg.source_gain:g}: not a source"
             _remap(ctx, chosen[0], reason, cfg.remap_search_half_width_m)
             return Result(outcome="weak_plume", reason=reason)

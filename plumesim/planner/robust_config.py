@@ -96,6 +96,11 @@ class RobustPlannerConfig(PlannerConfig):
     do, that the plume is first met far down-flow of the source (there 215-334 m)."""
     reference_window_s: float = 60.0
     """Rule 7: how long after the first detection the far plume's reference peak is gathered (s)."""
+    reference_min_distance_m: float = 50.0
+    """Rule 7: only the reference readings taken at least this far down-flow (along f_dir) of a candidate's
+    LCDP-S are its far plume (m); with none the rule does not apply. The paper's runs first meet the
+    plume 215-334 m down-flow; a random task may start the vehicle 150 m from the source and at any
+    offset, so the plume may be first met within tens of metres of it."""
     estimate_near_m: float = 15.0
     """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
     estimate_band_m: float = 5.0
@@ -153,6 +158,7 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "drift_step_m", self.drift_step_m)
         check_nonnegative(self, "source_gain", self.source_gain)
         check_positive(self, "reference_window_s", self.reference_window_s)
+        check_nonnegative(self, "reference_min_distance_m", self.reference_min_distance_m)
         check_positive(self, "estimate_near_m", self.estimate_near_m)
         check_positive(self, "estimate_band_m", self.estimate_band_m)
         check_bool(self, "estimate_from_track", self.estimate_from_track)

@@ -133,7 +133,7 @@ def test_the_monte_carlo_runner_applies_overrides():
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("plume.sensing_kernel", "cube"),)))
     with pytest.raises(
         ValueError,
-        match="must be section.field with a section in planner, sensor, plume, flow_sensor, scenario, vehicle, guidance, autopilot",
+        match="must be section.field with a section in planner, sensor, plume, flow_sensor, scenario, geometry, vehicle, guidance, autopilot",
     ):
         kinematic_runner(MissionSpec(task="straight", strategy="dual", seed=0, overrides=(("flow.noise_gain", 1.0),)))
     with pytest.raises(ValueError, match="scenario"):

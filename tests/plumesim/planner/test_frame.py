@@ -154,7 +154,9 @@ def test_the_frame_turns_points_headings_and_commands_both_ways():
     frame = PlumeFrame(math.radians(30.0))
     p = (10.0, -4.0)
     np.testing.assert_allclose(frame.to_world(frame.to_plume(p)), p, atol=1e-12)
-    np.testing.assert_allclose(frame.to_plume((math.cos(math.radians(30.0)), math.sin(math.radians(30.0)))), (1.0, 0.0), atol=1e-15)
+    np.testing.assert_allclose(
+        frame.to_plume((math.cos(math.radians(30.0)), math.sin(math.radians(30.0)))), (1.0, 0.0), atol=1e-15
+    )
     assert frame.heading_to_plume(math.radians(30.0)) == pytest.approx(0.0, abs=1e-15)
     assert frame.heading_to_world(math.pi) == pytest.approx(wrap_angle(math.pi + math.radians(30.0)))
     line = frame.command_to_world(LineCommand(start_xy=(1.0, 0.0), direction_rad=0.0))

@@ -165,15 +165,15 @@ def test_the_reference_is_the_first_minute_after_the_first_detection(driver_for)
     driver = driver_for(known_cl_robust(source_gain=5.0))
     driver.run(20)
     ctx = driver.planner.context
-    assert ctx.first_detection_s is None and ctx.reference_reading == 0.0  # readings before it do not count
+    assert ctx.first_detection_s is None and ctx.reference_reading() == 0.0  # readings before it do not count
     driver.step(left=True, c_left=2.0)
     t0 = ctx.first_detection_s
     driver.run(100, left=True, c_left=3.0)  # 10 s later: inside the window
-    assert ctx.reference_reading == 3.0
+    assert ctx.reference_reading() == 3.0
     while driver.time_s <= t0 + 60.0:
         driver.step()
     driver.step(left=True, c_left=9.0)  # past the window: not the far plume
-    assert ctx.first_detection_s == t0 and ctx.reference_reading == 3.0
+    assert ctx.first_detection_s == t0 and ctx.reference_reading() == 3.0
 
 
 @pytest.mark.parametrize("reading, verified", [(4.0, False), (6.0, True)])
@@ -182,7 +182,7 @@ def test_a_cluster_no_stronger_than_the_far_plume_is_refused_and_the_plume_mappe
     driver = driver_for(leg_flying(source_gain=5.0))
     out = to_candidate(driver, COMPACT[:3])
     ctx = driver.planner.context
-    assert driver.time_s > ctx.first_detection_s + 60.0 and ctx.reference_reading == 1.0
+    assert driver.time_s > ctx.first_detection_s + 60.0 and ctx.reference_reading() == 1.0
     driver.step(left=True, c_left=reading, position=COMPACT[3])
     out = lcdp_s_cycle(driver, COMPACT[3])
     t = last_transition(driver.planner)
@@ -194,6 +194,25 @@ def test_a_cluster_no_stronger_than_the_far_plume_is_refused_and_the_plume_mappe
         assert (t["source"], t["target"], t["outcome"]) == ("declare_source", "find_plume", "weak_plume")
         assert not out.declared and ctx.lcdp_s == [] and ctx.candidate is None
         assert driver.planner.log.forgets[-1]["reason"].startswith("readings near the LCDP-S at most 4.0 times")
+
+
+@pytest.mark.parametrize("start_xy, refused", [((500.0, -250.0), True), ((90.0, -20.0), False)])
+def test_rule_7_compares_a_candidate_with_the_plume_met_far_down_flow_of_it_only(driver_for, start_xy, refused):
+    # Every scripted reading is 1.0: the cluster reads no more than where the plume was first met.
+    # First met 450 m down-flow, that is the far plume: refused. First met 40 m down-flow of the
+    # cluster, within reference_min_distance_m (50 m): nothing to compare with, the rule does not apply.
+    driver = driver_for(leg_flying(source_gain=5.0), start_xy=start_xy)
+    out = to_candidate(driver)
+    ctx = driver.planner.context
+    assert ctx.reference_reading() == 1.0 and ctx.reference_samples[0][0] == pytest.approx(start_xy[0], abs=5.0)
+    t = last_transition(driver.planner)
+    if refused:
+        assert (t["source"], t["target"], t["outcome"]) == ("declare_source", "find_plume", "weak_plume")
+        assert not out.declared and ctx.candidate is None
+    else:
+        assert out.behaviour == "verify" and ctx.candidate["peak_gain"] is None
+        out = driver.run_until(lambda o: o.behaviour != "verify", max_steps=2000)
+        assert out.declared and driver.planner.log.declaration["peak_gain"] is None
 
 
 # --- rule 8: a D_T that bridges the gaps of a moving plume ----------------------------------
