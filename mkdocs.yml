@@ -68,6 +68,7 @@ nav:
   - Getting started: getting-started.md
   - User guide:
       - Tasks and scenarios: guide/tasks.md
+      - Random tasks, the benchmark: guide/random_tasks.md
       - Why the scenarios' values: guide/scenario_values.md
       - Observations, actions, rewards: guide/observations.md
       - Fields: guide/fields.md

@@ -19,6 +19,7 @@ __all__ = [
     "along_offset",
     "rotate_xy",
     "rectangle_corners",
+    "area_corners",
     "ConvexArea",
 ]
 
@@ -89,6 +90,14 @@ def rectangle_corners(x_range, y_range, rotation_rad: float = 0.0) -> tuple[tupl
     if rotation_rad == 0.0:
         return tuple((float(x), float(y)) for x, y in corners)
     return tuple(rotate_xy(c, rotation_rad) for c in corners)
+
+
+def area_corners(area) -> np.ndarray:
+    """An area as its corners (n, 2): ``((x0, x1), (y0, y1))`` ranges, or a polygon's vertices as they are."""
+    arr = np.asarray(area, dtype=float)
+    if arr.shape == (2, 2):
+        return np.array(rectangle_corners(arr[0], arr[1]))
+    return arr.reshape(-1, 2)
 
 
 class ConvexArea:

@@ -23,7 +23,8 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from plumesim.atomic import atomic_path  # noqa: E402
+from plumesim.atomic import atomic_path
+from plumesim.geometry import area_corners  # noqa: E402
 from plumesim.mission.log import BEHAVIOUR_COLOURS  # noqa: E402
 from plumesim.mission.registry import scenario_order  # noqa: E402
 
@@ -40,19 +41,11 @@ __all__ = [
     "success_rate_figure",
     "distributions_figure",
     "sweep_figure",
+    "geometry_draws_figure",
 ]
 
 OPERATIONAL_AREA = ((0.0, 500.0), (-250.0, 250.0))
 """The paper's operational area [Xmin, Xmax] x [Ymin, Ymax] (m), section IV."""
-
-
-def area_corners(area) -> np.ndarray:
-    """An area as its corners (n, 2): ``((x0, x1), (y0, y1))`` ranges, or a polygon's vertices as they are."""
-    arr = np.asarray(area, dtype=float)
-    if arr.shape == (2, 2):
-        (x0, x1), (y0, y1) = arr
-        return np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-    return arr.reshape(-1, 2)
 
 
 def _outline(ax, area, **kwargs):
@@ -113,7 +106,15 @@ def plot_plume_plan(ax, plume, *, area=OPERATIONAL_AREA, depth_band_m=None, cell
         vel = plume.flow.sample(pts)
         ax.quiver(gx.ravel(), gy.ravel(), vel[:, 0], vel[:, 1], color="0.45", width=0.002, scale=12, scale_units="width")
     _outline(ax, corners, label="operational area")
-    ax.plot(*cfg.source[:2], marker="*", ms=14, mfc="red", mec="k", ls="none", label=f"source {tuple(cfg.source[:2])}")
+    ax.plot(
+        *cfg.source[:2],
+        marker="*",
+        ms=14,
+        mfc="red",
+        mec="k",
+        ls="none",
+        label=f"source ({cfg.source[0]:.0f}, {cfg.source[1]:.0f})",
+    )
     ax.set_xlim(view[0])
     ax.set_ylim(view[1])
     ax.set_aspect("equal")
@@ -284,6 +285,29 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="", area=OPERATIONA
         cl_dir_figure(log, summary, out_dir / f"{prefix}cl_dir.png"),
         heading_figure(arrays, out_dir / f"{prefix}heading.png", title=f"{name}: heading"),
     ]
+
+
+def geometry_draws_figure(scenario, seeds, path, *, title: str = ""):
+    """A random task's geometries for ``seeds``: each source (star), start (dot) and the current's direction at
+    the source (arrow, its length the speed), over the area; returns the path."""
+    fig, ax = plt.subplots(figsize=(7.5, 7.0), layout="constrained")
+    (x0, x1), (y0, y1) = _outline(ax, scenario.area.vertices, label="operational area")
+    for k, seed in enumerate(seeds):
+        d = scenario.for_seed(seed)
+        (sx, sy), (px, py), (u, v) = d.source_xy, d.start_xy, d.mean_current_xy
+        ax.plot([sx, px], [sy, py], color="0.75", lw=0.6, zorder=1)
+        ax.arrow(sx, sy, 60.0 * u, 60.0 * v, width=1.2, head_width=7.0, color="tab:blue", alpha=0.7, zorder=2,
+                 label="current (60 s of it)" if k == 0 else None)  # fmt: skip
+        ax.plot(sx, sy, "*", ms=9, mfc="gold", mec="k", mew=0.5, zorder=3, label="source" if k == 0 else None)
+        ax.plot(px, py, "o", ms=4, mfc="tab:red", mec="none", zorder=3, label="start" if k == 0 else None)
+    ax.set_xlim(x0 - 30, x1 + 30)
+    ax.set_ylim(y0 - 30, y1 + 30)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    ax.set_title(title or f"{scenario.name}: {len(seeds)} episodes' geometry", fontsize=10)
+    return _save_and_close(fig, path)
 
 
 STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue", "blind": "0.45"}

@@ -18,8 +18,8 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
     header = (
         "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | mean error of successes (m) "
         "| p90 error (m) | worst error (m) | far off (> 10 m) | radius coverage | mean t_declared (s) "
-        "| mean t_first_detection (s) | failed runs |\n"
-        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+        "| mean t_first_detection (s) | mean path (m) | failed runs |\n"
+        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
     )
 
     def f(x, fmt="{:.1f}"):
@@ -34,7 +34,8 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
             f"{f(100 * s['ci95_low'], '{:.0f}')}-{f(100 * s['ci95_high'], '{:.0f}')} % | "
             f"{f(s['error_mean_m'])} | {f(s['error_mean_success_m'])} | {f(s['error_p90_m'])} | {f(s['error_max_m'])} | "
             f"{s['far_off']} | {f(None if s['radius_coverage'] is None else 100 * s['radius_coverage'], '{:.0f} %')} | "
-            f"{f(s['t_declared_mean_s'], '{:.0f}')} | {f(s['t_first_detection_mean_s'])} | {s['failed_runs']} |"
+            f"{f(s['t_declared_mean_s'], '{:.0f}')} | {f(s['t_first_detection_mean_s'])} | "
+            f"{f(s.get('distance_mean_m'), '{:.0f}')} | {s['failed_runs']} |"
         )
     return header + "\n".join(lines) + "\n"
 

@@ -66,6 +66,7 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         errors = np.array([r["error_m"] for r in declared if r.get("error_m") is not None], dtype=float)
         times = np.array([r["t_declared_s"] for r in declared if r.get("t_declared_s") is not None], dtype=float)
         first = np.array([r["t_first_detection_s"] for r in ok if r.get("t_first_detection_s") is not None], dtype=float)
+        paths = np.array([r["distance_m"] for r in ok if r.get("distance_m") is not None], dtype=float)
         success_errors = np.array([r["error_m"] for r in ok if r.get("success") and r.get("error_m") is not None], dtype=float)
         radii = [(r["error_m"], (r.get("evidence") or {}).get("radius_m")) for r in declared]
         stated = [(e, rad) for e, rad in radii if rad is not None and e is not None]
@@ -91,6 +92,8 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
                 "radius_coverage": sum(e <= rad for e, rad in stated) / len(stated) if stated else None,
                 "t_declared_mean_s": float(times.mean()) if times.size else None,
                 "t_first_detection_mean_s": float(first.mean()) if first.size else None,
+                "t_declared_median_s": float(np.median(times)) if times.size else None,
+                "distance_mean_m": float(paths.mean()) if paths.size else None,
                 "failed_runs": len(members) - n,
             }
         )

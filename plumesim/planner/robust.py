@@ -67,6 +67,14 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    loss costs a Track-Out and a Reacquire that usually re-detects down-flow of the LCDP, so in
    the strongly moving plume the approach was too slow to reach the source in the time limit.
 
+9. **A failed mapping searches again where the plume was** (``remap_after_failed_mapping``). A
+   plume first met at its up-flow tip, near the source, gives the mapping's second trackline
+   nothing to re-enter (III.B's mapping assumes a plume that goes on up-flow), and Find-Plume
+   then searches on away from it: the area's edge may cut the plume a few tens of metres down-flow.
+   After a failed mapping the plume is searched for again, as rule 2 does, across the flow within
+   ``remap_search_half_width_m`` of the last detection, toward it along the flow (down-flow when
+   it lies down-flow of the vehicle).
+
 ``ROBUST_TRANSITIONS`` (the paper's table, with five rows changed or added):
 
 ================  ================  ==============  ============================================
@@ -218,6 +226,17 @@ class RobustTrackIn(TrackIn):
         self._switches += 1
         self.loss_sides = []
         return super()._switch(ctx, inp, side, count)
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        result = super().step(ctx, inp)
+        if result.outcome != "mapping_failed" or not self.cfg.remap_after_failed_mapping or ctx.last_detection_xy is None:
+            return result
+        # Rule 9: the plume was just there; search across the flow near it, toward where it was met.
+        last = ctx.last_detection_xy
+        ctx.find_mode = "down" if last[0] > inp.position_xy[0] else "up"  # plume frame: x runs down the flow
+        _remap(ctx, last, result.reason, self.cfg.remap_search_half_width_m)
+        return Result(outcome="mapping_failed", reason=f"{result.reason}: search {ctx.find_mode}-flow within "
+                      f"{self.cfg.remap_search_half_width_m:g} m across the flow of the last detection")  # fmt: skip
 
     def _lost(self, ctx: PlannerContext) -> Result | None:
         result = super()._lost(ctx)
@@ -430,7 +449,7 @@ class Verify(Behaviour):
 
 
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-8 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-9 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig

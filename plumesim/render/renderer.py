@@ -73,6 +73,20 @@ def _make_orthographic(model, name: str, depth_m: float) -> None:
     model.cam_projection[cam] = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
 
 
+PAPER_AREA_SIZE_M = 500.0
+"""The side of the paper's area, which the MJCF's overview camera frames (section IV)."""
+
+
+def _frame_overview(model, corners) -> None:
+    """Centre the orthographic overview on the area's bounding box and scale its view to the box's larger side."""
+    cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+    if cam < 0:
+        return
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    model.cam_pos[cam][:2] = 0.5 * (lo + hi)
+    model.cam_fovy[cam] *= float(max(hi - lo)) / PAPER_AREA_SIZE_M
+
+
 def layout(config: RenderConfig) -> list[Panel]:
     """The panels of a frame: one view filling it, or the composite (overview square on the left,
     chase above top-down on the right)."""
@@ -140,7 +154,7 @@ def scene_decorator(env, config: RenderConfig) -> SceneDecorator:
         success_radius_m=task.success_radius_m,
         sensing_radius_m=scenario.chem_sensor.sensing_radius_m,
         depth_m=float(scenario.depth_m),
-        area_xy=(scenario.area_x_m, scenario.area_y_m),
+        area_xy=scenario.area.vertices,
     )
 
 
@@ -159,7 +173,7 @@ class MissionRenderer:
         self.panels = layout(cfg)
         self.decorator = scene_decorator(env, cfg)
         depth = -self.decorator.marker_z
-        self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth)
+        self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth, self.decorator.area_xy)
         # Room for every decoration at its cap: particles, the trail and its casing, detections, L_T points, the rest.
         n_particles = max(cfg.max_particles_overview, cfg.max_particles_local)
         n_decor = n_particles + 2 * (cfg.trail_max_points + 1) + cfg.max_detections + MAX_LT_POINTS + MAX_OTHER_MARKERS
@@ -175,8 +189,9 @@ class MissionRenderer:
         self.frames_rendered = 0
 
     @staticmethod
-    def _render_model(model, cfg: RenderConfig, gl: GLInfo, depth_m: float):
-        """A copy of ``model`` with the renderer's visual settings (the simulation's model is left as it is)."""
+    def _render_model(model, cfg: RenderConfig, gl: GLInfo, depth_m: float, area_corners=None):
+        """A copy of ``model`` with the renderer's visual settings (the simulation's model is left as it is),
+        its overview over ``area_corners`` (the MJCF frames the paper's area)."""
         m = copy.copy(model)
         m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), cfg.width_px)
         m.vis.global_.offheight = max(int(m.vis.global_.offheight), cfg.height_px)
@@ -185,6 +200,8 @@ class MissionRenderer:
         m.vis.quality.numstacks = max(4, cfg.sphere_slices // 2)
         for name in MAP_CAMERAS:
             _make_orthographic(m, name, depth_m)
+        if area_corners is not None:
+            _frame_overview(m, np.asarray(area_corners, dtype=float))
         extent = float(m.stat.extent)
         m.vis.map.fogstart = FOG_START_M / extent
         m.vis.map.fogend = FOG_END_M / extent

@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import to_rgba
 
+from plumesim.geometry import area_corners
 from plumesim.mission.log import BEHAVIOUR_COLOURS
 from plumesim.planner.types import PlannerLog
 from plumesim.render.config import RenderConfig
@@ -264,7 +265,7 @@ class SceneDecorator:
         success_radius_m: drawn as a ring around the true source in the overview.
         sensing_radius_m: the sensors' sensing sphere: a particle's colour is the concentration in it.
         depth_m: the mission depth, where the 2-D markers are drawn.
-        area_xy: the operational area ((x0, x1), (y0, y1)), outlined in the overview.
+        area_xy: the operational area, outlined in the overview: ranges ((x0, x1), (y0, y1)) or its corners (n, 2).
         seabed_z_m, surface_z_m: the ends of the source beacons.
     """
 
@@ -277,7 +278,7 @@ class SceneDecorator:
         self.success_radius_m = float(success_radius_m)
         self.sensing_radius_m = sensing_radius_m
         self.marker_z = -abs(float(depth_m))
-        self.area_xy = tuple(tuple(float(v) for v in side) for side in area_xy)
+        self.area_xy = area_corners(area_xy)
         self.seabed_z_m = float(seabed_z_m)
         self.surface_z_m = float(surface_z_m)
         self._lut = colour_lut()
@@ -380,8 +381,7 @@ class SceneDecorator:
     def _markers(self, out: GeomWriter, style: ViewStyle, planner_log, declared_xy) -> None:
         src = self.source_xyz
         if style.area_outline:
-            (x0, x1), (y0, y1) = self.area_xy
-            corners = self._at(style, [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)])
+            corners = self._at(style, np.vstack([self.area_xy, self.area_xy[:1]]))
             for a, b in zip(corners[:-1], corners[1:]):
                 out.connector(GEOM.mjGEOM_LINE, 1.5, a, b, AREA_RGBA, emission=1.0)
             ring = np.array([self.success_radius_m, self.success_radius_m, 0.05])
