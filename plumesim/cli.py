@@ -234,10 +234,10 @@ def check_output_dir(option: str, path, files: Iterable[str] = ()) -> Path:
 def require_backend(*, renders: bool, dm_control: bool = True) -> str | None:
     """Check ``MUJOCO_GL`` before the script imports MuJoCo's users (``egl`` unless the user chose one).
 
-    A value MuJoCo or dm_control would refuse at import (``foo``, ``EGL``), ``egl`` / ``osmesa``
-    without their library, or an EGL that dm_control cannot open at import (a bad
-    ``MUJOCO_EGL_DEVICE_ID``) breaks even a script that never renders, so every script calls
-    this first. ``renders=True`` also starts the backend once (:func:`probe_backend`) and refuses
+    A value MuJoCo or dm_control would refuse at import (``foo``, ``EGL``), or ``egl`` / ``osmesa``
+    without their library, breaks even a script that never renders, so every script calls this
+    first; a script that never renders starts no backend (dm_control's is deferred to its first
+    frame: plumesim.deferred_gl). ``renders=True`` also starts the backend once (:func:`probe_backend`) and refuses
     dm_control's "no rendering" values (``disable``, ``off``), which ``renders=False`` accepts.
     ``dm_control=False`` (a script that uses MuJoCo only) skips the import of dm_control's renderer.
     Returns None when usable, else the message of

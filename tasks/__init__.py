@@ -16,9 +16,15 @@ a 0.1 s control step; 0.02 s halves them, see the README's "Speed") and ``enviro
 
 import numpy as np
 
+from plumesim.deferred_gl import defer_dm_control_rendering
 from plumesim.validation import SEED_MAX, check_seed
-from tasks import plume_tracing
-from tasks.plume_tracing import SUITE
+
+# Before dm_control is imported: with MUJOCO_GL=egl its EGL display opens with the first frame
+# asked for, not on import, so a process that never renders never loads Mesa (plumesim.deferred_gl).
+defer_dm_control_rendering()
+
+from tasks import plume_tracing  # noqa: E402
+from tasks.plume_tracing import SUITE  # noqa: E402
 
 __all__ = ["ALL_TASKS", "SUITE", "load", "make_gym", "plume_tracing"]
 

@@ -4,6 +4,11 @@ MuJoCo picks its OpenGL platform from ``MUJOCO_GL`` when it is first imported, s
 :func:`select_backend` must run before anything imports MuJoCo (the video script calls it on
 its first lines). This module therefore imports MuJoCo only inside its functions.
 
+dm_control would start its headless backend when imported; ``tasks`` defers it to the first frame
+(plumesim.deferred_gl), and a process that renders and learns loads triton before this module
+starts a context (:func:`plumesim.deferred_gl.load_before_mesa`): a process that never renders
+never loads Mesa, whatever ``MUJOCO_GL`` says.
+
 Every way a backend fails to start (no libEGL, no EGL device, ``MUJOCO_EGL_DEVICE_ID`` out of
 range, ``PYOPENGL_PLATFORM`` set to another platform, no libOSMesa, an invalid ``MUJOCO_GL``, a
 context MuJoCo cannot use) becomes one :class:`RenderBackendError` that names the backend, the
@@ -17,6 +22,8 @@ import dataclasses
 import functools
 import os
 import warnings
+
+from plumesim.deferred_gl import defer_dm_control_rendering, load_before_mesa
 
 __all__ = [
     "DEFAULT_BACKEND",
@@ -138,15 +145,16 @@ def _reason(backend: str, exc: BaseException) -> str:
 
 
 def import_renderers() -> None:
-    """Import MuJoCo's and dm_control's OpenGL modules, or raise :class:`RenderBackendError`.
+    """Import MuJoCo (and so its OpenGL module) and dm_control's, or raise :class:`RenderBackendError`.
 
-    dm_control opens its EGL display when it is imported (``MUJOCO_EGL_DEVICE_ID`` out of range
-    fails there), so a script that builds dm_control tasks calls this before importing them.
+    Starts no backend: dm_control's is deferred to its first frame (:func:`defer_dm_control_rendering`),
+    MuJoCo's starts when a renderer is made. A script that builds dm_control tasks calls this
+    before importing them, so that a value MuJoCo refuses on import is told in one line.
     """
     _import_mujoco()
     backend = current_backend()
     try:
-        import dm_control._render  # noqa: F401
+        defer_dm_control_rendering()
     except (RuntimeError, ImportError, OSError, AttributeError) as exc:
         raise RenderBackendError(backend, _reason(backend, exc)) from None
 
@@ -168,6 +176,7 @@ def open_renderer(model, width_px: int, height_px: int, *, max_geom: int = 10_00
     """
     mujoco = _import_mujoco()
     backend = current_backend()
+    load_before_mesa()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # glfw warns before it fails; the error below says it all
