@@ -1,39 +1,74 @@
-"""The interactive viewer's pieces: the mission drawn into a user scene, the keys, the display check.
+"""The interactive viewer's pieces: the mission drawn into a user scene, the cameras, the keys, the pace.
 
-``scripts/view.py`` flies a mission in MuJoCo's passive viewer (``mujoco.viewer.launch_passive``);
-the model (hull, propeller, fins, seabed) is the viewer's own, and :class:`MissionScene` writes
-the rest into the viewer's ``user_scn`` after every step: the plume particles, the trail
-coloured by behaviour, the detections, the planner's markers (L_T, LCDP-S, centreline), the
-true and the declared source. It reuses the videos' decoration (plumesim.render_scene through
-``plumesim.render.scene_decorator``); the viewer's default style, ``'viewer'``, is the chase
-view's (markers at the mission depth, beacons over the sources) with the whole plume's particle
-subsample instead of the ones near the vehicle. Keys (:class:`ViewerKeys`): space pauses and
-resumes, the right arrow (or N) steps once while paused, R restarts the mission (the same seed,
-so the same plume).
+``plumesim view`` (plumesim.commands.view) flies a mission in MuJoCo's passive viewer
+(``mujoco.viewer.launch_passive``); the model (hull, propeller, fins, seabed) is the viewer's own,
+and :class:`MissionScene` writes the rest into the viewer's ``user_scn``: the plume particles, the
+trail coloured by behaviour, the detections, the planner's markers (L_T, LCDP-S, centreline), the
+true and the declared source. It reuses the videos' decoration (plumesim.render.scene through
+``plumesim.render.renderer.scene_decorator``), one style per camera (:data:`CAMERA_STYLES`).
 
-Nothing here opens a window: the functions work on any ``mjvScene`` (the tests make one). Importing
-this module does not import MuJoCo (the script picks its GL backend first).
+Cameras (:data:`CAMERAS`, :func:`aim_camera`): the viewer opens on ``'tracking'``, MuJoCo's
+tracking camera on the vehicle (behind it, above it, following its position); C cycles to the
+MJCF's ``chase`` (rigid behind the hull), ``topdown`` (70 m above it) and ``overview`` (the whole
+area) cameras and the free camera (mouse-driven, starting over the vehicle). Keys
+(:class:`ViewerKeys`): space pauses and resumes, the right arrow (or N) steps once while paused,
+R restarts the mission (the same seed, so the same plume), C the camera.
+
+Pace (:class:`ViewerPace`): the mission's simulated time follows the wall clock at ``speed``, and a
+frame is drawn only when one is due, at most ``max_fps`` a second and so that drawing takes at
+most ``draw_share`` of the wall time: where drawing is slow (a software renderer, many particles)
+the viewer draws less often, and the mission keeps its pace.
+
+Nothing here opens a window: the functions work on any ``mjvScene`` and ``mjvCamera`` (the tests
+make them). Importing this module does not import MuJoCo (the command picks its GL backend first).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
+import time
 
 import numpy as np
 
 from plumesim.render import RenderConfig
 
-__all__ = ["MissionScene", "ViewerKeys", "display_available", "VIEWER_STYLES", "NO_DISPLAY_EXIT"]
+__all__ = [
+    "MissionScene",
+    "ViewerKeys",
+    "ViewerPace",
+    "HeadingFollower",
+    "aim_camera",
+    "display_available",
+    "CAMERAS",
+    "CAMERA_STYLES",
+    "VIEWER_STYLES",
+    "NO_DISPLAY_EXIT",
+]
 
 NO_DISPLAY_EXIT = 3
-"""The exit code of ``scripts/view.py`` where there is no display."""
-VIEWER_STYLES = ("viewer", "chase", "topdown", "overview")
+"""The exit code of ``plumesim view`` where there is no display."""
+CAMERAS = ("tracking", "chase", "topdown", "overview", "free")
+"""The viewer's cameras, in the order C cycles them."""
+CAMERA_STYLES = {"tracking": "tracking", "chase": "chase", "topdown": "topdown", "overview": "overview", "free": "viewer"}
+"""The decoration style each camera draws with (sizes that read at its distance)."""
+VIEWER_STYLES = ("tracking", "viewer", "chase", "topdown", "overview")
+
+TRACKING_DISTANCE_M = 30.0
+"""The tracking camera's distance from the vehicle: the hull and the 20-30 m of water a plume crossing spans around it."""
+TRACKING_ELEVATION_DEG = -50.0
+"""Looking down on the vehicle, so that the plume's particles at its depth fill the view around it
+(a lower camera sees past the vehicle to the seabed, and misses a plume beside or behind it)."""
+TRACKING_PARTICLE_RADIUS_M = 0.09
+"""Particle radius of the tracking view (m): a few pixels at its distance, under the hull's 0.19 m."""
+FREE_DISTANCE_M = 80.0
 
 KEY_SPACE = 32
 KEY_RIGHT = 262
 KEY_N = ord("N")
 KEY_R = ord("R")
+KEY_C = ord("C")
 
 
 def display_available(environ=None) -> bool:
@@ -48,7 +83,10 @@ class MissionScene:
     Args:
         env: a ``tasks`` environment.
         config: particle counts, sizes and colours (a :class:`RenderConfig`; its frame size is unused).
-        style: one of :data:`VIEWER_STYLES` (the decoration styles of plumesim.render_scene, plus ``'viewer'``).
+        style: one of :data:`VIEWER_STYLES`: the decoration styles of plumesim.render.scene, plus
+            ``'tracking'`` (the chase style's markers, the particles near the vehicle at a size that
+            reads from the tracking camera) and ``'viewer'`` (the whole plume's particle subsample,
+            for the free camera). :attr:`style` may be changed between fills.
     """
 
     def __init__(self, env, config: RenderConfig | None = None, style: str = "viewer"):
@@ -62,6 +100,9 @@ class MissionScene:
         chase = self.decorator.styles["chase"]
         self.decorator.styles["viewer"] = dataclasses.replace(
             chase, local_particles=False, near_clear_m=0.0, particle_radius_m=self.config.particle_radius_topdown_m
+        )
+        self.decorator.styles["tracking"] = dataclasses.replace(
+            chase, near_clear_m=0.0, particle_radius_m=TRACKING_PARTICLE_RADIUS_M
         )
         self.style = style
         self.trace = MissionTrace(self.config)
@@ -89,13 +130,86 @@ class MissionScene:
         return int(scene.ngeom)
 
 
-class ViewerKeys:
-    """The viewer's keys, as flags its loop reads (``key_callback`` of ``launch_passive``)."""
+def aim_camera(camera, model, name: str, position_xyz, heading_rad: float) -> None:
+    """Point the viewer's ``camera`` (an ``mjvCamera``) as the camera ``name`` of :data:`CAMERAS`.
 
-    def __init__(self, paused: bool = False):
+    ``'tracking'``: MuJoCo's tracking camera on the vehicle's body (``remus100``), from behind
+    along ``heading_rad`` and above; ``'chase'``, ``'topdown'``, ``'overview'``: the MJCF's fixed
+    cameras of those names; ``'free'``: the free camera, over the vehicle at ``position_xyz``.
+    """
+    import mujoco
+
+    kind = mujoco.mjtCamera
+    if name not in CAMERAS:
+        raise ValueError(f"camera = {name!r}: must be one of {', '.join(map(repr, CAMERAS))}")
+    if name == "tracking":
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "remus100")
+        if body < 0:
+            raise ValueError("the model has no body 'remus100' for the tracking camera to follow")
+        camera.type = kind.mjCAMERA_TRACKING
+        camera.trackbodyid = body
+        camera.fixedcamid = -1
+        camera.distance = TRACKING_DISTANCE_M
+        camera.elevation = TRACKING_ELEVATION_DEG
+        camera.azimuth = math.degrees(heading_rad)  # MuJoCo's azimuth is where the camera looks
+        camera.lookat[:] = position_xyz
+    elif name == "free":
+        camera.type = kind.mjCAMERA_FREE
+        camera.trackbodyid = -1
+        camera.fixedcamid = -1
+        camera.lookat[:] = position_xyz
+        camera.distance = FREE_DISTANCE_M
+        camera.elevation = -45.0
+        camera.azimuth = math.degrees(heading_rad)
+    else:
+        cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+        if cam < 0:
+            raise ValueError(f"the model has no camera {name!r}")
+        camera.type = kind.mjCAMERA_FIXED
+        camera.fixedcamid = cam
+
+
+class HeadingFollower:
+    """Turns the tracking camera with the vehicle: its azimuth follows the heading, smoothed.
+
+    MuJoCo's tracking camera follows a body's position but keeps its direction, so a vehicle
+    that turns upstream would leave the plume behind the camera. Each :meth:`update` turns the
+    camera by the change of a smoothed heading (a first-order lag of ``time_constant_s``
+    simulated seconds: a zigzag's turns swing it gently), so an azimuth the user set with the
+    mouse is kept as an offset.
+    """
+
+    def __init__(self, heading_rad: float, time_s: float, time_constant_s: float = 4.0):
+        self.heading_rad = float(heading_rad)
+        self.time_s = float(time_s)
+        self.time_constant_s = float(time_constant_s)
+
+    def update(self, camera, heading_rad: float, time_s: float) -> None:
+        """Turn ``camera`` (its azimuth, degrees) by the smoothed heading's change since the last update."""
+        dt = max(float(time_s) - self.time_s, 0.0)
+        error = math.remainder(float(heading_rad) - self.heading_rad, 2.0 * math.pi)
+        turn = error * (1.0 - math.exp(-dt / self.time_constant_s))
+        self.heading_rad += turn
+        self.time_s = float(time_s)
+        camera.azimuth = camera.azimuth + math.degrees(turn)
+
+
+class ViewerKeys:
+    """The viewer's keys, as flags its loop reads (``key_callback`` of ``launch_passive``).
+
+    Args:
+        paused: start paused.
+        camera: the camera of :data:`CAMERAS` to start on; C moves to the next one.
+    """
+
+    def __init__(self, paused: bool = False, camera: str = "tracking"):
+        if camera not in CAMERAS:
+            raise ValueError(f"camera = {camera!r}: must be one of {', '.join(map(repr, CAMERAS))}")
         self.paused = bool(paused)
+        self.camera = camera
         self._steps = 0
         self._restart = False
+        self._camera_changed = True  # the first camera is to be set
 
     def __call__(self, keycode: int) -> None:
         if keycode == KEY_SPACE:
@@ -104,11 +218,19 @@ class ViewerKeys:
             self._steps += 1
         elif keycode == KEY_R:
             self._restart = True
+        elif keycode == KEY_C:
+            self.camera = CAMERAS[(CAMERAS.index(self.camera) + 1) % len(CAMERAS)]
+            self._camera_changed = True
 
     def take_restart(self) -> bool:
         """True once after R was pressed."""
         restart, self._restart = self._restart, False
         return restart
+
+    def take_camera(self) -> str | None:
+        """The camera to switch to, once after C was pressed (and once at the start); else None."""
+        changed, self._camera_changed = self._camera_changed, False
+        return self.camera if changed else None
 
     def take_step(self) -> bool:
         """Whether the loop should fly one control step now: always while running, once per key press while paused."""
@@ -119,3 +241,106 @@ class ViewerKeys:
             self._steps -= 1
             return True
         return False
+
+
+class ViewerPace:
+    """When the viewer's loop flies control steps and when it draws a frame.
+
+    The mission's simulated time follows the wall clock: ``speed`` simulated seconds per wall
+    second from the last :meth:`anchor` (the start, a resume, a restart). Frames are drawn when
+    due: at most ``max_fps`` a second, and after a frame that took ``d`` seconds to draw not
+    before ``d * (1 - draw_share) / draw_share`` seconds more, so that drawing takes at most
+    ``draw_share`` of the wall time and the rest goes to the mission. A mission that cannot keep
+    its pace even so (its steps alone are too slow) still gets a frame every ``1 / min_fps`` s.
+
+    Args:
+        speed: simulated seconds per wall second; 0: unpaced (as fast as the steps go).
+        control_dt_s: the mission's control step (s).
+        max_fps: most frames per wall second.
+        draw_share: most fraction of the wall time spent drawing, in (0, 1].
+        min_fps: least frames per wall second.
+        clock: the wall clock (s), ``time.perf_counter`` by default.
+    """
+
+    def __init__(self, speed: float, control_dt_s: float, *, max_fps: float = 30.0, draw_share: float = 0.5,
+                 min_fps: float = 2.0, clock=time.perf_counter):  # fmt: skip
+        for name, value, ok in (("speed", speed, speed >= 0), ("control_dt_s", control_dt_s, control_dt_s > 0),
+                                ("max_fps", max_fps, max_fps > 0), ("draw_share", draw_share, 0 < draw_share <= 1),
+                                ("min_fps", min_fps, 0 < min_fps <= max_fps)):  # fmt: skip
+            if not (math.isfinite(value) and ok):
+                raise ValueError(f"{name} = {value!r}: out of range")
+        self.speed = float(speed)
+        self.control_dt_s = float(control_dt_s)
+        self.max_fps = float(max_fps)
+        self.draw_share = float(draw_share)
+        self.min_fps = float(min_fps)
+        self.clock = clock
+        self.frames = 0
+        self.draw_s = 0.0
+        now = clock()
+        self._next_draw = now
+        self._latest_draw = now
+        self.anchor(0.0)
+
+    def anchor(self, sim_time_s: float) -> None:
+        """The mission is at ``sim_time_s`` now: its pace is counted from here."""
+        self._wall0 = self.clock()
+        self._sim0 = float(sim_time_s)
+
+    def target_s(self) -> float:
+        """Where the mission should be now (simulated s); infinite when unpaced."""
+        if self.speed == 0:
+            return math.inf
+        return self._sim0 + self.speed * (self.clock() - self._wall0)
+
+    def should_step(self, sim_time_s: float) -> bool:
+        """Fly another control step now: the mission is behind the clock and no frame is overdue
+        (unpaced: until the next frame is due)."""
+        now = self.clock()
+        if now >= self._latest_draw:
+            return False
+        if self.speed == 0:
+            return now < self._next_draw
+        return sim_time_s + 0.5 * self.control_dt_s <= self.target_s()
+
+    def advance(self, step, sim_time_s, ended) -> bool:
+        """Fly the control steps that are due: ``step()`` while :meth:`should_step` and not ``ended()``.
+
+        Args:
+            step: flies one control step.
+            sim_time_s: returns the mission's simulated time (s).
+            ended: returns True once the mission has ended.
+
+        Returns:
+            True when at least one step was flown.
+        """
+        flown = False
+        while not ended() and self.should_step(sim_time_s()):
+            step()
+            flown = True
+        return flown
+
+    def draw_due(self) -> bool:
+        return self.clock() >= self._next_draw
+
+    def drew(self, started_s: float) -> None:
+        """A frame was drawn from ``started_s`` (the clock when drawing began) until now."""
+        now = self.clock()
+        cost = max(now - started_s, 0.0)
+        self.frames += 1
+        self.draw_s += cost
+        self._next_draw = max(started_s + 1.0 / self.max_fps, now + cost * (1.0 - self.draw_share) / self.draw_share)
+        self._latest_draw = now + 1.0 / self.min_fps
+
+    def wait_s(self, sim_time_s: float) -> float:
+        """How long the loop may sleep before a step or a frame falls due (s, at most 50 ms)."""
+        now = self.clock()
+        until = self._next_draw - now
+        if self.speed > 0:
+            until = min(until, (sim_time_s + 0.5 * self.control_dt_s - self.target_s()) / self.speed)
+        return min(max(until, 0.0), 0.05)
+
+    def achieved_speed(self, sim_time_s: float) -> float:
+        """Simulated seconds per wall second since the last :meth:`anchor`."""
+        wall = self.clock() - self._wall0
+        return (float(sim_time_s) - self._sim0) / wall if wall > 0 else 0.0
