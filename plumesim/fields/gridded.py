@@ -24,6 +24,13 @@ holds, CF style:
 A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
 monotonic raises ``ValueError`` naming the variable and what is expected, before any work.
 
+Files as ocean models write them (Copernicus Marine, HYCOM, regular-grid NEMO: ``longitude`` /
+``latitude`` in degrees, depth positive down, CF dates and calendars, ``uo`` / ``vo``, fill values
+over land) are read by :func:`plumesim.fields.ocean.open_ocean_current`, which
+``GriddedCurrent.open`` calls for them: projected to local metres, masked, selected before loading.
+A grid's horizontal axes may be turned and moved in the world (:class:`PlaneFrame`: the ocean
+reader's ``rotation_deg``, a plume movie's placement, plumesim.fields.movie).
+
 Interpolation: multilinear in x, y, z and linear in time, inside numba
 (:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
 zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
@@ -48,54 +55,75 @@ from pathlib import Path
 import numpy as np
 
 from plumesim.atomic import atomic_path
+from plumesim.fields._cf import CONCENTRATION, CURRENT_NAMES, VELOCITY, find_variable, open_dataset, read_variable, same, xarray
 from plumesim.fields._gridded_kernels import interpolate
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "OUTSIDE_TIME"]
+__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND"]
 
 OUTSIDE_TIME = ("hold", "loop", "error")
-
-_AXES = {
-    "x": ({"x"}, "X", {"projection_x_coordinate"}),
-    "y": ({"y"}, "Y", {"projection_y_coordinate"}),
-    "z": ({"z"}, "Z", {"height", "depth", "altitude", "height_above_reference_ellipsoid"}),
-    "time": ({"time", "t"}, "T", {"time"}),
-}
-_LENGTH = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0}
-_TIME = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "min": 60.0, "minute": 60.0, "minutes": 60.0,
-         "h": 3600.0, "hour": 3600.0, "hours": 3600.0}  # fmt: skip
-_VELOCITY = {"ms-1": 1.0, "m/s": 1.0, "cms-1": 0.01, "cm/s": 0.01}
-_CONCENTRATION = {"gm-3": 1.0, "g/m3": 1.0, "kgm-3": 1e3, "kg/m3": 1e3, "mgm-3": 1e-3, "mg/m3": 1e-3}
-_CURRENT_NAMES = {
-    "u": ("u", {"eastward_sea_water_velocity", "x_sea_water_velocity"}),
-    "v": ("v", {"northward_sea_water_velocity", "y_sea_water_velocity"}),
-    "w": ("w", {"upward_sea_water_velocity", "z_sea_water_velocity"}),
-}
-
-
-def _norm_units(units) -> str:
-    return str(units).strip().replace(" ", "").replace("**", "").replace("^", "").replace(".", "").lower()
-
-
-def _xarray():
-    try:
-        import xarray as xr
-    except ImportError as exc:
-        raise ImportError(
-            f"plumesim.fields.gridded reads and writes files through xarray: pip install 'plumesim[data]' ({exc})"
-        ) from exc
-    return xr
+ON_LAND = ("error", "still")
+"""What a masked current gives on land: an error (a vehicle cannot be there), or still water (for a plume's particles)."""
 
 
 # ---------------------------------------------------------------------------------- the grid
+class PlaneFrame:
+    """Where a grid's horizontal axes lie in the world: ``world_xy = origin_xy + R(rotation) grid_xy``.
+
+    Args:
+        origin_xy_m: the world position (m) of the grid's point (0, 0).
+        rotation_deg: the angle of the grid's x axis from the world's x axis, counter-clockwise (deg).
+    """
+
+    def __init__(self, origin_xy_m=(0.0, 0.0), rotation_deg: float = 0.0):
+        origin = np.asarray(origin_xy_m, dtype=float)
+        if origin.shape != (2,) or not np.all(np.isfinite(origin)):
+            raise ValueError(f"origin_xy_m = {origin_xy_m!r}: must be two finite numbers (m)")
+        if not math.isfinite(float(rotation_deg)):
+            raise ValueError(f"rotation_deg = {rotation_deg!r}: must be finite")
+        self.origin_xy_m = origin
+        self.rotation_deg = float(rotation_deg)
+        a = math.radians(self.rotation_deg)
+        self._rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+    @property
+    def identity(self) -> bool:
+        return self.rotation_deg % 360.0 == 0.0 and not self.origin_xy_m.any()
+
+    def to_grid(self, points: np.ndarray) -> np.ndarray:
+        """World points (n, 3) as grid points (a copy; z unchanged)."""
+        out = np.array(points, dtype=np.float64)
+        out[:, :2] = (out[:, :2] - self.origin_xy_m) @ self._rot  # R^T (p - origin), row-wise
+        return out
+
+    def to_world(self, xy) -> np.ndarray:
+        """Grid points (n, 2) as world points (n, 2)."""
+        return np.asarray(xy, dtype=float) @ self._rot.T + self.origin_xy_m
+
+    def vectors_to_world(self, vectors: np.ndarray) -> np.ndarray:
+        """Grid-frame vectors (n, 3) in the world frame (the horizontal components rotated)."""
+        out = np.array(vectors, dtype=np.float64)
+        out[:, :2] = out[:, :2] @ self._rot.T
+        return out
+
+    def __repr__(self) -> str:
+        return f"PlaneFrame(origin_xy_m={tuple(self.origin_xy_m.tolist())}, rotation_deg={self.rotation_deg!r})"
+
+
 class _Grid:
     """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
 
-    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s):
+    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s,
+                 frame: "PlaneFrame | None" = None, wet=None, on_land: str = "error", where=None):  # fmt: skip
         if outside_time not in OUTSIDE_TIME:
             raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
+        if on_land not in ON_LAND:
+            raise ValueError(f"on_land = {on_land!r}: must be one of {', '.join(map(repr, ON_LAND))}")
         axes = {}
         data = np.asarray(data, dtype=np.float64)
+        if wet is not None:  # the wet mask becomes the last component; values on dry nodes do not count
+            wet = np.broadcast_to(np.asarray(wet, dtype=bool), data.shape[1:])
+            data = np.concatenate([np.where(wet, data, 0.0), wet[None].astype(np.float64)])
         for k, (label, values) in enumerate((("time", t), ("z", z), ("y", y), ("x", x))):
             a = np.atleast_1d(np.asarray([0.0] if values is None else values, dtype=np.float64))
             if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -115,8 +143,15 @@ class _Grid:
         if bad.any():
             raise ValueError(
                 f"{name}: {int(bad.sum())} value(s) are not finite (NaN or inf): a field must be defined on its whole grid"
+                + ("" if wet is None else " (on its wet nodes)")
             )
+        if wet is not None and not wet.any():
+            raise ValueError(f"{name}: every node is dry (land or below the seabed in the mask): no water to fly in")
         self.name = name
+        self.frame = frame if frame is not None and not frame.identity else None
+        self.masked = wet is not None
+        self.on_land = on_land
+        self.where = where
         self.data = np.ascontiguousarray(data)
         self.data.flags.writeable = False
         self.x, self.y, self.z, self.times = axes["x"], axes["y"], axes["z"], axes["time"]
@@ -147,13 +182,31 @@ class _Grid:
         return i, i + 1, float((ft - t[i]) / (t[i + 1] - t[i]))
 
     def at(self, points, mission_time_s: float) -> np.ndarray:
+        """The components at world ``points`` (grid-frame components: :attr:`frame` rotates vectors back)."""
         pts = as_points(points)
         if not np.all(np.isfinite(pts)):
             raise ValueError("points must be finite")
+        if self.frame is not None:
+            pts = self.frame.to_grid(pts)
         t0, t1, tw = self.frames(mission_time_s)
         out = np.empty((len(pts), self.data.shape[0]))
         interpolate(self.data, self.x, self.y, self.z, t0, t1, tw, pts, self.outside_zero, out)
-        return out
+        if not self.masked:
+            return out
+        wet = out[:, -1]
+        dry = wet < 0.5
+        if dry.any():
+            if self.on_land == "error":
+                k = int(np.flatnonzero(dry)[0])
+                point = as_points(points)[k]
+                where = "" if self.where is None else f" ({self.where(point)})"
+                raise ValueError(
+                    f"{self.name}: the point ({point[0]:.1f}, {point[1]:.1f}, {point[2]:.1f}) m{where} is on land or below "
+                    f"the seabed: {wet[k]:.2f} of its grid cell's weight is on wet nodes (< 0.5); a vehicle cannot be there"
+                )
+            wet = np.where(dry, 1.0, wet)
+            out[dry] = 0.0
+        return out[:, :-1] / wet[:, None]
 
     @property
     def bounds(self) -> dict:
@@ -188,17 +241,18 @@ class GriddedPlume(_GriddedField):
     """A concentration movie ``c[time, z, y, x]`` (g m-3) as a plume field (see the module docstring).
 
     ``z`` and ``t`` may be None (one level / one frame: the same at every depth / time); ``c`` may
-    then have fewer dimensions, in the order (time, z, y, x) of those given.
+    then have fewer dimensions, in the order (time, z, y, x) of those given. ``frame`` places the
+    grid's x, y axes in the world (a :class:`PlaneFrame`; default: they are the world's).
     """
 
     def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
-                 name: str = "c"):  # fmt: skip
+                 name: str = "c", frame: PlaneFrame | None = None):  # fmt: skip
         c = np.asarray(c, dtype=np.float64)
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         if c.size != math.prod(shape):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
-        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t,
-                           outside_zero=True, outside_time=outside_time, start_time_s=start_time_s)  # fmt: skip
+        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t, outside_zero=True, outside_time=outside_time,
+                           start_time_s=start_time_s, frame=frame)  # fmt: skip
         self.time = 0.0
 
     @classmethod
@@ -206,14 +260,14 @@ class GriddedPlume(_GriddedField):
              outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
         """Read the concentration of a NetCDF file or Zarr store (module docstring); ``variable``
         names it (default ``c`` or ``concentration``)."""
-        with _open(path, engine) as ds:
+        with open_dataset(path, engine) as ds:
             name = variable if variable is not None else next((n for n in ("c", "concentration") if n in ds.data_vars), None)
             if name is None or name not in ds.data_vars:
                 raise ValueError(
                     f"{path}: no concentration variable {variable or 'c'!r} (found {', '.join(map(repr, ds.data_vars)) or 'none'}): "
                     "pass variable=NAME, its units g m-3 (or kg m-3, mg m-3)"
                 )
-            values, coords = _read_variable(ds, name, _CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
+            values, coords = read_variable(ds, name, CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
         return cls(values, coords["x"], coords["y"], coords["z"], coords["time"], start_time_s=start_time_s,
                    outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
 
@@ -229,10 +283,18 @@ class GriddedPlume(_GriddedField):
 
 
 class GriddedCurrent(_GriddedField):
-    """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring)."""
+    """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring).
+
+    ``frame`` places the grid's x, y axes (and its u, v) in the world (a :class:`PlaneFrame`).
+    ``wet`` (booleans broadcast to (time, z, y, x)) marks the nodes in water: the others (land,
+    below the seabed) take no part, and a point whose cell has less than half of its weight on wet
+    nodes is on land: sampling it raises ``ValueError`` (``on_land="error"``, naming the point,
+    and ``where(point)`` if given) or gives still water (``"still"``).
+    """
 
     def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
-                 outside_time: str = "hold", name: str = "u,v,w"):  # fmt: skip
+                 outside_time: str = "hold", name: str = "u,v,w", frame: PlaneFrame | None = None, wet=None,
+                 on_land: str = "error", where=None):  # fmt: skip
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -241,19 +303,39 @@ class GriddedCurrent(_GriddedField):
                 raise ValueError(f"{name}: {label} has shape {arr.shape}: expected {shape} (time, z, y, x)")
             comps.append(arr.reshape(shape))
         self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
-                           start_time_s=start_time_s)  # fmt: skip
+                           start_time_s=start_time_s, frame=frame, wet=wet, on_land=on_land, where=where)  # fmt: skip
         self.time = 0.0
+        self.geo = None
 
     @classmethod
     def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None) -> "GriddedCurrent":  # fmt: skip
+             names: dict | None = None, **geographic) -> "GriddedCurrent":  # fmt: skip
         """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
-        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store."""
+        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store.
+
+        A file on longitude / latitude (an ocean model's, as downloaded) is read by
+        :func:`plumesim.fields.ocean.open_ocean_current`, with the keywords ``geographic`` (``origin``,
+        ``rotation_deg``, ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``): the
+        current's :attr:`geo` then says what was read and the projection's error.
+        """
+        from plumesim.fields import ocean
+
+        with open_dataset(path, engine) as ds:
+            lon_lat = ocean.is_geographic(ds)
+        if lon_lat:
+            if start_time_s is not None:
+                raise ValueError("start_time_s: a file on longitude / latitude starts at a date: pass start='YYYY-MM-DDThh:mm'")
+            return ocean.open_ocean_current(path, engine=engine, outside_time=outside_time, names=names, **geographic)
+        if geographic:
+            raise ValueError(
+                f"{', '.join(sorted(geographic))}: {path}'s grid is in metres (x, y), not longitude / latitude; "
+                "these options apply to longitude / latitude files"
+            )
         names = dict(names or {})
-        with _open(path, engine) as ds:
+        with open_dataset(path, engine) as ds:
             found, coords = {}, None
-            for comp, (default, standard) in _CURRENT_NAMES.items():
-                name = names.get(comp) or _find_variable(ds, default, standard)
+            for comp, (default, standard) in CURRENT_NAMES.items():
+                name = names.get(comp) or find_variable(ds, default, standard)
                 if name is None:
                     if comp == "w":
                         continue
@@ -261,8 +343,8 @@ class GriddedCurrent(_GriddedField):
                         f"{path}: no current component {comp!r} (a variable {names.get(comp, default)!r} or with standard_name "
                         f"{' / '.join(sorted(standard))}; found {', '.join(map(repr, ds.data_vars)) or 'none'}), units m s-1"
                     )
-                values, c = _read_variable(ds, name, _VELOCITY, "m s-1 (or m/s, cm s-1)")
-                if coords is not None and not all(_same(c[a], coords[a]) for a in c):
+                values, c = read_variable(ds, name, VELOCITY, "m s-1 (or m/s, cm s-1)")
+                if coords is not None and not all(same(c[a], coords[a]) for a in c):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
         return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
@@ -270,113 +352,11 @@ class GriddedCurrent(_GriddedField):
 
     def sample(self, points) -> np.ndarray:
         """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
-        return self._grid.at(points, self.time)
+        values = self._grid.at(points, self.time)
+        return values if self._grid.frame is None else self._grid.frame.vectors_to_world(values)
 
     def __repr__(self) -> str:
         return f"GriddedCurrent({self._grid.name}, grid={self._grid.data.shape[2:]}, time={self.time:.1f} s)"
-
-
-# ----------------------------------------------------------------------------- reading files
-class _open:
-    def __init__(self, path, engine):
-        self.path = Path(path)
-        if not self.path.exists():
-            raise FileNotFoundError(f"{self.path}: no such file or Zarr store")
-        self.engine = engine
-
-    def __enter__(self):
-        xr = _xarray()
-        if self.path.is_dir() or self.path.suffix == ".zarr":
-            self.ds = xr.open_zarr(self.path, decode_times=False)
-        else:
-            self.ds = xr.open_dataset(self.path, engine=self.engine, decode_times=False)
-        return self.ds
-
-    def __exit__(self, *exc):
-        self.ds.close()
-
-
-def _same(a, b) -> bool:
-    return (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
-
-
-def _find_variable(ds, name, standard_names):
-    if name in ds.data_vars:
-        return name
-    for n, var in ds.data_vars.items():
-        if var.attrs.get("standard_name") in standard_names:
-            return n
-    return None
-
-
-def _axis_of(ds, dim: str):
-    """Which of x, y, z, time the dimension ``dim`` is (name, CF axis or standard_name), or None."""
-    attrs = ds[dim].attrs if dim in ds.variables else {}
-    for axis, (names, cf_axis, standard) in _AXES.items():
-        if dim.lower() in names or str(attrs.get("axis", "")).upper() == cf_axis or attrs.get("standard_name") in standard:
-            return axis
-    return None
-
-
-def _units_factor(label: str, units, table: dict, expected: str) -> float:
-    if units is None:
-        raise ValueError(f"{label} has no units attribute: must be {expected}")
-    key = _norm_units(units)
-    if label.endswith("coordinate time") and " since " in str(units):
-        key = _norm_units(str(units).split(" since ")[0])
-    if key not in table:
-        raise ValueError(f"{label} has units {units!r}: must be {expected}")
-    return table[key]
-
-
-def _read_variable(ds, name: str, unit_table: dict, expected_units: str):
-    """``name``'s values as (time, z, y, x) float64 in the project's units, and its coordinates."""
-    var = ds[name]
-    factor = _units_factor(f"variable {name!r}", var.attrs.get("units"), unit_table, expected_units)
-    mapping = {}
-    for dim in var.dims:
-        axis = _axis_of(ds, dim)
-        if axis is None:
-            hint = (
-                " (longitude / latitude grids: project them to metres first)"
-                if dim.lower() in ("lon", "lat", "longitude", "latitude")
-                else ""
-            )
-            raise ValueError(
-                f"variable {name!r} has dimension {dim!r}, none of x, y, z, time (by name, CF axis attribute X/Y/Z/T "
-                f"or standard_name){hint}"
-            )
-        if axis in mapping.values():
-            raise ValueError(f"variable {name!r} has two {axis} dimensions")
-        mapping[dim] = axis
-    for axis in ("x", "y"):
-        if axis not in mapping.values():
-            raise ValueError(
-                f"variable {name!r} has no {axis} dimension (dims {tuple(var.dims)}): expected (time, z, y, x), z and time optional"
-            )
-    coords = {"x": None, "y": None, "z": None, "time": None}
-    for dim, axis in mapping.items():
-        if dim not in ds.variables:
-            raise ValueError(f"variable {name!r}: dimension {dim!r} has no coordinate values")
-        c = ds[dim]
-        label = f"coordinate {axis}" if dim == axis else f"coordinate {axis} ({dim!r})"
-        if axis == "time":
-            f = _units_factor(f"coordinate time ({dim!r})" if dim != "time" else "coordinate time", c.attrs.get("units"),
-                              _TIME, "s (seconds; also minutes, hours, or 'seconds since ...')")  # fmt: skip
-        else:
-            f = _units_factor(label, c.attrs.get("units"), _LENGTH, "m")
-        values = np.asarray(c.values, dtype=np.float64) * f
-        if axis == "z":
-            positive = str(c.attrs.get("positive", "up")).lower()
-            if positive not in ("up", "down"):
-                raise ValueError(f"{label} has positive = {positive!r}: must be 'up' (height, z up) or 'down' (depth)")
-            if positive == "down":
-                values = -values
-        coords[axis] = values
-    order = [d for axis in ("time", "z", "y", "x") for d, a in mapping.items() if a == axis]
-    values = np.asarray(var.transpose(*order).values, dtype=np.float64) * factor
-    shape = tuple(1 if coords[a] is None else len(coords[a]) for a in ("time", "z", "y", "x"))
-    return values.reshape(shape), coords
 
 
 # ----------------------------------------------------------------------------- writing files
@@ -387,7 +367,7 @@ def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: 
     them in between in steps of at most ``step_s``, and write them in the format of this module:
     NetCDF (``.nc``) or Zarr (``.zarr``), atomically. ``dtype`` is the stored type (float32 keeps
     files small; float64 keeps every bit). The fields are advanced: pass ones you no longer need."""
-    xr = _xarray()
+    xr = xarray()
     flow = getattr(plume, "flow", None) if flow is None else flow
     if flow is None:
         raise ValueError("flow = None and the plume has no .flow: pass the current to export")
