@@ -3,8 +3,8 @@
 ``data`` is ``(nc, nt, nz, ny, nx)`` float64 (nc components: 1 for a concentration, 3 for a
 current), on strictly increasing axes ``xs``, ``ys``, ``zs``; an axis of one node is constant
 along it (and every coordinate is inside it). The time interpolation is chosen by the caller (two frame indices and a weight, once
-per call). A point beyond an axis's ends takes the edge value (``outside_zero=False``, the
-currents) or zero (``outside_zero=True``, the concentrations). :func:`interpolate_reference`
+per call). A point beyond an axis's ends (by more than :data:`EDGE_TOLERANCE` of its span) takes
+the edge value (``outside_zero=False``, the currents) or zero (``outside_zero=True``, the concentrations). :func:`interpolate_reference`
 is the NumPy version the tests compare with.
 """
 
@@ -13,7 +13,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["interpolate", "interpolate_reference"]
+__all__ = ["interpolate", "interpolate_reference", "EDGE_TOLERANCE"]
+
+EDGE_TOLERANCE = 1e-9
+"""A point this fraction of an axis's span beyond its end is on the end (a grid turned and moved
+into the world puts its edge nodes there by rounding)."""
 
 
 @numba.njit(cache=True, inline="always")
@@ -22,10 +26,11 @@ def _locate(axis, q):
     n = axis.shape[0]
     if n == 1:  # a single node: constant along this axis, everywhere inside it
         return 0, 0.0, True
+    tol = EDGE_TOLERANCE * (axis[n - 1] - axis[0])
     if q <= axis[0]:
-        return 0, 0.0, q == axis[0]
+        return 0, 0.0, q >= axis[0] - tol
     if q >= axis[n - 1]:
-        return n - 2, 1.0, q == axis[n - 1]
+        return n - 2, 1.0, q <= axis[n - 1] + tol
     i = np.searchsorted(axis, q, side="right") - 1
     return i, (q - axis[i]) / (axis[i + 1] - axis[i]), True
 
@@ -68,7 +73,8 @@ def _locate_reference(axis: np.ndarray, q: np.ndarray):
     n = len(axis)
     if n == 1:
         return np.zeros(len(q), dtype=int), np.zeros(len(q)), np.ones(len(q), dtype=bool), 0
-    inside = (q >= axis[0]) & (q <= axis[-1])
+    tol = EDGE_TOLERANCE * (axis[-1] - axis[0])
+    inside = (q >= axis[0] - tol) & (q <= axis[-1] + tol)
     qc = np.clip(q, axis[0], axis[-1])
     i = np.clip(np.searchsorted(axis, qc, side="right") - 1, 0, n - 2)
     w = (qc - axis[i]) / (axis[i + 1] - axis[i])

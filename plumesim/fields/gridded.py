@@ -120,7 +120,8 @@ class _Grid:
         if on_land not in ON_LAND:
             raise ValueError(f"on_land = {on_land!r}: must be one of {', '.join(map(repr, ON_LAND))}")
         axes = {}
-        data = np.asarray(data, dtype=np.float64)
+        data = np.asarray(data)
+        data = data.astype(np.float32 if data.dtype == np.float32 else np.float64, copy=False)  # float32: a long movie's half
         if wet is not None:  # the wet mask becomes the last component; values on dry nodes do not count
             wet = np.broadcast_to(np.asarray(wet, dtype=bool), data.shape[1:])
             data = np.concatenate([np.where(wet, data, 0.0), wet[None].astype(np.float64)])
@@ -247,7 +248,8 @@ class GriddedPlume(_GriddedField):
 
     def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
                  name: str = "c", frame: PlaneFrame | None = None):  # fmt: skip
-        c = np.asarray(c, dtype=np.float64)
+        c = np.asarray(c)
+        c = c.astype(np.float32 if c.dtype == np.float32 else np.float64, copy=False)
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         if c.size != math.prod(shape):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
