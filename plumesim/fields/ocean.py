@@ -119,7 +119,7 @@ def _coord_kind(ds, dim: str) -> str | None:
     c = ds[dim]
     attrs = c.attrs
     name, standard, axis = dim.lower(), str(attrs.get("standard_name", "")).lower(), str(attrs.get("axis", "")).upper()
-    units = norm_units(attrs.get("units", "")).replace("degree", "degree")
+    units = norm_units(attrs.get("units", ""))
     if standard == "longitude" or units in _LON_UNITS or name in ("lon", "longitude", "nav_lon"):
         return "lon"
     if standard == "latitude" or units in _LAT_UNITS or name in ("lat", "latitude", "nav_lat"):
@@ -289,7 +289,8 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
     frame = PlaneFrame((0.0, 0.0), -float(rotation_deg))  # the grid's east is -rotation_deg from the world's x axis
     xr = xarray()
     with open_dataset(path, engine, decode_times=True) as ds:
-        ds = xr.decode_cf(ds) if not hasattr(path, "data_vars") else ds
+        if hasattr(path, "data_vars"):  # a dataset given: decoded as a file is (a decoded one is left as it is)
+            ds = xr.decode_cf(ds)
         source = str(getattr(path, "encoding", {}).get("source", "<dataset>") if hasattr(path, "data_vars") else path)
         found = {}
         for comp in ("u", "v", "w"):
@@ -338,11 +339,11 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
                 )
             depth = np.asarray(c.values, dtype=float) * f * (1.0 if positive == "down" else -1.0)
             lo_d, hi_d = (-math.inf, math.inf) if depth_range_m is None else _check_range(depth_range_m, "depth_range_m")
-            iz = _bracket(depth, max(lo_d, depth.min()), min(hi_d, depth.max()), "depth_range_m", source)
-            if depth_range_m is not None and (hi_d < depth.min() or lo_d > depth.max()):
+            if hi_d < depth.min() or lo_d > depth.max():
                 raise ValueError(
                     f"{source}: depth_range_m {depth_range_m!r} lies outside the file's depths [{depth.min():g}, {depth.max():g}] m"
                 )
+            iz = _bracket(depth, max(lo_d, depth.min()), min(hi_d, depth.max()), "depth_range_m", source)
             z = -depth[iz]
         t_s, it, start_t, calendar, iso = None, None, None, "standard", ("",)
         if time_dim is not None:
