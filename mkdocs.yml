@@ -72,6 +72,8 @@ nav:
       - Why the scenarios' values: guide/scenario_values.md
       - Observations, actions, rewards: guide/observations.md
       - Fields: guide/fields.md
+      - Ocean-model currents: guide/ocean_currents.md
+      - Recorded plume movies: guide/plume_movies.md
       - The vehicle: guide/vehicle.md
       - Planners: guide/planners.md
       - Evaluation and batches: guide/evaluation.md
