@@ -276,10 +276,20 @@ class Scenario:
         area's bounding box padded by ``plume_pad_m`` (the paper's (-50, 550) x (-300, 300) m)."""
         if tuple(self.plume.domain[:2]) != _DEFAULT_PLUME.domain[:2]:
             return self.plume
-        (x0, x1), (y0, y1) = self.area.bounds
-        pad = self.plume_pad_m
-        domain = ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad), tuple(self.plume.domain[2]))
+        domain = self._derived_domain(self.area)
         return self.plume if domain == tuple(self.plume.domain) else dataclasses.replace(self.plume, domain=domain)
+
+    def _derived_domain(self, area: ConvexArea):
+        (x0, x1), (y0, y1) = area.bounds
+        pad = self.plume_pad_m
+        return ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad), tuple(self.plume.domain[2]))
+
+    def _plume_at(self, source, area: ConvexArea) -> PlumeConfig:
+        """``plume`` with its source moved to ``source`` (x, y, z), in ``area``: a derived domain goes with it
+        (a source outside PlumeConfig's default box would be refused by it)."""
+        if tuple(self.plume.domain[:2]) != _DEFAULT_PLUME.domain[:2]:
+            return dataclasses.replace(self.plume, source=source)
+        return dataclasses.replace(self.plume, source=source, domain=self._derived_domain(area))
 
     @functools.cached_property
     def flow_config(self) -> MeanderingFlowConfig | None:
@@ -323,7 +333,7 @@ class Scenario:
         stream = np.random.SeedSequence(seed).spawn(GEOMETRY_STREAM + 1)[GEOMETRY_STREAM]
         drawn = self.geometry.draw(self.area_x_m, self.area_y_m, self.area_rotation_deg, np.random.default_rng(stream))
         sx, sy = drawn["source_xy"]
-        plume = dataclasses.replace(self.plume, source=(sx, sy, float(self.plume.source[2])))
+        plume = self._plume_at((sx, sy, float(self.plume.source[2])), self.area)
         flow, reference = self.flow, self.geometry.noise_reference_speed_mps
         if flow is not None and reference is not None:
             flow = dataclasses.replace(flow, noise_gain=flow.noise_gain * drawn["current_mps"] / reference)
@@ -346,11 +356,12 @@ class Scenario:
         heading and current (a random geometry draws in the turned area)."""
         turn = math.radians(angle_deg)
         sx, sy, sz = self.plume.source
-        source = (*rotate_xy((sx, sy), turn), sz)
+        rotation = math.degrees(wrap_angle(math.radians(self.area_rotation_deg) + turn))
+        area = ConvexArea(rectangle_corners(self.area_x_m, self.area_y_m, math.radians(rotation)))
         return dataclasses.replace(
             self,
-            area_rotation_deg=math.degrees(wrap_angle(math.radians(self.area_rotation_deg) + turn)),
-            plume=dataclasses.replace(self.plume, source=source),
+            area_rotation_deg=rotation,
+            plume=self._plume_at((*rotate_xy((sx, sy), turn), sz), area),
             start_xy=rotate_xy(self.start_xy, turn),
             start_heading_deg=self.start_heading_deg + angle_deg,
             current_dir_deg=math.degrees(wrap_angle(math.radians(self.current_dir_deg) + turn)),

@@ -1,7 +1,8 @@
 """The figures of the random-tasks page: a hundred drawn geometries and one turned mission.
 
-    python scripts/docs/any_sea.py                       # writes docs/random/draws.png and docs/random/turned_225.png
+    python scripts/docs/any_sea.py                       # writes docs/random/draws.png, turned_225.png and the turned scenarios
     python scripts/docs/any_sea.py --only draws          # the draws only (no mission flown)
+    python scripts/docs/any_sea.py --only scenarios      # docs/random/scenarios/straight_turned_{90,180,225}.json
 
 The draws are those of ``random_straight``'s seeds 0-99 (every random task draws the same geometry
 for a seed). The turned mission is the paper's straight mission turned by 225 deg about the origin
@@ -19,11 +20,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "random"
+TURNS_DEG = (90.0, 180.0, 225.0)
+"""The turns of the paper's straight mission the benchmark page compares with the unturned one."""
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--only", choices=("draws", "turned"), default=None)
+    parser.add_argument("--only", choices=("draws", "turned", "scenarios"), default=None)
     args = parser.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -34,6 +37,12 @@ def main(argv=None) -> int:
         path = geometry_draws_figure(get_scenario("random_straight"), range(100), OUT / "draws.png",
                                      title="random tasks: the geometry of seeds 0-99")  # fmt: skip
         print(f"wrote {path}")
+    if args.only in (None, "scenarios"):
+        from plumesim.mission.scenario_files import save_scenario
+
+        for angle in TURNS_DEG:
+            turned = dataclasses.replace(get_scenario("straight").turned(angle), name=f"straight_turned_{angle:g}")
+            print(f"wrote {save_scenario(OUT / 'scenarios' / f'{turned.name}.json', turned)}")
     if args.only in (None, "turned"):
         import tasks
         from plumesim.evaluation.plots import trajectory_figure

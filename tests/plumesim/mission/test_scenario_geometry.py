@@ -78,6 +78,17 @@ def test_a_turned_scenario_turns_its_area_source_start_and_current():
     assert turned.spin_up_time_s == 1200.0 and turned.outside_area_m((0.0, 600.0)) == pytest.approx(100.0)
 
 
+@pytest.mark.parametrize("angle_deg", [90.0, 180.0, 225.0, -45.0])
+def test_a_turned_scenario_takes_a_domain_around_its_turned_area(angle_deg):
+    # Turned by 180 deg the source (-50, 0) falls on the edge of PlumeConfig's default box: the turned
+    # plume's domain is the turned area's, padded, and holds it.
+    turned = STRAIGHT.turned(angle_deg)
+    (ax0, ax1), (ay0, ay1) = turned.area.bounds
+    (dx0, dx1), (dy0, dy1), _ = turned.plume_config.domain
+    assert (dx0, dx1, dy0, dy1) == pytest.approx((ax0 - 50.0, ax1 + 50.0, ay0 - 50.0, ay1 + 50.0))
+    assert turned.spin_up_time_s == 1200.0
+
+
 @pytest.mark.parametrize("name", ["straight", "random_dynamic_strong"])
 def test_a_saved_scenario_reads_back_the_same(tmp_path, name):
     scn = dataclasses.replace(get_scenario(name).turned(30.0), name="mine")
