@@ -25,9 +25,27 @@ def quick(name="straight", **changes):
 def test_one_id_per_task():
     assert sorted(pgym.GYM_IDS.values()) == sorted(tasks.ALL_TASKS)
     assert pgym.gym_id("dynamic_strong") == "plumesim/DynamicStrong-v0"
-    for gid in ("plumesim/Straight-v0", "plumesim/Meander-v0", "plumesim/Dynamic-v0", "plumesim/DynamicStrong-v0"):
+    for gid in ("plumesim/Straight-v0", "plumesim/Meander-v0", "plumesim/Dynamic-v0", "plumesim/DynamicStrong-v0",
+                "plumesim/RandomStraight-v0", "plumesim/RandomMeander-v0", "plumesim/RandomDynamic-v0",
+                "plumesim/RandomDynamicStrong-v0"):  # fmt: skip
         assert gid in gym.registry
         assert gym.registry[gid].entry_point == "tasks:make_gym"
+
+
+def test_a_constant_declaration_solves_the_papers_task_and_not_its_random_twin():
+    # The paper's task has its answer in its constants; the random twin draws it per episode.
+    action = np.array([0.0, 0.0, 0.0, 1.0, 50.0, 0.0])
+    paper = gym.make("plumesim/Straight-v0", scenario=quick(spin_up_s=10.0))
+    paper.reset(seed=0)
+    assert paper.step(action)[1] == 1.0
+    twin = gym.make("plumesim/RandomStraight-v0", scenario=quick("random_straight", spin_up_s=10.0))
+    rewards = []
+    for seed in range(20):
+        twin.reset(seed=seed)
+        _, reward, terminated, _, info = twin.step(action)
+        assert terminated and info["end_reason"] == "declared"
+        rewards.append(reward)
+    assert sum(rewards) == 0.0
 
 
 def test_spaces_come_from_the_dm_env_specs():
