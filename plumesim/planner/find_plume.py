@@ -127,7 +127,9 @@ class FindPlume(Behaviour):
             return Result(outcome="detected", reason=f"chemical detected by the {side} sensor(s)")
         reasons = []
         if ctx.find_y_window is not None:
-            low, high = ctx.find_y_window
+            # The re-mapping search reverses at its window's edges, or at the area's where they come first.
+            y_min, y_max = self.y_edges(x)
+            low, high = max(ctx.find_y_window[0], y_min), min(ctx.find_y_window[1], y_max)
             if (y >= high and ctx.find_sign > 0) or (y <= low and ctx.find_sign < 0):
                 ctx.find_sign = -ctx.find_sign
                 reasons.append("reached the edge of the re-mapping search: leg reversed")

@@ -451,3 +451,39 @@ def test_lcdp_s_that_do_not_march_down_flow_keep_the_plume(driver_for, points, k
     ctx.lcdp_s.extend(points)
     out = driver.planner.coordinator.behaviours["declare_source"].enter(ctx, _input(driver))
     assert out.outcome == "not_declared" and len(ctx.lcdp_s) == len(points)
+
+
+# --- rule 9: a failed mapping searches again where the plume was ----------------------------
+
+
+@pytest.mark.parametrize("rule", [True, False])
+def test_a_mapping_that_never_re_enters_searches_again_down_flow_near_the_detection(driver_for, rule):
+    driver = driver_for(
+        make_planner("dual_robust", RobustPlannerConfig(remap_after_failed_mapping=rule)), start_xy=(300.0, -40.0)
+    )
+    driver.step()
+    driver.run(10)
+    out = driver.step(left=True)  # the plume's tip: the mapping's second trackline meets nothing
+    assert (out.behaviour, out.sub_behaviour) == ("track_in", "mapping")
+    detection = driver.planner.context.last_detection_xy
+    out = driver.run_until(lambda o: o.behaviour != "track_in", max_steps=3000)
+    t = last_transition(driver.planner)
+    assert (t["source"], t["target"], t["outcome"]) == ("track_in", "find_plume", "mapping_failed")
+    ctx = driver.planner.context
+    assert driver.position[0] < detection[0]  # the mapping's tracklines carried the vehicle up-flow of it
+    if rule:
+        assert ctx.find_mode == "down" and ctx.find_y_window == pytest.approx((detection[1] - 60.0, detection[1] + 60.0))
+        assert "search down-flow within 60 m across the flow of the last detection" in t["reason"]
+    else:
+        assert ctx.find_mode == "up" and ctx.find_y_window is None
+
+
+def test_the_re_mapping_search_reverses_at_the_area_edge_when_it_comes_before_its_window(driver_for):
+    planner = make_planner("dual_robust")
+    driver = driver_for(planner, start_xy=(300.0, 200.0))
+    planner.context.find_toward_xy, planner.context.find_y_window = (300.0, 260.0), (200.0, 320.0)
+    out = driver.step()
+    assert out.behaviour == "find_plume" and math.sin(out.command.direction_rad) > 0.0  # toward the plume, +y
+    out = driver.run_until(lambda o: o.new_command, max_steps=2000)
+    assert math.sin(out.command.direction_rad) < 0.0  # reversed
+    assert driver.position[1] == pytest.approx(250.0, abs=0.5)  # at the area's edge, not the window's 320 m
