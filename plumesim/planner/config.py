@@ -83,8 +83,9 @@ class _SharedPlannerFields:
     """'up' or 'down': the search starts up-flow (the first detection of section IV implies it)."""
     find_min_leg_m: float = 40.0
     """Find-Plume switches between up- and down-flow search where the area across the flow is
-    shorter than this (m), as well as at the area's up- and down-flow ends (paper silent: its area
-    is a rectangle along f_dir, whose width across the flow never shrinks). Two turning circles."""
+    shorter than this, or a leg between two reversals is (m), as well as at the area's up- and
+    down-flow ends (paper silent: its area is a rectangle along f_dir, whose width across the flow
+    never shrinks). Two turning circles."""
 
     # --- Track-In, Track-Out (sections III.B-C) ----------------------------------------
     d_t_m: float = 5.0

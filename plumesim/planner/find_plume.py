@@ -15,7 +15,9 @@ is the rectangle [X_min, X_max] x [Y_min, Y_max]. An area in any other orientati
 polygon there, and the same rules read it where the vehicle is: Y_min and Y_max are the ends of
 the polygon's chord across the flow at the vehicle's x (so a leg reverses at whichever edge it
 meets), X_min and X_max the up- and down-flow ends of the part of the polygon at least
-``find_min_leg_m`` wide. For the paper's rectangle these are its own four numbers.
+``find_min_leg_m`` wide. For the paper's rectangle these are its own four numbers. A leg shorter than
+``find_min_leg_m`` between two reversals makes no way along the flow (its U-turns drift down with
+the current as far as the leg gains): the search then turns along the flow too, as at X_min or X_max.
 
 From the paper's start (500, -250) this heads 100 deg (CCW from +x), toward +y and slightly
 up-flow, which is the course that reaches the paper's first detection (452.6, -21.3) at 120 s.
@@ -79,6 +81,8 @@ class FindPlume(Behaviour):
         self.delta_down_rad = math.radians(find_offset_down_deg)
         self._flow_basis: float | None = None
         self._command_dir: float | None = None
+        self.min_leg_m = float(min_leg_m)
+        self._reversed_at: tuple[float, float] | None = None
 
     def y_edges(self, x: float) -> tuple[float, float]:
         """(Y_min, Y_max): the area's chord across the flow at ``x`` (beyond its ends, just inside the nearer).
@@ -107,6 +111,7 @@ class FindPlume(Behaviour):
         return Result(command=command, reason=reason)
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        self._reversed_at = None
         if ctx.find_toward_xy is not None:
             # dual_robust's re-mapping: the legs head across the flow toward the plume just left and
             # reverse within ctx.find_y_window of it, instead of running to the area's edges.
@@ -140,12 +145,18 @@ class FindPlume(Behaviour):
                 if sign != ctx.find_sign:
                     ctx.find_sign = sign
                     reasons.append(f"reached the {'Y_max' if y >= y_max else 'Y_min'} edge: leg reversed")
-        if ctx.find_mode == "up" and x <= self.x_min:
+        short = False
+        if reasons:  # a reversal: a leg shorter than find_min_leg_m from the last one's end makes no way along the flow
+            short = self._reversed_at is not None and math.dist(self._reversed_at, (x, y)) < self.min_leg_m
+            self._reversed_at = (x, y)
+        if ctx.find_mode == "up" and (x <= self.x_min or short):
             ctx.find_mode = "down"
-            reasons.append("reached X_min: down-flow search")
-        elif ctx.find_mode == "down" and x >= self.x_max:
+            reasons.append(
+                "reached X_min: down-flow search" if not short else "legs shorter than find_min_leg_m: down-flow search"
+            )
+        elif ctx.find_mode == "down" and (x >= self.x_max or short):
             ctx.find_mode = "up"
-            reasons.append("reached X_max: up-flow search")
+            reasons.append("reached X_max: up-flow search" if not short else "legs shorter than find_min_leg_m: up-flow search")
         if reasons:
             return self._issue(ctx, "; ".join(reasons))
         if ctx.drifted(self._flow_basis, ctx.flow_dir_rad):

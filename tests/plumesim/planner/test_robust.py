@@ -487,3 +487,17 @@ def test_the_re_mapping_search_reverses_at_the_area_edge_when_it_comes_before_it
     out = driver.run_until(lambda o: o.new_command, max_steps=2000)
     assert math.sin(out.command.direction_rad) < 0.0  # reversed
     assert driver.position[1] == pytest.approx(250.0, abs=0.5)  # at the area's edge, not the window's 320 m
+
+
+def test_legs_shorter_than_find_min_leg_m_turn_the_search_along_the_flow(driver_for):
+    # A re-mapping window 30 m across: the legs between reversals make no way along the flow.
+    planner = make_planner("dual_robust")
+    driver = driver_for(planner, start_xy=(300.0, 5.0))
+    planner.context.find_toward_xy, planner.context.find_y_window = (300.0, 20.0), (0.0, 30.0)
+    driver.step()
+    driver.run_until(lambda o: o.new_command, max_steps=2000)  # the first reversal: nothing to compare with yet
+    assert planner.context.find_mode == "up"
+    driver.run_until(lambda o: o.new_command, max_steps=2000)
+    t = [c for c in planner.log.commands if c["behaviour"] == "find_plume"]
+    assert planner.context.find_mode == "down" and len(t) == 3
+    assert math.cos(driver.out.command.direction_rad) > 0.0  # heading down-flow now
