@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from typing import Any, Iterable
 
 import numpy as np
@@ -35,10 +36,17 @@ __all__ = [
     "check_pair_tuple",
     "field_name",
     "SEED_MAX",
+    "MAX_TIME_LIMIT_S",
+    "short_repr",
 ]
 
 SEED_MAX = 2**32 - 1
 """The largest seed: numpy's SeedSequence and the scenario streams take seeds in [0, 2**32 - 1]."""
+
+MAX_TIME_LIMIT_S = 86_400.0
+"""The longest mission plumesim flies (``--time-limit-s``, ``Scenario.time_limit_s``): a day, longer
+than a REMUS 100's battery lasts; the mission's record grows with every control step, so a limit
+without bound is memory without bound."""
 
 
 class ConfigError(ValueError):
@@ -52,7 +60,16 @@ class ConfigError(ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
+        super().__init__(f"{field} = {short_repr(value)}: {allowed}")
+
+
+def short_repr(value: Any) -> str:
+    """``repr(value)`` for a message: a long one cut to its first and last 40 characters."""
+    try:
+        text = repr(value)
+    except ValueError:  # an integer of more digits than Python converts
+        text = f"<an integer of more than {sys.get_int_max_str_digits()} digits>"
+    return text if len(text) <= 100 else f"{text[:40]}...{text[-40:]} ({len(text)} characters)"
 
 
 def config(cls):

@@ -6,11 +6,19 @@ Frozen, keyword-only dataclasses validated when built (plumesim.validation).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from plumesim.validation import check_nonnegative, check_positive, check_range, config
 from plumesim.vehicle.config import PresteroConfig
 
-__all__ = ["AutopilotConfig", "GuidanceConfig"]
+__all__ = ["AutopilotConfig", "GuidanceConfig", "MAX_GAIN_FACTOR"]
+
+MAX_GAIN_FACTOR = 1000.0
+"""A gain is at most this many times its tuned default: a thousand times the gain saturates the
+actuator at a thousandth of the error, a switch (bang-bang) rather than a loop, and past that a
+number such as 1e300 means nothing (the loops' products overflow)."""
+_GAINS = ("speed_kp", "speed_ki", "drag_feedforward_kg_m", "heading_kp", "heading_kd", "heading_ki", "depth_kp",
+          "depth_ki", "pitch_kp", "pitch_kd")  # fmt: skip
 
 
 @config
@@ -63,8 +71,12 @@ class AutopilotConfig:
         for f in dataclasses.fields(self):
             if f.name != "max_turn_rate_deg_s":
                 check_nonnegative(self, f.name, getattr(self, f.name))
+        for name in _GAINS:
+            check_range(self, name, getattr(self, name), 0.0, MAX_GAIN_FACTOR * getattr(AutopilotConfig, name))
+        for name in ("heading_integral_limit_rad", "depth_integral_limit_rad"):  # a contribution past pi rad means nothing
+            check_range(self, name, getattr(self, name), 0.0, math.pi)
         if self.max_turn_rate_deg_s is not None:
-            check_positive(self, "max_turn_rate_deg_s", self.max_turn_rate_deg_s)
+            check_range(self, "max_turn_rate_deg_s", self.max_turn_rate_deg_s, 0.0, 360.0, low_open=True)
         check_range(self, "max_pitch_deg", self.max_pitch_deg, 0.0, 45.0, low_open=True)
         check_range(self, "fin_limit_deg", self.fin_limit_deg, 0.0, 45.0, low_open=True)
 
@@ -95,7 +107,7 @@ class GuidanceConfig:
 
     def validate(self):
         check_positive(self, "lookahead_m", self.lookahead_m)
-        check_nonnegative(self, "kappa", self.kappa)
+        check_range(self, "kappa", self.kappa, 0.0, MAX_GAIN_FACTOR * GuidanceConfig.kappa)
         check_positive(self, "integral_limit_m", self.integral_limit_m)
         check_positive(self, "acceptance_radius_m", self.acceptance_radius_m)
         check_range(self, "anchor_heading_tolerance_deg", self.anchor_heading_tolerance_deg, 0.0, 90.0, low_open=True)

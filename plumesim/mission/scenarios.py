@@ -88,17 +88,18 @@ from plumesim.fields.config import SPIN_UP_METHODS, MeanderingFlowConfig, PlumeC
 from plumesim.planner import config_class
 from plumesim.planner.config import FlowSensorConfig
 from plumesim.validation import (
+    MAX_TIME_LIMIT_S,
     ConfigError,
     check_bool,
     check_choice,
     check_finite,
+    check_int,
     check_interval,
     check_nonnegative,
-    check_positive,
     check_range,
     check_vector,
 )
-from plumesim.vehicle.config import PresteroConfig, SensorConfig, VehicleConfig
+from plumesim.vehicle.config import CONTROL_PERIOD_S, PresteroConfig, SensorConfig, VehicleConfig
 
 __all__ = [
     "Scenario",
@@ -109,6 +110,11 @@ __all__ = [
     "scenario_streams",
     "MAX_SPEED_MPS",
     "MAX_CURRENT_MPS",
+    "MAX_SPIN_UP_S",
+    "MIN_SPIN_UP_STEP_S",
+    "MAX_RELEASE_RATE_PER_S",
+    "MAX_PARTICLES",
+    "MAX_SUCCESS_RADIUS_M",
     "export_scenario",
     "reusing_plumes",
 ]
@@ -122,6 +128,25 @@ MISSION_FIELDS = ("area_x_m", "area_y_m", "speed_mps", "depth_m")
 MAX_CURRENT_MPS = 10.0
 """The fastest current a scenario (or a user's current field, tasks/plume_tracing.py) may have (m/s):
 the strongest tidal races reach about 5 m/s."""
+MAX_SPIN_UP_S = 6 * 3600.0
+"""The longest plume spin-up (s): six hours. The stepped spin-up moves the plume once a
+``spin_up_step_s`` (21 600 moves at 1 s: minutes of CPU), and particles older than
+``PlumeConfig.max_age`` (an hour by default) are removed, so a longer one adds clock, not plume."""
+MIN_SPIN_UP_STEP_S = CONTROL_PERIOD_S
+"""The finest stepped spin-up (s): the mission's own control step. The scenarios move their plumes
+every 0.5 s (``PlumeConfig.update_interval_s``); six hours at 0.1 s are 216 000 moves already."""
+MAX_RELEASE_RATE_PER_S = 10_000.0
+"""The most particles a scenario's source releases a second: a hundred times the scenarios' 100.
+At the 0.5 m/s current that is 20 000 particles a metre of plume, past anything the 0.5 m puffs
+resolve, and it fills the default ``max_particles`` (200 000) in 20 s; the closed-form spin-up
+draws every particle released over ``spin_up_s``, so the rate times the spin-up is its work."""
+MAX_PARTICLES = 10_000_000
+"""The most live particles a scenario's plume may hold (``PlumeConfig.max_particles``): about a
+gigabyte of particle arrays (positions, ages, the spatial hash: about 100 bytes a particle), per
+plume, and a batch holds one plume per worker."""
+MAX_SUCCESS_RADIUS_M = 100.0
+"""The largest success radius (m): a fifth of the 500 m area's width. A larger one counts a
+declaration anywhere near the plume's upstream end as the source found."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -196,9 +221,12 @@ class Scenario:
                 f"must be in (0, {seabed_m:g}) m: between the surface (z = 0) and the seabed (z = -{seabed_m:g} m, PlumeConfig.domain)",
             )  # fmt: skip
         check_range(self, "current_mps", self.current_mps, 0.0, MAX_CURRENT_MPS)
-        check_nonnegative(self, "spin_up_s", self.spin_up_s)
+        check_range(self, "plume.release_rate", self.plume.release_rate, 0.0, MAX_RELEASE_RATE_PER_S, low_open=True)
+        check_int(self, "plume.max_particles", self.plume.max_particles, 1, MAX_PARTICLES)
+        if self.spin_up_s is not None:
+            check_range(self, "spin_up_s", self.spin_up_s, 0.0, MAX_SPIN_UP_S)
         check_choice(self, "spin_up_method", self.spin_up_method, SPIN_UP_METHODS)
-        check_positive(self, "spin_up_step_s", self.spin_up_step_s)
+        check_range(self, "spin_up_step_s", self.spin_up_step_s, MIN_SPIN_UP_STEP_S, MAX_SPIN_UP_S)
         if self.spin_up_method == "closed_form":
             from plumesim.fields.flow import UniformFlow
             from plumesim.fields.plume import closed_form_obstacle
@@ -208,8 +236,8 @@ class Scenario:
             if why is not None:
                 raise ConfigError("Scenario.spin_up_method", self.spin_up_method, why)
         check_bool(self, "freeze_after_spin_up", self.freeze_after_spin_up)
-        check_positive(self, "time_limit_s", self.time_limit_s)
-        check_positive(self, "success_radius_m", self.success_radius_m)
+        check_range(self, "time_limit_s", self.time_limit_s, CONTROL_PERIOD_S, MAX_TIME_LIMIT_S)
+        check_range(self, "success_radius_m", self.success_radius_m, 0.0, MAX_SUCCESS_RADIUS_M, low_open=True)
         check_nonnegative(self, "area_margin_m", self.area_margin_m)
 
     def outside_area_m(self, xy) -> float:

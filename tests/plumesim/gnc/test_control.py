@@ -107,8 +107,33 @@ def test_turn_rate_limit_keeps_the_cruise_speed_through_a_u_turn(limit_deg_s):
 
 
 def test_turn_rate_limit_is_validated():
-    with pytest.raises(ValueError, match=r"AutopilotConfig\.max_turn_rate_deg_s = -1\.0: must be > 0"):
+    with pytest.raises(ValueError, match=r"AutopilotConfig\.max_turn_rate_deg_s = -1\.0: must be in \(0, 360\]"):
         AutopilotConfig(max_turn_rate_deg_s=-1.0)
+
+
+@pytest.mark.parametrize(
+    ("config", "name", "bad", "bound", "match"),
+    [
+        ("autopilot", "heading_kp", 1e300, 1200.0, r"AutopilotConfig\.heading_kp = 1e\+300: must be in \[0, 1200\]"),
+        ("autopilot", "speed_ki", 2001.0, 2000.0, r"AutopilotConfig\.speed_ki = 2001\.0: must be in \[0, 2000\]"),
+        ("autopilot", "pitch_kd", float("inf"), 1000.0, r"AutopilotConfig\.pitch_kd = inf: must be finite"),
+        (
+            "autopilot",
+            "heading_integral_limit_rad",
+            4.0,
+            math.pi,
+            r"heading_integral_limit_rad = 4\.0: must be in \[0, 3\.14159\]",
+        ),
+        ("guidance", "kappa", 1e300, 600.0, r"GuidanceConfig\.kappa = 1e\+300: must be in \[0, 600\]"),
+    ],
+)
+def test_gains_have_an_upper_bound_that_means_something(config, name, bad, bound, match):
+    from plumesim.gnc.config import GuidanceConfig
+
+    cls = AutopilotConfig if config == "autopilot" else GuidanceConfig
+    with pytest.raises(ValueError, match=match):
+        cls(**{name: bad})
+    assert getattr(cls(**{name: bound}), name) == bound  # the bound itself is taken
 
 
 def test_clip_is_min_of_max_bit_for_bit(rng):

@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from plumesim.fields.config import PlumeConfig
 from plumesim.fields.flow import FrozenFlow, MeanderingFlow, UniformFlow
 from plumesim.mission.scenarios import SCENARIOS, get_scenario, scenario_streams
 from plumesim.validation import ConfigError
@@ -62,8 +63,10 @@ def test_the_scenarios_share_one_sensor_model_and_the_paper_set_up():
         (dict(depth_m=float("nan")), r"Scenario.depth_m = nan: must be finite"),
         (dict(time_limit_s=float("nan")), r"Scenario.time_limit_s = nan: must be finite"),
         (dict(time_limit_s=float("inf")), r"Scenario.time_limit_s = inf: must be finite"),
-        (dict(time_limit_s=0.0), r"Scenario.time_limit_s = 0.0: must be > 0"),
-        (dict(time_limit_s=-1.0), r"Scenario.time_limit_s = -1.0: must be > 0"),
+        (dict(time_limit_s=0.0), r"Scenario.time_limit_s = 0.0: must be in \[0.1, 86400\]"),
+        (dict(time_limit_s=-1.0), r"Scenario.time_limit_s = -1.0: must be in \[0.1, 86400\]"),
+        (dict(time_limit_s=0.05), r"Scenario.time_limit_s = 0.05: must be in \[0.1, 86400\]"),  # under one control step
+        (dict(time_limit_s=86400.5), r"Scenario.time_limit_s = 86400.5: must be in \[0.1, 86400\]"),  # --time-limit-s's day
         (dict(time_limit_s="1800"), r"Scenario.time_limit_s = '1800': must be a real number"),
         (dict(speed_mps=0.0), r"Scenario.speed_mps = 0.0: must be in \(0, 2.57\]"),
         (dict(speed_mps=3.0), r"Scenario.speed_mps = 3.0: must be in \(0, 2.57\]"),
@@ -72,13 +75,21 @@ def test_the_scenarios_share_one_sensor_model_and_the_paper_set_up():
         (dict(start_xy=(600.0, 0.0)), r"Scenario.start_xy = \(600.0, 0.0\): must lie in the area \[0, 500\] x \[-250, 250\] m"),
         (dict(start_xy=(1.0,)), r"Scenario.start_xy = \(1.0,\): must be 2 real numbers"),
         (dict(start_heading_deg=float("nan")), r"Scenario.start_heading_deg = nan: must be finite"),
-        (dict(success_radius_m=0.0), r"Scenario.success_radius_m = 0.0: must be > 0"),
+        (dict(success_radius_m=0.0), r"Scenario.success_radius_m = 0.0: must be in \(0, 100\]"),
+        (dict(success_radius_m=1e300), r"Scenario.success_radius_m = 1e\+300: must be in \(0, 100\]"),
         (dict(current_mps=-0.5), r"Scenario.current_mps = -0.5: must be in \[0, 10\]"),
         (dict(current_mps=11.0), r"Scenario.current_mps = 11.0: must be in \[0, 10\]"),
-        (dict(spin_up_s=-1.0), r"Scenario.spin_up_s = -1.0: must be >= 0"),
+        (dict(spin_up_s=-1.0), r"Scenario.spin_up_s = -1.0: must be in \[0, 21600\]"),
+        (dict(spin_up_s=1e12), r"Scenario.spin_up_s = 1000000000000.0: must be in \[0, 21600\]"),  # six hours at most
+        (dict(spin_up_step_s=1e-9), r"Scenario.spin_up_step_s = 1e-09: must be in \[0.1, 21600\]"),  # 1e12 moves otherwise
         (dict(area_margin_m=-1.0), r"Scenario.area_margin_m = -1.0: must be >= 0"),
         (dict(area_margin_m=float("inf")), r"Scenario.area_margin_m = inf: must be finite"),
         (dict(name=""), r"Scenario.name = '': must be a non-empty string"),
+        (dict(plume=PlumeConfig(release_rate=1e12)), r"Scenario.plume.release_rate = 1000000000000.0: must be in \(0, 10000\]"),
+        (
+            dict(plume=PlumeConfig(max_particles=2**31 - 1)),
+            r"Scenario.plume.max_particles = 2147483647: must be an integer in \[1, 10000000\]",
+        ),
         (dict(plume=None), r"Scenario.plume = None: must be a PlumeConfig"),
         (dict(flow="meander"), r"Scenario.flow = 'meander': must be None or a MeanderingFlowConfig"),
     ],
