@@ -82,7 +82,9 @@ class MissionSpec:
     """Dotted-path parameter overrides, e.g. ``(("planner.theta_tr_deg", 15.0),)``, sorted by path."""
 
     def __post_init__(self):
-        object.__setattr__(self, "overrides", tuple(sorted((str(k), v) for k, v in self.overrides)))
+        # A vector value (a list) is held as a tuple: the spec stays hashable, and its key (JSON) the same.
+        frozen = lambda v: tuple(map(frozen, v)) if isinstance(v, (list, tuple)) else v  # noqa: E731
+        object.__setattr__(self, "overrides", tuple(sorted((str(k), frozen(v)) for k, v in self.overrides)))
 
     @property
     def key(self) -> str:
@@ -126,8 +128,8 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
             continue
         try:
             lo, sep, hi = part.partition("-")
-            lo_i = int(lo)
-            hi_i = int(hi) if sep else lo_i
+            lo_i = _ascii_int(lo)
+            hi_i = _ascii_int(hi) if sep else lo_i
             if hi_i < lo_i:
                 raise ValueError
         except ValueError:
@@ -145,10 +147,18 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
     return list(dict.fromkeys(seed for lo, hi in ranges for seed in range(lo, hi + 1)))
 
 
+def _ascii_int(text: str) -> int:
+    """``int(text)`` for ASCII digits only (``int`` also takes other scripts' digits, ``1_000`` and spaces)."""
+    text = text.strip()
+    if not (text.isascii() and text.isdigit()):
+        raise ValueError(text)
+    return int(text)
+
+
 def _parse_value(text: str) -> Any:
     try:
         return json.loads(text)
-    except json.JSONDecodeError:
+    except (ValueError, RecursionError):  # not JSON (a word), an integer of thousands of digits, brackets nested deep
         return text
 
 

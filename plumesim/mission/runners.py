@@ -27,8 +27,10 @@ a wrong type, a value out of range) is refused once, before the batch starts.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import numbers
+import sys
 from typing import Any, Callable, Mapping
 
 from plumesim.gnc.config import AutopilotConfig, GuidanceConfig
@@ -53,10 +55,25 @@ SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "vehicle", 
 
 
 def _check_type(config, section: str, field: str, value):
-    """``value`` for ``config.field`` if it has the field's type (a list for a tuple), else a ConfigError."""
+    """``value`` for ``config.field`` if it has the field's type (a list for a tuple), else a ConfigError.
+
+    A list or an object given to a field of one value (a number, a flag, a string) is refused
+    here, as is a number too large for a float or a subnormal one (``1e-320``: no value a user means).
+    """
     current = getattr(config, field)
     name = f"{section}.{field}"
     is_number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if is_number:
+        try:
+            tiny = 0 < abs(float(value)) < sys.float_info.min
+        except OverflowError:  # an integer of hundreds of digits
+            raise ConfigError(name, value, "is too large for a float (at most about 1.8e308)") from None
+        if tiny:
+            raise ConfigError(name, value, f"is subnormal (below {sys.float_info.min:.3g}): no value a user means")
+    if isinstance(value, (list, tuple, dict)) and not isinstance(current, tuple) and not dataclasses.is_dataclass(current) \
+            and current is not None:  # fmt: skip
+        kind, shown = ("an object", value) if isinstance(value, dict) else ("a list", list(value))
+        raise ConfigError(name, shown, f"is {kind}: the field holds one value, like {current!r}")
     if isinstance(current, bool):
         if not isinstance(value, bool):
             raise ConfigError(name, value, "must be true or false")
@@ -272,7 +289,7 @@ def check_specs(specs) -> None:
     """
     seen = set()
     for spec in specs:
-        kind = (spec.task, spec.strategy, spec.vehicle, spec.overrides)
+        kind = json.dumps([spec.task, spec.strategy, spec.vehicle, spec.overrides], default=repr)  # values may be lists
         if kind in seen:
             continue
         seen.add(kind)
