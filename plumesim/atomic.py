@@ -22,7 +22,8 @@ def atomic_path(path, suffix: str | None = None) -> Iterator[Path]:
     """Yield a temporary path in ``path``'s folder; on success it is renamed to ``path``, on error removed.
 
     The temporary name keeps ``path``'s suffix (or ``suffix``), so writers that pick a format
-    from it (matplotlib, imageio) still do.
+    from it (matplotlib, imageio) still do. An OSError that names no file (a full disk met by a
+    writer) is given ``path`` as its ``filename``, so that what is said of it names the output.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -34,9 +35,11 @@ def atomic_path(path, suffix: str | None = None) -> Iterator[Path]:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; give it the usual mode
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and (not exc.filename or os.fspath(exc.filename) == tmp):
+            exc.filename = str(path)
         raise
 
 
@@ -84,5 +87,11 @@ def staged_folder(out_dir) -> Iterator[Path]:
                 raise IsADirectoryError(f"{stage / name}: staged_folder moves files only")
         for name in names:
             os.replace(stage / name, out_dir / name)
+    except OSError as exc:  # name the output, not the hidden folder (which is removed)
+        where = Path(os.fspath(exc.filename)) if exc.filename else None
+        exc.filename = (
+            str(out_dir / where.relative_to(stage)) if where and where.is_relative_to(stage) else exc.filename or str(out_dir)
+        )
+        raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)

@@ -22,14 +22,18 @@ This module imports no MuJoCo: the scripts call :func:`require_backend` before a
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
+import re
+import stat
 import sys
 import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
 
-from plumesim.validation import SEED_MAX
+from plumesim.validation import MAX_TIME_LIMIT_S, SEED_MAX, short_repr
+from plumesim.vehicle.config import CONTROL_PERIOD_S
 
 __all__ = [
     "EXIT_OK",
@@ -42,8 +46,10 @@ __all__ = [
     "ArgumentParser",
     "seed",
     "number",
+    "parse_ascii_number",
     "output_path",
     "MAX_TIME_LIMIT_S",
+    "check_input_file",
     "TIME_LIMIT_S",
     "check_output_dir",
     "check_output_file",
@@ -68,15 +74,41 @@ class UsageError(ValueError):
         self.option = option
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{option} {value!r}: {allowed}")
+        super().__init__(f"{option} {short_repr(value)}: {allowed}")
+
+
+class _StoreOnce(argparse._StoreAction):
+    """argparse's ``store``, refusing an option given twice (argparse would keep the last value silently)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault(_GIVEN, {})
+        if option_string is not None and self.dest in given:
+            raise argparse.ArgumentError(self, f"is given twice ({given[self.dest]!r}, then {values!r}): give it once")
+        given[self.dest] = values
+        setattr(namespace, self.dest, values)
+
+
+_GIVEN = "_plumesim_given"
+"""The namespace attribute where :class:`_StoreOnce` keeps what was given (removed before the namespace is returned)."""
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse with a one-line error (no usage block): ``prog: error: --option value: allowed``, exit 2."""
+    """argparse with a one-line error (no usage block): ``prog: error: --option value: allowed``, exit 2.
+
+    An option that takes one value is refused when given twice (``--seed 3 --seed 5``), rather
+    than the last one kept; repeatable options say so (``action="append"``).
+    """
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
         super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        namespace.__dict__.pop(_GIVEN, None)
+        return namespace, extras
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
         self.exit(EXIT_USAGE, f"{self.prog}: error: {' '.join(message.split())}\n")
@@ -92,17 +124,32 @@ def fail(code: int, message: str) -> int:
     return code
 
 
-def describe_write_error(err: OSError) -> str:
-    """An OSError met while writing outputs, in one line: what failed, where, and that nothing half-written is left."""
+def describe_write_error(err: OSError, where=None) -> str:
+    """An OSError met while writing outputs, in one line: what failed, where (the file the error
+    names, else ``where``: the output being written), and that nothing half-written is left."""
     what = err.strerror or str(err)
-    where = f" ({err.filename})" if err.filename else ""
-    return f"{what}{where}; nothing half-written was left behind"
+    place = err.filename or where
+    named = place is None or str(place) in what  # a ResultsWriteError names its file in its message
+    return f"{what}{'' if named else f' ({place})'}; nothing half-written was left behind"
+
+
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+_DECIMAL = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?|[+-]?(nan|inf|infinity)", re.IGNORECASE)
+
+
+def parse_ascii_number(text: str, kind: type = float):
+    """``text`` as an ``int`` or ``float`` written in ASCII decimal digits only (``12``, ``-0.5``, ``1e3``; for a
+    float also ``nan`` and ``inf``, which the bounds then refuse); ValueError for anything else, which Python
+    would take: other scripts' digits (``٣``, full-width ``３``), ``1_000``, surrounding spaces."""
+    if not isinstance(text, str) or not (_INTEGER if kind is int else _DECIMAL).fullmatch(text):
+        raise ValueError(f"{text!r} is not an ASCII decimal number")
+    return kind(text)
 
 
 def seed(text: str) -> int:
-    """An argparse type: an integer seed in [0, SEED_MAX] (plumesim.validation.check_seed's range)."""
+    """An argparse type: an integer seed in [0, SEED_MAX] (plumesim.validation.check_seed's range), in ASCII digits."""
     try:
-        value = int(text)
+        value = parse_ascii_number(text, int)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: must be an integer seed in [0, {SEED_MAX}]") from None
     if not 0 <= value <= SEED_MAX:
@@ -121,8 +168,9 @@ def number(
 ) -> Callable[[str], float]:
     """An argparse type for a finite number with bounds: ``number(gt=0, le=86400, why="...")``.
 
-    NaN and infinities are always refused; ``why`` (if given) follows the allowed range, so an
-    upper bound says what it protects.
+    Only ASCII decimal numbers are taken (:func:`parse_ascii_number`); NaN, infinities and
+    subnormal floats (nonzero but below 2.2e-308, ``1e-320``: no number a user means) are always
+    refused; ``why`` (if given) follows the allowed range, so an upper bound says what it protects.
     """
     parts = []
     if gt is not None:
@@ -138,9 +186,11 @@ def number(
 
     def parse(text: str):
         try:
-            value = kind(text)
+            value = parse_ascii_number(text, kind)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}") from None
+        if math.isfinite(value) and 0 < abs(value) < sys.float_info.min:
+            raise argparse.ArgumentTypeError(f"{text}: is subnormal (below {sys.float_info.min:.3g}): {allowed}")
         if not math.isfinite(value) or (gt is not None and not value > gt) or (ge is not None and not value >= ge) \
                 or (lt is not None and not value < lt) or (le is not None and not value <= le):  # fmt: skip
             raise argparse.ArgumentTypeError(f"{text}: {allowed}")
@@ -150,12 +200,11 @@ def number(
     return parse
 
 
-MAX_TIME_LIMIT_S = 86_400.0
-"""The longest mission a script flies: a day, longer than a REMUS 100's battery lasts; the
-mission's record grows with every control step, so a limit without bound is memory without bound."""
-
-TIME_LIMIT_S = number(gt=0.0, le=MAX_TIME_LIMIT_S, why="seconds; at most a day, longer than a REMUS 100's battery lasts")
-"""The argparse type of a mission's time limit on a command line."""
+TIME_LIMIT_S = number(
+    ge=CONTROL_PERIOD_S, le=MAX_TIME_LIMIT_S,
+    why="seconds; at least one control step, at most a day, longer than a REMUS 100's battery lasts",
+)  # fmt: skip
+"""The argparse type of a mission's time limit on a command line (the bounds of ``Scenario.time_limit_s``)."""
 
 
 def output_path(text: str) -> Path:
@@ -165,6 +214,42 @@ def output_path(text: str) -> Path:
             f"{text!r}: must name a file or folder (an empty path would write into the current folder)"
         )
     return Path(text)
+
+
+def _check_path_length(option: str, path) -> None:
+    """Raise :class:`UsageError` for a path the file system cannot take: a component longer than its
+    NAME_MAX (255 bytes on most) or the whole longer than PATH_MAX (4096 bytes)."""
+    raw = os.fsencode(os.path.abspath(path))
+    name_max, path_max = 255, 4096
+    try:
+        existing = _nearest_existing(Path(os.path.abspath(path)).parent)
+        name_max, path_max = os.pathconf(existing, "PC_NAME_MAX"), os.pathconf(existing, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        pass
+    longest = max((len(part) for part in raw.split(b"/")), default=0)
+    if longest > name_max:
+        raise UsageError(option, str(path), f"has a name of {longest} bytes: the file system takes at most {name_max}")
+    if len(raw) >= path_max:
+        raise UsageError(option, str(path), f"is {len(raw)} bytes long: the file system takes paths under {path_max}")
+
+
+def check_input_file(option: str, path) -> Path:
+    """Raise :class:`UsageError` unless ``path`` is an existing regular file that can be read (not a
+    folder, a device such as /dev/zero, a pipe; not a path too long for the file system)."""
+    if path is None or not str(path).strip():
+        raise UsageError(option, "" if path is None else str(path), "must name a file")
+    _check_path_length(option, path)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        what = "does not exist" if exc.errno == errno.ENOENT else f"cannot be read ({exc.strerror})"
+        raise UsageError(option, str(path), what) from None
+    if not stat.S_ISREG(mode):
+        kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file (a device, a pipe or a socket)"
+        raise UsageError(option, str(path), f"is {kind}: a file is needed")
+    if not os.access(path, os.R_OK):
+        raise UsageError(option, str(path), "cannot be read (no permission)")
+    return Path(path)
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -200,6 +285,7 @@ def check_output_file(option: str, path, *, suffix: str | None = None) -> Path:
     """
     if path is None or not str(path).strip():
         raise UsageError(option, "" if path is None else str(path), "must name a file")
+    _check_path_length(option, path)
     path = Path(path)
     if path.is_dir():
         raise UsageError(option, str(path), "is a folder; a file is needed there")
@@ -218,7 +304,10 @@ def check_output_dir(option: str, path, files: Iterable[str] = ()) -> Path:
         raise UsageError(
             option, "" if path is None else str(path), "must name a folder (an empty path would write into the current folder)"
         )
+    _check_path_length(option, path)
     path = Path(path)
+    for name in files:
+        _check_path_length(option, path / name)
     if path.exists() and not path.is_dir():
         raise UsageError(option, str(path), "is a file; a folder is needed there")
     _check_folder_can_be(option, path, path)

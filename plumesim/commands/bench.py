@@ -17,7 +17,7 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     from plumesim.benchmarks import SUITES
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
-    parser.add_argument("--only", default="", help=f"comma-separated suites, from {', '.join(SUITES)} (default: all)")
+    parser.add_argument("--only", default=None, help=f"comma-separated suites, from {', '.join(SUITES)} (default: all)")
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes, for a smoke run")
     return parser
 
@@ -31,9 +31,9 @@ def main(argv=None, prog: str | None = None) -> int:
     from plumesim.benchmarks import SUITES, run_suites
     from plumesim.benchmarks.mission import format_table
 
-    names = [n.strip() for n in args.only.split(",") if n.strip()]
+    names = [n.strip() for n in (args.only or "").split(",") if n.strip()]
     unknown = [n for n in names if n not in SUITES]
-    if unknown or (args.only.strip() and not names):
+    if unknown or (args.only is not None and not names):  # --only '' names no suite: not "all of them"
         parser.fail(cli.UsageError("--only", args.only, f"each must be one of {', '.join(SUITES)}"))
     figures = run_suites(list(dict.fromkeys(names)), quick=args.quick, make_env=tasks.load)
     if "mission" in figures:

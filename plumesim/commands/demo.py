@@ -107,7 +107,7 @@ def main(argv=None, prog: str | None = None) -> int:
                 result = video.close()
                 paths.append(result.path)
     except OSError as err:
-        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
+        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err, args.out))
     if result is not None:
         result = dataclasses.replace(result, path=args.out / result.path.name)  # moved out of the staging folder
     for path in paths:

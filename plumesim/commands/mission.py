@@ -53,7 +53,7 @@ def main(argv=None, prog: str | None = None) -> int:
         try:
             paths = write_mission_outputs(recorder, args.out, plume=env.physics.plume)
         except OSError as err:
-            return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
+            return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err, args.out))
         for path in paths:
             print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
     if args.json:

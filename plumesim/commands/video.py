@@ -106,7 +106,7 @@ def main(argv=None, prog: str | None = None) -> int:
     except NoFrameError as exc:
         return cli.fail(cli.EXIT_USAGE, str(exc))
     except OSError as exc:
-        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(exc))
+        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(exc, out))
     outcome = (
         f"declared ({summary['source_estimate'][0]:.1f}, {summary['source_estimate'][1]:.1f}) at {summary['t_declared_s']:.1f} s, "
         f"error {summary['error_m']:.2f} m"

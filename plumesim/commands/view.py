@@ -8,10 +8,9 @@ the plume's particles, the trail coloured by behaviour and the planner's markers
 paused, R restarts the mission (same seed, same plume); close the window to quit. ``--speed``
 is the simulated seconds per wall second (10 by default; 0: as fast as it draws). Exit codes: 0
 when the window was closed, 2 on bad arguments, 3 where there is no display (neither DISPLAY nor
-WAYLAND_DISPLAY is set), checked before anything is built.
+WAYLAND_DISPLAY is set, or no server answers there), checked before anything is built.
 """
 
-import math
 import os
 import sys
 import time
@@ -27,31 +26,43 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("--task", choices=tuple(SCENARIOS), default="straight")
     parser.add_argument("--strategy", choices=STRATEGIES, default="dual")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--time-limit-s", type=float, default=None, help="default: the task's (1800 s)")
-    parser.add_argument("--speed", type=float, default=10.0, help="simulated seconds per wall second (0: unpaced)")
+    parser.add_argument("--seed", type=cli.seed, default=0, help="in [0, 2**32 - 1]")
+    parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
+    parser.add_argument("--speed", type=cli.number(ge=0.0), default=10.0, help="simulated seconds per wall second (0: unpaced)")
     parser.add_argument("--style", choices=VIEWER_STYLES, default="viewer", help="how the decorations are drawn")
-    parser.add_argument("--particles", type=int, default=5000, help="most plume particles drawn")
+    parser.add_argument("--particles", type=cli.number(kind=int, ge=0), default=5000, help="most plume particles drawn")
     parser.add_argument("--paused", action="store_true", help="start paused (space resumes, right arrow steps)")
     return parser
+
+
+def _window_problem() -> str | None:
+    """Why GLFW (the viewer's windows) cannot start here, or None: MuJoCo's viewer would exit 1
+    with a GLFW error where ``DISPLAY`` names a display that no X server serves."""
+    try:
+        import glfw
+    except (ImportError, OSError) as exc:  # the package, or its shared library
+        return f"GLFW cannot be loaded ({exc})"
+    reporting, glfw.ERROR_REPORTING = glfw.ERROR_REPORTING, "ignore"
+    try:
+        if glfw.init():
+            glfw.terminate()
+            return None
+        code, description = glfw.get_error()
+        where = os.environ.get("WAYLAND_DISPLAY") or os.environ.get("DISPLAY")
+        return f"no window can open on the display {where!r} (GLFW: {(description or b'').decode(errors='replace') or code})"
+    finally:
+        glfw.ERROR_REPORTING = reporting
 
 
 def main(argv=None, prog: str | None = None) -> int:
     parser = build_parser(prog)
     args = parser.parse_args(argv)
     from plumesim.render.viewer import NO_DISPLAY_EXIT, display_available
-    from plumesim.validation import SEED_MAX
 
-    if not 0 <= args.seed <= SEED_MAX:
-        parser.error(f"--seed {args.seed}: must be in [0, {SEED_MAX}]")
-    if args.time_limit_s is not None and not (math.isfinite(args.time_limit_s) and args.time_limit_s > 0):
-        parser.error(f"--time-limit-s {args.time_limit_s}: must be finite and > 0")
-    if not (math.isfinite(args.speed) and args.speed >= 0):
-        parser.error(f"--speed {args.speed}: must be finite and >= 0")
-    if args.particles < 0:
-        parser.error(f"--particles {args.particles}: must be >= 0")
-    if not display_available():
-        print("view: no display (neither DISPLAY nor WAYLAND_DISPLAY is set); the viewer needs a window "
+    problem = None if display_available() else "no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    problem = problem or _window_problem()
+    if problem is not None:
+        print(f"view: {problem}; the viewer needs a window "
               "(for a video without one: plumesim video, or scripts/render_video.py)", file=sys.stderr)  # fmt: skip
         return NO_DISPLAY_EXIT
 

@@ -147,6 +147,7 @@ def test_mission_json_is_the_scripts(capsys):
 @pytest.mark.parametrize(("argv", "env", "message"), [
     (["maneuver", "speed", "--thrust-n", "3.9"], {"MUJOCO_GL": "foo"}, "error: cannot render off-screen with MUJOCO_GL=foo: "),
     (["view", "--seed", "3"], {"DISPLAY": None, "WAYLAND_DISPLAY": None}, "view: no display (neither DISPLAY nor WAYLAND_DISPLAY"),
+    (["view", "--seed", "3"], {"DISPLAY": ":987", "WAYLAND_DISPLAY": None}, "view: no window can open on the display ':987' (GLFW: "),
 ])  # fmt: skip
 def test_the_exit_code_3_cases_are_the_scripts(tmp_path, argv, env, message):
     environ = {k: v for k, v in {**ENV, **env}.items() if v is not None}

@@ -102,8 +102,20 @@ CASES = {
     "run_mission": FOLDER_CASES
     + SEED_CASES
     + [
-        ([f"--time-limit-s={value}"], f"--time-limit-s: {value}: must be a finite number > 0 and <= 86400")
-        for value in ("nan", "inf", "-inf", "-5", "0", "1e9")
+        ([f"--time-limit-s={value}"], f"--time-limit-s: {value}: must be a finite number >= 0.1 and <= 86400")
+        for value in ("nan", "inf", "-inf", "-5", "0", "1e9", "0.05", "1e-300")
+    ]
+    + [
+        (["--time-limit-s", "1e-320"], "--time-limit-s: 1e-320: is subnormal (below 2.23e-308): must be a finite number"),
+        (["--time-limit-s", "١٠"], "--time-limit-s: '١٠': must be a finite number"),  # Arabic-Indic digits
+        (["--time-limit-s", "1_000"], "--time-limit-s: '1_000': must be a finite number"),
+        (["--seed", "٣"], "--seed: '٣': must be an integer seed"),
+        (["--seed", "３"], "--seed: '３': must be an integer seed"),  # a full-width digit
+        (["--seed", "1_000"], "--seed: '1_000': must be an integer seed"),
+        (["--seed", "3", "--seed", "5"], "--seed: is given twice (3, then 5): give it once"),
+        (["--task", "straight", "--task", "meander"], "--task: is given twice ('straight', then 'meander'): give it once"),
+        (["--out", "x" * 300], "has a name of 300 bytes: the file system takes at most 255"),
+        (["--out", "/".join(["d" * 200] * 21)], "bytes long: the file system takes paths under 4096"),
     ]
     + [
         (["--out", "holds"], "--out 'holds': holds a folder 'summary.json' where the file summary.json is to be written"),
@@ -126,8 +138,9 @@ CASES = {
         (["--out", "x.avi"], "--out 'x.avi': must end in .mp4"),
         (["--out", "/proc/self/x.mp4"], "--out '/proc/self/x.mp4': is not writable: /proc/self refuses new files"),
         (["--frames", "a_file"], "--frames 'a_file': is a file; a folder is needed there"),
-        (["--duration", "inf"], "--duration: inf: must be a finite number > 0"),
-        (["--duration", "0"], "--duration: 0: must be a finite number > 0"),
+        (["--duration", "inf"], "--duration: inf: must be a finite number >= 0.1"),
+        (["--duration", "0"], "--duration: 0: must be a finite number >= 0.1"),
+        (["--out", "v" * 300 + ".mp4"], "has a name of 304 bytes: the file system takes at most 255"),
         (["--start", "nan"], "--start: nan: must be a finite number >= 0"),
         (["--fps", "nan"], "--fps: nan: must be a finite number"),
         (["--width", "7"], "--width: RenderConfig.width_px = 7: must be an integer in [16, 8192]"),
@@ -201,10 +214,30 @@ CASES = {
         (["--backend", "serial", "--workers", "2"], "--workers 2: is not used by --backend serial"),
         (["--workers", "100000"], "--workers: 100000: must be an integer >= 1 and <= 256"),
         (["--strategies", "dual,bogus"], "--strategies 'dual,bogus': each must be one of"),
+        (["--seeds", "٣"], "part '٣' is not N or N-M"),
+        (["--seeds", "1_000"], "part '1_000' is not N or N-M"),
+        (["--out", "r" * 300], "--out 'rrrrrrrrrr"),
+        (
+            ["--set", 'planner.theta_tr_deg={"a":1}'],
+            "--set: planner.theta_tr_deg = {'a': 1}: is an object: the field holds one value",
+        ),
+        (["--set", "planner.n_r=[2]"], "--set: planner.n_r = [2]: is a list: the field holds one value, like 2"),
+        (["--set", "sensor.threshold_gpm3=[1]"], "--set: sensor.threshold_gpm3 = [1]: is a list"),
+        (["--set", "scenario.spin_up_s=1e12"], "--set: Scenario.spin_up_s = 1000000000000.0: must be in [0, 21600]"),
+        (["--set", "plume.release_rate=1e12"], "--set: Scenario.plume.release_rate = 1000000000000.0: must be in (0, 10000]"),
+        (["--set", "scenario.time_limit_s=86401"], "--set: Scenario.time_limit_s = 86401.0: must be in [0.1, 86400]"),
+        (["--set", "scenario.success_radius_m=1e300"], "--set: Scenario.success_radius_m = 1e+300: must be in (0, 100]"),
+        (["--set", "autopilot.heading_kp=1e300"], "--set: AutopilotConfig.heading_kp = 1e+300: must be in [0, 1200]"),
+        (["--set", "guidance.kappa=1e300"], "--set: GuidanceConfig.kappa = 1e+300: must be in [0, 600]"),
+        (["--set", "planner.theta_tr_deg=1e-320"], "--set: planner.theta_tr_deg = 1e-320: is subnormal"),
+        (["--set", "planner.theta_tr_deg=1" + "0" * 400], "is too large for a float"),
+        (["--backend", "serial", "--backend", "local"], "--backend: is given twice ('serial', then 'local'): give it once"),
     ],
     "benchmark": [
         (["--only", "plume,bogus"], "--only 'plume,bogus': each must be one of plume, vehicle, mission"),
         (["--only", ","], "--only ',': each must be one of"),
+        (["--only", ""], "--only '': each must be one of"),
+        (["--only", "plume", "--only", "mission"], "--only: is given twice ('plume', then 'mission'): give it once"),
     ],
     "render_benchmark": [
         (["--fly-to", value], f"--fly-to: {value}: must be a finite number >= 0 and <= 1800") for value in ("nan", "-1", "1e9")

@@ -42,8 +42,11 @@ def test_no_display_says_so_and_exits_3_before_flying():
     assert proc.returncode == 3 and "no display" in proc.stderr
 
 
-@pytest.mark.parametrize("args, message", [(["--seed", "-1"], "--seed -1"), (["--speed", "nan"], "--speed nan"),
-                                           (["--task", "nowhere"], "invalid choice"), (["--particles", "-5"], "--particles -5")])  # fmt: skip
+@pytest.mark.parametrize("args, message", [(["--seed", "-1"], "--seed: -1: must be an integer seed"),
+                                           (["--speed", "nan"], "--speed: nan: must be a finite number >= 0"),
+                                           (["--task", "nowhere"], "invalid choice"), (["--particles", "-5"], "--particles: -5"),
+                                           (["--seed", "٣"], "--seed: '٣'"), (["--time-limit-s", "1e-320"], "is subnormal"),
+                                           (["--seed", "1", "--seed", "2"], "--seed: is given twice")])  # fmt: skip
 def test_bad_arguments_exit_2_before_the_display_check(args, message):
     proc = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, env=_no_display_env(), timeout=60)
     assert proc.returncode == 2 and message in proc.stderr
