@@ -2,22 +2,28 @@
 
     plumesim mc --tasks straight,meander,dynamic --strategies dual,flow --seeds 0-99 \\
         --out results/ [--backend local|ray|serial] [--address ADDR] [--workers N] \\
-        [--set planner.theta_tr_deg=15,25,35] [--vehicle mujoco|kinematic]
+        [--set planner.theta_tr_deg=15,25,35] [--vehicle mujoco|kinematic] [--wait] [--mix-versions]
 
 (in a checkout also ``python scripts/monte_carlo.py``, the same options). Every argument, every
 --set value (against the real config classes) and the output folder are checked before the
 first mission flies. Rows go to OUT/results.jsonl as missions finish (a rerun with the same OUT
 skips the missions done there and retries the failed ones, so an interrupted batch resumes);
 then OUT/summary.md, summary.json and the plots are written and the table is printed. A batch
-holds at most 100000 missions. Exit code 0 when every mission ran, 1 when some failed (their
-errors are in the rows), 2 on bad arguments, an unwritable OUT or a results file that is not
-one, 3 when MUJOCO_GL is unusable, 4 when an output could not be written during the batch (a
-full disk: the results file keeps whole rows only, a rerun resumes), 130 when interrupted
-(Ctrl-C: the workers are stopped, a rerun resumes).
+holds at most 100000 missions. One batch at a time writes OUT/results.jsonl: a second is
+refused, naming the first's process, or with --wait starts when it ends. Every row records the
+versions that made it; a rerun under other versions (plumesim or its commit, MuJoCo,
+dm_control, NumPy, numba) is refused unless --mix-versions. Exit code 0 when every mission ran,
+1 when some failed (their errors are in the rows), 2 on bad arguments, an unwritable OUT, a
+results file that is not one, in use by another batch or made under other versions, 3 when
+MUJOCO_GL is unusable, 4 when an output could not be written during the batch (a full disk: the
+results file keeps whole rows only, a rerun resumes), 130 when interrupted (Ctrl-C or SIGTERM:
+the workers are stopped, a rerun resumes).
 """
 
+import contextlib
 import functools
 import importlib.util
+import signal
 import sys
 import time
 
@@ -56,6 +62,9 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     parser.add_argument("--workers", type=cli.number(kind=int, ge=1, le=MAX_WORKERS, why="each is a process with its own MuJoCo and plume"),
                         default=None, help="parallel missions (default: all cores; not with --backend serial)")  # fmt: skip
     parser.add_argument("--no-plots", action="store_true", help="only the table and the results file")
+    parser.add_argument("--wait", action="store_true", help="if another batch is writing OUT/results.jsonl, wait for it to end")
+    parser.add_argument("--mix-versions", action="store_true",
+                        help="resume a results file whose rows other versions made (each row keeps its own record)")  # fmt: skip
     return parser
 
 
@@ -65,11 +74,9 @@ def main(argv=None, prog: str | None = None) -> int:
     args = parser.parse_args(argv)
 
     import tasks
-    from plumesim.evaluation.batch import expand_batch, parse_seeds, parse_sweeps, run_batch
-    from plumesim.evaluation.reports import summary_markdown, write_report
-    from plumesim.evaluation.results import ResultsFile, ResultsFileError
-    from plumesim.evaluation.statistics import summarize
-    from plumesim.mission.runners import check_specs, kinematic_runner, mujoco_runner
+    from plumesim.evaluation.batch import expand_batch, parse_seeds, parse_sweeps
+    from plumesim.evaluation.results import ResultsFileError, results_lock
+    from plumesim.mission.runners import check_specs
     from plumesim.planner import STRATEGIES
     from plumesim.validation import ConfigError
 
@@ -97,25 +104,60 @@ def main(argv=None, prog: str | None = None) -> int:
     except ConfigError as err:
         parser.fail(f"--set: {err}")
     results_path = args.out / "results.jsonl"
+    say = lambda note: print(note, file=sys.stderr)  # noqa: E731
     try:
-        results = ResultsFile(results_path)  # refuse a file that is not ours before anything runs
-    except ResultsFileError as err:
+        with results_lock(results_path, wait=args.wait, say=say), _sigterm_interrupts():
+            return _run(args, specs, sweeps, results_path, say)
+    except ResultsFileError as err:  # not a results file, in use by another batch, made under other versions
         return cli.fail(cli.EXIT_USAGE, str(err))
+    except KeyboardInterrupt:  # while waiting for the lock: nothing ran
+        return cli.fail(cli.EXIT_INTERRUPTED, f"interrupted while waiting for {results_path}; nothing ran")
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """SIGTERM (``kill PID``) ends the batch as Ctrl-C does: the workers, or the Ray tasks and the
+    local Ray this batch started, are stopped before it exits (else Ray's agents outlive it)."""
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave the signal alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args, specs, sweeps, results_path, say) -> int:
+    """The batch, with its results file locked."""
+    import tasks
+    from plumesim.evaluation.batch import run_batch
+    from plumesim.evaluation.reports import summary_markdown, write_report
+    from plumesim.evaluation.results import ResultsFile
+    from plumesim.evaluation.statistics import summarize
+    from plumesim.mission.runners import kinematic_runner, mujoco_runner
+
+    results = ResultsFile(results_path)  # refuse a file that is not ours before anything runs
     for note in results.repairs:  # a cut-off last line dropped, repeated rows counted once
-        print(note, file=sys.stderr)
+        say(note)
 
     runner = kinematic_runner if args.vehicle == "kinematic" else functools.partial(mujoco_runner, make_env=tasks.load)
     t0 = time.perf_counter()
     try:
         rows = run_batch(specs, results_path, runner, backend=args.backend, workers=args.workers, address=args.address,
-                         progress=sys.stderr.isatty(), say=lambda note: print(note, file=sys.stderr))  # fmt: skip
+                         progress=sys.stderr.isatty(), say=say, mix_versions=args.mix_versions)  # fmt: skip
         wall = time.perf_counter() - t0
         print(summary_markdown(summarize(rows)))
         if not args.no_plots:
             for path in write_report(rows, args.out, sweeps=list(sweeps)):
                 print(f"wrote {path}")
     except OSError as err:  # a full disk: results.jsonl keeps whole rows (ResultsWriteError), the reports are atomic
-        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err))
+        return cli.fail(cli.EXIT_WRITE, cli.describe_write_error(err, args.out))
     except KeyboardInterrupt:  # the workers were stopped (run_batch); the rows written so far stay
         return cli.fail(cli.EXIT_INTERRUPTED, f"interrupted: {results_path} keeps the missions that finished; a rerun resumes")
     failed = [r for r in rows if r.get("status") != "ok"]

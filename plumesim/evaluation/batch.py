@@ -27,6 +27,9 @@ one (a line in the middle that is no row, bytes that are no text) is refused wit
 :class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
 the file and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Pool workers and Ray tasks do not outlive the
 batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
+
+One batch at a time writes a results file (``results.results_lock``); every row records what made
+it (``versions.version_record``), and a file of rows other versions made is resumed only if asked.
 """
 
 from __future__ import annotations
@@ -38,13 +41,16 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import statistics
+import threading
 import time
 import traceback
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from plumesim.evaluation._workers import cancel_ray, die_with_parent, numba_threads_per_worker, pin_numba_threads, stop_pool
-from plumesim.evaluation.results import ResultsFile
+from plumesim.evaluation.results import ResultsFile, results_lock
+from plumesim.evaluation.versions import THIS_RUN, check_versions, version_record
 from plumesim.validation import SEED_MAX
 
 __all__ = [
@@ -311,6 +317,7 @@ def _row(spec: MissionSpec, result, wall_time_s: float) -> dict:
         row["status"] = "ok"
         row["error"] = None
     row.setdefault("wall_time_s", wall_time_s)
+    row["versions"] = version_record()  # of the process that flew it
     return row
 
 
@@ -326,6 +333,8 @@ def run_batch(
     say: Callable[[str], None] | None = None,
     reuse_plumes: bool = True,
     numba_threads: int | None = None,
+    wait: bool = False,
+    mix_versions: bool = False,
 ) -> list[dict]:
     """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
 
@@ -336,11 +345,23 @@ def run_batch(
     ``numba_threads``: each worker's numba threads (``local``: default the cores shared out among the
     workers, at least one, :mod:`plumesim.evaluation._workers`; ``ray``: default one, a Ray task's CPU;
     ``serial`` leaves this process's alone).
+    The results file is locked while the batch runs: held by another process, ResultsLockedError is
+    raised (``wait``: the batch waits for it). Rows of the file made under other software versions
+    raise MixedVersionsError before anything runs, unless ``mix_versions``.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
     specs = list(dict.fromkeys(specs))
-    results = ResultsFile(results_path)
+    with results_lock(results_path, wait=wait, say=say):
+        return _run_locked(specs, ResultsFile(results_path), runner, backend, workers, address, progress, say, reuse_plumes,
+                           numba_threads, mix_versions)  # fmt: skip
+
+
+def _run_locked(specs, results, runner, backend, workers, address, progress, say, reuse_plumes, numba_threads, mix_versions):
+    """:func:`run_batch` once the results file is locked and read."""
+    if results.rows:
+        check_versions({str(results.path): [r.get("versions") for r in results.rows], THIS_RUN: [version_record()]},
+                       mix=mix_versions, say=say)  # fmt: skip
     done, failed = results.done_keys, results.failed_keys
     pending = [s for s in specs if s.key not in done]
     retried = sum(s.key in failed for s in pending)
@@ -410,6 +431,7 @@ def _run_local(jobs, runner, workers, record, reuse=True, threads=None) -> None:
                                 **spec.to_dict(),
                                 "status": "error",
                                 "error": "worker process died (the pool broke repeatedly)",
+                                "versions": version_record(),
                             }
                         )
                 return

@@ -69,6 +69,7 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
         "what the declaration rested on (mission_log.MissionRecorder.evidence): "
         "points in m (JSON), cl_dir_deg in deg, radius_m in m, counts",
     ),
+    ("versions.", "-", "what made the row: plumesim and its commit, MuJoCo, dm_control, NumPy, numba, the CPU"),
     ("status", "-", "'ok' or 'error'"),
     ("error", "-", "the exception of a failed mission"),
     ("traceback", "-", "its traceback"),

@@ -49,6 +49,6 @@ def test_bad_files_exit_2_with_one_line(tmp_path):
     good = _write(tmp_path / "a.jsonl", [ROW])
     (tmp_path / "bad.jsonl").write_text(json.dumps(ROW) + "\nnot json\n")
     proc = _run(good, tmp_path / "bad.jsonl")
-    assert proc.returncode == 2 and "bad.jsonl:2: not a JSON row" in proc.stderr
+    assert proc.returncode == 2 and "bad.jsonl: line 2 is not JSON" in proc.stderr
     proc = _run(good, tmp_path / "missing.jsonl")
     assert proc.returncode == 2 and "missing.jsonl" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -1,6 +1,7 @@
 """The results file of a batch: foreign lines refused, repeats counted once, failed rows retried, no cut line on a full disk."""
 
 import json
+import math
 import os
 import re
 import subprocess
@@ -154,11 +155,13 @@ def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
 
 def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
     from plumesim.evaluation.batch import MissionSpec
+    from plumesim.evaluation.versions import version_record
 
     overrides = (("scenario.spin_up_s", 30), ("scenario.time_limit_s", 60))
     spec = MissionSpec(task="straight", strategy="dual", seed=0, vehicle="kinematic", overrides=overrides)
     path = tmp_path / "results.jsonl"
-    path.write_text(json.dumps({"key": spec.key, **spec.to_dict(), "status": "error", "error": "RuntimeError: earlier"}) + "\n")
+    row = {"key": spec.key, **spec.to_dict(), "status": "error", "error": "RuntimeError: earlier", "versions": version_record()}
+    path.write_text(json.dumps(row) + "\n")
     proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0-1", *KINEMATIC],
                           capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
     assert proc.returncode == 0, proc.stderr
@@ -166,3 +169,135 @@ def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
     assert "2 missions (0 failed)" in proc.stdout
     rows = ResultsFile(path).rows
     assert sorted(r["seed"] for r in rows) == [0, 1] and all(r["status"] == "ok" for r in rows)
+
+
+_ROWS = _line("a") + _line("b") + _line("c")
+
+
+@pytest.mark.parametrize(
+    ("last", "message"),
+    [
+        (b'{"hello": 1}\n', "line 4 is not a mission row (no key, task, strategy, seed, status)"),  # a user's own object
+        (b'{"hello": 1}', "line 4 is not a mission row"),  # ... without its newline
+        (_line("d", seed="abc").encode(), 'line 4 has seed = "abc": must be an integer seed'),  # a complete line, not a row
+        (b'{"key": "d"}', "line 4 is not a mission row (no task, strategy, seed, status)"),  # whole JSON: not cut off
+        (b"\x89PNG\r\n\x1a\x00\xff\xfe", "line 4 holds bytes that are not UTF-8 text"),  # a binary blob
+        (b'{"key":"d","task":"str\n', "line 4 is not JSON"),  # cut, but a newline follows: not a crash's cut
+    ],
+    ids=["object", "object-no-newline", "complete-line", "whole-json", "binary", "cut-with-newline"],
+)
+def test_only_a_cut_off_row_is_repaired_anything_else_at_the_end_is_refused(tmp_path, last, message):
+    path = tmp_path / "results.jsonl"
+    data = _ROWS.encode() + last
+    path.write_bytes(data)
+    with pytest.raises(ResultsFileError, match=re.escape(message)):
+        ResultsFile(path)
+    assert path.read_bytes() == data  # byte for byte
+
+
+def test_a_cut_off_row_after_three_rows_is_dropped(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text(_ROWS + _line("d")[:30])
+    results = ResultsFile(path)
+    assert [r["key"] for r in results.rows] == ["a", "b", "c"] and results.repairs == [
+        f"{path}: dropped a cut-off last line (30 bytes)"
+    ]
+    assert path.read_text() == _ROWS
+
+
+@pytest.mark.parametrize(
+    ("row", "message"),
+    [
+        ({"task": ["straight"]}, 'has task = ["straight"]: must be a task, one of straight, meander, dynamic'),
+        ({"task": "circle"}, 'has task = "circle": must be a task'),
+        ({"strategy": "bogus"}, 'has strategy = "bogus": must be a strategy, one of dual'),
+        ({"seed": "abc"}, 'has seed = "abc": must be an integer seed in [0, 4294967295]'),
+        ({"seed": True}, "has seed = true: must be an integer seed"),
+        ({"seed": -1}, "has seed = -1: must be an integer seed"),
+        ({"status": "done"}, "has status = \"done\": must be 'ok' or 'error'"),
+        ({"error_m": "1.5"}, 'has error_m = "1.5": must be a number'),
+        ({"error_m": float("nan")}, "holds error_m = nan: a row's numbers are finite"),
+        ({"evidence": {"cl_dir_deg": float("inf")}}, "holds evidence.cl_dir_deg = inf: a row's numbers are finite"),
+        ({"source_estimate": [1.0]}, "has source_estimate = [1.0]: must be [x, y] in m"),
+        ({"declared": 1}, "has declared = 1: must be true or false"),
+        ({"overrides": [1, 2]}, "has overrides = [1, 2]: must be a JSON object"),
+        ({"time_in_behaviour_s": {"track_in": "x"}}, "has time_in_behaviour_s"),
+    ],
+)
+def test_a_row_with_the_right_keys_and_wrong_types_is_refused(tmp_path, row, message):
+    path = tmp_path / "results.jsonl"
+    data = (_line("a") + json.dumps({**json.loads(_line("b")), **row}) + "\n").encode()
+    path.write_bytes(data)
+    with pytest.raises(ResultsFileError, match=re.escape(f"{path}: line 2 {message}")):
+        ResultsFile(path)
+    assert path.read_bytes() == data
+
+
+@pytest.mark.parametrize("depth", [33, 100_000], ids=["past MAX_NESTING", "past the recursion limit"])
+def test_a_line_nested_too_deep_is_refused_by_every_reader(tmp_path, depth):
+    from plumesim.evaluation.results import read_rows
+
+    path = tmp_path / "results.jsonl"
+    path.write_text(_line("a") + "[" * depth + "]" * depth + "\n" + _line("b"))
+    for read in (ResultsFile, read_rows):
+        with pytest.raises(ResultsFileError, match=re.escape(f"{path}: line 2 nests deeper than 32 levels")):
+            read(path)
+
+
+def test_what_is_not_a_regular_file_or_has_an_endless_line_is_refused(tmp_path):
+    from plumesim.evaluation.results import MAX_LINE_BYTES, read_rows
+
+    for read in (ResultsFile, read_rows):
+        with pytest.raises(ResultsFileError, match="/dev/zero: is not a regular file"):
+            read("/dev/zero")
+    fifo = tmp_path / "pipe.jsonl"
+    os.mkfifo(fifo)  # opening it to read would wait for a writer for ever
+    with pytest.raises(ResultsFileError, match="pipe.jsonl: is not a regular file"):
+        read_rows(fifo)
+    long = tmp_path / "long.jsonl"
+    long.write_text(_line("a") + "x" * (MAX_LINE_BYTES + 1) + "\n")
+    for read in (ResultsFile, read_rows):
+        with pytest.raises(ResultsFileError, match=f"line 2 is longer than {MAX_LINE_BYTES} bytes"):
+            read(long)
+
+
+def test_a_file_equals_itself_with_nan_and_infinity():
+    from plumesim.evaluation.results import compare_rows
+
+    rows = {"a": {"key": "a", "x": math.nan, "y": [math.inf, {"z": math.nan}], "w": 1.0}}
+    same = json.loads(json.dumps(rows))  # NaN / Infinity through JSON, new objects
+    assert compare_rows(rows, same) == []
+    assert compare_rows(rows, {"a": {**same["a"], "w": math.nan}}) == ["a: w = 1.0 against nan"]
+    assert compare_rows(rows, {"a": {**same["a"], "y": [math.inf, {"z": 0.0}]}}) != []
+
+
+_HOLD = """
+import sys, time
+from plumesim.evaluation.results import results_lock
+with results_lock(sys.argv[1]):
+    print("held", flush=True)
+    time.sleep(60)
+"""
+
+
+def test_a_results_file_held_by_another_process_is_refused_naming_it(tmp_path):
+    from plumesim.evaluation.results import ResultsLockedError, results_lock
+
+    path = tmp_path / "results.jsonl"
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(path)], stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    try:
+        assert holder.stdout.readline() == "held\n"
+        with pytest.raises(ResultsLockedError, match=re.escape(f"{path} is in use by another batch (pid {holder.pid})")):
+            with results_lock(path):
+                pass
+        with pytest.raises(ResultsLockedError):
+            run_batch(expand_batch(["straight"], ["dual"], [0]), path, lambda spec: {}, backend="serial", progress=False)
+        assert not path.exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    with results_lock(path):  # the kernel let go of the killed holder's lock
+        with results_lock(path):  # re-entrant in one process
+            pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # the lock file goes with the lock
