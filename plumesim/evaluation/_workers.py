@@ -1,5 +1,10 @@
 """The batch's worker processes: their lifetime (tied to the batch's process) and their numba threads.
 
+A local Ray that a batch starts is tied to it too: Ray's own agents (its dashboard and runtime-env
+agents, started by its raylet) outlive a driver killed by SIGKILL by a minute, so the batch starts
+a reaper (:func:`start_reaper`, ``python -m plumesim.evaluation._workers PID``), a process of its
+own session that follows the batch's descendants and ends them once the batch is gone.
+
 Two workers on two cores, each running a parallel plume kernel on two threads, put four threads
 on two cores: a parallel region then waits for a thread the other worker's process holds off its
 core (a meander reset, whose late spin-up moves hold more than ``parallel_min_particles``, took
@@ -13,6 +18,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -79,3 +85,66 @@ def pin_numba_threads(threads: int | None) -> None:
         import numba
 
         numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
+
+
+def start_reaper() -> subprocess.Popen | None:
+    """Start the reaper of this process's descendants (module docstring); None off Linux (it reads /proc).
+
+    The caller ends it (``kill``) once it has stopped what it started; if the caller is killed
+    instead, the reaper ends every process it saw descend from it (SIGTERM, then SIGKILL).
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    return subprocess.Popen([sys.executable, "-m", __name__, str(os.getpid())], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
+
+
+def _started(pid: int) -> str | None:
+    """The start time of the live process ``pid`` (its identity, as pids are reused); None if gone or a zombie."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return None if fields[0] in ("Z", "X") else fields[19]
+
+
+def _descendants(pid: int) -> dict[int, str]:
+    found, todo = {}, [pid]
+    while todo:
+        parent = todo.pop()
+        try:
+            threads = os.listdir(f"/proc/{parent}/task")
+        except OSError:
+            continue
+        for thread in threads:
+            try:
+                children = open(f"/proc/{parent}/task/{thread}/children").read().split()
+            except OSError:
+                continue
+            for child in map(int, children):
+                started = _started(child)
+                if started is not None and child not in found:
+                    found[child] = started
+                    todo.append(child)
+    return found
+
+
+def reap(parent: int, interval_s: float = 0.5) -> None:
+    """Follow ``parent``'s descendants until it is gone, then end those still running (the reaper's body)."""
+    me, seen = _started(parent), {}
+    while me is not None and _started(parent) == me:
+        seen.update(_descendants(parent))
+        seen.pop(os.getpid(), None)  # the reaper is one of them
+        time.sleep(interval_s)
+    for sig, grace in ((signal.SIGTERM, 1.0), (signal.SIGKILL, 0.0)):
+        alive = [pid for pid, started in seen.items() if _started(pid) == started]
+        for pid in alive:
+            try:
+                os.kill(pid, sig)
+            except OSError:
+                pass
+        time.sleep(grace if alive else 0.0)
+
+
+if __name__ == "__main__":
+    reap(int(sys.argv[1]))

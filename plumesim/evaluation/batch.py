@@ -447,12 +447,18 @@ def _run_ray(jobs, runner, workers, address, record, reuse=True, threads=None) -
         import ray
     except ImportError:
         raise RuntimeError("backend 'ray' needs Ray: pip install 'plumesim[cluster]'") from None
-    started_here = not ray.is_initialized()
+    started_here, reaper = not ray.is_initialized(), None
     if started_here:
+        handler = signal.getsignal(signal.SIGTERM)
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
             ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
+            from plumesim.evaluation._workers import start_reaper
+
+            reaper = start_reaper()  # a SIGKILL of this process must not leave Ray's agents running
+        if callable(handler) and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, handler)  # Ray took SIGTERM over: give it back to the caller (plumesim mc)
     refs = []
     try:
         remote = ray.remote(_run_job)
@@ -468,6 +474,9 @@ def _run_ray(jobs, runner, workers, address, record, reuse=True, threads=None) -
     finally:
         if started_here:
             ray.shutdown()
+        if reaper is not None:
+            reaper.kill()
+            reaper.wait()
 
 
 class _NoBar:
