@@ -22,7 +22,11 @@ holds, CF style:
   in ``m s-1`` (also ``m/s``, ``cm s-1``), on the same grid.
 
 A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
-monotonic raises ``ValueError`` naming the variable and what is expected, before any work.
+monotonic raises ``ValueError`` naming the variable and what is expected, before any work; so do,
+at open, a file xarray cannot read (named), a variable whose declared size passes
+:data:`MAX_GRID_BYTES` (checked before its values are read: a small compressed file can declare
+any shape), a negative concentration, a grid point above the surface (z > 0), and a current
+faster than ``max_speed_mps`` (:data:`MAX_SPEED_MPS` by default).
 
 Interpolation: multilinear in x, y, z and linear in time, inside numba
 (:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
@@ -49,42 +53,25 @@ import numpy as np
 
 from plumesim.atomic import atomic_path
 from plumesim.fields._gridded_kernels import interpolate
+from plumesim.fields._gridded_read import (
+    _CONCENTRATION,
+    _CURRENT_NAMES,
+    _VELOCITY,
+    MAX_GRID_BYTES,
+    _find_variable,
+    _open,
+    _read_variable,
+    _same,
+    _xarray,
+)
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "OUTSIDE_TIME"]
+__all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "OUTSIDE_TIME", "MAX_GRID_BYTES", "MAX_SPEED_MPS"]
 
 OUTSIDE_TIME = ("hold", "loop", "error")
-
-_AXES = {
-    "x": ({"x"}, "X", {"projection_x_coordinate"}),
-    "y": ({"y"}, "Y", {"projection_y_coordinate"}),
-    "z": ({"z"}, "Z", {"height", "depth", "altitude", "height_above_reference_ellipsoid"}),
-    "time": ({"time", "t"}, "T", {"time"}),
-}
-_LENGTH = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0}
-_TIME = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "min": 60.0, "minute": 60.0, "minutes": 60.0,
-         "h": 3600.0, "hour": 3600.0, "hours": 3600.0}  # fmt: skip
-_VELOCITY = {"ms-1": 1.0, "m/s": 1.0, "cms-1": 0.01, "cm/s": 0.01}
-_CONCENTRATION = {"gm-3": 1.0, "g/m3": 1.0, "kgm-3": 1e3, "kg/m3": 1e3, "mgm-3": 1e-3, "mg/m3": 1e-3}
-_CURRENT_NAMES = {
-    "u": ("u", {"eastward_sea_water_velocity", "x_sea_water_velocity"}),
-    "v": ("v", {"northward_sea_water_velocity", "y_sea_water_velocity"}),
-    "w": ("w", {"upward_sea_water_velocity", "z_sea_water_velocity"}),
-}
-
-
-def _norm_units(units) -> str:
-    return str(units).strip().replace(" ", "").replace("**", "").replace("^", "").replace(".", "").lower()
-
-
-def _xarray():
-    try:
-        import xarray as xr
-    except ImportError as exc:
-        raise ImportError(
-            f"plumesim.fields.gridded reads and writes files through xarray: pip install 'plumesim[data]' ({exc})"
-        ) from exc
-    return xr
+MAX_SPEED_MPS = 10.0
+"""The fastest current a gridded file may hold by default (m/s): the bound the tasks put on every
+current sample (plumesim.mission.scenarios.MAX_CURRENT_MPS), checked here at open."""
 
 
 # ---------------------------------------------------------------------------------- the grid
@@ -108,6 +95,9 @@ class _Grid:
                 elif not np.all(steps > 0):
                     raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
             axes[label] = np.ascontiguousarray(a)
+        if axes["z"][-1] > 0:
+            raise ValueError(f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
+                             "<= 0, or a depth axis says positive = 'down' (depths >= 0)")  # fmt: skip
         shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
         if data.shape[1:] != shape:
             raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
@@ -199,6 +189,9 @@ class GriddedPlume(_GriddedField):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
         self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t,
                            outside_zero=True, outside_time=outside_time, start_time_s=start_time_s)  # fmt: skip
+        if self._grid.data.min() < 0:
+            raise ValueError(f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
+                             f"{self._grid.data.min():g} g m-3): a concentration is >= 0")  # fmt: skip
         self.time = 0.0
 
     @classmethod
@@ -232,7 +225,7 @@ class GriddedCurrent(_GriddedField):
     """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring)."""
 
     def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
-                 outside_time: str = "hold", name: str = "u,v,w"):  # fmt: skip
+                 outside_time: str = "hold", name: str = "u,v,w", max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -242,11 +235,15 @@ class GriddedCurrent(_GriddedField):
             comps.append(arr.reshape(shape))
         self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
                            start_time_s=start_time_s)  # fmt: skip
+        speed = float(np.sqrt((self._grid.data**2).sum(axis=0)).max())
+        if not speed <= max_speed_mps:
+            raise ValueError(f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
+                             "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)")  # fmt: skip
         self.time = 0.0
 
     @classmethod
     def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None) -> "GriddedCurrent":  # fmt: skip
+             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS) -> "GriddedCurrent":  # fmt: skip
         """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
         ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store."""
         names = dict(names or {})
@@ -266,7 +263,8 @@ class GriddedCurrent(_GriddedField):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
         return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
-                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}")  # fmt: skip
+                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}",
+                   max_speed_mps=max_speed_mps)  # fmt: skip
 
     def sample(self, points) -> np.ndarray:
         """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
@@ -274,109 +272,6 @@ class GriddedCurrent(_GriddedField):
 
     def __repr__(self) -> str:
         return f"GriddedCurrent({self._grid.name}, grid={self._grid.data.shape[2:]}, time={self.time:.1f} s)"
-
-
-# ----------------------------------------------------------------------------- reading files
-class _open:
-    def __init__(self, path, engine):
-        self.path = Path(path)
-        if not self.path.exists():
-            raise FileNotFoundError(f"{self.path}: no such file or Zarr store")
-        self.engine = engine
-
-    def __enter__(self):
-        xr = _xarray()
-        if self.path.is_dir() or self.path.suffix == ".zarr":
-            self.ds = xr.open_zarr(self.path, decode_times=False)
-        else:
-            self.ds = xr.open_dataset(self.path, engine=self.engine, decode_times=False)
-        return self.ds
-
-    def __exit__(self, *exc):
-        self.ds.close()
-
-
-def _same(a, b) -> bool:
-    return (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
-
-
-def _find_variable(ds, name, standard_names):
-    if name in ds.data_vars:
-        return name
-    for n, var in ds.data_vars.items():
-        if var.attrs.get("standard_name") in standard_names:
-            return n
-    return None
-
-
-def _axis_of(ds, dim: str):
-    """Which of x, y, z, time the dimension ``dim`` is (name, CF axis or standard_name), or None."""
-    attrs = ds[dim].attrs if dim in ds.variables else {}
-    for axis, (names, cf_axis, standard) in _AXES.items():
-        if dim.lower() in names or str(attrs.get("axis", "")).upper() == cf_axis or attrs.get("standard_name") in standard:
-            return axis
-    return None
-
-
-def _units_factor(label: str, units, table: dict, expected: str) -> float:
-    if units is None:
-        raise ValueError(f"{label} has no units attribute: must be {expected}")
-    key = _norm_units(units)
-    if label.endswith("coordinate time") and " since " in str(units):
-        key = _norm_units(str(units).split(" since ")[0])
-    if key not in table:
-        raise ValueError(f"{label} has units {units!r}: must be {expected}")
-    return table[key]
-
-
-def _read_variable(ds, name: str, unit_table: dict, expected_units: str):
-    """``name``'s values as (time, z, y, x) float64 in the project's units, and its coordinates."""
-    var = ds[name]
-    factor = _units_factor(f"variable {name!r}", var.attrs.get("units"), unit_table, expected_units)
-    mapping = {}
-    for dim in var.dims:
-        axis = _axis_of(ds, dim)
-        if axis is None:
-            hint = (
-                " (longitude / latitude grids: project them to metres first)"
-                if dim.lower() in ("lon", "lat", "longitude", "latitude")
-                else ""
-            )
-            raise ValueError(
-                f"variable {name!r} has dimension {dim!r}, none of x, y, z, time (by name, CF axis attribute X/Y/Z/T "
-                f"or standard_name){hint}"
-            )
-        if axis in mapping.values():
-            raise ValueError(f"variable {name!r} has two {axis} dimensions")
-        mapping[dim] = axis
-    for axis in ("x", "y"):
-        if axis not in mapping.values():
-            raise ValueError(
-                f"variable {name!r} has no {axis} dimension (dims {tuple(var.dims)}): expected (time, z, y, x), z and time optional"
-            )
-    coords = {"x": None, "y": None, "z": None, "time": None}
-    for dim, axis in mapping.items():
-        if dim not in ds.variables:
-            raise ValueError(f"variable {name!r}: dimension {dim!r} has no coordinate values")
-        c = ds[dim]
-        label = f"coordinate {axis}" if dim == axis else f"coordinate {axis} ({dim!r})"
-        if axis == "time":
-            f = _units_factor(f"coordinate time ({dim!r})" if dim != "time" else "coordinate time", c.attrs.get("units"),
-                              _TIME, "s (seconds; also minutes, hours, or 'seconds since ...')")  # fmt: skip
-        else:
-            f = _units_factor(label, c.attrs.get("units"), _LENGTH, "m")
-        values = np.asarray(c.values, dtype=np.float64) * f
-        if axis == "z":
-            positive = str(c.attrs.get("positive", "up")).lower()
-            if positive not in ("up", "down"):
-                raise ValueError(f"{label} has positive = {positive!r}: must be 'up' (height, z up) or 'down' (depth)")
-            if positive == "down":
-                values = -values
-        coords[axis] = values
-    order = [d for axis in ("time", "z", "y", "x") for d, a in mapping.items() if a == axis]
-    values = np.asarray(var.transpose(*order).values, dtype=np.float64) * factor
-    shape = tuple(1 if coords[a] is None else len(coords[a]) for a in ("time", "z", "y", "x"))
-    return values.reshape(shape), coords
 
 
 # ----------------------------------------------------------------------------- writing files

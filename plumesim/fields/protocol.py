@@ -78,8 +78,9 @@ def check_current_sample(name: str, field, values, n: int, max_speed_mps: float)
 
 def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
     """``values`` (what a plume's ``sample``/``concentration`` returned for ``n`` points) as an ``(n,)``
-    array of finite concentrations; else ``ValueError`` naming the field (a NaN is not "nothing
-    detected", an inf not a detection, an ``(n, 1)`` or scalar answer no reading per point)."""
+    array of finite concentrations >= 0; else ``ValueError`` naming the field (a NaN is not "nothing
+    detected", an inf not a detection, a negative value no amount of tracer, an ``(n, 1)`` or scalar
+    answer no reading per point)."""
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n,):
         raise ValueError(
@@ -87,6 +88,8 @@ def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
         )
     if not all_finite(arr):
         raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: concentrations must be finite")
+    if n and (min(arr.tolist()) if n <= 8 else float(arr.min())) < 0:  # plain floats for the hosts' two points
+        raise ValueError(f"{_field_name(name, field)}.sample returned {arr.tolist()}: concentrations must be >= 0")
     return arr
 
 

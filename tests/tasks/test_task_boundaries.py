@@ -136,6 +136,7 @@ class _Field:
     [
         (lambda p: np.full(len(p), np.nan), r"plume field _Field.sample returned \[nan, nan\]: concentrations must be finite"),
         (lambda p: np.full(len(p), np.inf), r"concentrations must be finite"),
+        (lambda p: np.array([0.5, -1e-3]), r"plume field _Field.sample returned \[0.5, -0.001\]: concentrations must be >= 0"),
         (lambda p: np.ones((len(p), 1)), r"returned shape \(2, 1\) for 2 point\(s\): must be \(2,\) concentrations"),
         (lambda p: 0.5, r"returned shape \(\) for 2 point\(s\)"),
     ],

@@ -1,6 +1,7 @@
 """Fields read from files (plumesim.fields.gridded): the numba kernel against NumPy, CF checks, the round trip, a mission."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -50,14 +51,14 @@ def test_a_linear_field_is_reproduced_exactly(rng):
     x, y, z = _axes(rng)
     t = np.array([0.0, 10.0, 30.0])
     tt, zz, yy, xx = np.meshgrid(t, z, y, x, indexing="ij")
-    plume = GriddedPlume(1.0 + 0.1 * xx - 0.2 * yy + 0.3 * zz + 0.01 * tt, x, y, z, t)
+    plume = GriddedPlume(10.0 + 0.1 * xx - 0.2 * yy + 0.3 * zz + 0.01 * tt, x, y, z, t)  # > 0 everywhere
     plume.reset(np.random.default_rng(0))
     plume.step(t=0.0, dt=17.0)
     p = rng.uniform([x[0], y[0], z[0]], [x[-1], y[-1], z[-1]], size=(100, 3))
-    np.testing.assert_allclose(plume.sample(p), 1.0 + 0.1 * p[:, 0] - 0.2 * p[:, 1] + 0.3 * p[:, 2] + 0.17, rtol=1e-12)
+    np.testing.assert_allclose(plume.sample(p), 10.0 + 0.1 * p[:, 0] - 0.2 * p[:, 1] + 0.3 * p[:, 2] + 0.17, rtol=1e-12)
     # past the last frame: held, looped, or refused
     plume.step(t=0.0, dt=45.0)
-    np.testing.assert_allclose(plume.sample(p), 1.0 + 0.1 * p[:, 0] - 0.2 * p[:, 1] + 0.3 * p[:, 2] + 0.30, rtol=1e-12)
+    np.testing.assert_allclose(plume.sample(p), 10.0 + 0.1 * p[:, 0] - 0.2 * p[:, 1] + 0.3 * p[:, 2] + 0.30, rtol=1e-12)
     looped = GriddedPlume(1.0 + 0.01 * tt, x, y, z, t, outside_time="loop")
     looped.step(t=0.0, dt=45.0)
     np.testing.assert_allclose(looped.sample(p), 1.15)
@@ -238,3 +239,73 @@ def test_a_mission_flies_in_a_file_plume_and_current(tmp_path):
     assert np.count_nonzero(readings[:, 0] > env.task.scenario.chem_sensor.threshold_gpm3) > 10
     np.testing.assert_allclose(env.physics.true_current(), [0.3, -0.1, 0.0])
     assert plume.time == pytest.approx(30.0)
+
+
+def test_what_a_file_cannot_mean_is_refused_at_open(tmp_path):
+    ds = _dataset()
+    ds["c"][1, 2, 3] = -0.5
+    ds.to_netcdf(tmp_path / "neg.nc")
+    with pytest.raises(ValueError, match=r"neg.nc:c: 1 concentration\(s\) are negative \(down to -0.5 g m-3\)"):
+        GriddedPlume.open(tmp_path / "neg.nc")
+    GriddedCurrent.open(tmp_path / "neg.nc")  # the current of that file is fine
+    # a depth axis whose depths are negative puts the field above the surface
+    up = _dataset().expand_dims(depth=[-2.0, 5.0]).transpose("time", "depth", "y", "x")
+    up["depth"].attrs.update({"units": "m", "positive": "down", "axis": "Z"})
+    up.to_netcdf(tmp_path / "up.nc")
+    for opener in (GriddedPlume.open, GriddedCurrent.open):
+        with pytest.raises(ValueError, match="coordinate z reaches 2 m, above the surface"):
+            opener(tmp_path / "up.nc")
+    # a current of 100 m/s is refused at open, not at the first sample; a faster bound takes it
+    fast = _dataset()
+    fast["u"][0, 0, 0] = 100.0
+    fast.to_netcdf(tmp_path / "fast.nc")
+    with pytest.raises(ValueError, match=r"a current of 100 m/s: must be at most max_speed_mps = 10 m/s"):
+        GriddedCurrent.open(tmp_path / "fast.nc")
+    assert GriddedCurrent.open(tmp_path / "fast.nc", max_speed_mps=200.0).sample([[0.0, -20.0, -1.0]])[0, 0] == 100.0
+
+
+def test_the_default_speed_bound_is_the_tasks():
+    from plumesim.fields.gridded import MAX_SPEED_MPS
+    from plumesim.mission.scenarios import MAX_CURRENT_MPS
+
+    assert MAX_SPEED_MPS == MAX_CURRENT_MPS
+
+
+def test_a_file_declaring_gigabytes_is_refused_before_it_is_read(tmp_path):
+    import zarr
+
+    from plumesim.fields.gridded import MAX_GRID_BYTES
+
+    n = 3000  # 2 x 3000 x 3000 x 3000 float64 = 432 GB declared; the store holds only its fill value
+    store = tmp_path / "big.zarr"
+    root = zarr.open_group(store, mode="w")
+    for name, size, units in (("time", 2, "s"), ("z", n, "m"), ("y", n, "m"), ("x", n, "m")):
+        axis = root.create_array(name, shape=(size,), dtype="f8", dimension_names=(name,))
+        axis[:] = np.arange(size, dtype=float) - (size if name == "z" else 0)
+        axis.attrs["units"] = units
+    c = root.create_array("c", shape=(2, n, n, n), chunks=(1, 100, 100, 100), dtype="f8", fill_value=0.0,
+                          dimension_names=("time", "z", "y", "x"))  # fmt: skip
+    c.attrs["units"] = "g m-3"
+    zarr.consolidate_metadata(store)
+    assert sum(f.stat().st_size for f in store.rglob("*") if f.is_file()) < 1e6  # the file is small
+    with pytest.raises(ValueError, match=rf"variable 'c' declares {2 * n**3} values .* at most {MAX_GRID_BYTES // 2**30} GiB"):
+        GriddedPlume.open(store)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (
+            lambda tmp: (tmp / "text.nc").write_text("not a NetCDF file\n") and tmp / "text.nc",
+            "text.nc: not a NetCDF file xarray can read",
+        ),
+        (lambda tmp: (tmp / "empty.nc").write_bytes(b"") or tmp / "empty.nc", "empty.nc: not a NetCDF file xarray can read"),
+        (lambda tmp: (tmp / "empty").mkdir() or tmp / "empty", "empty: not a Zarr store xarray can read (GroupNotFoundError"),
+    ],
+    ids=["text", "empty-file", "empty-folder"],
+)
+def test_a_file_xarray_cannot_read_is_named(tmp_path, make, message):
+    path = make(tmp_path)
+    for opener in (GriddedPlume.open, GriddedCurrent.open):
+        with pytest.raises(ValueError, match=re.escape(f"{path}".rsplit("/", 1)[0]) + ".*" + re.escape(message)):
+            opener(path)
