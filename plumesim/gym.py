@@ -16,7 +16,7 @@
   keys of ``tasks/plume_tracing.py``), and the ``Box`` action of the six channels (propeller,
   rudder, stern planes in [-1, 1], the declaration flag in [0, 1], the declared x, y within the area).
 - ``terminated`` on a declaration (``info["end_reason"] == "declared"``); ``truncated`` at the time
-  limit (``end_reason`` None) and when the task truncates (``'left_area'``, the detail in
+  limit (``end_reason`` ``'time_limit'``) and when the task truncates (``'left_area'``, the detail in
   ``info["end_detail"]``). Stepping an ended episode raises: call ``reset``.
 - ``reset(seed=s)`` makes the episode the first of ``tasks.load(task, seed=s)`` (plume, current,
   sensor noise: the task's own episode seeding, ``PlumeTracing.reseed``; a generic dm_control
@@ -48,6 +48,7 @@ except ImportError as exc:  # the extra is not installed
 from plumesim.mission.scenarios import SCENARIOS
 from plumesim.render import RenderConfig
 from plumesim.render.backend import select_backend
+from plumesim.validation import SEED_MAX, check_seed
 
 # Frames are off-screen: MUJOCO_GL=egl unless the user chose a backend (effective when this module is
 # imported before MuJoCo, as ``import plumesim.gym`` before ``gymnasium.make`` is).
@@ -154,9 +155,13 @@ class PlumeTracingGym(gymnasium.Env):
         return {name: np.array(value, dtype=np.float64) for name, value in time_step.observation.items()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        if options:
+        if options:  # refused before anything changes: the next valid reset is as if this one had not been
             raise ValueError(f"options = {options!r}: this environment takes no reset options")
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+                raise TypeError(f"seed = {seed!r}: must be an integer in [0, {SEED_MAX}] (or None)")
+            check_seed("reset", "seed", seed)
+        super().reset(seed=None if seed is None else int(seed))
         if seed is not None:
             self.task.reseed(seed)
         self._time_step = self.dm_env.reset()
@@ -213,7 +218,9 @@ class PlumeTracingGym(gymnasium.Env):
 def _register() -> None:
     for gid, name in GYM_IDS.items():
         if gid not in gymnasium.registry:
-            gymnasium.register(id=gid, entry_point="tasks:make_gym", kwargs={"task_name": name})
+            # gymnasium's passive checker breaks for good after a refused first reset (it marks the reset
+            # checked before it ran); the adapter passes gymnasium's check_env (tests), so make() goes without it.
+            gymnasium.register(id=gid, entry_point="tasks:make_gym", kwargs={"task_name": name}, disable_env_checker=True)
 
 
 _register()

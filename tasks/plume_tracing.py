@@ -40,7 +40,7 @@ search goes on; on the step of a declaration, 1 if the estimate is within the su
 (5 m) of the true source and 0 otherwise. A declaration ends the episode (discount 0); the time
 limit truncates it (discount 1), and so does leaving the operational area by more than the
 scenario's ``area_margin_m`` (100 m by default). ``task.end_reason`` says why an episode ended:
-``'declared'``, ``'left_area'`` (``task.end_detail`` gives where) or None (the time limit, or not ended).
+``'declared'``, ``'left_area'`` (``task.end_detail`` gives where), ``'time_limit'`` or None (not ended).
 
 The water surface is z = 0 (depth = -z); the vehicle floats there (plumesim.vehicle.hydrodynamics,
 the free surface). The fields are checked where the physics reads them: a current sample must
@@ -310,7 +310,7 @@ class PlumeTracing(base.Task):
         self.declared_xy: tuple[float, float] | None = None
         self.declared_time_s: float | None = None
         self.end_reason: str | None = None
-        """Why the episode ended: 'declared', 'left_area', or None (the time limit, or still running)."""
+        """Why the episode ended: 'declared', 'left_area', 'time_limit', or None (still running)."""
         self.end_detail: str | None = None
 
     # --------------------------------------------------------------------- episode
@@ -434,6 +434,17 @@ class PlumeTracing(base.Task):
         return None
 
 
+class _Environment(control.Environment):
+    """dm_control's environment, whose time limit ends an episode without asking the task: it says so
+    in ``task.end_reason`` ('time_limit')."""
+
+    def step(self, action):
+        time_step = super().step(action)
+        if time_step.last() and self.task.end_reason is None:
+            self.task.end_reason = "time_limit"
+        return time_step
+
+
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
           hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float):  # fmt: skip
     check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s)
@@ -449,7 +460,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
         )  # fmt: skip
     physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics, timestep_s)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps)
-    return control.Environment(
+    return _Environment(
         physics,
         task,
         time_limit=scn.time_limit_s if time_limit is None else time_limit,

@@ -89,8 +89,13 @@ def test_terminated_on_a_declaration_truncated_at_the_time_limit_and_on_leaving(
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(6))
     env.reset(seed=0)
-    ends = [env.step(np.zeros(6))[2:4] for _ in range(5)]
-    assert ends == [(False, False)] * 4 + [(False, True)]
+    steps = [env.step(np.zeros(6)) for _ in range(5)]
+    assert [s[2:4] for s in steps] == [(False, False)] * 4 + [(False, True)]
+    # the time limit says so, in the task and in the info (None while the episode runs)
+    assert [s[4]["end_reason"] for s in steps] == [None] * 4 + ["time_limit"]
+    assert env.unwrapped.task.end_reason == "time_limit"
+    env.reset(seed=0)
+    assert env.unwrapped.task.end_reason is None
     # leaving the area (margin 0, heading out of it) truncates with the task's reason
     env = gym.make("plumesim/Straight-v0", scenario=quick(area_margin_m=0.0, start_heading_deg=-90.0), time_limit=5.0)
     env.reset(seed=0)
@@ -106,6 +111,27 @@ def test_a_seed_out_of_range_is_refused():
     env = gym.make("plumesim/Straight-v0", scenario=quick(), time_limit=1.0)
     with pytest.raises(ValueError, match="seed"):
         env.reset(seed=2**32)
+
+
+@pytest.mark.parametrize(
+    ("bad", "error"),
+    [({"seed": -1}, ValueError), ({"seed": 2**40}, ValueError), ({"seed": 1.5}, TypeError), ({"options": {"x": 1}}, ValueError)],
+    ids=["negative", "too large", "not an integer", "options"],
+)
+def test_a_refused_reset_leaves_the_environment_usable(bad, error):
+    # as the first reset (gymnasium's passive checker broke for good after one) and mid-episode
+    env = gym.make("plumesim/Straight-v0", scenario=quick(), time_limit=1.0)
+    with pytest.raises(error):
+        env.reset(**bad)
+    obs, info = env.reset(seed=4)
+    assert info["seed"] == 4
+    first = env.step(np.zeros(6))
+    with pytest.raises(error):
+        env.reset(**bad)
+    assert env.unwrapped.task.seed == 4  # nothing of the refused reset was applied
+    env.reset(seed=4)
+    again = env.step(np.zeros(6))
+    np.testing.assert_array_equal(again[0]["position"], first[0]["position"])
 
 
 def test_bad_render_mode_is_refused_before_the_environment_is_built(monkeypatch):

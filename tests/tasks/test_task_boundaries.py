@@ -107,6 +107,12 @@ def test_leaving_the_area_by_more_than_the_margin_truncates():
     assert scn.outside_area_m(ts.observation["position"][:2]) == pytest.approx(5.0, abs=0.3)
     env.reset()
     assert env.task.end_reason is None
+    # the time limit ends an episode with its own reason (the one the mission summary gives)
+    short = tasks.load("straight", seed=0, scenario=_quick(), time_limit=0.3)
+    ts = short.reset()
+    while not ts.last():
+        ts = short.step(np.zeros(6))
+    assert ts.discount == 1.0 and short.task.end_reason == "time_limit" and short.task.end_detail is None
     # the default margin (100 m) lets the same vehicle go on
     env = tasks.load("straight", seed=0, scenario=_quick(start_heading_deg=-45.0))
     env.reset()
