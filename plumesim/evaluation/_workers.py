@@ -87,15 +87,18 @@ def pin_numba_threads(threads: int | None) -> None:
         numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
 
 
-def start_reaper() -> subprocess.Popen | None:
+def start_reaper(sparing: dict[int, str] | None = None) -> subprocess.Popen | None:
     """Start the reaper of this process's descendants (module docstring); None off Linux (it reads /proc).
 
     The caller ends it (``kill``) once it has stopped what it started; if the caller is killed
-    instead, the reaper ends every process it saw descend from it (SIGTERM, then SIGKILL).
+    instead, the reaper ends every process it saw descend from it (SIGTERM, then SIGKILL) but those
+    in ``sparing`` (:func:`descendants` taken before the caller started what is to be reaped: a
+    notebook's other children are not the batch's).
     """
     if not sys.platform.startswith("linux"):
         return None
-    return subprocess.Popen([sys.executable, "-m", __name__, str(os.getpid())], stdin=subprocess.DEVNULL,
+    spared = [f"{pid}:{started}" for pid, started in (sparing or {}).items()]
+    return subprocess.Popen([sys.executable, "-m", __name__, str(os.getpid()), *spared], stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
 
 
@@ -108,8 +111,9 @@ def _started(pid: int) -> str | None:
     return None if fields[0] in ("Z", "X") else fields[19]
 
 
-def _descendants(pid: int) -> dict[int, str]:
-    found, todo = {}, [pid]
+def descendants(pid: int | None = None) -> dict[int, str]:
+    """The live descendants of ``pid`` (default this process): process id -> start time (Linux, /proc)."""
+    found, todo = {}, [os.getpid() if pid is None else pid]
     while todo:
         parent = todo.pop()
         try:
@@ -129,12 +133,12 @@ def _descendants(pid: int) -> dict[int, str]:
     return found
 
 
-def reap(parent: int, interval_s: float = 0.5) -> None:
-    """Follow ``parent``'s descendants until it is gone, then end those still running (the reaper's body)."""
-    me, seen = _started(parent), {}
+def reap(parent: int, sparing: dict[int, str] | None = None, interval_s: float = 0.5) -> None:
+    """Follow ``parent``'s descendants until it is gone, then end those still running but the ones in
+    ``sparing`` (the reaper's body)."""
+    me, seen, sparing = _started(parent), {}, {**(sparing or {}), os.getpid(): _started(os.getpid())}  # not itself
     while me is not None and _started(parent) == me:
-        seen.update(_descendants(parent))
-        seen.pop(os.getpid(), None)  # the reaper is one of them
+        seen.update((pid, started) for pid, started in descendants(parent).items() if sparing.get(pid) != started)
         time.sleep(interval_s)
     for sig, grace in ((signal.SIGTERM, 1.0), (signal.SIGKILL, 0.0)):
         alive = [pid for pid, started in seen.items() if _started(pid) == started]
@@ -147,4 +151,4 @@ def reap(parent: int, interval_s: float = 0.5) -> None:
 
 
 if __name__ == "__main__":
-    reap(int(sys.argv[1]))
+    reap(int(sys.argv[1]), dict((int(p), started) for p, _, started in (a.partition(":") for a in sys.argv[2:])))

@@ -453,10 +453,11 @@ def _run_ray(jobs, runner, workers, address, record, reuse=True, threads=None) -
         if address:
             ray.init(address=address, log_to_driver=False)
         else:
-            ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
-            from plumesim.evaluation._workers import start_reaper
+            from plumesim.evaluation._workers import descendants, start_reaper
 
-            reaper = start_reaper()  # a SIGKILL of this process must not leave Ray's agents running
+            sparing = descendants()  # the caller's own children, not Ray's
+            ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
+            reaper = start_reaper(sparing)  # a SIGKILL of this process must not leave Ray's agents running
         if callable(handler) and threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, handler)  # Ray took SIGTERM over: give it back to the caller (plumesim mc)
     refs = []

@@ -166,3 +166,43 @@ def test_a_killed_batch_stops_the_local_ray_it_started(tmp_path, signum):
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+
+
+_PARENT = """
+import subprocess, sys
+early = subprocess.Popen(["sleep", "120"])
+print(early.pid, flush=True)
+sys.stdin.readline()
+late = subprocess.Popen(["sleep", "120"])
+print(late.pid, flush=True)
+sys.stdin.readline()
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_reaper_ends_what_started_after_it_was_told_and_spares_the_rest():
+    import threading
+
+    from plumesim.evaluation._workers import descendants, reap
+
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    early = int(parent.stdout.readline())
+    sparing = descendants(parent.pid)  # taken before "Ray" starts
+    assert early in sparing
+    parent.stdin.write("\n")
+    parent.stdin.flush()
+    late = int(parent.stdout.readline())
+    reaper = threading.Thread(target=reap, args=(parent.pid, sparing, 0.1))
+    reaper.start()
+    time.sleep(0.5)  # it has seen the late child
+    parent.kill()
+    parent.wait()
+    reaper.join(timeout=10)
+    try:
+        assert not reaper.is_alive() and not _alive(late), "the late child outlived its parent"
+        assert _alive(early), "the reaper ended a process it was told to spare"
+    finally:
+        for pid in (early, late):
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
