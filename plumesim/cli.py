@@ -25,14 +25,13 @@ import argparse
 import errno
 import math
 import os
-import re
 import stat
 import sys
 import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
 
-from plumesim.validation import MAX_TIME_LIMIT_S, SEED_MAX, short_repr
+from plumesim.validation import MAX_TIME_LIMIT_S, SEED_MAX, ascii_number, short_repr
 from plumesim.vehicle.config import CONTROL_PERIOD_S
 
 __all__ = [
@@ -46,7 +45,6 @@ __all__ = [
     "ArgumentParser",
     "seed",
     "number",
-    "parse_ascii_number",
     "output_path",
     "MAX_TIME_LIMIT_S",
     "check_input_file",
@@ -133,23 +131,10 @@ def describe_write_error(err: OSError, where=None) -> str:
     return f"{what}{'' if named else f' ({place})'}; nothing half-written was left behind"
 
 
-_INTEGER = re.compile(r"[+-]?[0-9]+")
-_DECIMAL = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?|[+-]?(nan|inf|infinity)", re.IGNORECASE)
-
-
-def parse_ascii_number(text: str, kind: type = float):
-    """``text`` as an ``int`` or ``float`` written in ASCII decimal digits only (``12``, ``-0.5``, ``1e3``; for a
-    float also ``nan`` and ``inf``, which the bounds then refuse); ValueError for anything else, which Python
-    would take: other scripts' digits (``٣``, full-width ``３``), ``1_000``, surrounding spaces."""
-    if not isinstance(text, str) or not (_INTEGER if kind is int else _DECIMAL).fullmatch(text):
-        raise ValueError(f"{text!r} is not an ASCII decimal number")
-    return kind(text)
-
-
 def seed(text: str) -> int:
     """An argparse type: an integer seed in [0, SEED_MAX] (plumesim.validation.check_seed's range), in ASCII digits."""
     try:
-        value = parse_ascii_number(text, int)
+        value = ascii_number(text, int)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: must be an integer seed in [0, {SEED_MAX}]") from None
     if not 0 <= value <= SEED_MAX:
@@ -168,7 +153,7 @@ def number(
 ) -> Callable[[str], float]:
     """An argparse type for a finite number with bounds: ``number(gt=0, le=86400, why="...")``.
 
-    Only ASCII decimal numbers are taken (:func:`parse_ascii_number`); NaN, infinities and
+    Only ASCII decimal numbers are taken (:func:`plumesim.validation.ascii_number`); NaN, infinities and
     subnormal floats (nonzero but below 2.2e-308, ``1e-320``: no number a user means) are always
     refused; ``why`` (if given) follows the allowed range, so an upper bound says what it protects.
     """
@@ -186,7 +171,7 @@ def number(
 
     def parse(text: str):
         try:
-            value = parse_ascii_number(text, kind)
+            value = ascii_number(text, kind)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}") from None
         if math.isfinite(value) and 0 < abs(value) < sys.float_info.min:
@@ -205,6 +190,14 @@ TIME_LIMIT_S = number(
     why="seconds; at least one control step, at most a day, longer than a REMUS 100's battery lasts",
 )  # fmt: skip
 """The argparse type of a mission's time limit on a command line (the bounds of ``Scenario.time_limit_s``)."""
+
+
+def input_path(text: str) -> Path:
+    """An argparse type for a file to read: it must exist (a Zarr store may be a folder)."""
+    path = Path(text)
+    if not text.strip() or not path.exists():
+        raise argparse.ArgumentTypeError(f"{text!r}: no such file")
+    return path
 
 
 def output_path(text: str) -> Path:

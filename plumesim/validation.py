@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import sys
 from typing import Any, Iterable
 
@@ -38,6 +39,7 @@ __all__ = [
     "SEED_MAX",
     "MAX_TIME_LIMIT_S",
     "short_repr",
+    "ascii_number",
 ]
 
 SEED_MAX = 2**32 - 1
@@ -70,6 +72,19 @@ def short_repr(value: Any) -> str:
     except ValueError:  # an integer of more digits than Python converts
         text = f"<an integer of more than {sys.get_int_max_str_digits()} digits>"
     return text if len(text) <= 100 else f"{text[:40]}...{text[-40:]} ({len(text)} characters)"
+
+
+_ASCII_INTEGER = re.compile(r"[+-]?[0-9]+")
+_ASCII_DECIMAL = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?|[+-]?(nan|inf|infinity)", re.IGNORECASE)
+
+
+def ascii_number(text: str, kind: type = float):
+    """``text`` as an ``int`` or ``float`` written in ASCII decimal digits only (``12``, ``-0.5``, ``1e3``; for a
+    float also ``nan`` and ``inf``, which bounds then refuse); ValueError for anything else that Python
+    would take: other scripts' digits (``٣``, full-width ``３``), ``1_000``, surrounding spaces."""
+    if not isinstance(text, str) or not (_ASCII_INTEGER if kind is int else _ASCII_DECIMAL).fullmatch(text):
+        raise ValueError(f"{text!r} is not an ASCII decimal number")
+    return kind(text)
 
 
 def config(cls):

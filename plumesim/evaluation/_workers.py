@@ -72,6 +72,48 @@ def cancel_ray(ray, refs) -> None:
             pass
 
 
+def run_ray(run_job, jobs, runner, workers, address, record, reuse=True, threads=None) -> None:
+    """``run_job`` (``plumesim.evaluation.batch._run_job``) on each job as a Ray task, ``record`` told each row.
+
+    Ray starts here unless it is up (and is shut down at the end): at ``address``, else a local Ray
+    of ``workers`` CPUs with its reaper (:func:`start_reaper`). Ctrl-C or a failure to record cancels
+    the tasks. ray.init takes SIGTERM over: the caller's Python handler (plumesim mc's) is put back.
+    """
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("backend 'ray' needs Ray: pip install 'plumesim[cluster]'") from None
+    started_here, reaper = not ray.is_initialized(), None
+    if started_here:
+        handler = signal.getsignal(signal.SIGTERM)
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            sparing = descendants()  # the caller's own children, not Ray's
+            ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
+            reaper = start_reaper(sparing)  # a SIGKILL of this process must not leave Ray's agents running
+        if callable(handler) and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, handler)  # Ray took SIGTERM over: give it back to the caller (plumesim mc)
+    refs = []
+    try:
+        remote = ray.remote(run_job)
+        runner_ref = ray.put(runner)
+        refs = [remote.remote(runner_ref, [s.to_dict() for s in job], reuse, threads) for job in jobs]
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            for row in ray.get(ready[0]):
+                record(row)
+    except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
+        cancel_ray(ray, refs)
+        raise
+    finally:
+        if started_here:
+            ray.shutdown()
+        if reaper is not None:
+            reaper.kill()
+            reaper.wait()
+
+
 def numba_threads_per_worker(workers: int, cores: int | None = None) -> int:
     """The numba threads each of ``workers`` processes sharing ``cores`` (default this machine's) runs: the
     cores shared out, at least one each."""

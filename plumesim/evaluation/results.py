@@ -141,7 +141,7 @@ def _real(value) -> bool:
 @functools.cache
 def _fields():
     """(field, test, what is allowed) for each field a row may hold; the first five are required."""
-    from plumesim.mission.scenarios import SCENARIOS
+    from plumesim.mission.registry import SCENARIOS
     from plumesim.planner import STRATEGIES
 
     point = (lambda v: isinstance(v, list) and len(v) == 2 and all(map(_real, v)), "must be [x, y] in m")
@@ -170,7 +170,8 @@ def _fields():
 def row_problem(row) -> str | None:
     """Why ``row`` is not a mission row as a batch writes it, in words (None if it is one).
 
-    A row is a JSON object with a string ``key``, a known ``task`` and ``strategy``, an integer
+    A row is a JSON object with a string ``key``, a known ``task`` (any name where the row holds a
+    ``scenario`` of its own) and ``strategy``, an integer
     ``seed`` in [0, SEED_MAX] and a ``status`` of 'ok' or 'error'; its other known fields, where
     not null, have their types (a number for ``error_m``, [x, y] for ``source_estimate``, ...),
     and no number in it is NaN or infinite.
@@ -178,8 +179,11 @@ def row_problem(row) -> str | None:
     missing = [f for f in _ROW_FIELDS if not isinstance(row, dict) or f not in row]
     if missing or not isinstance(row["key"], str):
         return f"is not a mission row (no {', '.join(missing) or 'string key'})"
+    own = isinstance(row.get("scenario"), dict)  # a scenario of its own (plumesim mc --scenario FILE) names its task
     for name, (test, allowed) in _fields().items():
         value = row.get(name)
+        if name == "task" and own:
+            test, allowed = (lambda v: isinstance(v, str) and v != ""), "must be the name of the row's scenario"
         if (value is not None or name in _ROW_FIELDS) and not test(value):
             shown = json.dumps(value, default=str)
             return f"has {name} = {shown if len(shown) <= 40 else shown[:37] + '...'}: {allowed}"

@@ -58,7 +58,9 @@ paper strategy's failures over 100 seeds a task call for (README, "Planner"):
    was first met, hundreds of metres down-flow. A plume end far from the source (a meander
    bent across the area or torn off it) reads no more than the far plume. A candidate whose
    highest reading nearby is not ``source_gain`` times the far plume's (the first
-   ``reference_window_s`` after the first detection) is refused and the plume mapped again.
+   ``reference_window_s`` after the first detection, taken at least ``reference_min_distance_m``
+   down-flow of the candidate) is refused and the plume mapped again. A plume first met near
+   the candidate has no far plume to compare with: the rule does not apply.
 
 8. **A D_T that bridges the gaps of a moving plume** (``RobustPlannerConfig.d_t_m`` = 8 m, the
    paper's 5 m in ``dual``). III.B asks D_T to span the gaps of the intermittent plume; a false
@@ -88,7 +90,7 @@ import math
 
 import numpy as np
 
-from plumesim.geometry import from_local, signed_offset, to_local, wrap_angle
+from plumesim.geometry import ConvexArea, from_local, signed_offset, to_local, wrap_angle
 from plumesim.gnc.guidance import PolygonCommand
 from plumesim.planner.context import STAY, Behaviour, PlannerContext, Result
 from plumesim.planner.estimation import (
@@ -246,8 +248,10 @@ class GuardedDeclareSource(Behaviour):
     name = DECLARE_SOURCE
     outcomes = ("candidate", "not_declared", "wrong_cl_dir", "drifting", "weak_plume")
 
-    def __init__(self, cfg: RobustPlannerConfig):
+    def __init__(self, cfg: RobustPlannerConfig, area: ConvexArea):
         self.cfg = cfg
+        self.area = area
+        """The operational area in the plume frame."""
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         cfg = self.cfg
@@ -273,8 +277,11 @@ class GuardedDeclareSource(Behaviour):
                 outcome="not_declared", reason=f"LCDP-S spread {spread:.1f} m across the plume > {cfg.max_cluster_lateral_m:g} m"
             )
         track_xy, readings = ctx.recent_readings(cfg.estimate_memory_s)
-        gain = peak_gain(track_xy, readings, chosen, cfg.estimate_near_m, ctx.reference_reading)
-        if gain < cfg.source_gain:
+        far_x = max(p[0] for p in chosen) + cfg.reference_min_distance_m  # plume frame: x runs down the flow
+        reference = ctx.reference_reading(far_x)
+        # None: the plume was first met near the candidate, there is no far plume to compare it with.
+        gain = peak_gain(track_xy, readings, chosen, cfg.estimate_near_m, reference) if reference > 0.0 else None
+        if gain is not None and gain < cfg.source_gain:
             reason = f"readings near the LCDP-S at most {gain:.1f} times the far plume's < {cfg.source_gain:g}: not a source"
             _remap(ctx, chosen[0], reason, cfg.remap_search_half_width_m)
             return Result(outcome="weak_plume", reason=reason)
@@ -293,7 +300,7 @@ class GuardedDeclareSource(Behaviour):
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
         x, y = estimate.xy
-        if not (cfg.area_x_m[0] <= x <= cfg.area_x_m[1] and cfg.area_y_m[0] <= y <= cfg.area_y_m[1]):
+        if not self.area.contains(estimate.xy):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
         ctx.candidate = {
             "estimate_xy": estimate.xy,
@@ -445,7 +452,7 @@ class RobustDualPlanner(DualSensorPlanner):
         cfg = self.config
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
-        declare = GuardedDeclareSource(cfg)
+        declare = GuardedDeclareSource(cfg, self.area)
         verify = Verify(cfg)
         behaviours = [find, track_in, track_out, reacquire, declare, verify, ret]
         return Coordinator(behaviours, ROBUST_TRANSITIONS, initial=FIND_PLUME)

@@ -17,7 +17,7 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 MC = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py")]
 # Eight missions of the point vehicle, a few seconds each: long enough for a second batch to start while the first flies.
 EIGHT = ["--tasks", "straight", "--strategies", "dual,flow", "--seeds", "0-3", "--vehicle", "kinematic", "--backend", "serial",
-         "--no-plots", "--set", "scenario.time_limit_s=300", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+         "--no-plots", "--set", "scenario.time_limit_s=300", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
 
 
 def _start(out, *extra):
@@ -98,7 +98,7 @@ def test_sigterm_ends_a_batch_as_ctrl_c_does(tmp_path):
     from tests.scripts.test_faults import _workers
 
     command = [*MC, "--tasks", "straight", "--strategies", "dual", "--seeds", "0-3", "--backend", "local", "--workers", "2",
-               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     workers = []
     try:
@@ -144,7 +144,7 @@ def test_a_killed_batch_stops_the_local_ray_it_started(tmp_path, signum):
     pytest.importorskip("ray", reason="the Ray backend needs the cluster extra (make test-all installs it)")
     before = _ray_agents()
     command = [*MC, "--tasks", "straight", "--strategies", "dual", "--seeds", "0-3", "--backend", "ray", "--workers", "2",
-               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60"]  # fmt: skip
+               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     try:
         t0 = time.time()

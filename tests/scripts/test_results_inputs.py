@@ -9,7 +9,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
-             "--set", "scenario.time_limit_s=30", "--set", "scenario.spin_up_s=10", "--seeds", "0"]  # fmt: skip
+             "--set", "scenario.time_limit_s=30", "--set", "scenario.spin_up_s=10", "--set", "scenario.allow_short_spin_up=true",
+             "--seeds", "0"]  # fmt: skip
 
 
 def _main(script):
