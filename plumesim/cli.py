@@ -193,11 +193,22 @@ TIME_LIMIT_S = number(
 
 
 def input_path(text: str) -> Path:
-    """An argparse type for a file to read: it must exist (a Zarr store may be a folder)."""
-    path = Path(text)
-    if not text.strip() or not path.exists():
+    """An argparse type for a file to read: an existing regular file, or a folder (a Zarr store); not a
+    device (/dev/zero reads for ever), a pipe, or a path too long for the file system."""
+    if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}: no such file")
-    return path
+    try:
+        _check_path_length("", text)
+        mode = os.stat(text).st_mode
+    except UsageError as exc:
+        raise argparse.ArgumentTypeError(f"{short_repr(text)}: {exc.allowed}") from None
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{short_repr(text)}: {'no such file' if exc.errno == errno.ENOENT else exc.strerror}"
+        ) from None
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise argparse.ArgumentTypeError(f"{short_repr(text)}: not a regular file (a device, a pipe or a socket)")
+    return Path(text)
 
 
 def output_path(text: str) -> Path:

@@ -118,10 +118,14 @@ def scenario_json(scenario: Scenario) -> str:
     return json.dumps({"format": SCENARIO_FORMAT, "scenario": scenario_to_dict(scenario)}, sort_keys=True, separators=(",", ":"))
 
 
+MAX_SCENARIO_BYTES = 1 << 24
+"""The largest JSON scenario file read (16 MiB): a scenario is a few kilobytes."""
+
+
 def _from_json(text: str, where: str) -> Scenario:
     try:
         data = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, and an integer of more digits than Python converts
         raise ConfigError(where, "...", f"is not JSON ({exc})") from None
     if not isinstance(data, dict) or data.get("format") != SCENARIO_FORMAT or "scenario" not in data:
         raise ConfigError(where, "...", f'must hold {{"format": "{SCENARIO_FORMAT}", "scenario": {{...}}}}')
@@ -154,13 +158,18 @@ def load_scenario(path) -> Scenario:
             raise ConfigError(where, path.name, "needs xarray to be read: pip install 'plumesim[data]'") from None
         if not path.exists():
             raise FileNotFoundError(f"{path}: no such file or Zarr store")
-        with xr.open_zarr(path) if path.suffix == ".zarr" else xr.open_dataset(path) as ds:
-            attrs = dict(ds.attrs)
+        try:
+            with xr.open_zarr(path) if path.suffix == ".zarr" else xr.open_dataset(path) as ds:
+                attrs = dict(ds.attrs)
+        except Exception as exc:  # noqa: BLE001 - each backend fails its own way (a text or empty .nc, an empty folder)
+            raise ConfigError(where, path.name, f"is not a file xarray can read ({type(exc).__name__}: {exc})") from None
         if "scenario_json" not in attrs:
             raise ConfigError(where, path.name, "has no scenario_json attribute (not written by export_scenario)")
         return _from_json(str(attrs["scenario_json"]), where)
     if path.is_dir():
         raise ConfigError(where, path.name, "is a folder: give a .json scenario or an export_scenario .nc/.zarr")
+    if path.stat().st_size > MAX_SCENARIO_BYTES:
+        raise ConfigError(where, path.name, f"is larger than {MAX_SCENARIO_BYTES} bytes: not a scenario's JSON (a few kilobytes)")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:

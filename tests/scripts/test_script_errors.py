@@ -115,6 +115,9 @@ CASES = {
         (["--seed", "3", "--seed", "5"], "--seed: is given twice (3, then 5): give it once"),
         (["--task", "straight", "--task", "meander"], "--task: is given twice ('straight', then 'meander'): give it once"),
         (["--out", "x" * 300], "has a name of 300 bytes: the file system takes at most 255"),
+        (["--scenario", "/dev/zero"], "--scenario: '/dev/zero': not a regular file (a device, a pipe or a socket)"),
+        (["--scenario", "s" * 300], "has a name of 300 bytes: the file system takes at most 255"),
+        (["--scenario", "missing.json"], "--scenario: 'missing.json': no such file"),
         (["--out", "/".join(["d" * 200] * 21)], "bytes long: the file system takes paths under 4096"),
     ]
     + [

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -96,6 +97,27 @@ def test_a_scenario_file_with_a_bad_field_is_refused_naming_it(tmp_path):
     (tmp_path / "text.json").write_text("not json")
     with pytest.raises(ConfigError, match="is not JSON"):
         load_scenario(tmp_path / "text.json")
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("text.nc", "not NetCDF", "'text.nc': is not a file xarray can read (ValueError"),
+        ("empty.nc", "", "'empty.nc': is not a file xarray can read"),
+        ("digits.json", '{"format": ' + "9" * 5000 + "}", "is not JSON (Exceeds the limit"),
+        ("deep.json", "[" * 100_000, "is not JSON (maximum recursion depth"),
+        ("large.json", None, "is larger than 16777216 bytes"),
+    ],
+)
+def test_a_scenario_file_that_cannot_be_one_is_refused_naming_it(tmp_path, name, content, message):
+    path = tmp_path / name
+    if content is None:
+        with open(path, "wb") as f:
+            f.truncate((1 << 24) + 1)  # sparse: no disk used
+    else:
+        path.write_text(content)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_scenario(path)
 
 
 def test_set_takes_vectors_in_brackets_and_keeps_the_comma_for_sweeps():
