@@ -68,9 +68,12 @@ nav:
   - Getting started: getting-started.md
   - User guide:
       - Tasks and scenarios: guide/tasks.md
+      - Random tasks, the benchmark: guide/random_tasks.md
       - Why the scenarios' values: guide/scenario_values.md
       - Observations, actions, rewards: guide/observations.md
       - Fields: guide/fields.md
+      - Ocean-model currents: guide/ocean_currents.md
+      - Recorded plume movies: guide/plume_movies.md
       - The vehicle: guide/vehicle.md
       - Planners: guide/planners.md
       - Evaluation and batches: guide/evaluation.md

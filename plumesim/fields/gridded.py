@@ -28,6 +28,13 @@ at open, a file xarray cannot read (named), a variable whose declared size passe
 any shape), a negative concentration, a grid point above the surface (z > 0), and a current
 faster than ``max_speed_mps`` (:data:`MAX_SPEED_MPS` by default).
 
+Files as ocean models write them (Copernicus Marine, HYCOM, regular-grid NEMO: ``longitude`` /
+``latitude`` in degrees, depth positive down, CF dates and calendars, ``uo`` / ``vo``, fill values
+over land) are read by :func:`plumesim.fields.ocean.open_ocean_current`, which
+``GriddedCurrent.open`` calls for them: projected to local metres, masked, selected before loading.
+A grid's horizontal axes may be turned and moved in the world (:class:`PlaneFrame`: the ocean
+reader's ``rotation_deg``, a plume movie's placement, plumesim.fields.movie).
+
 Interpolation: multilinear in x, y, z and linear in time, inside numba
 (:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
 zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
@@ -52,37 +59,90 @@ from pathlib import Path
 import numpy as np
 
 from plumesim.atomic import atomic_path
-from plumesim.fields._gridded_kernels import interpolate
-from plumesim.fields._gridded_read import (
-    _CONCENTRATION,
-    _CURRENT_NAMES,
-    _VELOCITY,
+from plumesim.fields._cf import (
+    CONCENTRATION,
+    CURRENT_NAMES,
     MAX_GRID_BYTES,
-    _find_variable,
-    _open,
-    _read_variable,
-    _same,
-    _xarray,
+    VELOCITY,
+    find_variable,
+    open_dataset,
+    read_variable,
+    same,
+    xarray,
 )
+from plumesim.fields._gridded_kernels import interpolate
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "export_fields", "OUTSIDE_TIME", "MAX_GRID_BYTES", "MAX_SPEED_MPS"]
+__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND", "MAX_GRID_BYTES",
+           "MAX_SPEED_MPS"]  # fmt: skip
 
 OUTSIDE_TIME = ("hold", "loop", "error")
+ON_LAND = ("error", "still")
+"""What a masked current gives on land: an error (a vehicle cannot be there), or still water (for a plume's particles)."""
 MAX_SPEED_MPS = 10.0
 """The fastest current a gridded file may hold by default (m/s): the bound the tasks put on every
 current sample (plumesim.mission.scenarios.MAX_CURRENT_MPS), checked here at open."""
 
 
 # ---------------------------------------------------------------------------------- the grid
+class PlaneFrame:
+    """Where a grid's horizontal axes lie in the world: ``world_xy = origin_xy + R(rotation) grid_xy``.
+
+    Args:
+        origin_xy_m: the world position (m) of the grid's point (0, 0).
+        rotation_deg: the angle of the grid's x axis from the world's x axis, counter-clockwise (deg).
+    """
+
+    def __init__(self, origin_xy_m=(0.0, 0.0), rotation_deg: float = 0.0):
+        origin = np.asarray(origin_xy_m, dtype=float)
+        if origin.shape != (2,) or not np.all(np.isfinite(origin)):
+            raise ValueError(f"origin_xy_m = {origin_xy_m!r}: must be two finite numbers (m)")
+        if not math.isfinite(float(rotation_deg)):
+            raise ValueError(f"rotation_deg = {rotation_deg!r}: must be finite")
+        self.origin_xy_m = origin
+        self.rotation_deg = float(rotation_deg)
+        a = math.radians(self.rotation_deg)
+        self._rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+    @property
+    def identity(self) -> bool:
+        return self.rotation_deg % 360.0 == 0.0 and not self.origin_xy_m.any()
+
+    def to_grid(self, points: np.ndarray) -> np.ndarray:
+        """World points (n, 3) as grid points (a copy; z unchanged)."""
+        out = np.array(points, dtype=np.float64)
+        out[:, :2] = (out[:, :2] - self.origin_xy_m) @ self._rot  # R^T (p - origin), row-wise
+        return out
+
+    def to_world(self, xy) -> np.ndarray:
+        """Grid points (n, 2) as world points (n, 2)."""
+        return np.asarray(xy, dtype=float) @ self._rot.T + self.origin_xy_m
+
+    def vectors_to_world(self, vectors: np.ndarray) -> np.ndarray:
+        """Grid-frame vectors (n, 3) in the world frame (the horizontal components rotated)."""
+        out = np.array(vectors, dtype=np.float64)
+        out[:, :2] = out[:, :2] @ self._rot.T
+        return out
+
+    def __repr__(self) -> str:
+        return f"PlaneFrame(origin_xy_m={tuple(self.origin_xy_m.tolist())}, rotation_deg={self.rotation_deg!r})"
+
+
 class _Grid:
     """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
 
-    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s):
+    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s,
+                 frame: "PlaneFrame | None" = None, wet=None, on_land: str = "error", where=None):  # fmt: skip
         if outside_time not in OUTSIDE_TIME:
             raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
+        if on_land not in ON_LAND:
+            raise ValueError(f"on_land = {on_land!r}: must be one of {', '.join(map(repr, ON_LAND))}")
         axes = {}
-        data = np.asarray(data, dtype=np.float64)
+        data = np.asarray(data)
+        data = data.astype(np.float32 if data.dtype == np.float32 else np.float64, copy=False)  # float32: a long movie's half
+        if wet is not None:  # the wet mask becomes the last component; values on dry nodes do not count
+            wet = np.broadcast_to(np.asarray(wet, dtype=bool), data.shape[1:])
+            data = np.concatenate([np.where(wet, data, 0.0), wet[None].astype(np.float64)])
         for k, (label, values) in enumerate((("time", t), ("z", z), ("y", y), ("x", x))):
             a = np.atleast_1d(np.asarray([0.0] if values is None else values, dtype=np.float64))
             if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -105,8 +165,15 @@ class _Grid:
         if bad.any():
             raise ValueError(
                 f"{name}: {int(bad.sum())} value(s) are not finite (NaN or inf): a field must be defined on its whole grid"
+                + ("" if wet is None else " (on its wet nodes)")
             )
+        if wet is not None and not wet.any():
+            raise ValueError(f"{name}: every node is dry (land or below the seabed in the mask): no water to fly in")
         self.name = name
+        self.frame = frame if frame is not None and not frame.identity else None
+        self.masked = wet is not None
+        self.on_land = on_land
+        self.where = where
         self.data = np.ascontiguousarray(data)
         self.data.flags.writeable = False
         self.x, self.y, self.z, self.times = axes["x"], axes["y"], axes["z"], axes["time"]
@@ -137,13 +204,31 @@ class _Grid:
         return i, i + 1, float((ft - t[i]) / (t[i + 1] - t[i]))
 
     def at(self, points, mission_time_s: float) -> np.ndarray:
+        """The components at world ``points`` (grid-frame components: :attr:`frame` rotates vectors back)."""
         pts = as_points(points)
         if not np.all(np.isfinite(pts)):
             raise ValueError("points must be finite")
+        if self.frame is not None:
+            pts = self.frame.to_grid(pts)
         t0, t1, tw = self.frames(mission_time_s)
         out = np.empty((len(pts), self.data.shape[0]))
         interpolate(self.data, self.x, self.y, self.z, t0, t1, tw, pts, self.outside_zero, out)
-        return out
+        if not self.masked:
+            return out
+        wet = out[:, -1]
+        dry = wet < 0.5
+        if dry.any():
+            if self.on_land == "error":
+                k = int(np.flatnonzero(dry)[0])
+                point = as_points(points)[k]
+                where = "" if self.where is None else f" ({self.where(point)})"
+                raise ValueError(
+                    f"{self.name}: the point ({point[0]:.1f}, {point[1]:.1f}, {point[2]:.1f}) m{where} is on land or below "
+                    f"the seabed: {wet[k]:.2f} of its grid cell's weight is on wet nodes (< 0.5); a vehicle cannot be there"
+                )
+            wet = np.where(dry, 1.0, wet)
+            out[dry] = 0.0
+        return out[:, :-1] / wet[:, None]
 
     @property
     def bounds(self) -> dict:
@@ -178,17 +263,19 @@ class GriddedPlume(_GriddedField):
     """A concentration movie ``c[time, z, y, x]`` (g m-3) as a plume field (see the module docstring).
 
     ``z`` and ``t`` may be None (one level / one frame: the same at every depth / time); ``c`` may
-    then have fewer dimensions, in the order (time, z, y, x) of those given.
+    then have fewer dimensions, in the order (time, z, y, x) of those given. ``frame`` places the
+    grid's x, y axes in the world (a :class:`PlaneFrame`; default: they are the world's).
     """
 
     def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
-                 name: str = "c"):  # fmt: skip
-        c = np.asarray(c, dtype=np.float64)
+                 name: str = "c", frame: PlaneFrame | None = None):  # fmt: skip
+        c = np.asarray(c)
+        c = c.astype(np.float32 if c.dtype == np.float32 else np.float64, copy=False)
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         if c.size != math.prod(shape):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
-        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t,
-                           outside_zero=True, outside_time=outside_time, start_time_s=start_time_s)  # fmt: skip
+        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t, outside_zero=True, outside_time=outside_time,
+                           start_time_s=start_time_s, frame=frame)  # fmt: skip
         if self._grid.data.min() < 0:
             raise ValueError(f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
                              f"{self._grid.data.min():g} g m-3): a concentration is >= 0")  # fmt: skip
@@ -199,14 +286,14 @@ class GriddedPlume(_GriddedField):
              outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
         """Read the concentration of a NetCDF file or Zarr store (module docstring); ``variable``
         names it (default ``c`` or ``concentration``)."""
-        with _open(path, engine) as ds:
+        with open_dataset(path, engine) as ds:
             name = variable if variable is not None else next((n for n in ("c", "concentration") if n in ds.data_vars), None)
             if name is None or name not in ds.data_vars:
                 raise ValueError(
                     f"{path}: no concentration variable {variable or 'c'!r} (found {', '.join(map(repr, ds.data_vars)) or 'none'}): "
                     "pass variable=NAME, its units g m-3 (or kg m-3, mg m-3)"
                 )
-            values, coords = _read_variable(ds, name, _CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
+            values, coords = read_variable(ds, name, CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
         return cls(values, coords["x"], coords["y"], coords["z"], coords["time"], start_time_s=start_time_s,
                    outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
 
@@ -222,10 +309,18 @@ class GriddedPlume(_GriddedField):
 
 
 class GriddedCurrent(_GriddedField):
-    """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring)."""
+    """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring).
+
+    ``frame`` places the grid's x, y axes (and its u, v) in the world (a :class:`PlaneFrame`).
+    ``wet`` (booleans broadcast to (time, z, y, x)) marks the nodes in water: the others (land,
+    below the seabed) take no part, and a point whose cell has less than half of its weight on wet
+    nodes is on land: sampling it raises ``ValueError`` (``on_land="error"``, naming the point,
+    and ``where(point)`` if given) or gives still water (``"still"``).
+    """
 
     def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
-                 outside_time: str = "hold", name: str = "u,v,w", max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
+                 outside_time: str = "hold", name: str = "u,v,w", frame: PlaneFrame | None = None, wet=None,
+                 on_land: str = "error", where=None, max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -234,23 +329,43 @@ class GriddedCurrent(_GriddedField):
                 raise ValueError(f"{name}: {label} has shape {arr.shape}: expected {shape} (time, z, y, x)")
             comps.append(arr.reshape(shape))
         self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
-                           start_time_s=start_time_s)  # fmt: skip
-        speed = float(np.sqrt((self._grid.data**2).sum(axis=0)).max())
+                           start_time_s=start_time_s, frame=frame, wet=wet, on_land=on_land, where=where)  # fmt: skip
+        speed = float(np.sqrt((self._grid.data[:3].astype(np.float64) ** 2).sum(axis=0)).max())  # u, v, w (0 on dry nodes)
         if not speed <= max_speed_mps:
             raise ValueError(f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
                              "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)")  # fmt: skip
         self.time = 0.0
+        self.geo = None
 
     @classmethod
     def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS) -> "GriddedCurrent":  # fmt: skip
+             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS, **geographic) -> "GriddedCurrent":  # fmt: skip
         """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
-        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store."""
+        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store.
+
+        A file on longitude / latitude (an ocean model's, as downloaded) is read by
+        :func:`plumesim.fields.ocean.open_ocean_current`, with the keywords ``geographic`` (``origin``,
+        ``rotation_deg``, ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``): the
+        current's :attr:`geo` then says what was read and the projection's error.
+        """
+        from plumesim.fields import ocean
+
+        with open_dataset(path, engine) as ds:
+            lon_lat = ocean.is_geographic(ds)
+        if lon_lat:
+            if start_time_s is not None:
+                raise ValueError("start_time_s: a file on longitude / latitude starts at a date: pass start='YYYY-MM-DDThh:mm'")
+            return ocean.open_ocean_current(path, engine=engine, outside_time=outside_time, names=names, **geographic)
+        if geographic:
+            raise ValueError(
+                f"{', '.join(sorted(geographic))}: {path}'s grid is in metres (x, y), not longitude / latitude; "
+                "these options apply to longitude / latitude files"
+            )
         names = dict(names or {})
-        with _open(path, engine) as ds:
+        with open_dataset(path, engine) as ds:
             found, coords = {}, None
-            for comp, (default, standard) in _CURRENT_NAMES.items():
-                name = names.get(comp) or _find_variable(ds, default, standard)
+            for comp, (default, standard) in CURRENT_NAMES.items():
+                name = names.get(comp) or find_variable(ds, default, standard)
                 if name is None:
                     if comp == "w":
                         continue
@@ -258,8 +373,8 @@ class GriddedCurrent(_GriddedField):
                         f"{path}: no current component {comp!r} (a variable {names.get(comp, default)!r} or with standard_name "
                         f"{' / '.join(sorted(standard))}; found {', '.join(map(repr, ds.data_vars)) or 'none'}), units m s-1"
                     )
-                values, c = _read_variable(ds, name, _VELOCITY, "m s-1 (or m/s, cm s-1)")
-                if coords is not None and not all(_same(c[a], coords[a]) for a in c):
+                values, c = read_variable(ds, name, VELOCITY, "m s-1 (or m/s, cm s-1)")
+                if coords is not None and not all(same(c[a], coords[a]) for a in c):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
         return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
@@ -268,7 +383,8 @@ class GriddedCurrent(_GriddedField):
 
     def sample(self, points) -> np.ndarray:
         """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
-        return self._grid.at(points, self.time)
+        values = self._grid.at(points, self.time)
+        return values if self._grid.frame is None else self._grid.frame.vectors_to_world(values)
 
     def __repr__(self) -> str:
         return f"GriddedCurrent({self._grid.name}, grid={self._grid.data.shape[2:]}, time={self.time:.1f} s)"
@@ -282,7 +398,7 @@ def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: 
     them in between in steps of at most ``step_s``, and write them in the format of this module:
     NetCDF (``.nc``) or Zarr (``.zarr``), atomically. ``dtype`` is the stored type (float32 keeps
     files small; float64 keeps every bit). The fields are advanced: pass ones you no longer need."""
-    xr = _xarray()
+    xr = xarray()
     flow = getattr(plume, "flow", None) if flow is None else flow
     if flow is None:
         raise ValueError("flow = None and the plume has no .flow: pass the current to export")
