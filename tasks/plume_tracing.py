@@ -294,7 +294,7 @@ class PlumeTracing(base.Task):
         self.declared_xy: tuple[float, float] | None = None
         self.declared_time_s: float | None = None
         self.end_reason: str | None = None
-        """Why the episode ended: 'declared', 'left_area', or None (the time limit, or still running)."""
+        """Why the episode ended: 'declared', 'left_area', 'time_limit', or None (still running)."""
         self.end_detail: str | None = None
         self._brief = brief_array(scenario)
 
@@ -427,6 +427,17 @@ class PlumeTracing(base.Task):
         return None
 
 
+class _Environment(control.Environment):
+    """dm_control's environment, whose time limit ends an episode without asking the task: it says so
+    in ``task.end_reason`` ('time_limit')."""
+
+    def step(self, action):
+        time_step = super().step(action)
+        if time_step.last() and self.task.end_reason is None:
+            self.task.end_reason = "time_limit"
+        return time_step
+
+
 def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
           hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float,
           reward: str = "outcome"):  # fmt: skip
@@ -444,7 +455,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
     physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics, timestep_s)
     check_reward(reward)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps, reward=reward)
-    return control.Environment(
+    return _Environment(
         physics,
         task,
         time_limit=scn.time_limit_s if time_limit is None else time_limit,

@@ -22,7 +22,11 @@ holds, CF style:
   in ``m s-1`` (also ``m/s``, ``cm s-1``), on the same grid.
 
 A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
-monotonic raises ``ValueError`` naming the variable and what is expected, before any work.
+monotonic raises ``ValueError`` naming the variable and what is expected, before any work; so do,
+at open, a file xarray cannot read (named), a variable whose declared size passes
+:data:`MAX_GRID_BYTES` (checked before its values are read: a small compressed file can declare
+any shape), a negative concentration, a grid point above the surface (z > 0), and a current
+faster than ``max_speed_mps`` (:data:`MAX_SPEED_MPS` by default).
 
 Files as ocean models write them (Copernicus Marine, HYCOM, regular-grid NEMO: ``longitude`` /
 ``latitude`` in degrees, depth positive down, CF dates and calendars, ``uo`` / ``vo``, fill values
@@ -55,15 +59,29 @@ from pathlib import Path
 import numpy as np
 
 from plumesim.atomic import atomic_path
-from plumesim.fields._cf import CONCENTRATION, CURRENT_NAMES, VELOCITY, find_variable, open_dataset, read_variable, same, xarray
+from plumesim.fields._cf import (
+    CONCENTRATION,
+    CURRENT_NAMES,
+    MAX_GRID_BYTES,
+    VELOCITY,
+    find_variable,
+    open_dataset,
+    read_variable,
+    same,
+    xarray,
+)
 from plumesim.fields._gridded_kernels import interpolate
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND"]
+__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND", "MAX_GRID_BYTES",
+           "MAX_SPEED_MPS"]  # fmt: skip
 
 OUTSIDE_TIME = ("hold", "loop", "error")
 ON_LAND = ("error", "still")
 """What a masked current gives on land: an error (a vehicle cannot be there), or still water (for a plume's particles)."""
+MAX_SPEED_MPS = 10.0
+"""The fastest current a gridded file may hold by default (m/s): the bound the tasks put on every
+current sample (plumesim.mission.scenarios.MAX_CURRENT_MPS), checked here at open."""
 
 
 # ---------------------------------------------------------------------------------- the grid
@@ -137,6 +155,9 @@ class _Grid:
                 elif not np.all(steps > 0):
                     raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
             axes[label] = np.ascontiguousarray(a)
+        if axes["z"][-1] > 0:
+            raise ValueError(f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
+                             "<= 0, or a depth axis says positive = 'down' (depths >= 0)")  # fmt: skip
         shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
         if data.shape[1:] != shape:
             raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
@@ -255,6 +276,9 @@ class GriddedPlume(_GriddedField):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
         self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t, outside_zero=True, outside_time=outside_time,
                            start_time_s=start_time_s, frame=frame)  # fmt: skip
+        if self._grid.data.min() < 0:
+            raise ValueError(f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
+                             f"{self._grid.data.min():g} g m-3): a concentration is >= 0")  # fmt: skip
         self.time = 0.0
 
     @classmethod
@@ -296,7 +320,7 @@ class GriddedCurrent(_GriddedField):
 
     def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
                  outside_time: str = "hold", name: str = "u,v,w", frame: PlaneFrame | None = None, wet=None,
-                 on_land: str = "error", where=None):  # fmt: skip
+                 on_land: str = "error", where=None, max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -306,12 +330,16 @@ class GriddedCurrent(_GriddedField):
             comps.append(arr.reshape(shape))
         self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
                            start_time_s=start_time_s, frame=frame, wet=wet, on_land=on_land, where=where)  # fmt: skip
+        speed = float(np.sqrt((self._grid.data[:3].astype(np.float64) ** 2).sum(axis=0)).max())  # u, v, w (0 on dry nodes)
+        if not speed <= max_speed_mps:
+            raise ValueError(f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
+                             "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)")  # fmt: skip
         self.time = 0.0
         self.geo = None
 
     @classmethod
     def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None, **geographic) -> "GriddedCurrent":  # fmt: skip
+             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS, **geographic) -> "GriddedCurrent":  # fmt: skip
         """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
         ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store.
 
@@ -350,7 +378,8 @@ class GriddedCurrent(_GriddedField):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
         return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
-                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}")  # fmt: skip
+                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}",
+                   max_speed_mps=max_speed_mps)  # fmt: skip
 
     def sample(self, points) -> np.ndarray:
         """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
