@@ -76,9 +76,11 @@ nav:
       - Recorded plume movies: guide/plume_movies.md
       - The vehicle: guide/vehicle.md
       - Planners: guide/planners.md
+      - "dual_robust: the rules past the paper": guide/dual_robust.md
       - Evaluation and batches: guide/evaluation.md
       - Rendering and the viewer: guide/rendering.md
       - Command line: guide/cli.md
+      - Results files and their guarantees: guide/contract.md
       - Gymnasium: guide/gymnasium.md
   - API reference:
       - reference/index.md

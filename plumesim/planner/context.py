@@ -143,6 +143,11 @@ class PlannerContext:
         self.candidate: dict | None = None
         """dual_robust: the source candidate being verified (estimate_xy, radius_m, points_xy, span_m)."""
 
+    def world(self, xy) -> tuple[float, float]:
+        """A plume-frame point in the world, for the words of a decision (its log's frame)."""
+        frame = self.log.frame
+        return (float(xy[0]), float(xy[1])) if frame is None else frame.to_world(xy)
+
     # --- navigation bookkeeping --------------------------------------------------------
     def observe(self, inp: PlannerInput) -> None:
         """Take in one cycle's observation: time, pose, the path length, the last detection."""

@@ -112,7 +112,7 @@ class DeclareSource(Behaviour):
             cl_dir_rad=ctx.reference_dir_rad,
             lcdp_s_all=ctx.lcdp_s,
         )
-        x, y = verdict.estimate_xy
+        x, y = ctx.world(verdict.estimate_xy)
         return Result(outcome="declared", reason=f"{verdict.reason}: source at ({x:.2f}, {y:.2f})")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
@@ -131,7 +131,8 @@ class Return(Behaviour):
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         x, y = inp.position_xy
         direction = math.atan2(self.return_xy[1] - y, self.return_xy[0] - x)
-        return Result(command=ctx.line(direction), reason=f"return to ({self.return_xy[0]:g}, {self.return_xy[1]:g})")
+        rx, ry = ctx.world(self.return_xy)
+        return Result(command=ctx.line(direction), reason=f"return to ({rx:g}, {ry:g})")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         return Result()

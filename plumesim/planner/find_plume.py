@@ -149,6 +149,7 @@ class FindPlume(Behaviour):
         if reasons:  # a reversal: a leg shorter than find_min_leg_m from the last one's end makes no way along the flow
             short = self._reversed_at is not None and math.dist(self._reversed_at, (x, y)) < self.min_leg_m
             self._reversed_at = (x, y)
+        mode = ctx.find_mode
         if ctx.find_mode == "up" and (x <= self.x_min or short):
             ctx.find_mode = "down"
             reasons.append(
@@ -157,6 +158,9 @@ class FindPlume(Behaviour):
         elif ctx.find_mode == "down" and (x >= self.x_max or short):
             ctx.find_mode = "up"
             reasons.append("reached X_max: up-flow search" if not short else "legs shorter than find_min_leg_m: up-flow search")
+        if ctx.find_mode != mode and ctx.find_y_window is not None:
+            ctx.find_y_window = None  # a re-mapping search that swept its band to the end gives way to the whole area
+            reasons.append("the re-mapping search's window gives way to the area")
         if reasons:
             return self._issue(ctx, "; ".join(reasons))
         if ctx.drifted(self._flow_basis, ctx.flow_dir_rad):

@@ -85,7 +85,8 @@ class Reacquire(Behaviour):
         self._mark = ctx.mark()
         self._limit_m = self.n_r * perimeter
         command = PolygonCommand(vertices_xy=vertices, closed=True, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
-        return Result(command=command, reason=f"rectangle around LCDP ({self._lcdp[0]:.1f}, {self._lcdp[1]:.1f})")
+        x, y = ctx.world(self._lcdp)
+        return Result(command=command, reason=f"rectangle around LCDP ({x:.1f}, {y:.1f})")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         if inp.detected:

@@ -1,94 +1,14 @@
 """``dual_robust``: a dual-sensor strategy past the seed paper (two chemical sensors, no flow sensor).
 
-It flies the paper's behaviours (sections III.A-E, ``DualSensorPlanner``) and adds what the
-paper strategy's failures over 100 seeds a task call for (README, "Planner"):
-
-1. **A centreline the zigzag does not tilt** (:func:`~plumesim.planner.estimation.fit_centreline_balanced`).
-   Eq. 3 over the last four switch points tilts by 10-30 deg because the points alternate
-   sides and, near the source, bunch along the plume; the balanced fit weights the ends by
-   half over n + 1 points, regresses in the frame of the current CL_dir, and refits only when
-   the points span ``fit_min_span_m`` along the plume.
-2. **Spotting a wrong CL_dir and mapping again.** When CL_dir is off by more than theta_T the
-   zigzag no longer crosses the centreline: Track-In episodes end ('lost') without a side
-   switch, their LCDPs all on one side of the estimated centreline. After
-   ``remap_after_losses`` such losses in a row the plume is forgotten (CL_dir, L_T, LCDP-S,
-   as section III.D does after N_R rectangles) and Find-Plume crosses back toward the last
-   LCDP, so that the next detection maps the plume anew (III.B).
-3. **A declaration guard.** The N_D LCDP-S of section III.E must also be compact across the
-   plume (``max_cluster_lateral_m``): LCDP-S strung along a plume edge are not a source. A
-   compact cluster is only a candidate: the vehicle flies a verification leg across the plume
-   ``verify_upflow_m`` up-flow of it (``verify_half_width_m`` to each side). Plume found there
-   means the source lies further up (section III.E: "no plume exists up flow" of the source):
-   Track-In goes on from there; a clean leg declares. The leg flies only the part of its width
-   that the sensors have not just swept clean (``verify_reuse_sweeps``): Reacquire's up-flow
-   edge usually crossed the same ground from one side up to the plume, so the leg finishes that
-   crossing. A candidate outside the operational area, or under a CL_dir more than
-   ``max_cl_offset_deg`` from the assumed up-flow, is refused (the latter re-maps the plume).
-4. **An estimate from all the evidence, with a radius**
-   (:func:`~plumesim.planner.estimation.source_estimate_robust`): the up-flow tip of the cloud of
-   detections around the cluster along the plume, moved by what the samples that did not detect
-   up-flow of it say (``estimate_from_track``:
-   :func:`~plumesim.planner.estimation.upflow_offset_posterior`: the tip lies up to
-   ``tip_reach_m`` up-flow of the source, and clean samples just up-flow of it put the source
-   there), the mid-range of the detections just down-flow of the tip across it, and a radius
-   that grows when those saw one edge only,
-   calibrated so that it holds the true source in about 90 % of declarations (README: the
-   coverage measured).
-5. **CL_dir held near the assumed up-flow** (``max_track_offset_deg``). In a plume whose
-   meanders move faster than the vehicle maps them, the local centreline swings 60-80 deg off
-   the mean flow; tracking along it carries the vehicle across and even down the flow, and the
-   mission ends at the time limit a few hundred metres from the source. The source lies up the
-   mean flow (III.E: near the source "the plume centerline will be parallel with the flow
-   direction"), which Find-Plume already assumes known (f_dir); a CL_dir held within the bound
-   of f_dir + 180 deg keeps every Track-In heading gaining ground up-flow while the side test
-   still steers across the plume.
-6. **A plume end that drifts is not a source** (``drift_points``, ``drift_step_m``). A meander
-   torn off a strongly meandering plume is carried down the flow whole; its up-flow end moves
-   down-flow at the current's speed. Each Reacquire finds that end again a little further
-   down, down-flow of the last LCDP, so the paper's rule marks an LCDP-S every cycle, in a
-   chain marching down the flow that never forms a cluster (dynamic_strong seed 8 spent 300 s
-   on one and reached the source too late to declare). A source stays put: when the last
-   ``drift_points`` LCDP-S, in the order gathered, each lie ``drift_step_m`` or more down-flow
-   (along f_dir) of the one before, the plume is forgotten and searched for again across the
-   flow, as rule 2 does.
-
-7. **A source is where the plume is strongest** (``source_gain``). Downwind of a source the
-   time-mean concentration falls roughly as one over the distance, and within a few metres of
-   it the puffs have not yet spread: the readings there are tens of times those where the plume
-   was first met, hundreds of metres down-flow. A plume end far from the source (a meander
-   bent across the area or torn off it) reads no more than the far plume. A candidate whose
-   highest reading nearby is not ``source_gain`` times the far plume's (the first
-   ``reference_window_s`` after the first detection, taken at least ``reference_min_distance_m``
-   down-flow of the candidate) is refused and the plume mapped again. A plume first met near
-   the candidate has no far plume to compare with: the rule does not apply.
-
-8. **A D_T that bridges the gaps of a moving plume** (``RobustPlannerConfig.d_t_m`` = 8 m, the
-   paper's 5 m in ``dual``). III.B asks D_T to span the gaps of the intermittent plume; a false
-   loss costs a Track-Out and a Reacquire that usually re-detects down-flow of the LCDP, so in
-   the strongly moving plume the approach was too slow to reach the source in the time limit.
-
-9. **A failed mapping searches again where the plume was** (``remap_after_failed_mapping``). A
-   plume first met at its up-flow tip, near the source, gives the mapping's second trackline
-   nothing to re-enter (III.B's mapping assumes a plume that goes on up-flow), and Find-Plume
-   then searches on away from it: the area's edge may cut the plume a few tens of metres down-flow.
-   After a failed mapping the plume is searched for again, as rule 2 does, across the flow within
-   ``remap_search_half_width_m`` of the last detection, toward it along the flow (down-flow when
-   it lies down-flow of the vehicle).
-
-``ROBUST_TRANSITIONS`` (the paper's table, with five rows changed or added):
-
-================  ================  ==============  ============================================
-behaviour         outcome           next            rule
-================  ================  ==============  ============================================
-track_in          wrong_cl_dir      find_plume      2: same-side losses; plume forgotten
-declare_source    wrong_cl_dir      find_plume      3: CL_dir far from up-flow; plume forgotten
-declare_source    drifting          find_plume      6: LCDP-S marching down-flow; plume forgotten
-declare_source    weak_plume        find_plume      7: readings no stronger than the far plume's
-declare_source    candidate         verify          3: a compact cluster, estimate and radius
-declare_source    not_declared      track_in        III.E / 3: tracking goes on
-verify            confirmed         return          3: no plume up-flow: declared
-verify            refuted           track_in        3: plume up-flow: tracking goes on
-================  ================  ==============  ============================================
+It flies the paper's behaviours (sections III.A-E, ``DualSensorPlanner``) and adds ten rules, each a
+parameter of :class:`RobustPlannerConfig` (docs/guide/dual_robust.md says why each is there):
+1. a centreline fit the zigzag does not tilt; 2. a wrong CL_dir spotted by same-side losses, and
+the plume mapped again; 3. a declaration guard: a compact cluster and a clean verification leg
+up-flow of it; 4. an estimate from all the evidence, with a stated radius; 5. CL_dir held near the
+assumed up-flow; 6. a plume end that drifts is not a source; 7. a source is where the plume is
+strongest; 8. a D_T that bridges the gaps of a moving plume; 9. a failed mapping searches again
+where the plume was; 10. a plume lost near the source is searched for near where it was lost.
+``ROBUST_TRANSITIONS`` is the paper's table with the rows of rules 2, 3, 6 and 7 added.
 """
 
 from __future__ import annotations
@@ -318,7 +238,7 @@ class GuardedDeclareSource(Behaviour):
         )
         if cfg.source_estimator != "robust":
             estimate = SOURCE_ESTIMATORS[cfg.source_estimator](chosen, ctx.reference_dir_rad)
-        x, y = estimate.xy
+        x, y = ctx.world(estimate.xy)
         if not self.area.contains(estimate.xy):
             return Result(outcome="not_declared", reason=f"candidate ({x:.1f}, {y:.1f}) outside the operational area")
         ctx.candidate = {
@@ -404,7 +324,7 @@ class Verify(Behaviour):
         command = PolygonCommand(vertices_xy=vertices, closed=False, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
         return Result(
             command=command,
-            reason=f"verification leg {cfg.verify_upflow_m:g} m up-flow of ({estimate[0]:.1f}, {estimate[1]:.1f}), {first:+.1f} to {last:+.1f} m across",
+            reason=f"verification leg {cfg.verify_upflow_m:g} m up-flow of ({ctx.world(estimate)[0]:.1f}, {ctx.world(estimate)[1]:.1f}), {first:+.1f} to {last:+.1f} m across",
         )
 
     def _declare(self, ctx: PlannerContext, why: str) -> Result:
@@ -422,7 +342,7 @@ class Verify(Behaviour):
             lcdp_s_all=ctx.lcdp_s,
             peak_gain=cand["peak_gain"],
         )
-        x, y = cand["estimate_xy"]
+        x, y = ctx.world(cand["estimate_xy"])
         return Result(outcome="confirmed", reason=f"{why}: source at ({x:.2f}, {y:.2f}) +- {cand['radius_m']:.1f} m")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
@@ -448,8 +368,30 @@ class Verify(Behaviour):
         return STAY
 
 
+class RobustReacquire(Behaviour):
+    """Rule 10: Reacquire-Plume (III.D) whose exhaustion searches up-flow near the last LCDP first."""
+
+    def __init__(self, reacquire, half_width_m: float):
+        self.inner = reacquire
+        self.name, self.outcomes = reacquire.name, reacquire.outcomes
+        self.half_width_m = float(half_width_m)
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        return self.inner.enter(ctx, inp)
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        result = self.inner.step(ctx, inp)
+        if result.outcome == "exhausted" and ctx.lcdps:
+            ctx.find_mode = "up"
+            ctx.find_toward_xy = ctx.lcdps[-1]
+            ctx.find_y_window = (ctx.lcdps[-1][1] - self.half_width_m, ctx.lcdps[-1][1] + self.half_width_m)
+            return Result(outcome="exhausted", reason=f"{result.reason}; search up-flow within {self.half_width_m:g} m "
+                          "across the flow of the last LCDP first")  # fmt: skip
+        return result
+
+
 class RobustDualPlanner(DualSensorPlanner):
-    """The paper's dual-sensor strategy with rules 1-9 (module docstring)."""
+    """The paper's dual-sensor strategy with rules 1-10 (module docstring)."""
 
     strategy = "dual_robust"
     config_class = RobustPlannerConfig
@@ -470,6 +412,8 @@ class RobustDualPlanner(DualSensorPlanner):
     def _build(self) -> Coordinator:
         cfg = self.config
         find, reacquire, ret = self._shared_behaviours(record_lcdp_s=True, forget_on_exhausted=True)
+        if cfg.remap_after_reacquire:
+            reacquire = RobustReacquire(reacquire, cfg.remap_search_half_width_m)
         track_in, track_out = RobustTrackIn(cfg), TrackOut(d_o_m=cfg.d_o_m)
         declare = GuardedDeclareSource(cfg, self.area)
         verify = Verify(cfg)

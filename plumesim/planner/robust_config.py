@@ -1,5 +1,5 @@
 """``dual_robust``'s parameters: the paper's (:class:`~plumesim.planner.config.PlannerConfig`) and
-those of its nine rules (each rule is described in :mod:`plumesim.planner.robust`)."""
+those of its ten rules (each rule is described in :mod:`plumesim.planner.robust`)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ __all__ = ["RobustPlannerConfig"]
 
 @config
 class RobustPlannerConfig(PlannerConfig):
-    """The paper's parameters (PlannerConfig) and those of the nine rules of ``dual_robust``."""
+    """The paper's parameters (PlannerConfig) and those of the ten rules of ``dual_robust``."""
 
     d_t_m: float = 8.0
     """Rule 8, D_T of section III.B (m): Track-In's distance without a detection before the plume
@@ -101,6 +101,9 @@ class RobustPlannerConfig(PlannerConfig):
     LCDP-S are its far plume (m); with none the rule does not apply. The paper's runs first meet the
     plume 215-334 m down-flow; a random task may start the vehicle 150 m from the source and at any
     offset, so the plume may be first met within tens of metres of it."""
+    remap_after_reacquire: bool = True
+    """Rule 10: after Reacquire's N_R rectangles, search up-flow near the last LCDP first (True), or resume
+    Find-Plume's sweep where it left off (False, the paper's III.D)."""
     remap_after_failed_mapping: bool = True
     """Rule 9: after a failed mapping, search again across the flow near the last detection (True), or
     go on with Find-Plume where it left off (False, the paper's III.B)."""
@@ -166,6 +169,7 @@ class RobustPlannerConfig(PlannerConfig):
         check_positive(self, "estimate_band_m", self.estimate_band_m)
         check_bool(self, "estimate_from_track", self.estimate_from_track)
         check_bool(self, "remap_after_failed_mapping", self.remap_after_failed_mapping)
+        check_bool(self, "remap_after_reacquire", self.remap_after_reacquire)
         check_positive(self, "tip_reach_m", self.tip_reach_m)
         check_positive(self, "tip_half_width_m", self.tip_half_width_m)
         check_positive(self, "estimate_memory_s", self.estimate_memory_s)

@@ -59,7 +59,8 @@ class _TrackInBase(Behaviour):
         if ctx.distance_since_detection_m < self.d_t_m:
             return None
         lcdp = ctx.save_lcdp()
-        return Result(outcome="lost", reason=f"no detection for D_T = {self.d_t_m:g} m: LCDP ({lcdp[0]:.1f}, {lcdp[1]:.1f})")
+        x, y = ctx.world(lcdp)
+        return Result(outcome="lost", reason=f"no detection for D_T = {self.d_t_m:g} m: LCDP ({x:.1f}, {y:.1f})")
 
     def _entry_side(self, ctx: PlannerContext) -> str:
         if ctx.cross_to is not None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -70,6 +71,11 @@ def _mission_inputs(strategy, gaussian_plume, steps=6000):
         time_limit_s=steps * 0.1,
     )
     return cfg, planner.inputs
+
+
+def _pairs(text):
+    """The (x, y) points a reason names."""
+    return [(float(x), float(y)) for x, y in re.findall(r"\((-?\d+\.?\d*), (-?\d+\.?\d*)\)", text)]
 
 
 def _moved(xy, turn, shift):
@@ -148,6 +154,12 @@ def test_a_turned_and_moved_world_gives_the_turned_and_moved_commands(strategy, 
             )
         for a, b in zip(log_a["cl_estimates"], log_b["cl_estimates"]):
             assert abs(wrap_angle(math.radians(b["cl_dir_deg"] - a["cl_dir_deg"]) - turn)) < 1e-9
+        # The decisions' words name world points: the turned mission's are the first's, turned and moved.
+        for a, b in zip(log_a["transitions"], log_b["transitions"]):
+            pa, pb = _pairs(a["reason"]), _pairs(b["reason"])
+            assert len(pa) == len(pb)
+            for p, q in zip(pa, pb):
+                np.testing.assert_allclose(q, _moved(p, turn, shift), atol=0.15)
 
 
 def test_the_frame_turns_points_headings_and_commands_both_ways():

@@ -501,3 +501,28 @@ def test_legs_shorter_than_find_min_leg_m_turn_the_search_along_the_flow(driver_
     t = [c for c in planner.log.commands if c["behaviour"] == "find_plume"]
     assert planner.context.find_mode == "down" and len(t) == 3
     assert math.cos(driver.out.command.direction_rad) > 0.0  # heading down-flow now
+
+
+# --- rule 10: a plume lost near the source is searched for near where it was lost -------------
+
+
+@pytest.mark.parametrize("rule", [True, False])
+def test_after_n_r_rectangles_the_search_sweeps_up_flow_near_the_last_lcdp_first(driver_for, rule):
+    driver = driver_for(known_cl_robust(remap_after_reacquire=rule), start_xy=(300.0, -40.0))
+    into_track_in(driver)
+    driver.run(5, left=True)
+    driver.run_until(lambda o: o.behaviour == "reacquire", max_steps=300)
+    lcdp = driver.planner.context.lcdps[-1]
+    out = driver.run_until(lambda o: o.behaviour != "reacquire", max_steps=4000)
+    t = last_transition(driver.planner)
+    assert out.behaviour == "find_plume" and (t["source"], t["outcome"]) == ("reacquire", "exhausted")
+    ctx = driver.planner.context
+    assert len(driver.planner.log.forgets) == 1 and ctx.lcdp_s == []  # III.D's forgetting, either way
+    if rule:
+        assert ctx.find_mode == "up" and ctx.find_y_window == pytest.approx((lcdp[1] - 60.0, lcdp[1] + 60.0))
+        assert "search up-flow within 60 m across the flow of the last LCDP first" in t["reason"]
+        # The band is swept up-flow to the area's end; then the whole area takes over.
+        out = driver.run_until(lambda o: ctx.find_mode == "down", max_steps=20000)
+        assert ctx.find_y_window is None and driver.position[0] <= 0.5
+    else:
+        assert ctx.find_y_window is None
