@@ -77,7 +77,8 @@ def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
     for s in table:
         ov = ", ".join(f"{k}={v}" for k, v in s["overrides"].items()) or "-"
         mean_s = "-" if s["error_mean_success_m"] is None else f"{s['error_mean_success_m']:.2f}"
-        lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
+        wins = "-" if s["successes"] is None else f"{s['successes']}/{s['n']}"
+        lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {wins} | "
                      f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 

@@ -9,7 +9,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from plumesim.mission.registry import get_scenario, scenario_order
+from plumesim.mission.registry import SCENARIOS, scenario_order
 
 __all__ = ["FAR_OFF_M", "wilson_interval", "summarize", "paper_estimators"]
 
@@ -106,7 +106,9 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     Every declared row whose evidence holds the declaring LCDP-S and CL_dir (the ``dual`` and
     ``dual_robust`` strategies) is re-estimated with each of ``SOURCE_ESTIMATORS`` (eq. 5-6 and
     the most-left LCDP-S): the declaration's timing is the rule's, only the estimate differs, so
-    both are measured on the same missions without flying them again.
+    both are measured on the same missions without flying them again. A success is an estimate
+    within the task's ``success_radius_m``; for a task of a scenario file (not in the registry,
+    and rows do not record the radius) ``successes`` and ``error_mean_success_m`` are None.
     """
     from plumesim.planner.estimation import SOURCE_ESTIMATORS
 
@@ -125,10 +127,11 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
                 est = estimator(r["evidence"]["lcdp_s_used"], math.radians(r["evidence"]["cl_dir_deg"]))
                 errors.append(math.dist(est.xy, r["source_true"]))
             errors = np.array(errors)
-            wins = errors <= get_scenario(task).success_radius_m
+            radius = SCENARIOS[task].success_radius_m if task in SCENARIOS else None
+            wins = errors <= radius if radius is not None else np.zeros(errors.shape, dtype=bool)
             out.append({
                 "task": task, "strategy": strategy, "overrides": dict(overrides), "estimator": name, "n": n,
-                "declared": len(members), "successes": int(wins.sum()),
+                "declared": len(members), "successes": None if radius is None else int(wins.sum()),
                 "error_mean_m": float(errors.mean()), "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
                 "error_max_m": float(errors.max()),
             })  # fmt: skip

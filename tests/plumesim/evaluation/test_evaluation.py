@@ -175,6 +175,21 @@ def test_paper_estimators_recomputes_both_estimates_from_the_evidence():
     assert table["eq56"]["n"] == 2 and table["eq56"]["declared"] == 1
 
 
+def test_paper_estimators_and_the_report_take_the_rows_of_a_scenario_file(tmp_path):
+    from plumesim.evaluation.reports import paper_estimators_markdown, write_report
+    from plumesim.evaluation.statistics import paper_estimators
+
+    points = [[53.0, 4.0], [50.5, 3.0], [52.0, -4.0], [51.0, 0.0]]
+    rows = [dict(_summary_row(s, 2.5, points=points), task="straight_turned_90") for s in range(2)]
+    table = {r["estimator"]: r for r in paper_estimators(rows)}
+    # The registry does not hold the file's task: the errors are recomputed, successes are not counted.
+    assert table["eq56"]["error_mean_m"] == pytest.approx(0.5) and table["eq56"]["declared"] == 2
+    assert table["eq56"]["successes"] is None and table["eq56"]["error_mean_success_m"] is None
+    assert "| straight_turned_90 | dual | - | eq56 | - | 0.50 |" in paper_estimators_markdown(list(table.values()))
+    names = {p.name for p in write_report(rows, tmp_path)}
+    assert {"summary.json", "estimators.md"} <= names
+
+
 def test_paired_times_compare_a_strategy_with_dual_on_the_same_seeds():
     from plumesim.evaluation.statistics import paired_times
 
