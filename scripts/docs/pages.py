@@ -342,6 +342,12 @@ def _headline_rows(rows) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _turn_deg(task: str) -> float:
+    """The angle a turned task's name ends with (``straight_turned_90``: 90), 0 for the unturned one."""
+    tail = task.rsplit("_", 1)[-1]
+    return float(tail) if tail.isdigit() else 0.0
+
+
 def benchmark_page() -> str:
     """docs/benchmark.md from the random tasks' batch report and its source (and the turned missions')."""
     sys.path.insert(0, str(ROOT))
@@ -354,7 +360,7 @@ def benchmark_page() -> str:
     turned = ""
     if TURNED_SUMMARY.is_file():
         t_rows = [r for r in _load(TURNED_SUMMARY) if not r["overrides"]]
-        t_rows.sort(key=lambda r: (STRATEGY_ORDER.index(r["strategy"]) if r["strategy"] in STRATEGY_ORDER else 9, r["task"]))
+        t_rows.sort(key=lambda r: (STRATEGY_ORDER.index(r["strategy"]) if r["strategy"] in STRATEGY_ORDER else 9, _turn_deg(r["task"])))
         turned = (
             "\n## The straight mission turned\n\n"
             + "The paper's straight mission turned about the origin by 90, 180 and 225 deg (`Scenario.turned`: its\n"
