@@ -360,7 +360,9 @@ def benchmark_page() -> str:
     turned = ""
     if TURNED_SUMMARY.is_file():
         t_rows = [r for r in _load(TURNED_SUMMARY) if not r["overrides"]]
-        t_rows.sort(key=lambda r: (STRATEGY_ORDER.index(r["strategy"]) if r["strategy"] in STRATEGY_ORDER else 9, _turn_deg(r["task"])))
+        t_rows.sort(
+            key=lambda r: (STRATEGY_ORDER.index(r["strategy"]) if r["strategy"] in STRATEGY_ORDER else 9, _turn_deg(r["task"]))
+        )
         turned = (
             "\n## The straight mission turned\n\n"
             + "The paper's straight mission turned about the origin by 90, 180 and 225 deg (`Scenario.turned`: its\n"
