@@ -30,8 +30,11 @@ def wrap_angle(angle):
     """``angle`` wrapped to [-pi, pi); works on floats and arrays."""
     if isinstance(angle, float) and math.isfinite(angle):
         # The same IEEE operations as NumPy's on a float64 (its % is Python's floor remainder), without the array.
-        return float((angle + math.pi) % _TWO_PI - math.pi)
+        wrapped = (angle + math.pi) % _TWO_PI - math.pi
+        # A remainder within half an ulp of 2 pi rounds to pi on the subtraction: that is -pi.
+        return float(wrapped - _TWO_PI if wrapped >= math.pi else wrapped)
     wrapped = (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+    wrapped = np.where(wrapped >= math.pi, wrapped - 2.0 * math.pi, wrapped)
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 

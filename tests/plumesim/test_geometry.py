@@ -14,6 +14,15 @@ def test_wrap_angle_range_and_values():
     assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
 
 
+def test_wrap_angle_never_gives_pi_even_where_the_remainder_rounds_up():
+    # The float just below -pi: (a + pi) % 2 pi is within half an ulp of 2 pi, and subtracting pi rounds to pi.
+    below = math.nextafter(-math.pi, -math.inf)
+    for value in (below, below - 2 * math.pi, below + 4 * math.pi):
+        assert -math.pi <= wrap_angle(value) < math.pi, value
+        assert -math.pi <= wrap_angle(np.array([value]))[0] < math.pi, value
+    assert wrap_angle(below) == -math.pi
+
+
 def test_local_frame_round_trip_and_axes():
     origin, axis = (10.0, -4.0), math.radians(30)
     pts = np.array([[10 + math.cos(axis), -4 + math.sin(axis)], [10 - math.sin(axis), -4 + math.cos(axis)]])
