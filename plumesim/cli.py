@@ -5,7 +5,7 @@ its parser with :class:`ArgumentParser` (a usage error is one line on stderr and
 parses numbers and seeds with the types here (each names the option, the value and what is
 allowed), and checks every output path with :func:`check_output_dir` /
 :func:`check_output_file` before it flies anything. The exit codes
-(README, "Exit codes"):
+(docs/guide/cli.md, "Exit codes"):
 
 - ``0``: done;
 - ``1``: ``monte_carlo.py`` only: the batch ran, some missions failed (their errors are in the rows);

@@ -5,7 +5,7 @@ field docstrings (the string under each field) give the meaning and the unit. A 
 is built, so an invalid one never exists; ``validate()`` raises :class:`ConfigError`
 naming the field, the offending value and what is allowed.
 
-Conventions (DESIGN.md): SI units, angles in radians inside the code; a field that a
+Conventions (docs/design.md, "Configuration"): SI units, angles in radians inside the code; a field that a
 user writes in degrees says so in its name (``theta_tr_deg``). The configs live beside the layer they
 configure: plumesim/{fields,vehicle,gnc,render,planner}/config.py, each exported by its package.
 """

@@ -11,7 +11,7 @@ and ``plume`` (any object implementing plumesim.fields.protocol.Field, in place 
 fields), ``hydrodynamics`` ('prestero' or 'mujoco'), ``scenario`` (a
 plumesim.mission.scenarios.Scenario replacing the named one's values), ``max_current_mps`` (the
 fastest current a field may give, 10 m/s), ``timestep_s`` (the physics step, 0.01 s: ten substeps
-a 0.1 s control step; 0.02 s halves them, see the README's "Speed") and ``environment_kwargs``.
+a 0.1 s control step; 0.02 s halves them, see assets/remus100/README.md, "Time step") and ``environment_kwargs``.
 """
 
 import numpy as np

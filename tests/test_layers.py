@@ -1,4 +1,4 @@
-"""The package's shape (DESIGN.md, issue 13): imports point down the layers, modules stay small,
+"""The package's shape (docs/design.md, "Layers"): imports point down the layers, modules stay small,
 and importing a layer's package (its configs) imports no MuJoCo."""
 
 import ast

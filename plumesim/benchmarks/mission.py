@@ -12,12 +12,12 @@ pinned to one, so the figures are one-core figures). Reported per task (medians 
   (simulated / wall time);
 - ``bare_ratio``: the mission's wall time over that of the bare vehicle MJCF (``mj_step`` alone,
   no hydrodynamics, no plume, no scene) stepped as many physics steps in the same process
-  (issue 14's target: at most 6);
+  (the target: at most 6);
 - ``per_step_us``: where a control step's time goes, from a second, instrumented flight of the
   same mission (:func:`breakdown`);
 - ``plume_free_realtime_cap``: the real-time factor the control steps would reach if the plume's
   move cost nothing (:func:`plume_free_realtime_cap`): the bound that the physics and the Python
-  of a step set on issue 14's real-time target (at least 400x), whatever the plume does.
+  of a step set on the real-time target (at least 400x), whatever the plume does.
 
 The breakdown wraps methods of that one environment's instances (its physics, fields,
 hydrodynamics, sensors, the policy and its planner) with ``time.perf_counter`` accumulators;

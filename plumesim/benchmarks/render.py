@@ -1,6 +1,6 @@
 """Benchmark of the mission videos: frames per second of each view, with and without the plume, and the encoder.
 
-It needs an environment of the ``tasks`` domain, which plumesim does not import (DESIGN.md),
+It needs an environment of the ``tasks`` domain, which plumesim does not import (docs/design.md),
 so it is not one of ``SUITES``: ``scripts/render_benchmark.py`` builds the environment, flies
 the mission into the plume and calls :func:`frame_rates`. Figures (medians over ``repeats``
 frames, each after one more 0.1 s control step, so that particles and vehicle move as in a video):

@@ -66,8 +66,8 @@ __all__ = [
 BACKENDS = ("local", "ray", "serial")
 MAX_MISSIONS = 100_000
 """The most missions one batch may hold: its specs and rows are held in memory, and 100 000
-missions are about 4 CPU-days (the 600-mission batch of the README took 3.5 core-seconds a
-mission); a larger study is several batches (each its own --out, or the same one: rows are
+missions are about 4 CPU-days (a mission of the paper's tasks takes a few core-seconds); a
+larger study is several batches (each its own --out, or the same one: rows are
 keyed by mission)."""
 _WHY_MAX = "its missions are held in memory, and 100000 take about 4 CPU-days: split a larger study into batches"
 _POOL_RESTARTS = 3

@@ -41,7 +41,7 @@ def _normal_quantile(p: float) -> float:
 
 
 FAR_OFF_M = 10.0
-"""A declaration farther than this from the true source is "far off" (issue 11): twice the success radius."""
+"""A declaration farther than this from the true source is "far off": twice the success radius."""
 
 
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:

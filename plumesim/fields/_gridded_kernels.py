@@ -1,4 +1,4 @@
-"""numba kernel of the gridded fields (plumesim.gridded): multilinear interpolation in x, y, z and time.
+"""numba kernel of the gridded fields (plumesim.fields.gridded): multilinear interpolation in x, y, z and time.
 
 ``data`` is ``(nc, nt, nz, ny, nx)`` float64 (nc components: 1 for a concentration, 3 for a
 current), on strictly increasing axes ``xs``, ``ys``, ``zs``; an axis of one node is constant

@@ -63,7 +63,7 @@ class MeanderingFlowConfig:
     y_range_m: tuple[float, float] = (-350.0, 350.0)
     """Grid extent along y (m): the operational area [-250, 250] m plus a 100 m pad."""
     cell_size_m: float = 10.0
-    """Grid spacing along x and y (m); the issue asks for 5-10 m cells."""
+    """Grid spacing along x and y (m)."""
     time_step_s: float = 5.0
     """Internal step of the grid (s); the current is held between grid steps (zero-order hold)."""
     warm_up_s: float = 1500.0
@@ -187,7 +187,7 @@ class PlumeConfig:
     then that radius) and renormalised, so that each still carries the particle's mass."""
     vertical_boundary: str = "absorb"
     """What the surface and the seabed do to a particle that crosses them: ``'absorb'`` removes
-    it (the issue's rule: particles that leave the domain are removed), ``'reflect'`` mirrors it
+    it (particles that leave the domain are removed), ``'reflect'`` mirrors it
     back (tracer conserved)."""
     buoyancy_flux_m4ps3: float = 0.0
     """Source buoyancy flux F0 = g' w b^2 pi (m^4/s^3) of a buoyant (hydrothermal) source; 0 turns the rise off."""

@@ -36,9 +36,9 @@ A grid's horizontal axes may be turned and moved in the world (:class:`PlaneFram
 reader's ``rotation_deg``, a plume movie's placement, plumesim.fields.movie).
 
 Interpolation: multilinear in x, y, z and linear in time, inside numba
-(:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
+(:mod:`plumesim.fields._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
 zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
-(as ``plumesim.flow.FlowGrid`` does). Time: mission time t reads the file at ``start_time_s + t``
+(as ``plumesim.fields.flow.FlowGrid`` does). Time: mission time t reads the file at ``start_time_s + t``
 (default the file's first time); past the file's last time the last frame holds
 (``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises (``"error"``).
 Nothing in a file is random: ``reset(rng)`` only restarts the clock.

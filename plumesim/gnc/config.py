@@ -27,7 +27,7 @@ class AutopilotConfig:
 
     The paper does not give its controllers (Tian et al. 2015 only say the vehicle keeps 2.0 m/s
     through a path-following law); these are PI/PID loops tuned on the MuJoCo vehicle at 2.0 m/s
-    (README 'Autopilots' gives the measured step responses).
+    (docs/guide/vehicle.md, "Guidance and autopilots", gives their targets).
     """
 
     speed_kp: float = 8.0
@@ -61,11 +61,8 @@ class AutopilotConfig:
     max_turn_rate_deg_s: float | None = 12.0
     """Slew-rate limit of the heading reference (deg/s): the heading loop tracks a reference that
     turns toward the guidance's at most this fast, with that rate fed forward; None: no limit.
-    The paper flies at a constant 2.0 m/s (section IV). Without a limit the Prestero REMUS turns at
-    up to 24 deg/s and sheds speed to 1.48 m/s in a 180 deg turn; at 12 deg/s (a 19 m circle at
-    2 m/s) it keeps 1.88 m/s (measured: README, 'Autopilots'). Without the limit the tight,
-    slow turns also trapped the dual-sensor planner in Track-In/Track-Out loops over the
-    source (README, 'Missions')."""
+    The paper flies at a constant 2.0 m/s (section IV); 12 deg/s keeps about 1.9 m/s through a
+    U-turn (docs/guide/vehicle.md, "The turn-rate limit")."""
 
     def validate(self):
         for f in dataclasses.fields(self):

@@ -232,7 +232,7 @@ def kinematic_flight(
     at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
     (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
     paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
-    scenario's, 1800 s). ``summary`` is the mission JSON of issue 5 (its ``wall_time_s``
+    scenario's, 1800 s). ``summary`` is :meth:`MissionRecorder.summary` (its ``wall_time_s``
     includes the spin-up); the recorder holds every step and the planner log.
     """
     wall_start = time.perf_counter()

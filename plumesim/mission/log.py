@@ -2,7 +2,7 @@
 
 Both hosts, the kinematic harness (``plumesim.mission.kinematic``) and the MuJoCo missions of the
 dm_control tasks, record through :class:`MissionRecorder`, so that Monte Carlo batches
-compare like with like. ``summary()`` is the mission JSON (issue 5, section 2);
+compare like with like. ``summary()`` is the mission summary (its keys: :meth:`MissionRecorder.summary`);
 ``save_npz(path)`` writes the arrays, the planner log and the summary to one ``.npz``
 (through a temporary file and a rename, so a reader never sees half a file).
 """
@@ -62,7 +62,7 @@ class MissionRecorder:
     """Collects each control step of one mission and summarises it.
 
     ``source_true_xy`` is the true source (for the error only; the planner never sees it);
-    a declaration counts as a success within ``success_radius_m`` (5 m, issue 5).
+    a declaration counts as a success within ``success_radius_m`` (5 m).
     """
 
     def __init__(

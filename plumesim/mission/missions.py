@@ -4,7 +4,7 @@
 the ``tasks`` domain until the declaration or the time limit, recording every control step in
 a :class:`~plumesim.mission.log.MissionRecorder` (the same recorder as the kinematic harness,
 so both give the same summary). The environment is an argument: plumesim never imports
-``tasks`` (DESIGN.md); ``scripts/run_mission.py`` builds it with ``tasks.load``. Its files and
+``tasks`` (docs/design.md, "Layers"); ``scripts/run_mission.py`` builds it with ``tasks.load``. Its files and
 figures are written by :func:`plumesim.evaluation.outputs.write_mission_outputs`.
 :func:`flight` is the same mission as a generator, one control step per ``next``, and
 :func:`fly_together` flies several in turn (a batch's missions that share one plume in lockstep).

@@ -32,7 +32,7 @@ PARTICLE_COLOURINGS = ("concentration", "age")
 
 @config
 class RenderConfig:
-    """What a mission frame shows and how (issue 6): size, view, plume particles, trail, markers, HUD.
+    """What a mission frame shows and how: size, view, plume particles, trail, markers, HUD.
 
     The sizes are per view because one world size cannot suit both: the overview shows 500 m in
     a few hundred pixels (a particle must be about a metre to cover two pixels), the chase camera
@@ -131,7 +131,7 @@ class RenderConfig:
 
 @config
 class VideoConfig:
-    """When frames are taken and how the video is encoded (issue 6).
+    """When frames are taken and how the video is encoded.
 
     Frame k shows the simulated time ``start_s + k * speedup / fps``: it is rendered after the
     first control step that reaches that time (0.1 s steps; when frames are due faster than the

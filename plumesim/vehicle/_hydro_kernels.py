@@ -7,14 +7,14 @@ his NED body frame (x forward, y starboard, z down, origin at the centre of buoy
 into ``qfrc_applied`` the generalised force that makes MuJoCo's rigid body move as the full model
 (rigid body plus added mass) does.
 
-Implicit added mass (vehicle issue, section 2): Yvdot = -35.5 kg exceeds the 30.5 kg dry mass,
+Implicit added mass: Yvdot = -35.5 kg exceeds the 30.5 kg dry mass,
 so a force -M_A a built from the previous step's acceleration diverges. Instead the kernel solves
 (M_RB + M_A) nu_dot = tau(state) for the acceleration the full model has *now* and applies
 F = tau_hydro - M_A (nu_dot + omega x c), the hydrodynamic force including the added-mass
 reaction at that acceleration; MuJoCo, integrating M_RB nu_dot = F + (its own gravity, actuator
 and Coriolis forces), then reproduces nu_dot exactly (test_vehicle_hydrodynamics).
 
-The free surface (z = 0, README "The sea surface"): Prestero's coefficients describe a hull deep
+The free surface (z = 0, docs/guide/vehicle.md, "Hydrodynamics"): Prestero's coefficients describe a hull deep
 in the water. Near the surface :func:`hull_submersion` cuts the hull into thin slices along its
 axis (plumesim.vehicle.hull: the Myring profile of Prestero's table 2.1) and takes each slice's submerged
 part (a disc cut by the horizontal water line); the submerged volume fraction f and its centroid

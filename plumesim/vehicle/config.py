@@ -98,9 +98,9 @@ HYDRODYNAMICS_MODELS = ("prestero", "mujoco")
 class VehicleConfig:
     """The REMUS 100 model as built for MuJoCo: geometry choices, actuators and the physics step.
 
-    Deflection limit: Prestero (2001) fixes none; re-implementations use 13.6, 15, 20 or 30 deg
-    (remus100_prestero.md). 20 deg is taken so that the manoeuvring validation's 20 deg zigzag
-    rudder (vehicle issue, section 3) is reachable; the validation's feedback laws clip at 15 deg.
+    Deflection limit: Prestero (2001) fixes none; 20 deg is taken so that the validation's 20 deg
+    zigzag rudder is reachable (assets/remus100/README.md, "Disputed values"); the validation's
+    feedback laws clip at 15 deg.
     Maximum thrust: -PresteroConfig.Xuu * (2.57 m/s)^2 = 1.62 * 6.6 = 10.7 N, the REMUS 100's 5 kn
     top speed; the scenarios' speed limit is derived back from the two (plumesim.mission.scenarios.MAX_SPEED_MPS).
     """
@@ -110,7 +110,7 @@ class VehicleConfig:
     hydrodynamics: str = "prestero"
     """'prestero' (Prestero 2001 6-DOF kernel, default) or 'mujoco' (MuJoCo's ellipsoid fluid model)."""
     timestep_s: float = 0.01
-    """MuJoCo physics step (s); the hydrodynamics kernel runs before each (README, 'Time step')."""
+    """MuJoCo physics step (s); the hydrodynamics kernel runs before each (assets/remus100/README.md, "Time step")."""
     control_period_s: float = CONTROL_PERIOD_S
     """Control/planning cycle (s); Tian et al. 2015, section IV: 0.1 s. A whole number of timesteps."""
     max_fin_deg: float = 20.0
@@ -147,9 +147,9 @@ class PresteroConfig:
     """Prestero's (2001) REMUS 100 model: mass properties and hydrodynamic coefficients.
 
     NED body frame (x forward, y starboard, z down), origin at the centre of buoyancy, SI units.
-    Table numbers are the thesis's; the values and the choices among disputed ones follow
-    reference/remus100_prestero.md ("use" notes): Yvv = -131, Nrr as printed, the combined
-    coefficients of table B.1 (Yuv, Yur, Muw, Muq, ...). Names are Prestero's symbols.
+    Table numbers are the thesis's. Among disputed values: Yvv = -131, Nrr as printed, the
+    combined coefficients of table B.1 (Yuv, Yur, Muw, Muq, ...): assets/remus100/README.md,
+    "Disputed values". Names are Prestero's symbols.
     """
 
     mass_kg: float = 30.4791
@@ -258,7 +258,7 @@ class PresteroConfig:
     """Thrust per (rad/s)^2 of propeller speed (N s^2), the rpm model of re-implementations; only
     spins the propeller geom in the videos."""
     free_surface: bool = True
-    """Model the sea surface at z = 0 (README, "The sea surface"): buoyancy, hydrodynamic forces,
+    """Model the sea surface at z = 0 (docs/guide/vehicle.md, "Hydrodynamics"): buoyancy, hydrodynamic forces,
     added mass and thrust scale with the submerged part of the hull. Fully submerged, the forces
     are exactly Prestero's; False gives his model everywhere (a vehicle that flies out of the sea)."""
     hull_stations: int = 40
@@ -293,8 +293,8 @@ class MujocoFluidConfig:
     ``fluidcoef`` = (blunt drag, slender drag, angular drag, Kutta lift, Magnus lift) per geom
     (MuJoCo documentation, "Ellipsoid model"). The hull's are fitted so that the model's axial and
     cross-flow drag equal Prestero's Xuu and Yvv at 2 m/s and its lift at 2 deg incidence equals
-    Yuv; each fin's Kutta lift so that a pair gives Yuudr; see plumesim.vehicle.remus100.fit_mujoco_fluid,
-    which computes them, and README.md for the figures.
+    Yuv; each fin's Kutta lift so that a pair gives Yuudr; see plumesim.vehicle.fluid_fit.fit_mujoco_fluid,
+    which computes them, and assets/remus100/README.md for the figures.
     """
 
     density_kg_m3: float = 1025.0

@@ -10,7 +10,7 @@ unit coefficient (``mj_forward``, ``data.qfrc_fluid``) and scaling:
   across the hull than along it, and its slender-drag term only adds axial drag, so an exact
   cross-flow fit (blunt 0.64) would give 12 times Prestero's axial drag and a negative slender
   coefficient. Axial drag sets the cruise speed for a thrust, so it wins; the cross-flow drag is
-  then Yvv_mujoco = blunt * rho * pi a b (README lists it), slender drag 0;
+  then Yvv_mujoco = blunt * rho * pi a b (assets/remus100/README.md lists it), slender drag 0;
 - hull Kutta lift: the lateral force at 2 m/s and 2 deg drift equals Yvv v|v| + Yuv u v;
 - hull angular drag: the yaw moment at r = 0.5 rad/s equals Nrr r|r|;
 - fin Kutta lift (each fin, no drag, since Xuu already holds the fins' drag): the rudder pair's

@@ -240,7 +240,7 @@ class MujocoFluidHydrodynamics:
     """MuJoCo's ellipsoid fluid model (enabled by build_model(hydrodynamics="mujoco")), plus buoyancy.
 
     MuJoCo's fluid forces have no buoyancy and no added-mass acceleration term
-    (remus100_prestero.md, "What MuJoCo's own fluid models do"), so this alternative carries
+    (assets/remus100/README.md, "Hydrodynamics"), so this alternative carries
     the dry mass only; the buoyancy B acts upwards at the CB (the body origin) as a world-frame
     force in ``qfrc_applied``. The current is MuJoCo's ``opt.wind`` (uniform over the model: the
     host passes the current sampled at the vehicle).

@@ -1,4 +1,4 @@
-"""Manoeuvring trials of the MuJoCo REMUS 100 under the validation laws of the vehicle issue (section 3).
+"""Manoeuvring trials of the MuJoCo REMUS 100 (docs/validation.md, "The vehicle against Prestero").
 
 Prestero's vehicle is open-loop unstable in yaw and pitch with fixed fins (Munk moments), so each
 trial runs under simple laws in Prestero's NED body frame (theta nose-up positive, psi clockwise
@@ -13,7 +13,7 @@ Trials: ``speed`` (heading hold), ``turn`` (rudder fixed, pitch hold), ``zigzag`
 rudder +-D reversed each time the heading passes +-20 deg; D = 20 deg by default: the zigzag's
 open-loop rudder is not one of the clipped feedback laws) and ``dive`` (pitch hold to theta_ref,
 heading hold). :func:`maneuver_metrics` reduces a record (NED arrays, one row per control step)
-to the figures the issue names; the test oracle's records use the same layout.
+to the figures the validation compares; the test oracle's records use the same layout.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
   ``assets/remus100`` with a given sensor separation and hydrodynamics choice (the latter for
   ``dm_control.mujoco.Physics.from_xml_string(xml, assets)``).
 - :func:`to_ned`, :func:`ned_euler_from_quat`, :func:`quat_from_ned_euler`: the one place where
-  MuJoCo's z-up frames meet Prestero's NED frames (DESIGN.md, "Frames and conventions").
+  MuJoCo's z-up frames meet Prestero's NED frames (docs/design.md, "Frames and sign conventions").
 - :class:`Remus100Accessors`: positions of the sites chem_left / chem_right / imu, pose, depth,
   body velocity, fin angles and propeller spin, read from ``data.qpos``/``qvel`` so they are
   current right after ``mj_step``.

@@ -1,7 +1,7 @@
 """Test oracle: Prestero's (2001) REMUS 100 equations of motion, plain NumPy, RK4.
 
 Written independently of plumesim (no import from it): the coefficients are typed here from
-reference/remus100_prestero.md (its "use" notes decide the disputed values), the model is in
+Prestero's tables (assets/remus100/README.md, "Disputed values", decides among disputed ones), the model is in
 Prestero's NED frames (body x forward, y starboard, z down, origin at the CB; world north,
 east, down) with ZYX Euler angles, and the equations are in matrix form M nu_dot = f with
 M = M_RB - M_A (thesis chapter 3 and appendix B). The fins follow their commands through a

@@ -1,4 +1,4 @@
-"""scripts/compare_batches.py: the before/after check of a restructure (issue 13)."""
+"""scripts/compare_batches.py: the before/after check of a restructure."""
 
 import json
 import subprocess

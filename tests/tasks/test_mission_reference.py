@@ -1,27 +1,19 @@
-"""Whole MuJoCo missions against numbers recorded from main (slow).
+"""Whole MuJoCo missions against recorded references, bit for bit (slow).
 
-Seed 0 of straight, meander and dynamic with the dual strategy: the summary (declaration, time,
-error, distance, evidence ...; the wall time apart) and a SHA-256 of every recorded column (the
-trajectory, headings, readings, behaviours), and the planner's log. Changes meant to be pure
-speed-ups must leave every one of them identical, bit for bit.
+Seed 0 of straight, meander and dynamic with the dual strategy. Each reference holds the summary
+(less the wall time), a SHA-256 of every recorded column and of the planner's log. A change meant
+to leave missions unchanged (a speed-up, a rewrite of text) must match them exactly.
 
-First recorded before issue 14's host-side speed-ups (which left it identical, as did the step
-kernel and the near set); recorded again after the closed-form spin-up, which draws other straight
-plumes; and again when the evidence gained ``peak_gain`` (None for dual: every other field, column
-and the log without that key checked identical first). Floating point results differ in the last
-bits from one CPU to another (an AMD EPYC's missions drift from an Intel Xeon's by about 1e-12 m
-from the first steps, the same decisions and step counts), so the data holds one reference per
-CPU (:func:`cpu_key`). On a CPU with none, the missions are held to every recorded reference
-within ``TOLERANCE`` instead of bit for bit: record this CPU's, on main, before measuring a change
-against it. A deliberate physics change changes them all: record again, on the code before the
-change, with ``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write`` (this CPU's).
+Floating-point results differ in the last bits between CPUs (about 1e-12 m from the first steps,
+with the same decisions), so the data holds one reference per CPU (:func:`cpu_key`). On a CPU with
+none, the missions must match every recorded one within ``TOLERANCE``; record this CPU's on main
+before measuring a change against it. MuJoCo versions differ by more (4.2.0 moves the fin servos
+differently from 4.1.0, enough to change decisions), so the references are grouped by version
+(:func:`mujoco_key`), and a version without references fails. ``make`` installs the versions of
+``constraints.txt``, which the references were recorded with.
 
-The references are grouped by MuJoCo version (:func:`mujoco_key`): MuJoCo 4.2.0 moves the fin
-servos differently from 4.1.0 (about 1e-7 rad in a second of the bare MJCF, 1e-4 rad/s of yaw
-rate after one control step with the hydrodynamics), enough to change the missions' decisions
-(straight seed 0: 6195 steps against 6696). So a MuJoCo without references of its own is not held
-to another's: the test fails, saying so. ``make`` installs the versions of ``constraints.txt``,
-the set the references (and the README's figures) were recorded with.
+A deliberate physics change changes them all: record again, on the code before the change, with
+``PYTHONPATH=$PWD python tests/tasks/test_mission_reference.py --write`` (this CPU's).
 """
 
 import hashlib

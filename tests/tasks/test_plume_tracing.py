@@ -225,9 +225,9 @@ def test_whole_mission_declares_the_source(name, strategy):
 
 # How many of seeds 0-9 the paper's dual strategy must bring within 5 m: a pin of these seeds'
 # plumes, at most their counts (straight 8, meander 9, dynamic 9 of 10). Straight asked 9 of the
-# stepped plumes; the closed-form spin-up (issue 14) drew other, statistically equivalent ones (dual
-# on straight: 26/30 before and 28/30 after on seeds 0-29; 88/100 on seeds 0-99 now), 8 of these ten
-# within 5 m. A planner at 60 % would pass 8 of 10 about once in six (at 50 %, once in eighteen).
+# stepped plumes; the closed-form spin-up draws other, statistically equivalent ones (dual on
+# straight: 26/30 stepped and 28/30 closed-form on seeds 0-29; 88/100 on seeds 0-99), 8 of these
+# ten within 5 m. A planner at 60 % would pass 8 of 10 about once in six (at 50 %, once in eighteen).
 DUAL_TEN_SEEDS = [("straight", 8), ("meander", 9), ("dynamic", 8)]
 
 
@@ -250,7 +250,7 @@ def test_a_nose_offset_the_mjcf_does_not_have_is_refused():
         tasks.load("straight", seed=0, scenario=moved)
 
 
-# Issue 11's targets for dual_robust over seeds 0-99 (at least 99 % within 5 m on straight, 97 % on
+# The targets for dual_robust over seeds 0-99 (at least 99 % within 5 m on straight, 97 % on
 # meander and dynamic, 90 % on dynamic_strong; at most one of the 400 farther than 10 m; mean error
 # of the successes at most 1.5 m on each task), scaled to ten seeds by rounding: 10, 10, 10 and 9
 # of 10, no far-off declaration, the same mean error.

@@ -1,4 +1,4 @@
-"""Issue 12, the task's boundaries: arguments refused before anything is built, actions clipped
+"""The task's boundaries: arguments refused before anything is built, actions clipped
 as documented, user fields checked where the physics reads them, the area margin, the surface."""
 
 import dataclasses

@@ -1,6 +1,5 @@
 """The plume benchmark's spin-up step figures: a coarser stepped spin-up of the meandering plumes stays at
-the noise floor of a second particle realisation, near the source for steps up to 10 s (the README's
-"Spin-up" quotes these figures)."""
+the noise floor of a second particle realisation, near the source for steps up to 10 s (docs/guide/scenario_values.md, "The spin-up")."""
 
 import pytest
 

@@ -1,4 +1,4 @@
-"""Autopilot targets on the MuJoCo REMUS 100 (vehicle issue, section 4) and the command conventions."""
+"""Autopilot targets on the MuJoCo REMUS 100 (docs/guide/vehicle.md, "Guidance and autopilots") and the command conventions."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""ILOS guidance + autopilots on the MuJoCo REMUS 100 in a 0.5 m/s cross current (vehicle issue, section 4)."""
+"""ILOS guidance + autopilots on the MuJoCo REMUS 100 in a 0.5 m/s cross current (docs/guide/vehicle.md, "Guidance and autopilots")."""
 
 import math
 

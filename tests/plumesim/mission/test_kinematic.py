@@ -147,7 +147,7 @@ def test_the_monte_carlo_runner_applies_overrides():
     assert steep["first_detection_xy"][0] < plain["first_detection_xy"][0] - 50.0
 
 
-# Issue 5's targets for the dual-sensor strategy over seeds 0-9 (declared within 5 m of the source).
+# The targets for the dual-sensor strategy over seeds 0-9 (declared within 5 m of the source).
 DUAL_TARGETS = {"straight": 9, "meander": 9, "dynamic": 8}
 
 

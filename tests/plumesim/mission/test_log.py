@@ -1,4 +1,4 @@
-"""MissionRecorder: the summary keys of issue 5, time per behaviour, atomic .npz files."""
+"""MissionRecorder: the summary keys, time per behaviour, atomic .npz files."""
 
 import json
 import os

@@ -1,4 +1,4 @@
-"""Manoeuvring validation (vehicle issue, section 3): the MuJoCo REMUS 100 against the NumPy RK4 oracle.
+"""Manoeuvring validation (docs/validation.md, "The vehicle against Prestero"): the MuJoCo REMUS 100 against the NumPy RK4 oracle.
 
 Both run the same laws (written separately here for the oracle) at T = 3.86 N and 6.48 N; the
 oracle (tests/oracle/prestero_rk4.py) shares no code with the MuJoCo path's force function.
@@ -103,7 +103,7 @@ def test_dive(thrust_n, pitch_ref_deg):
 )
 def test_a_physics_step_of_0_02_s_stays_within_3_percent_of_the_oracle(kind, kwargs, keys):
     """Half the substeps (``VehicleConfig.timestep_s`` 0.02, 5 a control step): the fins' servo (about 60
-    rad/s, its damping implicit) and the roll mode are still followed (the README's "Speed" quotes it)."""
+    rad/s, its damping implicit) and the roll mode are still followed (assets/remus100/README.md, "Time step")."""
     coarse = maneuver_metrics(kind, run_maneuver(kind, 3.86, config=VehicleConfig(timestep_s=0.02), **kwargs))
     ref = maneuver_metrics(kind, _oracle_record(kind, 3.86, kwargs.get("rudder_deg"), kwargs.get("pitch_ref_deg", 0.0)))
     for key in keys:

@@ -1,7 +1,7 @@
 """The sea surface at z = 0: buoyancy and hydrodynamics of the submerged part of the hull only.
 
-Issue 12: with full climb the positively buoyant REMUS (B - W = 7 N) flew out of the water
-(430 m above the sea in 300 s). Now it floats, and at depth nothing changed, bit for bit.
+Without the surface, a positively buoyant REMUS (B - W = 7 N) at full climb flies out of the water
+(430 m above the sea in 300 s). With it, it floats; at depth the forces are Prestero's, bit for bit.
 """
 
 import math
@@ -41,7 +41,7 @@ def test_full_climb_floats_at_the_surface(kind):
     assert fprop == 1.0  # nose up: the propeller stays under water
 
 
-def test_without_the_surface_it_flies_as_the_issue_found():
+def test_without_the_surface_it_flies_out_of_the_sea():
     _, z = _climb("prestero", 60.0, free_surface=False)
     assert z.max() > 20.0  # the test above can fail: the old model leaves the sea
 
