@@ -1,24 +1,58 @@
-"""The documentation's text: the README stays a front page, every dotted path it and the docs pages
-name resolves, the generated pages match their JSON, and the text speaks of the code only."""
+"""The documentation's text: the README stays a front page, every dotted path and page it, the docs
+pages and the package's docstrings and comments name resolves, the generated pages match their
+JSON, and the text speaks of the code only."""
 
+import ast
+import functools
 import importlib
 import importlib.util
+import io
 import re
 import subprocess
 import sys
+import tokenize
+import warnings
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README_MAX_BYTES = 12 * 1024
-PAGES = sorted([ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").rglob("*.md")])
+MODULE_DOCSTRING_MAX_CHARS = 1500
+PAGES = sorted([ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").rglob("*.md"), *(ROOT / "assets").rglob("*.md")])
+# The package's sources; scripts/docs/ is left out: it names the generated pages it writes, which a checkout may not hold yet.
+SOURCES = sorted(
+    path
+    for folder in ("plumesim", "tasks", "scripts", "tests")
+    for path in (ROOT / folder).rglob("*.py")
+    if "scripts/docs" not in path.relative_to(ROOT).as_posix()
+)
 DOTTED = re.compile(r"(?<![\w./-])(?:plumesim|tasks)(?:\.[A-Za-z_]\w*)+")
 DATING = re.compile(
-    r"\bissues? \d+|#\d+\b|\b(?:this|previous|earlier|last) session\b|\bas it was then\b|\bmeasured earlier\b", re.I
+    r"\bissues? \d+|#\d+\b|\b(?:this|previous|earlier|last) session\b|\bas it was\s+then\b|\bmeasured\s+earlier\b", re.I
 )
 FILE_SUFFIXES = {"md", "py", "json", "jsonl", "png", "txt", "csv", "nc", "npz", "mp4", "parquet", "toml", "yml", "xml"}
 COMMIT_HASH = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,40}\b")
+# A page of the repository named in a docstring or comment: docs/guide/tasks.md, assets/remus100/README.md, README.md.
+PAGE_NAME = re.compile(r"(?<![\w/.-])((?:docs|assets)/[\w/.-]+?\.md|[A-Z][A-Z_]*\.md)\b")
+# A section of a page named by its title: docs/design.md, "Layers"; the README's "Install"; README 'Results'.
+SECTION = re.compile(
+    r"(?<![\w/.-])((?:docs|assets)/[\w/.-]+?\.md|README(?:\.md)?)(?:'s|,)?\s+(?:section\s+)?[\"'“]([^\"'”\n]+)[\"'”]"
+)
+# Files whose text is still to be brought under a package check, per check: their findings are left out
+# (and a warning says when an entry is no longer needed). Remove an entry once its file passes.
+PENDING = {
+    "paths": {"plumesim/gym.py"},
+    "sections": {"plumesim/planner/robust_config.py"},
+    "docstring_size": {
+        "plumesim/gym.py",
+        "plumesim/planner/flow_moth.py",
+        "plumesim/planner/find_plume.py",
+        "plumesim/planner/fsm.py",
+        "plumesim/planner/reacquire.py",
+        "plumesim/planner/track_in.py",
+    },
+}
 
 
 def _page_id(path: Path) -> str:
@@ -47,6 +81,47 @@ def resolve(dotted: str):
             obj = getattr(obj, attr)
         return obj
     raise LookupError(f"{dotted}: no importable module at its start")
+
+
+@functools.cache
+def source_text(path: Path) -> list[tuple[int, str]]:
+    """The docstrings (of the module, its classes and functions, and the strings under attributes) and
+    the comments of a Python file, each with its line."""
+    source = path.read_text()
+    texts = [
+        (node.lineno, node.value.value)
+        for node in ast.walk(ast.parse(source, str(path)))
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)
+    ]
+    tokens = tokenize.generate_tokens(io.StringIO(source).readline)
+    texts += [(token.start[0], token.string) for token in tokens if token.type == tokenize.COMMENT]
+    return sorted(texts)
+
+
+@functools.cache
+def headings(page: Path) -> set[str]:
+    """The titles of a Markdown page's headings, without their backquotes (code blocks left out)."""
+    text = re.sub(r"^```.*?^```", "", page.read_text(), flags=re.M | re.S)
+    return {m.group(1).replace("`", "").strip() for m in re.finditer(r"^#{1,6}\s+(.+?)\s*$", text, re.M)}
+
+
+def _source_id(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+def _check_sources(check: str, findings) -> None:
+    """Assert that ``findings(path)`` (a list of lines) is empty for every source, PENDING[check] apart."""
+    found, pending_clean = [], []
+    for path in SOURCES:
+        lines = findings(path)
+        if _source_id(path) in PENDING.get(check, ()):
+            if not lines:
+                pending_clean.append(_source_id(path))
+        elif lines:
+            found.append(f"{_source_id(path)}:\n  " + "\n  ".join(lines))
+    if pending_clean:
+        warnings.warn(f"PENDING[{check!r}] lists files that pass now: {', '.join(pending_clean)}", stacklevel=2)
+    assert not found, "\n".join(found)
 
 
 def test_the_readme_is_a_front_page_of_at_most_12_kb():
@@ -88,7 +163,8 @@ def test_the_text_names_no_tracker_number_commit_or_session(page):
 
 
 def test_the_dating_check_sees_what_it_looks_for():
-    assert DATING.findall("as issue 14 asked, measured this session") == ["issue 14", "this session"]
+    issue, session, then = "issue" + " 14", "this " + "session", "as it was " + "then"
+    assert DATING.findall(f"as {issue} asked, measured {session}, {then}") == [issue, session, then]
     assert COMMIT_HASH.findall("flown at 6ae3dc1, 1200 missions, 0.5826 sigma") == ["6ae3dc1"]
     assert COMMIT_HASH.findall("results/final600 and 4294967295") == []
 
@@ -119,3 +195,83 @@ def test_the_benchmark_recorder_refuses_bad_arguments_before_any_run(tmp_path, a
     )
     assert done.returncode == 2 and message in done.stderr, done.stderr
     assert not list(tmp_path.iterdir())  # nothing written, no benchmark run
+
+
+def _unresolved(path: Path) -> list[str]:
+    lines = []
+    for line, text in source_text(path):
+        for name in dotted_paths(text):
+            try:
+                resolve(name)
+            except LookupError as err:
+                lines.append(f"line {line}: {err}")
+    return lines
+
+
+def _missing_pages(path: Path) -> list[str]:
+    return [
+        f"line {line}: {name}"
+        for line, text in source_text(path)
+        for name in PAGE_NAME.findall(text)
+        if not (ROOT / name).is_file()
+    ]
+
+
+def _missing_sections(path: Path) -> list[str]:
+    lines = []
+    for line, text in source_text(path):
+        for page, title in SECTION.findall(text):
+            page_path = ROOT / ("README.md" if page.startswith("README") else page)
+            if not page_path.is_file() or title.replace("`", "").strip() not in headings(page_path):
+                lines.append(f"line {line}: {page}, {title!r}")
+    return lines
+
+
+def _dating(path: Path) -> list[str]:
+    return [f"line {line}: {hit}" for line, text in source_text(path) for hit in DATING.findall(text) + COMMIT_HASH.findall(text)]
+
+
+def _long_module_docstring(path: Path) -> list[str]:
+    docstring = ast.get_docstring(ast.parse(path.read_text()), clean=False) or ""
+    if len(docstring) <= MODULE_DOCSTRING_MAX_CHARS:
+        return []
+    return [f"a module docstring of {len(docstring)} characters (move the rest to a docs page and name the page)"]
+
+
+def test_every_dotted_path_in_the_package_text_resolves():
+    _check_sources("paths", _unresolved)
+
+
+def test_every_page_the_package_text_names_exists():
+    _check_sources("pages", _missing_pages)
+
+
+def test_every_section_the_package_text_names_exists():
+    _check_sources("sections", _missing_sections)
+
+
+def test_the_package_text_names_no_tracker_number_commit_or_session():
+    _check_sources("dating", _dating)
+
+
+def test_no_module_docstring_is_longer_than_the_limit():
+    _check_sources("docstring_size", _long_module_docstring)
+
+
+def test_the_package_checks_see_what_they_look_for(tmp_path):
+    module = tmp_path / "module.py"
+    module.write_text(
+        '"""See plumesim.flow.FlowGrid (docs/design.md, "Frames"; DESIGN.md)."""\n'
+        "X = 1\n"
+        '"""The string under X: the README\'s "Speed"."""\n'
+        "# a comment: docs/guide/tasks.md, 'Seeds'\n"
+    )
+    texts = [text for _, text in source_text(module)]
+    assert texts[0].startswith("See plumesim.flow.FlowGrid") and texts[1].startswith("The string under X") and len(texts) == 3
+    names = [name for text in texts for name in PAGE_NAME.findall(text)]
+    assert names == ["docs/design.md", "DESIGN.md", "docs/guide/tasks.md"]
+    assert not (ROOT / "DESIGN.md").exists()
+    sections = [found for text in texts for found in SECTION.findall(text)]
+    assert sections == [("docs/design.md", "Frames"), ("README", "Speed"), ("docs/guide/tasks.md", "Seeds")]
+    assert "Frames and sign conventions" in headings(ROOT / "docs" / "design.md")
+    assert "Frames" not in headings(ROOT / "docs" / "design.md") and "Seeds" in headings(ROOT / "docs" / "guide" / "tasks.md")
