@@ -2,26 +2,21 @@
 
 Needs the ``tasks`` environment factory (plumesim does not import ``tasks``):
 ``scripts/benchmark.py`` passes ``tasks.load`` as ``make_env``. Each task is flown with the
-dual-sensor strategy on a few seeds, one mission at a time in this process (numba's threads are
-pinned to one, so the figures are one-core figures). Reported per task (medians over the seeds):
+dual-sensor strategy on a few seeds, one mission at a time, numba on one thread. Reported per
+task (medians over the seeds):
 
-- the wall time of the whole mission (``env.reset()``, i.e. the plume's spin-up, computed, included),
-  the spin-up alone (the first reset of a separate environment, once the task's kernels are loaded:
-  :func:`spin_up_times`), the first reset of the task in the process (its kernels' load from numba's
-  cache included, and for the first task numba's own start-up) and the real-time factor
-  (simulated / wall time);
-- ``bare_ratio``: the mission's wall time over that of the bare vehicle MJCF (``mj_step`` alone,
-  no hydrodynamics, no plume, no scene) stepped as many physics steps in the same process
-  (the target: at most 6);
+- the wall time of the whole mission (``env.reset()``, i.e. the plume's spin-up, included), the
+  spin-up alone (:func:`spin_up_times`), the first reset of the task in the process (numba's
+  cache load included) and the real-time factor (simulated / wall time);
+- ``bare_ratio``: the mission's wall time over that of the bare vehicle MJCF (``mj_step``
+  alone) stepped as many physics steps in the same process (the target: at most 6);
 - ``per_step_us``: where a control step's time goes, from a second, instrumented flight of the
   same mission (:func:`breakdown`);
 - ``plume_free_realtime_cap``: the real-time factor the control steps would reach if the plume's
-  move cost nothing (:func:`plume_free_realtime_cap`): the bound that the physics and the Python
-  of a step set on the real-time target (at least 400x), whatever the plume does.
+  move cost nothing (:func:`plume_free_realtime_cap`), against the real-time target of 400x.
 
-The breakdown wraps methods of that one environment's instances (its physics, fields,
-hydrodynamics, sensors, the policy and its planner) with ``time.perf_counter`` accumulators;
-nothing is changed in the classes, so no other environment pays for it.
+The breakdown wraps methods of that one environment's instances with ``time.perf_counter``
+accumulators; nothing is changed in the classes, so no other environment pays for it.
 """
 
 from __future__ import annotations

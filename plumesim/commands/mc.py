@@ -5,19 +5,15 @@
         [--set planner.theta_tr_deg=15,25,35] [--vehicle mujoco|kinematic] [--wait] [--mix-versions]
 
 (in a checkout also ``python scripts/monte_carlo.py``, the same options). Every argument, every
---set value (against the real config classes) and the output folder are checked before the
-first mission flies. Rows go to OUT/results.jsonl as missions finish (a rerun with the same OUT
-skips the missions done there and retries the failed ones, so an interrupted batch resumes);
-then OUT/summary.md, summary.json and the plots are written and the table is printed. A batch
-holds at most 100000 missions. One batch at a time writes OUT/results.jsonl: a second is
-refused, naming the first's process, or with --wait starts when it ends. Every row records the
-versions that made it; a rerun under other versions (plumesim or its commit, MuJoCo,
-dm_control, NumPy, numba) is refused unless --mix-versions. Exit code 0 when every mission ran,
-1 when some failed (their errors are in the rows), 2 on bad arguments, an unwritable OUT, a
-results file that is not one, in use by another batch or made under other versions, 3 when
-MUJOCO_GL is unusable, 4 when an output could not be written during the batch (a full disk: the
-results file keeps whole rows only, a rerun resumes), 130 when interrupted (Ctrl-C or SIGTERM:
-the workers are stopped, a rerun resumes).
+--set value and the output folder are checked before the first mission flies. Rows go to
+OUT/results.jsonl as missions finish; a rerun with the same OUT skips the missions done there
+and retries the failed ones, so an interrupted batch resumes. Then OUT/summary.md, summary.json
+and the plots are written and the table is printed. A batch holds at most 100000 missions. One
+batch at a time writes OUT/results.jsonl: a second is refused, or with --wait starts when the
+first ends. Every row records the versions that made it; a rerun under other versions is
+refused unless --mix-versions. Exit codes: 0 when every mission ran, 1 when some failed (their
+errors are in the rows), 2 on bad input, 3 when MUJOCO_GL is unusable, 4 when an output could
+not be written during the batch, 130 when interrupted (docs/guide/cli.md, "Exit codes").
 """
 
 import contextlib

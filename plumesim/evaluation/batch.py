@@ -1,34 +1,24 @@
 """Monte Carlo evaluation: batches of missions on one machine or a Ray cluster.
 
-A batch is the product tasks x strategies x seeds x parameter overrides; each mission is
-one unit of work, described by a :class:`MissionSpec` and run by a *runner*, a picklable
-callable ``runner(spec) -> dict`` (the mission summary; see ``plumesim.mission.missions``). The
-same runner runs on every backend, so a seed gives the same row whichever backend ran it:
+A batch is the product tasks x strategies x seeds x parameter overrides. Each mission is one
+unit of work, a :class:`MissionSpec` run by a *runner*: a picklable ``runner(spec) -> dict``
+(the mission summary). The same runner runs on every backend (``serial`` in this process,
+``local`` on a pool of worker processes, ``ray`` on Ray tasks), so a seed gives the same row
+whichever backend ran it.
 
-- ``serial``: in this process, one after another (for debugging);
-- ``local``: a pool of worker processes (all cores by default);
-- ``ray``: Ray tasks, on a local Ray instance or the cluster at ``address``.
+The missions of one task and seed fly one plume: they run as one job inside
+:func:`plumesim.mission.scenarios.reusing_plumes`, which spins the plume up once, in lockstep
+where the runner has a flight form (:func:`plumesim.mission.missions.fly_together`). Each meets
+bit for bit the plume it would have built. Jobs start longest first, so that no worker idles at
+the end.
 
-Missions that fly the same plume (one task and seed: the strategies, and the sweep values that
-leave the plume alone) run as one job, in one process, inside
-:func:`plumesim.mission.scenarios.reusing_plumes`: the plume is spun up once. A runner with a flight
-form (``runner.flight``, :func:`plumesim.mission.runners.mujoco_flight`) flies them in turn, a control
-step each (:func:`plumesim.mission.missions.fly_together`), in that one plume, each move made once
-(:mod:`plumesim.fields.shared`; a mission's ``wall_time_s`` then counts its own reset and steps);
-any other flies them one after another in copies. Each meets bit for bit the plume it would have
-built (``reuse_plumes=False`` builds one per mission). Jobs start longest first (their missions' wall times in the results file, where
-it has rows of the same task and strategy), so that no worker idles at the end.
-
-Rows are appended to a JSON-lines results file as jobs finish (one line, flushed and fsynced,
-per mission), so an interrupted batch loses only the jobs in flight: a rerun with the same file
-skips every mission already done there (a row of a failed mission is retried). A mission that
-raises is recorded with its error and traceback; the batch goes on. A results file that is not
-one (a line in the middle that is no row, bytes that are no text) is refused with
-:class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
-the file and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Pool workers and Ray tasks do not outlive the
-batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
-
-One batch at a time writes a results file; every row records what made it (plumesim.evaluation.versions).
+Rows are appended to a JSON-lines results file as missions finish, so an interrupted batch loses
+only the jobs in flight, and a rerun skips every mission done. A mission that raises is recorded
+with its error and traceback; the batch goes on. A file that is not a results file raises
+:class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole is
+cut back off and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Workers do not
+outlive the batch. Every row records what made it (:mod:`plumesim.evaluation.versions`).
+docs/guide/evaluation.md and docs/guide/contract.md say what a batch promises.
 """
 
 from __future__ import annotations

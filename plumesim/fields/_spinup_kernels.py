@@ -1,28 +1,20 @@
 """Numba kernel of the closed-form spin-up of a plume in a uniform steady current.
 
-In a uniform steady current ``U`` the stepped plume (``_plume_kernels.step_particles`` after
-``release``) gives a particle of age ``a`` the position ``x0 + U a + rise(a) + W``: ``x0`` its
-release point (uniform in the source sphere), ``rise`` the buoyant rise (closed form already,
-the per-step differences telescope) and ``W`` the random walk, the sum of independent zero-mean
-increments of total variance ``2 K a`` per axis, Gaussian in the limit (the stepped walk's
-sum of uniforms is within a few per cent of it after a few steps). Release instants are
-uniform in the spin-up, ``rate`` a second. So the developed plume can be drawn particle by
-particle in one pass, with the same statistics, instead of stepped.
+In a uniform steady current ``U`` the stepped plume gives a particle of age ``a`` the position
+``x0 + U a + rise(a) + W``: ``x0`` its release point (uniform in the source sphere), ``rise`` the
+buoyant rise (in closed form) and ``W`` the random walk, of variance ``2 K a`` per axis and
+Gaussian in the limit. Release instants are uniform in the spin-up, ``rate`` a second. So the
+developed plume is drawn particle by particle in one pass, with the stepped plume's statistics.
 
-Removal at an absorbing face of the domain: a stepped particle is removed the first time it is
-found outside after a move, not only if it ends outside. Given the release point and the end
-point of a Brownian path of variance ``v`` per axis, the probability that it crossed a face at
-``b`` in between is the Brownian-bridge crossing probability ``exp(-2 (b - x0)(b - x) / v)``
-(any drift linear in time drops out once both ends are fixed). The stepped plume looks only once
-a move (every ``monitor_dt`` seconds), which misses brief excursions: the discrete check is
-matched by moving the face outward by ``0.5826 sigma sqrt(monitor_dt)`` (Broadie, Glasserman
-and Kou 1997; 0.5826 = -zeta(1/2) / sqrt(2 pi)). With a buoyant rise the mean path is not
-linear in time and the chord is used instead (the rise ends well inside the domain, where the
-faces are far). A reflecting surface and seabed (``reflect``) fold the Gaussian end point into
-the water column by the method of images, exact for a walk without vertical drift (the caller
-checks there is none).
+Removal at an absorbing face at ``b``: given the release and end points of a Brownian path of
+variance ``v``, the probability that it crossed the face in between is the Brownian-bridge
+crossing probability ``exp(-2 (b - x0)(b - x) / v)``. The stepped plume looks once a move
+(every ``monitor_dt`` s), so the face is moved out by ``BGK_BETA * sigma * sqrt(monitor_dt)``
+(Broadie, Glasserman and Kou 1997). With a buoyant rise the chord is used instead of the mean
+path. A reflecting surface and seabed fold the end point into the water column by the method
+of images, exact for a walk without vertical drift (the caller checks there is none).
 
-Random words come from the same counter-based SplitMix64 stream as the step kernel's
+Random words come from the step kernel's counter-based SplitMix64 stream
 (``_plume_kernels._uniforms``), under the plume's spin-up key: three words a particle.
 """
 

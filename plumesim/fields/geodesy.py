@@ -7,19 +7,15 @@ work (the "flat-earth" or local equirectangular projection): about an origin (lo
 
 east and north in metres, where N and M are the WGS84 ellipsoid's prime-vertical and meridional
 radii of curvature at the origin. x depends on longitude only and y on latitude only, so a
-regular longitude / latitude grid stays a regular grid in metres (the gridded fields
-interpolate it as they are), and the grid's eastward / northward velocities are the x / y
-velocities everywhere.
+regular longitude / latitude grid stays a regular grid in metres, and the grid's eastward /
+northward velocities are the x / y velocities.
 
 Its error grows with the distance from the origin: the east-west scale is exact on the origin's
-latitude only (at latitude lat it is off by N(lat0) cos(lat0) / (N(lat) cos(lat)) - 1, about
-tan(lat0) times the latitude difference in radians), and meridians converge where the plane's
-north lines do not. :meth:`TangentPlane.error_m` measures it: for each point, the distance
-between its projected position and its true position, the point at its geodesic distance and
-azimuth from the origin on the ellipsoid (:func:`geodesic_inverse`, Vincenty 1975). At 45 deg N it is
-0.57 m at 2.5 km from the origin, 2.3 m at 5 km and 9.1 m at 10 km (the largest over all
-azimuths; it grows as d^2 tan(lat0) / R);
-the ocean-model reader states it at the edges of the area it reads.
+latitude only, and meridians converge where the plane's north lines do not.
+:meth:`TangentPlane.error_m` measures it: the distance between a point's projected position and
+its true one, at its geodesic distance and azimuth from the origin (:func:`geodesic_inverse`,
+Vincenty 1975). At 45 deg N it is 0.57 m at 2.5 km, 2.3 m at 5 km and 9.1 m at 10 km (the
+largest over all azimuths; it grows as d^2 tan(lat0) / R).
 """
 
 from __future__ import annotations

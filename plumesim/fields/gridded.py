@@ -7,45 +7,20 @@ built-in fields, so every strategy can fly in them::
     from plumesim.fields.gridded import GriddedCurrent, GriddedPlume
     env = tasks.load("straight", plume=GriddedPlume.open("plume.nc"), flow=GriddedCurrent.open("plume.nc"))
 
-The file (NetCDF through xarray, or a Zarr store: a path ending in ``.zarr`` or a folder)
-holds, CF style:
+The file is NetCDF or Zarr, CF style: coordinates ``x``, ``y`` (``z``, ``time`` optional) in
+metres and seconds, a concentration ``c`` in g m-3, a current ``u``, ``v`` (``w``) in m s-1. Its
+names, units and checks are in docs/guide/fields.md, "The file format". A bad file raises
+``ValueError`` naming the variable, before any work. Ocean models' files go through
+:func:`plumesim.fields.ocean.open_ocean_current`.
 
-- coordinates ``x``, ``y`` (required), ``z`` and ``time`` (optional: a field without them is the
-  same at every depth / at every time), found by name, by the CF ``axis`` attribute (X, Y, Z, T) or
-  by ``standard_name`` (projection_x_coordinate, ...); each strictly monotonic, in ``m`` (x, y, z:
-  world metres, z up; ``positive = "down"`` marks a depth axis, which is negated) and ``s``
-  (time: ``s``, ``seconds``, ``minutes``, ``hours``, or ``seconds since ...``, read as offsets);
-- a concentration ``c`` (or ``concentration``, or the ``variable`` named) in ``g m-3`` (also
-  ``kg m-3``, ``mg m-3``: converted to g m-3);
-- a current ``u``, ``v`` and optionally ``w`` (or the CF standard names
-  ``eastward_sea_water_velocity``, ``northward_sea_water_velocity``, ``upward_sea_water_velocity``)
-  in ``m s-1`` (also ``m/s``, ``cm s-1``), on the same grid.
+Sampling is multilinear in x, y, z and linear in time, inside numba
+(:mod:`plumesim.fields._gridded_kernels`, a NumPy reference beside it). Outside the grid a
+concentration is zero and a current holds its edge value. Past the file's last time the last
+frame holds (``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises
+(``"error"``).
 
-A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
-monotonic raises ``ValueError`` naming the variable and what is expected, before any work; so do,
-at open, a file xarray cannot read (named), a variable whose declared size passes
-:data:`MAX_GRID_BYTES` (checked before its values are read: a small compressed file can declare
-any shape), a negative concentration, a grid point above the surface (z > 0), and a current
-faster than ``max_speed_mps`` (:data:`MAX_SPEED_MPS` by default).
-
-Files as ocean models write them (Copernicus Marine, HYCOM, regular-grid NEMO: ``longitude`` /
-``latitude`` in degrees, depth positive down, CF dates and calendars, ``uo`` / ``vo``, fill values
-over land) are read by :func:`plumesim.fields.ocean.open_ocean_current`, which
-``GriddedCurrent.open`` calls for them: projected to local metres, masked, selected before loading.
-A grid's horizontal axes may be turned and moved in the world (:class:`PlaneFrame`: the ocean
-reader's ``rotation_deg``, a plume movie's placement, plumesim.fields.movie).
-
-Interpolation: multilinear in x, y, z and linear in time, inside numba
-(:mod:`plumesim.fields._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
-zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
-(as ``plumesim.fields.flow.FlowGrid`` does). Time: mission time t reads the file at ``start_time_s + t``
-(default the file's first time); past the file's last time the last frame holds
-(``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises (``"error"``).
-Nothing in a file is random: ``reset(rng)`` only restarts the clock.
-
-:func:`export_fields` writes any plume and current (the built-in ones included) to this format by
-sampling them on a grid over a time span; plumesim.mission.scenario_files.export_scenario does it for a scenario's plume
-(so a user can see the format, and the round trip is a test).
+:func:`export_fields` writes any plume and current to this format by sampling them on a grid;
+:func:`plumesim.mission.scenario_files.export_scenario` does it for a scenario's plume.
 """
 
 from __future__ import annotations

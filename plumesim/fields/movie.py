@@ -1,39 +1,23 @@
 """Recorded plume movies: 2-D concentration frames (PLIF, DNS slices, smoke videos) as a plume field.
 
 The odour-navigation community's datasets are movies in pixels: planar laser-induced fluorescence
-of a jet in a flume (the Crimaldi lab's, as plume-nav-sim reads them: an HDF5 dataset of
-``(frames, height, width)`` normalised intensities, the frame rate in
-``Attributes/imagingParameters/frameRate``), slices of direct numerical simulations, smoke
-videos. :func:`open_movie` reads one into a :class:`plumesim.fields.gridded.GriddedPlume`, a
-horizontal slice of concentration that every strategy can fly in (``tasks.load(task, plume=movie)``):
+of a jet in a flume (the Crimaldi lab's HDF5 layout, as plume-nav-sim reads it), slices of direct
+numerical simulations, smoke videos. :func:`open_movie` reads one into a
+:class:`plumesim.fields.gridded.GriddedPlume`, a horizontal slice of concentration that every
+strategy can fly in (``tasks.load(task, plume=movie)``):
 
-- **Frames**: an HDF5 file (``dataset`` names the 3-D dataset; default the file's only one;
-  ``axes`` its order, ``"tyx"`` by default), an image sequence (a folder of PNG / TIFF / JPEG
-  frames in name order, or a glob pattern), or a video file (MP4, AVI, ... through imageio's
-  ffmpeg). Integer pixels are divided by their type's largest value; colour frames become luma
-  (Rec. 601). ``frames=(first, stop)`` and ``every`` pick the frames read.
-- **Pixels to the world**: a pixel (column c, row r; row 0 at the top of the picture, as it is
-  seen, unless ``rows_up``) lies ``pixel_size_m * scale`` metres per pixel from the movie's
-  source pixel ``source_px = (c0, r0)``: movie coordinates u = (c - c0) s to the right and
-  v = (r0 - r) s up, placed in the world at ``world = source_xy_m + R(rotation_deg) (u, v)``
-  (rotation counter-clockwise). ``scale`` makes a flume's centimetres a sea's hundreds of metres.
-- **Time**: frame k is at ``k / frame_rate_hz * time_scale`` seconds of mission time (a scaled
-  plume keeps its shape with ``time_scale``: its speeds become ``scale / time_scale`` times the
-  movie's); between frames the concentration is linear in time; past the last frame the movie
-  ``'loop'``s (the default: the last frame is followed by the first), ``'hold'``s it, or raises
-  (``'error'``).
-- **Concentration**: ``c = concentration_scale_gpm3 * max(intensity - background, 0)`` (g m-3).
-  By default the scale makes the intensity ``detection_level`` (above the background) read as
-  ``threshold_gpm3``, the sensor's detection threshold (``SensorConfig.threshold_gpm3`` of the
-  task's scenario): a movie's camera noise floor sets the background, and a detection level a few
-  times above it is the edge of the plume a strategy can follow. :attr:`MovieInfo.detected_fraction`
-  says how much of the movie (pixels x frames) a sensor would detect.
-- **Depth**: the slice is the same at every depth (a vehicle holds its depth), or only within
-  ``thickness_m`` of ``depth_m`` (zero above and below).
+- frames from an HDF5 dataset, an image sequence or a video file; integer pixels are scaled to
+  [0, 1] and colour frames become luma (Rec. 601);
+- pixel (c, r) lies ``pixel_size_m * scale`` metres a pixel from the source pixel ``source_px``,
+  placed at ``source_xy_m`` and turned by ``rotation_deg``;
+- frame k is at ``k / frame_rate_hz * time_scale`` s, linear between frames; past the last frame
+  the movie loops, holds or raises (``outside_time``);
+- ``c = concentration_scale_gpm3 * max(intensity - background, 0)`` (g m-3); by default an
+  intensity ``detection_level`` above the background reads the sensor's threshold;
+- the slice is the same at every depth, or only within ``thickness_m`` of ``depth_m``.
 
-A point value, as every gridded plume (a sensor's sensing radius does not apply); zero outside
-the movie's frame. Everything is checked before the frames are read: ``ValueError`` naming the
-argument, the file's layout or what is missing.
+A point value; zero outside the frame. Everything is checked before the frames are read: ``ValueError`` naming the argument, the file's layout or what is missing.
+docs/guide/plume_movies.md, "The mapping, the scale and the threshold", gives the mapping in full.
 """
 
 from __future__ import annotations

@@ -4,40 +4,19 @@ Copernicus Marine, HYCOM, NEMO and most other ocean models write their currents 
 regular longitude / latitude grid. :func:`open_ocean_current` (``GriddedCurrent.open`` calls it
 for such a file) reads one into a :class:`plumesim.fields.gridded.GriddedCurrent`:
 
-- **Variables**: the eastward / northward (and, if there, upward) velocities, found by CF
-  ``standard_name`` (``eastward_sea_water_velocity``, ``sea_water_x_velocity``, ...) or by the
-  usual names (:data:`NAMES`: ``uo`` / ``vo`` / ``wo`` of Copernicus Marine and NEMO, ``water_u`` /
-  ``water_v`` of HYCOM, ``u`` / ``v``, ...); ``names`` picks others. Units m s-1 (or cm s-1).
-- **Coordinates**: longitude (``degrees_east``; -180-180 or 0-360, a selection may cross the
-  seam), latitude (``degrees_north``), depth (m, ``positive = "down"``, the CF default for
-  ``standard_name = "depth"``: z = -depth; a height axis with ``positive = "up"`` is read as
-  it is) and time, each found by name, CF ``standard_name``, ``axis`` or units. A curvilinear
-  grid (2-D longitude / latitude, as NEMO's ``nav_lon`` or ROMS's ``lon_rho``) is refused with
-  what to do (regrid it to a regular grid first).
-- **Projection**: to the local tangent plane about ``origin`` (lon, lat; default the grid's
-  centre) on WGS84 (plumesim.fields.geodesy.TangentPlane): world x east and y north of the
-  origin, or turned by ``rotation_deg`` (the world's x axis that many degrees counter-clockwise
-  from east); velocities are turned with it. The projection's error at the edges of the area
-  read is measured and stated (:attr:`OceanGrid.projection_error_m`).
-- **Time**: decoded by xarray (CF units "days / hours / seconds since <date>" and the calendar:
-  standard, gregorian, proleptic_gregorian, noleap / 365_day, all_leap, 360_day, julian, through
-  cftime where numpy's dates cannot hold them); mission time 0 is ``start`` (a date; default the
-  first time read), and the file's frames are seconds from it.
-- **Fill values and land**: xarray's CF decoding turns ``_FillValue`` / ``missing_value`` into
-  NaN (and unpacks ``scale_factor`` / ``add_offset``); a node where a component is NaN is dry
-  (land, or below the seabed at depth). The current at a point is the multilinear interpolation
-  over its cell's wet nodes (their weights renormalised); a point whose cell has less than half
-  its weight on wet nodes is on land, and sampling it raises ``ValueError`` naming the point,
-  its longitude and latitude (``on_land="still"`` gives still water there instead, for a
-  plume's particles: a vehicle's current should keep the error).
-- **Before loading**: ``area`` (world metres, the mission's area with a margin), ``depth_range_m``
-  and ``time_window`` (two dates) select the nodes that cover them, plus one node beyond each
-  side so that the interpolation is defined up to their edges; only those are read from the
-  file (xarray reads lazily: a remote dataset opened lazily, e.g. by the Copernicus Marine
-  toolbox, and passed here as an ``xarray.Dataset``, downloads only them).
+- the velocities by CF ``standard_name`` or by the usual names (:data:`NAMES`);
+- longitude, latitude, depth (z = -depth) and time by name, ``standard_name``, ``axis`` or
+  units; a curvilinear grid is refused with what to do;
+- projected to the local tangent plane about ``origin`` on WGS84
+  (:class:`plumesim.fields.geodesy.TangentPlane`), turned by ``rotation_deg``, its error stated
+  (:attr:`OceanGrid.projection_error_m`);
+- times decoded in the file's calendar; mission time 0 is ``start``;
+- a node where a component is NaN is dry; a point whose cell has less than half its weight on
+  wet nodes is on land, and sampling it raises ``ValueError`` (``on_land="still"``: still water);
+- ``area``, ``depth_range_m`` and ``time_window`` select the nodes read.
 
-Everything is checked before the values are read: a missing variable or coordinate, wrong
-units, an area or time window outside the file, an all-land selection: ``ValueError`` naming it.
+Everything is checked before the values are read, with a ``ValueError`` naming what is wrong.
+docs/guide/ocean_currents.md walks through a mission in such a file, and says what is read and how.
 """
 
 from __future__ import annotations

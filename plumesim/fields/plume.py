@@ -1,35 +1,19 @@
 """The Lagrangian particle random-walk plume: the paper's plume model (section IV, its refs [9], [10]).
 
 Particles are released at the source, advected by the current at their positions, spread by a
-random walk with per-axis eddy diffusivities (variance 2 K dt per axis per step; the increment
-is uniform on [-sqrt(6 K dt), sqrt(6 K dt)]), optionally rise as a buoyant plume, and are
-removed when they leave the domain or outgrow the maximum age. The concentration at a point is
-the tracer mass inside a small sphere around it divided by the sphere's volume, found through a
-spatial hash of the particles (counting sort, O(N), rebuilt lazily after a step when a query needs it).
-The sensors' small queries are answered instead, with the same result bit for bit, from the
-particles each move gathers near them (:mod:`plumesim.fields._plume_near`); ``near_queries`` and
-``hash_queries`` count the two.
+random walk with per-axis eddy diffusivities (variance 2 K dt per axis per step), optionally rise
+as a buoyant plume (Morton, Taylor and Turner 1956), and are removed when they leave the domain
+or outgrow the maximum age.
 
-What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: that sphere average
-(``'sphere'``), or (``'gaussian'``) the filament/puff field of Farrell, Murlis, Long, Li and
-Carde (2002), in which each particle carries its tracer mass m as a Gaussian puff of standard
-deviation sigma, ``C(x) = sum_i m exp(-|x - x_i|**2 / (2 sigma**2)) / ((2 pi)**1.5 sigma**3 F)``,
-each puff truncated at ``r_c = c sigma`` (through the same hash, whose cells are then r_c wide)
-and renormalised by the mass fraction inside it, ``F = erf(c / sqrt 2) - sqrt(2 / pi) c exp(-c**2 / 2)``.
-Two points 0.2 m apart then differ by the gradient of the puffs near them, so the pair sees on
-which side the particles are denser, while a sphere of a metre or more around each sensor holds
-almost the same particles and the two readings tie.
+What a sensor reads (``sample``) is set by ``PlumeConfig.sensing_kernel``: the tracer mass in a
+small sphere around the point over its volume (``'sphere'``), or the Gaussian puff field of
+Farrell et al. (2002) (``'gaussian'``), in which two points 0.2 m apart see the gradient of the
+puffs near them. A spatial hash of the particles (a counting sort, O(N), rebuilt when a query
+needs it) finds the particles near a point. The sensors' small queries are answered instead from
+the particles each move gathers near them (:mod:`plumesim.fields._plume_near`), with the same
+result bit for bit; ``near_queries`` and ``hash_queries`` count the two.
 
-Buoyant rise (hydrothermal source, after Tian, Li and Zhang 2013, the paper's ref [10]): a
-particle rises with the centreline velocity of the Morton, Taylor and Turner (1956) pure plume
-in a uniform ambient, top-hat profiles, ``w(z) = c z**(-1/3)`` with
-``c = (25 F0 / (48 pi alpha**2))**(1/3)`` (F0 the buoyancy flux, alpha the entrainment
-coefficient; radius ``b = 6 alpha z / 5``), measured from a virtual origin ``z_v = 5 d / (12 alpha)``
-below the source so that ``b`` equals the source radius there. Integrated in closed form, a
-particle of age a has risen ``((4/3) c (a + a_v))**(3/4) - z_v``, with ``a_v`` the rise time to
-``z_v``, until it reaches the neutral-buoyancy height ``rise_height_m`` (set by the ambient
-stratification: MTT's stratified solution scales it as F0**(1/4) N**(-3/4)), where it stops
-rising and spreads with the current.
+The equations (the puff kernel, the buoyant rise) are in docs/guide/fields.md, "The Lagrangian plume".
 """
 
 from __future__ import annotations

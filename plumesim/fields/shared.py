@@ -1,26 +1,23 @@
 """One plume flown by several missions at once, in lockstep (a batch's strategies of one seed).
 
 A plume does not feel the vehicles in it: the missions of one task and seed meet the same
-particles at the same instants, whatever each vehicle does. A :class:`PlumeView` is one
-mission's handle on a :class:`~plumesim.fields.plume.LagrangianPlume` that several missions fly:
-they step their environments in turn, control step by control step, and the first view to reach
-a move of the plume makes it, for all of them; the others find it made. So a batch moves each
-plume once per move, not once per mission.
+particles at the same instants. A :class:`PlumeView` is one mission's handle on a
+:class:`~plumesim.fields.plume.LagrangianPlume` that several missions fly. They step their
+environments in turn, and the first view to reach a move of the plume makes it for all. So a
+batch moves each plume once per move, not once per mission.
 
 Each view keeps what is its mission's own:
 
-- its near set (``plumesim.fields._plume_near``): the particles around its own sensors' queries.
-  The view that makes a move has them gathered in the step kernel; another finds them by a scan
-  of every particle after the move (``NearSet.index_scan``), a fraction of the move's cost;
-- its copy of the current, stepped with every move as the plume steps its own: a host samples
-  the current at its vehicle before its step's move (``tasks/plume_tracing.py``, ``Physics.step``),
-  so one shared current would show a view that steps later the current after another's move.
+- its near set (``plumesim.fields._plume_near``), the particles around its own sensors. The view
+  that makes a move gathers them in the step kernel; another finds them by a scan after the move;
+- its copy of the current, stepped with every move. A host samples the current at its vehicle
+  before its step's move, so one shared current would show a later view the current after
+  another's move.
 
 A view's readings and currents are therefore those of a plume of its own, bit for bit
 (tests/plumesim/fields/test_shared_plume.py). Views must be made before the plume moves, and each
-must reach every move before the plume makes the next: a view two moves behind, a move made at
-another instant than the plume's (missions of other control steps cannot share a plume this way),
-or a query of a view that has not yet reached the plume's last move is refused with ``RuntimeError``.
+must reach every move before the plume makes the next. A view two moves behind, a move at another
+instant than the plume's, or a query of a view behind the plume's last move raises ``RuntimeError``.
 """
 
 from __future__ import annotations

@@ -11,17 +11,11 @@ vehicle is kinematic. Each 0.1 s control step (the paper's planning and control 
    heading reference;
 4. the step is recorded (:class:`~plumesim.mission.log.MissionRecorder`);
 5. the vehicle turns toward the reference and moves at its speed through the water plus the
-   local current (it drifts with the current, as a real vehicle does);
+   local current;
 6. the current and the plume advance by the step.
 
-Vehicle model (:class:`KinematicVehicleConfig`): the heading follows the reference through a
-first-order response ``r = wrap(psi_ref - psi) / tau`` (explicit Euler over the step) with the
-turn rate limited to ``2 V / D``, the rate that flies a circle of diameter ``D`` at speed ``V``.
-The limit is the MuJoCo REMUS 100's: its autopilot limits the turn rate to
-``AutopilotConfig.max_turn_rate_deg_s`` (12 deg/s, at which the Prestero model keeps its
-cruise speed through a U-turn), so at 2 m/s ``D = 2 V / r = 19.1 m``. ``tau = 1 s`` is the yaw
-response of a heading autopilot on a 1.3 m, 30 kg vehicle (a few seconds to settle). Depth is
-held exactly (the mission is at one depth); roll and pitch do not exist here.
+The vehicle (:class:`KinematicVehicleConfig`) turns through a first-order response limited to
+the MuJoCo vehicle's 12 deg/s and holds its depth exactly (docs/guide/vehicle.md, "The point vehicle").
 """
 
 from __future__ import annotations

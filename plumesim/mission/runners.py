@@ -1,23 +1,10 @@
 """Monte Carlo runners: one mission from a :class:`~plumesim.evaluation.batch.MissionSpec`, with its overrides.
 
 A spec's overrides are dotted paths ``section.field`` applied to the mission's configs:
-
-==================  ====================================================================
-``planner.*``       the planner's config (PlannerConfig for 'dual', RobustPlannerConfig for
-                    'dual_robust', FlowMothConfig for 'flow')
-``sensor.*``        the scenario's chemical sensors (SensorConfig; ``sensor.separation_m``
-                    also moves the MJCF sites ``chem_left`` / ``chem_right``)
-``plume.*``         the scenario's plume (PlumeConfig)
-``flow_sensor.*``   the baseline's flow sensor (FlowSensorConfig)
-``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...;
-                    a vector in brackets, ``scenario.start_xy=[480,-200]``)
-``geometry.*``      a random task's distributions (RandomGeometry: current speed range, ...)
-``vehicle.*``       the kinematic harness's point vehicle (KinematicVehicleConfig), or for the
-                    MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco') and
-                    ``vehicle.timestep_s`` (the physics step, VehicleConfig's)
-``guidance.*``      the line-of-sight guidance (GuidanceConfig), both vehicles
-``autopilot.*``     the MuJoCo vehicle's autopilots (AutopilotConfig)
-==================  ====================================================================
+``planner.*``, ``sensor.*``, ``plume.*``, ``flow_sensor.*``, ``scenario.*``, ``geometry.*``,
+``vehicle.*``, ``guidance.*`` and ``autopilot.*`` (:data:`SECTIONS`; the config of each is in
+docs/guide/evaluation.md, "Sweeps"). ``sensor.separation_m`` also moves the MJCF sites; for the
+MuJoCo vehicle ``vehicle.*`` is ``vehicle.hydrodynamics`` or ``vehicle.timestep_s``.
 
 :func:`mujoco_runner` needs the environment factory (``tasks.load``) as an argument, since
 plumesim never imports ``tasks``: bind it with ``functools.partial(mujoco_runner,

@@ -1,26 +1,22 @@
 """The interactive viewer's pieces: the mission drawn into a user scene, the cameras, the keys, the pace.
 
 ``plumesim view`` (plumesim.commands.view) flies a mission in MuJoCo's passive viewer
-(``mujoco.viewer.launch_passive``); the model (hull, propeller, fins, seabed) is the viewer's own,
-and :class:`MissionScene` writes the rest into the viewer's ``user_scn``: the plume particles, the
-trail coloured by behaviour, the detections, the planner's markers (L_T, LCDP-S, centreline), the
-true and the declared source. It reuses the videos' decoration (plumesim.render.scene through
-``plumesim.render.renderer.scene_decorator``), one style per camera (:data:`CAMERA_STYLES`).
+(``mujoco.viewer.launch_passive``). The model is the viewer's own, and :class:`MissionScene`
+writes the rest into the viewer's ``user_scn``: the plume particles, the trail coloured by
+behaviour, the detections, the planner's markers, the true and the declared source. It reuses
+the videos' decoration (``plumesim.render.renderer.scene_decorator``), one style per camera
+(:data:`CAMERA_STYLES`).
 
-Cameras (:data:`CAMERAS`, :func:`aim_camera`): the viewer opens on ``'tracking'``, MuJoCo's
-tracking camera on the vehicle (behind it, above it, following its position); C cycles to the
-MJCF's ``chase`` (rigid behind the hull), ``topdown`` (70 m above it) and ``overview`` (the whole
-area) cameras and the free camera (mouse-driven, starting over the vehicle). Keys
-(:class:`ViewerKeys`): space pauses and resumes, the right arrow (or N) steps once while paused,
-R restarts the mission (the same seed, so the same plume), C the camera.
+- Cameras (:data:`CAMERAS`, :func:`aim_camera`): MuJoCo's tracking camera first; C cycles to the
+  MJCF's ``chase``, ``topdown`` and ``overview`` cameras and the free camera.
+- Keys (:class:`ViewerKeys`): space pauses and resumes, the right arrow (or N) steps once while
+  paused, R restarts the mission (the same seed), C the camera.
+- Pace (:class:`ViewerPace`): simulated time follows the wall clock at ``speed``; a frame is drawn
+  only when one is due, so that drawing takes at most ``draw_share`` of the wall time.
 
-Pace (:class:`ViewerPace`): the mission's simulated time follows the wall clock at ``speed``, and a
-frame is drawn only when one is due, at most ``max_fps`` a second and so that drawing takes at
-most ``draw_share`` of the wall time: where drawing is slow (a software renderer, many particles)
-the viewer draws less often, and the mission keeps its pace.
-
-Nothing here opens a window: the functions work on any ``mjvScene`` and ``mjvCamera`` (the tests
-make them). Importing this module does not import MuJoCo (the command picks its GL backend first).
+docs/guide/rendering.md, "The interactive viewer", describes it in full. Nothing here opens a
+window: the functions work on any ``mjvScene`` and ``mjvCamera`` (the tests make them).
+Importing this module does not import MuJoCo (the command picks its GL backend first).
 """
 
 from __future__ import annotations

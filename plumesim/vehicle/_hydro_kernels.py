@@ -1,30 +1,24 @@
 """Numba kernel: Prestero's (2001) REMUS 100 hydrodynamics as forces for MuJoCo.
 
-One call per physics step (plumesim.vehicle.remus100.PresteroHydrodynamics owns the arrays). The kernel
-reads the hull's free-joint state from ``qpos``/``qvel``, the fin joint angles and the propeller
-command, takes the velocity relative to the local current, evaluates Prestero's 6-DOF model in
-his NED body frame (x forward, y starboard, z down, origin at the centre of buoyancy) and writes
-into ``qfrc_applied`` the generalised force that makes MuJoCo's rigid body move as the full model
-(rigid body plus added mass) does.
+One call per physics step (plumesim.vehicle.remus100.PresteroHydrodynamics owns the arrays). The
+kernel reads the hull's free-joint state from ``qpos``/``qvel``, the fin joint angles and the
+propeller command, takes the velocity relative to the local current, evaluates Prestero's 6-DOF
+model in his NED body frame (x forward, y starboard, z down, origin at the centre of buoyancy)
+and writes into ``qfrc_applied`` the generalised force that makes MuJoCo's rigid body move as
+the full model (rigid body plus added mass) does.
 
-Implicit added mass: Yvdot = -35.5 kg exceeds the 30.5 kg dry mass,
-so a force -M_A a built from the previous step's acceleration diverges. Instead the kernel solves
-(M_RB + M_A) nu_dot = tau(state) for the acceleration the full model has *now* and applies
-F = tau_hydro - M_A (nu_dot + omega x c), the hydrodynamic force including the added-mass
-reaction at that acceleration; MuJoCo, integrating M_RB nu_dot = F + (its own gravity, actuator
-and Coriolis forces), then reproduces nu_dot exactly (test_vehicle_hydrodynamics).
+Implicit added mass: Yvdot = -35.5 kg exceeds the 30.5 kg dry mass, so a force -M_A a built from
+the previous step's acceleration diverges. Instead the kernel solves (M_RB + M_A) nu_dot =
+tau(state) for the acceleration the full model has *now* and applies F = tau_hydro - M_A (nu_dot
++ omega x c). MuJoCo, integrating M_RB nu_dot = F + its own forces, then reproduces nu_dot exactly.
 
-The free surface (z = 0, docs/guide/vehicle.md, "Hydrodynamics"): Prestero's coefficients describe a hull deep
-in the water. Near the surface :func:`hull_submersion` cuts the hull into thin slices along its
-axis (plumesim.vehicle.hull: the Myring profile of Prestero's table 2.1) and takes each slice's submerged
-part (a disc cut by the horizontal water line); the submerged volume fraction f and its centroid
-give the buoyancy f B, acting at that centroid, and f scales every hydrodynamic term (drag, lift,
-fin lift, the added-mass cross terms and the added mass itself: M = M_RB + f M_A). The thrust
-scales with the submerged part of the propeller disc. A hull whose highest point is below the
-surface takes none of this: f = 1 exactly and the arithmetic is the deep model's, bit for bit.
+Near the surface (z = 0) :func:`hull_submersion` cuts the hull into slices (plumesim.vehicle.hull)
+and takes each slice's submerged part. The submerged fraction f gives the buoyancy f B at the
+submerged centroid, and scales every hydrodynamic term, the added mass and the thrust. A hull
+wholly below the surface gets f = 1 exactly: the deep model's arithmetic, bit for bit
+(assets/remus100/README.md, "Hydrodynamics").
 
-The reference this kernel is tested against is the plain NumPy RK4 oracle in tests/oracle/,
-written independently in matrix form.
+It is tested against the NumPy RK4 oracle in tests/oracle/, written independently.
 """
 
 from __future__ import annotations
