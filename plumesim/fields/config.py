@@ -64,7 +64,7 @@ class MeanderingFlowConfig:
     """Grid extent along y (m): the operational area [-250, 250] m plus a 100 m pad."""
     cell_size_m: float = 10.0
     """Grid spacing along x and y (m)."""
-    time_step_s: float = 5.0
+    timestep_s: float = 5.0
     """Internal step of the grid (s); the current is held between grid steps (zero-order hold)."""
     warm_up_s: float = 1500.0
     """Time the flow is advanced on reset before its clock starts (s), so that the interior is
@@ -85,14 +85,14 @@ class MeanderingFlowConfig:
                 raise ConfigError(
                     field_name(self, "cell_size_m"), self.cell_size_m, f"must give at least 4 grid nodes along {field}"
                 )
-        check_positive(self, "time_step_s", self.time_step_s)
+        check_positive(self, "timestep_s", self.timestep_s)
         # Explicit diffusion is stable while dt * (0.5 Kx/dx^2 + 0.5 Ky/dy^2) <= 1/2.
         kx, ky = self.diffusivity_m2ps
         rate = (kx + ky) / self.cell_size_m**2
-        if rate > 0 and self.time_step_s > 1.0 / rate:
+        if rate > 0 and self.timestep_s > 1.0 / rate:
             raise ConfigError(
-                field_name(self, "time_step_s"),
-                self.time_step_s,
+                field_name(self, "timestep_s"),
+                self.timestep_s,
                 f"must be <= cell_size_m**2 / (Kx + Ky) = {1.0 / rate:g} s for stable diffusion",
             )
         check_nonnegative(self, "warm_up_s", self.warm_up_s)

@@ -195,7 +195,7 @@ class MeanderingFlow:
     Construction draws everything from ``seed`` (an int, a ``SeedSequence`` or a
     ``Generator``) and advances the flow for ``config.warm_up_s`` so that its interior is
     developed before its clock starts at 0. The grid advances in steps of
-    ``config.time_step_s``; a host step of any length accumulates until a grid step is due
+    ``config.timestep_s``; a host step of any length accumulates until a grid step is due
     (the current is held in between), so the clock stays exact.
     """
 
@@ -232,7 +232,7 @@ class MeanderingFlow:
         self._velocity[:, :, :2] = (1 - rx) * (1 - ry) * c00 + rx * (1 - ry) * c10 + (1 - rx) * ry * c01 + rx * ry * c11
         self._velocity[:, :, 2] = 0.0
         self._apply_boundary()
-        for _ in range(int(round(self.config.warm_up_s / self.config.time_step_s))):
+        for _ in range(int(round(self.config.warm_up_s / self.config.timestep_s))):
             self._advance()
         self._time = 0.0
         self._pending = 0.0
@@ -256,7 +256,7 @@ class MeanderingFlow:
 
     def _advance(self) -> None:
         cfg = self.config
-        dt = cfg.time_step_s
+        dt = cfg.timestep_s
         advance_interior(
             self._velocity,
             self._scratch,
@@ -277,7 +277,7 @@ class MeanderingFlow:
             raise ValueError(f"dt = {dt!r}: must be finite and >= 0")
         self._time += dt
         self._pending += dt
-        grid_dt = self.config.time_step_s
+        grid_dt = self.config.timestep_s
         while self._pending >= grid_dt * (1.0 - 1e-9):
             self._advance()
             self._pending -= grid_dt

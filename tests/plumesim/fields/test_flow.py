@@ -210,7 +210,7 @@ def test_meandering_flow_corners_carry_the_configured_noise(seed):
     flow = MeanderingFlow(cfg, seed=seed)
     samples = []
     for _ in range(3000):  # 3000 * 5 s = 600 correlation times of 25 s
-        flow.step(t=flow.time, dt=cfg.time_step_s)
+        flow.step(t=flow.time, dt=cfg.timestep_s)
         samples.append(flow.corner_velocity() - cfg.mean_velocity_mps)
     samples = np.array(samples)
     assert samples.var() == pytest.approx(cfg.noise_std_mps**2, rel=0.2)
@@ -242,7 +242,7 @@ def test_apply_boundary_kernel_is_the_numpy_blend_bit_for_bit(rng, shape):
 def test_meandering_flow_steps_its_boundary_as_the_numpy_blend(seed):
     flow = MeanderingFlow(MeanderingFlowConfig.dynamic(**SMALL), seed=seed)
     for k in range(4):
-        flow.step(t=flow.time, dt=flow.config.time_step_s)
+        flow.step(t=flow.time, dt=flow.config.timestep_s)
         want = flow.grid().velocity.copy()
         FK.apply_boundary_reference(want, flow.noise.output, flow.config.mean_velocity_mps, flow._ramp_x, flow._ramp_y)
         assert flow.grid().velocity.tobytes() == want.tobytes()
@@ -384,8 +384,8 @@ def test_presets_give_the_documented_noise_levels():
         (dict(y_range_m=(0.0, 0.0)), r"MeanderingFlowConfig\.y_range_m = \(0\.0, 0\.0\): must be \(low, high\)"),
         (dict(cell_size_m=0.0), r"MeanderingFlowConfig\.cell_size_m = 0\.0: must be > 0"),
         (dict(cell_size_m=300.0), r"MeanderingFlowConfig\.cell_size_m = 300\.0: must give at least 4 grid nodes along x_range_m"),
-        (dict(time_step_s=0.0), r"MeanderingFlowConfig\.time_step_s = 0\.0: must be > 0"),
-        (dict(time_step_s=30.0), r"MeanderingFlowConfig\.time_step_s = 30\.0: must be <= cell_size_m\*\*2 / \(Kx \+ Ky\) = 25 s"),
+        (dict(timestep_s=0.0), r"MeanderingFlowConfig\.timestep_s = 0\.0: must be > 0"),
+        (dict(timestep_s=30.0), r"MeanderingFlowConfig\.timestep_s = 30\.0: must be <= cell_size_m\*\*2 / \(Kx \+ Ky\) = 25 s"),
         (dict(warm_up_s=-1.0), r"MeanderingFlowConfig\.warm_up_s = -1\.0: must be >= 0"),
     ],
 )

@@ -60,10 +60,10 @@ def _fly(plume, moves, dts=(0.5,)):
     return _state(plume)
 
 
-@pytest.mark.parametrize("time_step_s", [0.5, 2.0])  # the grid changes at every move / every fourth
-def test_a_changing_grid_gives_the_particles_of_a_grid_read_at_every_move(seed, time_step_s):
+@pytest.mark.parametrize("timestep_s", [0.5, 2.0])  # the grid changes at every move / every fourth
+def test_a_changing_grid_gives_the_particles_of_a_grid_read_at_every_move(seed, timestep_s):
     def flow(cls=MeanderingFlow):
-        return cls(MeanderingFlowConfig.dynamic(time_step_s=time_step_s, **SMALL_FLOW), seed=seed)
+        return cls(MeanderingFlowConfig.dynamic(timestep_s=timestep_s, **SMALL_FLOW), seed=seed)
 
     kept = _fly(LagrangianPlume(CFG, flow(), seed=seed), 40)
     afresh = _fly(LagrangianPlume(CFG, GridOnlyFlow(flow()), seed=seed), 40)
@@ -129,7 +129,7 @@ def test_a_flow_without_a_grid_has_no_terms():
 
 
 def test_the_meandering_grid_is_one_object_per_grid_step_and_its_copy_reads_its_own_buffer(seed):
-    flow = MeanderingFlow(MeanderingFlowConfig.dynamic(time_step_s=2.0, **SMALL_FLOW), seed=seed)
+    flow = MeanderingFlow(MeanderingFlowConfig.dynamic(timestep_s=2.0, **SMALL_FLOW), seed=seed)
     grid, version = flow.grid(), flow.grid_version
     flow.step(t=0.0, dt=1.0)  # no grid step yet
     assert flow.grid() is grid and flow.grid_version == version
