@@ -34,6 +34,7 @@ __all__ = [
     "check_choice",
     "check_interval",
     "check_seed",
+    "check_seed_argument",
     "check_pair_tuple",
     "field_name",
     "SEED_MAX",
@@ -202,6 +203,23 @@ def check_seed(owner: Any, field: str, value: Any) -> None:
         raise ConfigError(field_name(owner, field), value, f"must be an integer seed in [0, {SEED_MAX}]")
     if not 0 <= int(value) <= SEED_MAX:
         raise ConfigError(field_name(owner, field), value, f"must be an integer seed in [0, {SEED_MAX}]")
+
+
+def check_seed_argument(owner: Any, name: str, value: Any) -> None:
+    """Check a seed passed to a function: an integer (a NumPy one too, not a bool) in ``[0, SEED_MAX]``.
+
+    Args:
+        owner: the function, named in the error (``"tasks.load"``).
+        name: the argument's name (``"seed"``).
+        value: the seed.
+
+    Raises:
+        TypeError: ``value`` is not an integer.
+        ConfigError: ``value`` is outside ``[0, SEED_MAX]``.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} = {value!r}: must be an integer seed in [0, {SEED_MAX}]")
+    check_seed(owner, name, value)
 
 
 def check_interval(owner: Any, field: str, value: tuple[float, float]) -> None:

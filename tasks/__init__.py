@@ -14,10 +14,8 @@ fastest current a field may give, 10 m/s), ``timestep_s`` (the physics step, 0.0
 a 0.1 s control step; 0.02 s halves them, see assets/remus100/README.md, "Time step") and ``environment_kwargs``.
 """
 
-import numpy as np
-
 from plumesim.deferred_gl import defer_dm_control_rendering
-from plumesim.validation import SEED_MAX, check_seed
+from plumesim.validation import check_seed_argument
 
 # Before dm_control is imported: with MUJOCO_GL=egl its EGL display opens with the first frame
 # asked for, not on import, so a process that never renders never loads Mesa (plumesim.deferred_gl).
@@ -40,9 +38,7 @@ def load(task_name: str, seed: int | None = None, **task_kwargs):
     if not isinstance(task_name, str):
         raise TypeError(f"task_name = {task_name!r}: must be a str, one of {', '.join(map(repr, ALL_TASKS))}")
     if seed is not None:
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-            raise TypeError(f"seed = {seed!r}: must be an integer in [0, {SEED_MAX}] (or None)")
-        check_seed("tasks.load", "seed", seed)
+        check_seed_argument("tasks.load", "seed", seed)
     if task_name not in SUITE:
         raise ValueError(f"task_name = {task_name!r}: must be one of {', '.join(map(repr, ALL_TASKS))}")
     return SUITE[task_name](random=seed, **task_kwargs)

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from plumesim.mission.scenarios import Scenario
-from plumesim.validation import SEED_MAX, ConfigError, check_positive, check_seed
+from plumesim.validation import ConfigError, check_positive
 from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 
-__all__ = ["check_arguments", "check_seed_arg", "check_reward", "REWARDS"]
+__all__ = ["check_arguments", "check_reward", "REWARDS"]
 
 REWARDS = ("outcome", "distance")
 """The reward options: the declaration's outcome only, or with the privileged distance shaping."""
@@ -18,13 +18,6 @@ REWARDS = ("outcome", "distance")
 def _is_number(value) -> bool:
     """A real number (int, float or their NumPy kinds), not a bool."""
     return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
-
-
-def check_seed_arg(name: str, value) -> None:
-    """A seed argument: ``TypeError`` unless an integer, ``ConfigError`` outside [0, SEED_MAX]."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} = {value!r}: the seed must be an integer in [0, {SEED_MAX}] (or None)")
-    check_seed("tasks.load", name, value)
 
 
 def check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s) -> None:

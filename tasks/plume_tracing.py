@@ -36,12 +36,12 @@ from plumesim.mission.brief import brief_array
 from plumesim.mission.registry import PAPER_TASKS, RANDOM_TASKS, SCENARIOS, STRESS_TASKS, get_scenario
 from plumesim.mission.scenarios import MAX_CURRENT_MPS, Scenario, scenario_streams
 from plumesim.planner import FlowSensor
-from plumesim.validation import ConfigError, check_positive
+from plumesim.validation import ConfigError, check_positive, check_seed_argument
 from plumesim.vehicle import remus100 as remus
 from plumesim.vehicle.config import CONTROL_PERIOD_S, SENSOR_SEPARATION_M, VehicleConfig
 from plumesim.vehicle.hydrodynamics import make_hydrodynamics
 from plumesim.vehicle.sensors import ChemicalSensorPair
-from tasks._arguments import REWARDS, check_arguments, check_reward, check_seed_arg
+from tasks._arguments import REWARDS, check_arguments, check_reward
 
 __all__ = ["SUITE", "Physics", "PlumeTracing", "get_model_and_assets", "episode_seed", "REWARDS", "TASK_TAGS"]
 
@@ -277,7 +277,7 @@ class PlumeTracing(base.Task):
         check_field("plume", plume, optional=True)
         if random is None:
             random = int(np.random.SeedSequence().entropy % (2**31))
-        check_seed_arg("random", random)
+        check_seed_argument("tasks.load", "random", random)
         check_positive("PlumeTracing", "max_current_mps", max_current_mps)
         check_reward(reward)
         super().__init__(random=int(random))
@@ -331,7 +331,7 @@ class PlumeTracing(base.Task):
     def reseed(self, seed) -> None:
         """Make the next reset the first episode of ``seed``: the episode ``tasks.load(name, seed=seed)``
         flies first (later resets then go on as that environment's would)."""
-        check_seed_arg("seed", seed)
+        check_seed_argument("tasks.load", "seed", seed)
         self.seed = int(seed)
         self._episode = 0
 
@@ -443,7 +443,7 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
           reward: str = "outcome"):  # fmt: skip
     check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s)
     if random is not None:
-        check_seed_arg("random", random)
+        check_seed_argument("tasks.load", "random", random)
     check_field("flow", flow, optional=True)
     check_field("plume", plume, optional=True)
     scn = scenario if scenario is not None else get_scenario(scenario_name)

@@ -37,7 +37,7 @@ from plumesim.mission.registry import get_scenario
 from plumesim.mission.scenarios import Scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
-from plumesim.validation import check_int, check_positive, config
+from plumesim.validation import check_positive, check_seed, config
 from plumesim.vehicle.config import CONTROL_PERIOD_S, SensorConfig
 from plumesim.vehicle.sensors import ChemicalSensorPair, sensor_points
 
@@ -231,7 +231,7 @@ def kinematic_flight(
     """
     wall_start = time.perf_counter()
     scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    check_int("run_kinematic_mission", "seed", seed, low=0)
+    check_seed("run_kinematic_mission", "seed", seed)
     scn = scn.for_seed(seed)
     limit = scn.time_limit_s if time_limit_s is None else time_limit_s
     planner = make_planner(strategy, planner_config_for_scenario(scn, strategy, planner_config))

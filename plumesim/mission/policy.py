@@ -23,7 +23,7 @@ from plumesim.gnc.guidance import GuidanceOutput, LineOfSightGuidance
 from plumesim.mission.brief import brief_from_array, planner_config_for_scenario
 from plumesim.mission.registry import get_scenario
 from plumesim.mission.scenarios import Scenario
-from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
+from plumesim.planner import PlannerInput, PlannerOutput, config_class, make_planner
 from plumesim.vehicle.config import SensorConfig, VehicleConfig
 from plumesim.vehicle.sensors import sensor_point_floats
 from plumesim.vehicle.state import NavState
@@ -97,8 +97,7 @@ class PlannerPolicy:
         sensor_config: SensorConfig | None = None,
         scenario: Scenario | None = None,
     ):
-        if strategy not in STRATEGIES:
-            raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+        config_class(strategy)  # the planner's check of the name, before anything is built
         if scenario is not None and not isinstance(scenario, Scenario):
             raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
         scenario = scenario if scenario is not None else get_scenario("straight")

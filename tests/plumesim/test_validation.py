@@ -1,9 +1,19 @@
 import math
 
+import numpy as np
 import pytest
 
 from plumesim.gnc.config import GuidanceConfig
-from plumesim.validation import ConfigError, check_bool, check_choice, check_int, check_interval, check_range, check_vector
+from plumesim.validation import (
+    ConfigError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_interval,
+    check_range,
+    check_seed_argument,
+    check_vector,
+)
 
 
 def test_config_is_frozen_and_keyword_only():
@@ -67,3 +77,20 @@ def test_check_bool_takes_only_true_or_false(value):
         check_bool(GuidanceConfig(), "flag", value)
     check_bool(GuidanceConfig(), "flag", True)
     check_bool(GuidanceConfig(), "flag", False)
+
+
+@pytest.mark.parametrize(
+    "value, error, message",
+    [
+        (1.5, TypeError, r"seed = 1\.5: must be an integer seed in \[0, 4294967295\]"),
+        (True, TypeError, r"seed = True: must be an integer seed"),
+        ("3", TypeError, r"seed = '3': must be an integer seed"),
+        (-1, ConfigError, r"f\.seed = -1: must be an integer seed in \[0, 4294967295\]"),
+        (2**32, ConfigError, r"f\.seed = 4294967296: must be an integer seed"),
+    ],
+)
+def test_a_seed_argument_is_an_integer_in_range(value, error, message):
+    with pytest.raises(error, match=message):
+        check_seed_argument("f", "seed", value)
+    for good in (0, 2**32 - 1, np.int64(7), np.uint32(3)):
+        check_seed_argument("f", "seed", good)  # no error
