@@ -37,13 +37,19 @@ _BRIEF_SOURCE = {"assumed_flow_dir_deg": "flow_dir_prior_deg"}
 
 
 def mission_brief(scenario: Scenario) -> dict[str, object]:
-    """What a planner is told of a mission (:data:`MISSION_FIELDS`): the area, the speed, the depth and the
-    prior f_dir, by the planner config's field names."""
+    """What a planner is told of a mission: the area, the speed, the depth and the prior f_dir.
+
+    Args:
+        scenario: the mission's scenario.
+
+    Returns:
+        :data:`MISSION_FIELDS` to their values, by the planner config's field names.
+    """
     return {name: getattr(scenario, _BRIEF_SOURCE.get(name, name)) for name in MISSION_FIELDS}
 
 
 def planner_config_for_brief(brief, strategy: str, config=None):
-    """The planner config of ``strategy`` (``config``, default its class's) with the mission brief's values.
+    """The planner config of a strategy with the mission brief's values.
 
     Args:
         brief: the :data:`MISSION_FIELDS` by name (:func:`mission_brief`).
@@ -56,6 +62,7 @@ def planner_config_for_brief(brief, strategy: str, config=None):
     Raises:
         ConfigError: ``config`` sets one of them to a value other than both the brief's and its
             class's default (the scenario is their one source).
+        ValueError: an unknown strategy.
     """
     cls = config_class(strategy)
     cfg = config if config is not None else cls()
@@ -73,21 +80,51 @@ def planner_config_for_brief(brief, strategy: str, config=None):
 
 
 def planner_config_for_scenario(scenario: Scenario, strategy: str, config=None):
-    """:func:`planner_config_for_brief` with the brief of ``scenario`` (a random scenario's: its area,
-    speed and depth, with the prior f_dir of its own, undrawn geometry)."""
+    """:func:`planner_config_for_brief` with the brief of a scenario.
+
+    Args:
+        scenario: the mission's scenario; a random one gives its area, speed and depth, with the
+            prior f_dir of its own, undrawn geometry.
+        strategy: one of plumesim.planner.STRATEGIES.
+        config: a config of the strategy's class, or None for its defaults.
+
+    Returns:
+        The config with the scenario's area, speed, depth and f_dir.
+
+    Raises:
+        ConfigError: ``config`` contradicts the scenario (see :func:`planner_config_for_brief`).
+        ValueError: an unknown strategy.
+    """
     return planner_config_for_brief(mission_brief(scenario), strategy, config)
 
 
 def brief_array(scenario: Scenario) -> np.ndarray:
-    """The brief as the observations carry it, one float64 array of 8: the area's x_min, x_max, y_min,
-    y_max (m) and turn about the world origin (rad), the prior f_dir (rad), the speed (m/s), the depth (m)."""
+    """The brief as the observations carry it.
+
+    Args:
+        scenario: the mission's scenario.
+
+    Returns:
+        One float64 array of 8: the area's x_min, x_max, y_min, y_max (m) and its turn about the
+        world origin (rad), the prior f_dir (rad), the speed (m/s) and the depth (m).
+    """
     (x0, x1), (y0, y1) = scenario.area_x_m, scenario.area_y_m
     turn, prior = math.radians(scenario.area_rotation_deg), math.radians(scenario.flow_dir_prior_deg)
     return np.array([x0, x1, y0, y1, turn, prior, scenario.speed_mps, scenario.depth_m], dtype=np.float64)
 
 
 def brief_from_array(area, flow_dir_prior_rad: float, speed_mps: float, depth_m: float) -> dict:
-    """The brief (:data:`MISSION_FIELDS` by name) from its observations (:func:`brief_array`'s parts)."""
+    """The brief from its observations, the parts of :func:`brief_array`.
+
+    Args:
+        area: the area's x_min, x_max, y_min, y_max (m) and turn (rad).
+        flow_dir_prior_rad: the prior f_dir (rad).
+        speed_mps: the mission speed (m/s).
+        depth_m: the mission depth (m).
+
+    Returns:
+        :data:`MISSION_FIELDS` to their values.
+    """
     x0, x1, y0, y1, turn = (float(v) for v in area)
     return {
         "area_x_m": (x0, x1),
@@ -100,8 +137,15 @@ def brief_from_array(area, flow_dir_prior_rad: float, speed_mps: float, depth_m:
 
 
 def first_search_heading_deg(scenario: Scenario) -> float:
-    """The first Find-Plume course from the scenario's start (deg, world): ``f_dir + sign(eta) Delta_psi_up``
-    (section II) of the default planner, with the prior f_dir of the scenario: a start on it wastes no turn."""
+    """The first Find-Plume course from the scenario's start, so that a start on it wastes no turn.
+
+    Args:
+        scenario: the mission's scenario.
+
+    Returns:
+        ``f_dir + sign(eta) Delta_psi_up`` (section II) of the default planner, with the scenario's
+        prior f_dir (deg, world).
+    """
     from plumesim.planner.config import PlannerConfig
     from plumesim.planner.find_plume import FindPlume
     from plumesim.planner.frame import PlumeFrame

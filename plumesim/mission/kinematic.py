@@ -53,7 +53,7 @@ __all__ = [
 
 @config
 class KinematicVehicleConfig:
-    """The point vehicle of the kinematic harness."""
+    """The point vehicle of the kinematic harness (docs/guide/vehicle.md, "The point vehicle")."""
 
     speed_mps: float = 2.0
     """Speed through the water V (m/s): the paper's 2.0 m/s (section IV)."""
@@ -70,12 +70,19 @@ class KinematicVehicleConfig:
 
     @property
     def max_turn_rate_rps(self) -> float:
-        """2 V / D (rad/s)."""
+        """The turn-rate limit 2 V / D (rad/s)."""
         return 2.0 * self.speed_mps / self.turning_diameter_m
 
 
 class KinematicVehicle:
-    """A point that turns at a limited rate and moves at constant speed through a current."""
+    """A point that turns at a limited rate and moves at constant speed through a current.
+
+    Args:
+        config: the vehicle's speed, turning circle and heading response.
+        position_xy: the start (m).
+        heading_rad: the start heading (rad, counter-clockwise from +x).
+        depth_m: the depth it holds (m).
+    """
 
     def __init__(self, config: KinematicVehicleConfig, *, position_xy, heading_rad: float, depth_m: float):
         self.config = config
@@ -86,17 +93,31 @@ class KinematicVehicle:
 
     @property
     def position_xyz(self) -> np.ndarray:
+        """The position (x, y, z) in the world (m, z up)."""
         return np.array([self.position_xy[0], self.position_xy[1], -self.depth_m])
 
     def sensor_points(self, sensor_config: SensorConfig | None = None) -> np.ndarray:
-        """World positions (2, 3) of the PORT (left) and starboard (right) sensors on the nose.
+        """The world positions of the port (left) and starboard (right) sensors on the nose.
 
-        The same geometry as the MJCF sites ``chem_left`` / ``chem_right`` (``plumesim.vehicle.sensors.sensor_points``).
+        The same geometry as the MJCF sites ``chem_left`` / ``chem_right``
+        (plumesim.vehicle.sensors.sensor_points).
+
+        Args:
+            sensor_config: the sensors' mounting; None for the default.
+
+        Returns:
+            A (2, 3) array: the left sensor's position, then the right's (m).
         """
         return sensor_points(self.position_xyz, self.heading_rad, sensor_config)
 
     def step(self, heading_ref_rad: float, current_xy, dt: float) -> None:
-        """Advance by ``dt``: turn toward ``heading_ref_rad``, move through the water and with the current."""
+        """Advance one step: turn toward the reference, move through the water and with the current.
+
+        Args:
+            heading_ref_rad: the guidance's heading reference (rad).
+            current_xy: the current at the vehicle (m/s).
+            dt: the step (s).
+        """
         cfg = self.config
         rate = wrap_angle(heading_ref_rad - self.heading_rad) / cfg.heading_time_constant_s
         limit = cfg.max_turn_rate_rps
@@ -136,16 +157,38 @@ def flight_steps(
     stop_on_declaration: bool = True,
     wall_start_s: float | None = None,
 ):
-    """The control loop of the harness over any fields and sensors (see the module docstring), as a
-    generator (:func:`fly_mission` runs it to its end): it yields after each control step's vehicle
-    move, before the fields advance, so that missions flown in turn (``plumesim.mission.missions.fly_together``)
-    read a plume shared in lockstep at the same move; returns the recorder.
+    """The control loop of the harness over any fields and sensors, as a generator.
 
-    ``current_at(point (3,)) -> (3,)`` is the current at the vehicle; ``advance_fields(t, dt)``
-    steps the fields; ``measure_flow(true_current_xy)`` gives the baseline's flow measurement.
-    The mission ends at the declaration (recorded) or at ``time_limit_s``. The recorded wall
-    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now), the time
-    spent inside the generator only.
+    It yields after each control step's vehicle move, before the fields advance, so that missions
+    flown in turn (plumesim.mission.missions.fly_together) read a plume shared in lockstep at the
+    same move. The mission ends at the declaration (recorded) or at ``time_limit_s``.
+
+    Args:
+        planner: the planner (``make_planner(...)``).
+        vehicle: the point vehicle, at its start.
+        read_chemicals: ``read_chemicals(t, points (2, 3)) -> (c_left, c_right, detect_left,
+            detect_right)``.
+        current_at: ``current_at(point (3,)) -> (3,)``, the current at the vehicle.
+        advance_fields: ``advance_fields(t, dt)`` steps the fields.
+        recorder: the mission's recorder.
+        guidance: the line-of-sight guidance; None for the default.
+        measure_flow: ``measure_flow(true_current_xy) -> (u, v)``, the baseline's flow measurement;
+            None for none.
+        sensor_config: the sensors' mounting; None for the default.
+        time_limit_s: the mission's time limit (s).
+        dt_s: the control step (s).
+        stop_on_declaration: end the mission at the declaration.
+        wall_start_s: the ``time.perf_counter()`` reading the recorded wall time counts from;
+            None for now. Only the time spent inside the generator counts.
+
+    Yields:
+        None, after each control step's vehicle move.
+
+    Returns:
+        The recorder, finished.
+
+    Raises:
+        ConfigError: ``dt_s`` or ``time_limit_s`` is not positive.
     """
     check_positive("fly_mission", "dt_s", dt_s)
     check_positive("fly_mission", "time_limit_s", time_limit_s)
@@ -203,7 +246,14 @@ def flight_steps(
 
 
 def fly_mission(**kwargs) -> MissionRecorder:
-    """:func:`flight_steps` (the same keyword arguments) run to its end: the recorder."""
+    """:func:`flight_steps` run to its end.
+
+    Args:
+        **kwargs: the keyword arguments of :func:`flight_steps`.
+
+    Returns:
+        The recorder, finished.
+    """
     return drive(flight_steps(**kwargs))
 
 
@@ -218,16 +268,32 @@ def kinematic_flight(
     guidance_config: GuidanceConfig | None = None,
     dt_s: float = CONTROL_PERIOD_S,
 ):
-    """One whole mission with the point vehicle, as a generator (:func:`flight_steps`; :func:`run_kinematic_mission`
-    runs it to its end): ``(summary, recorder)``.
+    """One whole mission with the point vehicle, as a generator (:func:`run_kinematic_mission` runs it).
 
-    The plume of ``scenario`` (a name of :data:`plumesim.mission.registry.SCENARIOS` or a
-    :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
-    at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
-    (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
-    paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
-    scenario's, 1800 s). ``summary`` is :meth:`MissionRecorder.summary` (its ``wall_time_s``
-    includes the spin-up); the recorder holds every step and the planner log.
+    The scenario's plume is built and spun up for ``seed``; the vehicle starts at the scenario's
+    start on its first Find-Plume course. The mission ends at the declaration or at the time limit.
+
+    Args:
+        scenario: a name of plumesim.mission.registry.SCENARIOS or a
+            :class:`~plumesim.mission.scenarios.Scenario`.
+        strategy: one of plumesim.planner.STRATEGIES.
+        seed: the mission's seed, in [0, 2**32 - 1].
+        planner_config: the strategy's planner config; None for the paper's.
+        time_limit_s: the time limit (s); None for the scenario's (1800 s).
+        vehicle_config: the point vehicle; None for one at the scenario's speed.
+        guidance_config: the line-of-sight guidance; None for the default.
+        dt_s: the control step (s).
+
+    Yields:
+        None, after each control step's vehicle move (as :func:`flight_steps`).
+
+    Returns:
+        ``(summary, recorder)``: :meth:`MissionRecorder.summary` (its ``wall_time_s`` includes
+        the spin-up) and the recorder, which holds every step and the planner log.
+
+    Raises:
+        ConfigError: an unknown scenario, a bad seed, or a planner config that contradicts the scenario.
+        ValueError: an unknown strategy.
     """
     wall_start = time.perf_counter()
     scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
@@ -276,6 +342,45 @@ def kinematic_flight(
     return recorder.summary(), recorder
 
 
-def run_kinematic_mission(*args, **kwargs) -> tuple[dict, MissionRecorder]:
-    """:func:`kinematic_flight` (the same arguments) run to its end: ``(summary, recorder)``."""
-    return drive(kinematic_flight(*args, **kwargs))
+def run_kinematic_mission(
+    scenario: str | Scenario = "straight",
+    strategy: str = "dual",
+    seed: int = 0,
+    planner_config=None,
+    time_limit_s: float | None = None,
+    *,
+    vehicle_config: KinematicVehicleConfig | None = None,
+    guidance_config: GuidanceConfig | None = None,
+    dt_s: float = CONTROL_PERIOD_S,
+) -> tuple[dict, MissionRecorder]:
+    """One whole mission with the point vehicle: :func:`kinematic_flight` run to its end.
+
+    Args:
+        scenario: a name of plumesim.mission.registry.SCENARIOS or a Scenario.
+        strategy: one of plumesim.planner.STRATEGIES.
+        seed: the mission's seed, in [0, 2**32 - 1].
+        planner_config: the strategy's planner config; None for the paper's.
+        time_limit_s: the time limit (s); None for the scenario's.
+        vehicle_config: the point vehicle; None for one at the scenario's speed.
+        guidance_config: the line-of-sight guidance; None for the default.
+        dt_s: the control step (s).
+
+    Returns:
+        ``(summary, recorder)``, as :func:`kinematic_flight`.
+
+    Raises:
+        ConfigError: an unknown scenario, a bad seed, or a planner config that contradicts the scenario.
+        ValueError: an unknown strategy.
+    """
+    return drive(
+        kinematic_flight(
+            scenario,
+            strategy,
+            seed,
+            planner_config,
+            time_limit_s,
+            vehicle_config=vehicle_config,
+            guidance_config=guidance_config,
+            dt_s=dt_s,
+        )
+    )

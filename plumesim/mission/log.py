@@ -61,8 +61,17 @@ BEHAVIOUR_COLOURS = {
 class MissionRecorder:
     """Collects each control step of one mission and summarises it.
 
-    ``source_true_xy`` is the true source (for the error only; the planner never sees it);
-    a declaration counts as a success within ``success_radius_m`` (5 m).
+    Args:
+        task: the task's name, recorded in the summary.
+        strategy: the strategy's name, recorded in the summary.
+        seed: the mission's seed, recorded in the summary.
+        source_true_xy: the true source (m), for the error only; the planner never sees it.
+        success_radius_m: a declaration within this distance of the source is a success (m).
+        planner_log: the planner's log (``planner.log``), which holds its decisions and the
+            declaration; None for an empty one.
+
+    Raises:
+        ValueError: ``success_radius_m`` is not positive.
     """
 
     def __init__(
@@ -109,7 +118,24 @@ class MissionRecorder:
         behaviour: str,
         sub_behaviour: str | None = None,
     ) -> None:
-        """One control step: the state the planner saw and the behaviour it chose."""
+        """Record one control step: the state the planner saw and the behaviour it chose.
+
+        Args:
+            time_s: the mission time (s).
+            position_xy: the vehicle's position (m).
+            heading_rad: its heading (rad, counter-clockwise from +x).
+            velocity_xyz: its velocity over ground (m/s).
+            depth_m: its depth (m).
+            c_left: the port sensor's reading (g/m^3).
+            c_right: the starboard sensor's reading (g/m^3).
+            detect_left: whether the port sensor detects.
+            detect_right: whether the starboard sensor detects.
+            behaviour: the planner's behaviour.
+            sub_behaviour: its sub-behaviour, if any.
+
+        Raises:
+            ValueError: ``velocity_xyz`` is not 3 numbers.
+        """
         rows = self._rows
         rows["time_s"].append(float(time_s))
         rows["position_xy"].append((float(position_xy[0]), float(position_xy[1])))
@@ -127,10 +153,13 @@ class MissionRecorder:
         rows["sub_behaviour"].append("" if sub_behaviour is None else str(sub_behaviour))
 
     def finish(self, *, sim_time_s: float | None = None, wall_time_s: float | None = None, end_reason: str | None = None) -> None:
-        """Freeze the mission's simulated and wall times (default: last record, and now) and why it ended.
+        """Freeze the mission's simulated and wall times and why it ended.
 
-        ``end_reason``: 'declared', 'time_limit', or the host's own reason ('left_area', with
-        the task's detail after a colon); None means unknown.
+        Args:
+            sim_time_s: the simulated time (s); None: the last record's, plus one step.
+            wall_time_s: the wall time (s); None: since the recorder was made.
+            end_reason: 'declared', 'time_limit', or the host's own reason ('left_area', with the
+                task's detail after a colon); None means unknown.
         """
         self._end_reason = end_reason
         self._sim_time_s = self._default_sim_time() if sim_time_s is None else float(sim_time_s)
@@ -144,7 +173,11 @@ class MissionRecorder:
         return times[-1] + step
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The records as arrays: ``position_xy`` (n, 2), ``velocity_xyz`` (n, 3), the rest (n,)."""
+        """The records as arrays.
+
+        Returns:
+            One array per column: ``position_xy`` (n, 2), ``velocity_xyz`` (n, 3), the rest (n,).
+        """
         rows = self._rows
         out = {name: np.asarray(rows[name], dtype=float) for name in _FLOAT_COLUMNS}
         out.update({name: np.asarray(rows[name], dtype=bool) for name in _BOOL_COLUMNS})
@@ -155,7 +188,11 @@ class MissionRecorder:
         return out
 
     def time_in_behaviour(self) -> dict[str, float]:
-        """Seconds spent in each behaviour: each step's interval goes to the behaviour chosen at its start."""
+        """The time spent in each behaviour; each step's interval goes to the behaviour chosen at its start.
+
+        Returns:
+            Seconds by behaviour, every behaviour of plumesim.planner.BEHAVIOURS included.
+        """
         totals = {name: 0.0 for name in BEHAVIOURS}
         times = self._rows["time_s"]
         behaviours = self._rows["behaviour"]
@@ -166,7 +203,15 @@ class MissionRecorder:
         return totals
 
     def summary(self) -> dict[str, Any]:
-        """The mission summary with exactly ``SUMMARY_KEYS`` (JSON-serialisable)."""
+        """The mission summary: one JSON-ready dict with exactly :data:`SUMMARY_KEYS`.
+
+        Returns:
+            ``task``, ``strategy``, ``seed``; ``declared`` and ``success`` (within
+            ``success_radius_m``); ``source_true``, ``source_estimate`` (None if not declared) and
+            ``error_m``; ``t_first_detection_s`` and ``first_detection_xy``; ``t_declared_s``;
+            ``sim_time_s`` and ``wall_time_s``; ``distance_m`` (the path length);
+            ``time_in_behaviour_s``; ``end_reason``; and ``evidence`` (:meth:`evidence`).
+        """
         rows = self._rows
         detected = [l or r for l, r in zip(rows["detect_left"], rows["detect_right"])]
         first = detected.index(True) if True in detected else None
@@ -202,13 +247,14 @@ class MissionRecorder:
     def evidence(self) -> dict[str, Any]:
         """What the declaration rested on, so that estimators can be compared without flying again.
 
-        ``lcdp_s_used`` (the declaring cluster), ``lcdp_s_all`` (every LCDP-S held at the
-        declaration), ``cl_dir_deg`` at the declaration, the ``estimate``, its stated
-        ``radius_m`` (None where the strategy states none), the ``estimator``, and the counts of
-        plume mappings after the first (``n_remaps``), of forgettings (``n_forgets``), of
-        side-test switches (``n_switches``) and of LCDP-S found in the whole mission (``n_lcdp_s``), and
-        the ratio of the highest reading near the declaring cluster to the far plume's (``peak_gain``,
-        dual_robust's rule 7; None where the strategy has none).
+        Returns:
+            ``lcdp_s_used`` (the declaring cluster), ``lcdp_s_all`` (every LCDP-S held at the
+            declaration), ``cl_dir_deg`` at the declaration, the ``estimate``, its stated
+            ``radius_m`` (None where the strategy states none), the ``estimator``; the counts of
+            plume mappings after the first (``n_remaps``), of forgettings (``n_forgets``), of
+            side-test switches (``n_switches``) and of LCDP-S found in the mission (``n_lcdp_s``);
+            the ratio of the highest reading near the declaring cluster to the far plume's
+            (``peak_gain``, dual_robust's rule 7; None where the strategy has none).
         """
         log = self.planner_log
         declaration = log.declaration or {}
@@ -227,7 +273,14 @@ class MissionRecorder:
         }
 
     def save_npz(self, path) -> str:
-        """Write arrays, planner log and summary to ``path`` (.npz) atomically; returns the path."""
+        """Write the arrays, the planner log and the summary to one ``.npz``, through a temporary file.
+
+        Args:
+            path: the file to write.
+
+        Returns:
+            The path written.
+        """
         path = os.fspath(path)
         payload = self.arrays()
         payload["planner_log_json"] = np.asarray(json.dumps(self.planner_log.to_dict()))
@@ -239,7 +292,14 @@ class MissionRecorder:
 
 
 def load_npz(path) -> dict[str, Any]:
-    """Read a mission file written by :meth:`MissionRecorder.save_npz`: arrays plus ``planner_log`` and ``summary`` dicts."""
+    """Read a mission file written by :meth:`MissionRecorder.save_npz`.
+
+    Args:
+        path: the ``.npz`` file.
+
+    Returns:
+        Its arrays by name, with the ``planner_log`` and the ``summary`` as dicts.
+    """
     with np.load(os.fspath(path), allow_pickle=False) as data:
         out: dict[str, Any] = {name: data[name] for name in data.files if not name.endswith("_json")}
         out["planner_log"] = json.loads(str(data["planner_log_json"]))

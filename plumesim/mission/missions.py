@@ -24,19 +24,48 @@ StepObserver = Callable[[object, object, object], None]
 
 
 def run_mission(env, policy, *, task: str, strategy: str, seed: int | None, on_step: StepObserver | None = None):
-    """Fly ``policy`` in ``env`` from reset to the declaration or the time limit: ``(summary, recorder)``.
+    """Fly a policy in an environment from its reset to the end of the episode.
 
-    The summary's ``wall_time_s`` includes the reset, i.e. the plume's spin-up. ``on_step`` (if
-    given) sees the environment after every step; nothing else runs on the mission path.
+    The episode ends at the declaration, at the time limit or when the vehicle leaves the area.
+    The summary's ``wall_time_s`` includes the reset, i.e. the plume's spin-up.
+
+    Args:
+        env: an environment of the ``tasks`` domain (``tasks.load(...)``).
+        policy: a plumesim.mission.policy.PlannerPolicy (a callable with a ``planner`` and
+            ``last_output``).
+        task: the task's name, recorded in the summary.
+        strategy: the strategy's name, recorded in the summary.
+        seed: the environment's seed, recorded in the summary.
+        on_step: called as ``on_step(env, time_step, policy)`` after the reset and after every
+            step (a video or a trace hooks in here); nothing else runs on the mission path.
+
+    Returns:
+        ``(summary, recorder)``: the mission summary (:meth:`plumesim.mission.log.MissionRecorder.summary`)
+        and the recorder that holds every step.
     """
     return drive(flight(env, policy, task=task, strategy=strategy, seed=seed, on_step=on_step))
 
 
 def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: StepObserver | None = None):
-    """:func:`run_mission` as a generator: it yields after the reset and after every control step but
-    the last, and returns ``(summary, recorder)``. The summary's ``wall_time_s`` counts the time spent
-    inside it only (the reset and its own steps), so that missions flown in turn
-    (:func:`fly_together`) each count their own."""
+    """:func:`run_mission` as a generator, one control step per ``next``.
+
+    The summary's ``wall_time_s`` counts the time spent inside the generator only (the reset and
+    its own steps), so that missions flown in turn (:func:`fly_together`) each count their own.
+
+    Args:
+        env: as for :func:`run_mission`.
+        policy: as for :func:`run_mission`.
+        task: as for :func:`run_mission`.
+        strategy: as for :func:`run_mission`.
+        seed: as for :func:`run_mission`.
+        on_step: as for :func:`run_mission`.
+
+    Yields:
+        None, after the reset and after every control step but the last.
+
+    Returns:
+        ``(summary, recorder)``, as :func:`run_mission` (the generator's ``StopIteration.value``).
+    """
     watch = Stopwatch()
     time_step = env.reset()
     recorder = MissionRecorder(
@@ -84,26 +113,42 @@ def flight(env, policy, *, task: str, strategy: str, seed: int | None, on_step: 
 
 
 class Stopwatch:
-    """The wall time spent inside a flight: running from ``start`` (a ``time.perf_counter()`` reading,
-    default now), stopped by :meth:`pause` across each yield, so missions flown in turn count their own."""
+    """The wall time spent inside a flight, stopped across each yield, so missions flown in turn count their own.
+
+    Args:
+        start: a ``time.perf_counter()`` reading it runs from; None for now.
+    """
 
     def __init__(self, start: float | None = None):
         self._spent = 0.0
         self._since = time.perf_counter() if start is None else float(start)
 
     def pause(self) -> None:
+        """Stop counting (at a yield)."""
         self._spent += time.perf_counter() - self._since
 
     def resume(self) -> None:
+        """Count again (after a yield)."""
         self._since = time.perf_counter()
 
     def elapsed(self) -> float:
-        """The time counted so far (s); call it while running."""
+        """The time counted so far; call it while running.
+
+        Returns:
+            The seconds counted.
+        """
         return self._spent + time.perf_counter() - self._since
 
 
 def drive(generator):
-    """Run a flight (a generator such as :func:`flight`) to its end; returns what it returns."""
+    """Run a flight to its end.
+
+    Args:
+        generator: a flight, a generator such as :func:`flight`.
+
+    Returns:
+        What the generator returns.
+    """
     while True:
         try:
             next(generator)
@@ -112,11 +157,17 @@ def drive(generator):
 
 
 def fly_together(flights) -> list:
-    """Run flights (generators such as :func:`flight`) in turn, one step of each per round, until each ends:
-    their results in order, an exception in place of the result of a flight that raised it (the others go on).
+    """Run flights in turn, one step of each per round, until each ends.
 
     The first round takes every flight to its first yield (its reset) before any flight steps, as
-    missions that share one plume in lockstep need (``plumesim.mission.scenarios.reusing_plumes``).
+    missions that share one plume in lockstep need (plumesim.mission.scenarios.reusing_plumes).
+    A flight that raises ends; the others go on.
+
+    Args:
+        flights: generators such as :func:`flight`.
+
+    Returns:
+        Their results in order: what each returned, or the exception a flight raised in its place.
     """
     results: list = [None] * len(flights)
     active = list(range(len(flights)))

@@ -32,7 +32,14 @@ __all__ = ["PlannerPolicy", "nav_from_observation", "brief_from_observation"]
 
 
 def nav_from_observation(obs) -> NavState:
-    """The autopilots' navigation state from a ``tasks`` observation."""
+    """The autopilots' navigation state from a ``tasks`` observation.
+
+    Args:
+        obs: a ``tasks`` observation.
+
+    Returns:
+        Position, heading, pitch, roll, depth, speed, rates, course and ground speed.
+    """
     velocity = obs["velocity"]
     vx, vy = float(velocity[0]), float(velocity[1])
     angular = obs["angular_velocity"]
@@ -52,9 +59,16 @@ def nav_from_observation(obs) -> NavState:
 
 
 def brief_from_observation(obs) -> dict | None:
-    """The mission brief a planner is told (plumesim.mission.brief.MISSION_FIELDS) from a ``tasks``
-    observation's ``area``, ``flow_dir_prior``, ``mission_speed`` and ``mission_depth``; None when
-    the observation has no brief."""
+    """The mission brief a planner is told, from a ``tasks`` observation.
+
+    Args:
+        obs: a ``tasks`` observation, with ``area``, ``flow_dir_prior``, ``mission_speed`` and
+            ``mission_depth``.
+
+    Returns:
+        The brief (plumesim.mission.brief.MISSION_FIELDS to values); None when the observation has
+        no brief.
+    """
     if "area" not in obs:
         return None
     return brief_from_array(obs["area"], obs["flow_dir_prior"][0], obs["mission_speed"][0], obs["mission_depth"][0])
@@ -63,10 +77,17 @@ def brief_from_observation(obs) -> dict | None:
 class PlannerPolicy:
     """Planner -> guidance -> autopilots, as ``policy(time_step) -> action``.
 
+    At the first time step of each episode the planner takes the mission brief of the observation
+    (area, prior f_dir, speed, depth: :func:`brief_from_observation`), as a learning agent would:
+    a random task's episodes each brief their own.
+
     Args:
         strategy: one of plumesim.planner.STRATEGIES: 'dual' (Tian et al. 2015), 'dual_robust'
-            (past the paper, plumesim.planner.robust) or 'flow' (Li et al. 2006).
-        planner_config: the planner's config (PlannerConfig / FlowMothConfig), default the paper's.
+            (past the paper, plumesim.planner.robust), 'flow' (Li et al. 2006) or 'blind'.
+        planner_config: the planner's config (the strategy's config class); None for the paper's.
+        guidance_config: the line-of-sight guidance's; None for the default.
+        autopilot_config: the autopilots'; None for the default.
+        vehicle_config: the vehicle's (the autopilots' actuator limits); None for the default.
         control_timestep_s: the environment's control step (``env.control_timestep()``),
             default the vehicle's control period (VehicleConfig.control_period_s, the paper's 0.1 s).
         sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
@@ -74,10 +95,6 @@ class PlannerPolicy:
             default the scenario's (``scenario.chem_sensor``).
         scenario: the mission's scenario (``env.task.scenario``): its chemical sensors' mounting, and
             the planner's brief until an episode starts; default the ``straight`` scenario's values.
-
-    At the first time step of each episode the planner takes the mission brief of the observation
-    (area, prior f_dir, speed, depth: :func:`brief_from_observation`), as a learning agent would:
-    a random task's episodes each brief their own.
 
     Raises:
         ValueError: an unknown strategy or a bad control step.
@@ -125,10 +142,20 @@ class PlannerPolicy:
 
     @property
     def behaviour(self) -> str | None:
+        """The planner's behaviour at the last step (``"find_plume"``, ...); None before the first."""
         return None if self.last_output is None else self.last_output.behaviour
 
     def planner_input(self, obs) -> PlannerInput:
-        """What the planner sees of an observation (no plume, no true flow, no true source)."""
+        """What the planner sees of an observation: no plume, no true flow, no true source.
+
+        Args:
+            obs: a ``tasks`` observation (``time_step.observation``).
+
+        Returns:
+            The planner's input: time, position, heading, the two readings and flags, the sensors'
+            positions (from the navigation pose and ``sensor_config``), and for the baseline the
+            flow sensor's current.
+        """
         position = obs["position"]
         detected = obs["chem_detected"]
         flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.planner.uses_flow_sensor else None
@@ -148,7 +175,11 @@ class PlannerPolicy:
         )
 
     def take_brief(self, obs) -> None:
-        """Fly the planner on the mission brief of observation ``obs`` (a new config only when it changed)."""
+        """Fly the planner on the mission brief of an observation; a new config only when it changed.
+
+        Args:
+            obs: a ``tasks`` observation; one without a brief changes nothing.
+        """
         brief = brief_from_observation(obs)
         if brief is None:
             return
@@ -158,6 +189,17 @@ class PlannerPolicy:
             self.planner.configure(dataclasses.replace(current, **changes))
 
     def __call__(self, time_step) -> np.ndarray:
+        """One control step: the planner, the guidance and the autopilots on a dm_env time step.
+
+        A FIRST time step resets the policy and takes the episode's brief.
+
+        Args:
+            time_step: a dm_env ``TimeStep`` of the ``tasks`` domain.
+
+        Returns:
+            The action: propeller, rudder and stern planes in [-1, 1], then the declaration flag
+            and the declared x, y (the flag is 1 on the one step that declares).
+        """
         if time_step.first():
             self.reset()
             self.take_brief(time_step.observation)

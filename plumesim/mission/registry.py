@@ -75,6 +75,8 @@ SCENARIOS: dict[str, Scenario] = {
         geometry=_RANDOM,
     ),
 }
+"""Every task's scenario by name: the one registry of the dm_control suite and the Gymnasium ids.
+A scenario added here is a task of ``tasks.load`` and an id of plumesim.gym."""
 PAPER_TASKS = ("straight", "meander", "dynamic")
 """The seed paper's three missions (section IV, Figs. 5-11)."""
 STRESS_TASKS = ("dynamic_strong",)
@@ -84,13 +86,30 @@ RANDOM_TASKS = tuple(name for name, scn in SCENARIOS.items() if scn.geometry is 
 
 
 def scenario_order(name: str) -> int:
-    """Sort key: the seed paper's order of the scenarios (section IV), other names after them."""
+    """A sort key: the registry's order of the scenarios (the seed paper's first), other names after them.
+
+    Args:
+        name: a scenario's name.
+
+    Returns:
+        Its index in :data:`SCENARIOS`; the number of scenarios for a name not in it.
+    """
     names = list(SCENARIOS)
     return names.index(name) if name in names else len(names)
 
 
 def get_scenario(name: str) -> Scenario:
-    """The scenario called ``name``; an unknown name raises ``ConfigError`` listing the known ones."""
+    """The registered scenario of a name.
+
+    Args:
+        name: one of :data:`SCENARIOS`.
+
+    Returns:
+        The scenario.
+
+    Raises:
+        ConfigError: an unknown name, listing the known ones.
+    """
     if name not in SCENARIOS:
         raise ConfigError("scenario", name, f"must be one of {', '.join(map(repr, SCENARIOS))}")
     return SCENARIOS[name]

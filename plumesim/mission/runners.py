@@ -43,6 +43,7 @@ __all__ = [
 ]
 
 SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "geometry", "vehicle", "guidance", "autopilot")
+"""The sections of an override path ``section.field`` (docs/guide/evaluation.md, "Sweeps")."""
 DRAWN_FIELDS = {"scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
                 "plume": ("source",)}  # fmt: skip
 """The fields a random task draws for each episode: an override of them is refused there."""
@@ -110,11 +111,20 @@ def _check_type(config, section: str, field: str, value):
 
 
 def apply_overrides(config, changes: Mapping[str, Any], section: str):
-    """``config`` (a dataclass) with ``changes`` {field: value} applied.
+    """A config with overrides applied, each checked against the field's type.
 
-    Raises ConfigError (naming ``section.field``) for an unknown field, a value of another type
-    than the field's (a number for a number, true/false for a flag, a list for a tuple, ...),
-    and, through the config's own validation, a value out of range.
+    Args:
+        config: a config (a dataclass).
+        changes: ``{field: value}``, values as JSON gives them (a list for a tuple).
+        section: the section the fields belong to, named in the errors (``"planner"``).
+
+    Returns:
+        A copy of ``config`` with the changes; ``config`` itself when there are none.
+
+    Raises:
+        ConfigError: naming ``section.field``, for an unknown field, a value of another type than
+            the field's (a number for a number, true/false for a flag, a list for a tuple, ...),
+            and, through the config's own validation, a value out of range.
     """
     if not changes:
         return config
@@ -136,7 +146,17 @@ def apply_overrides(config, changes: Mapping[str, Any], section: str):
 
 
 def split_overrides(overrides) -> dict[str, dict[str, Any]]:
-    """``{"planner.theta_tr_deg": 15}`` -> ``{"planner": {"theta_tr_deg": 15}, ...}``, checking the sections."""
+    """Split override paths by section: ``{"planner.theta_tr_deg": 15}`` -> ``{"planner": {"theta_tr_deg": 15}, ...}``.
+
+    Args:
+        overrides: ``{path: value}`` or ``(path, value)`` pairs.
+
+    Returns:
+        Every section of :data:`SECTIONS` to its ``{field: value}`` (empty where none is given).
+
+    Raises:
+        ConfigError: a path that is not ``section.field`` with a section of :data:`SECTIONS`.
+    """
     out: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
     for path, value in dict(overrides).items():
         section, _, field = str(path).partition(".")
@@ -147,8 +167,16 @@ def split_overrides(overrides) -> dict[str, dict[str, Any]]:
 
 
 def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_json: str | None = None) -> Scenario:
-    """The named scenario (or the one of ``scenario_json``, a file's) with the ``scenario``, ``geometry``,
-    ``sensor``, ``plume`` and ``flow_sensor`` overrides applied.
+    """A scenario with the ``scenario``, ``geometry``, ``sensor``, ``plume`` and ``flow_sensor`` overrides applied.
+
+    Args:
+        name: the registered scenario's name.
+        sections: the overrides by section (:func:`split_overrides`).
+        scenario_json: a scenario file's JSON (plumesim.mission.scenario_files.scenario_json) in
+            place of the named scenario; None for the named one.
+
+    Returns:
+        The scenario the mission flies.
 
     Raises:
         ConfigError: an override that is not a field, of the wrong type or out of range; an override of a
@@ -182,8 +210,21 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_
 
 
 def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]], scenario: Scenario):
-    """The strategy's planner config with the ``planner`` overrides applied and the mission's area,
-    speed and depth from ``scenario`` (an override of those is refused: they are ``scenario.*``)."""
+    """The strategy's planner config with the ``planner`` overrides and the scenario's brief applied.
+
+    Args:
+        strategy: one of plumesim.planner.STRATEGIES.
+        sections: the overrides by section (:func:`split_overrides`).
+        scenario: the mission's scenario, the source of its area, speed, depth and f_dir.
+
+    Returns:
+        The planner config.
+
+    Raises:
+        ConfigError: a bad ``planner.*`` override, or one of the brief's fields (they are
+            ``scenario.*``).
+        ValueError: an unknown strategy.
+    """
     changes = sections.get("planner", {})
     for name in MISSION_FIELDS:
         if name in changes:
@@ -222,16 +263,41 @@ def _mujoco_configs(spec) -> dict[str, Any]:
 
 
 def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
-    """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
+    """Fly one mission of the MuJoCo REMUS 100.
+
+    Bind ``make_env`` with ``functools.partial(mujoco_runner, make_env=tasks.load)`` for a batch.
+
+    Args:
+        spec: the mission (a plumesim.evaluation.batch.MissionSpec).
+        make_env: ``make_env(task, seed=..., scenario=..., hydrodynamics=..., timestep_s=...)``,
+            ``tasks.load``.
+
+    Returns:
+        The mission summary (plumesim.mission.log.MissionRecorder.summary).
+
+    Raises:
+        ConfigError: a bad override.
+    """
     from plumesim.mission.missions import drive
 
     return drive(mujoco_flight(spec, make_env=make_env))
 
 
 def mujoco_flight(spec, *, make_env: Callable[..., Any]):
-    """:func:`mujoco_runner`'s mission as a flight (``plumesim.mission.missions.flight``): a generator that
-    yields after the reset and each control step and returns the summary. The batch flies the missions
-    that share a plume together this way (``plumesim.evaluation.batch``)."""
+    """:func:`mujoco_runner`'s mission as a flight (plumesim.mission.missions.flight).
+
+    The batch flies the missions that share a plume together this way (plumesim.evaluation.batch).
+
+    Args:
+        spec: as for :func:`mujoco_runner`.
+        make_env: as for :func:`mujoco_runner`.
+
+    Yields:
+        None, after the reset and after each control step.
+
+    Returns:
+        The mission summary.
+    """
     from plumesim.mission.missions import flight
     from plumesim.mission.policy import PlannerPolicy
 
@@ -275,14 +341,34 @@ def _kinematic_configs(spec) -> dict[str, Any]:
 
 
 def kinematic_runner(spec) -> dict:
-    """One mission of the kinematic harness's point vehicle (plumesim.mission.kinematic), the same plume and sensors."""
+    """Fly one mission of the point vehicle (plumesim.mission.kinematic): the same plume and sensors.
+
+    Args:
+        spec: the mission (a plumesim.evaluation.batch.MissionSpec).
+
+    Returns:
+        The mission summary.
+
+    Raises:
+        ConfigError: a bad override (``autopilot.*`` among them: the point vehicle has none).
+    """
     from plumesim.mission.missions import drive
 
     return drive(kinematic_runner_flight(spec))
 
 
 def kinematic_runner_flight(spec):
-    """:func:`kinematic_runner`'s mission as a flight (see :func:`mujoco_flight`)."""
+    """:func:`kinematic_runner`'s mission as a flight (see :func:`mujoco_flight`).
+
+    Args:
+        spec: the mission.
+
+    Yields:
+        None, after each control step's vehicle move.
+
+    Returns:
+        The mission summary.
+    """
     from plumesim.mission.kinematic import kinematic_flight
 
     configs = _kinematic_configs(spec)
@@ -301,10 +387,17 @@ kinematic_runner.flight = kinematic_runner_flight
 
 
 def check_specs(specs) -> None:
-    """Build every config the specs' missions will use, without flying: a bad override raises its ConfigError.
+    """Build every config the specs' missions will use, without flying.
 
     Each distinct (task, strategy, vehicle, overrides) is built once, so a batch of many seeds
     costs no more than its combinations.
+
+    Args:
+        specs: the batch's missions (plumesim.evaluation.batch.MissionSpec).
+
+    Raises:
+        ConfigError: a bad override, the first met.
+        ValueError: an unknown strategy.
     """
     seen = set()
     for spec in specs:

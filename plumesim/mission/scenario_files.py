@@ -58,7 +58,17 @@ def _tuples(value):
 
 
 def scenario_to_dict(scenario: Scenario) -> dict:
-    """Every field of ``scenario`` as JSON-ready data (its configs as dicts, tuples as lists)."""
+    """Every field of a scenario as JSON-ready data.
+
+    Args:
+        scenario: the scenario.
+
+    Returns:
+        Its fields by name, its configs as dicts and tuples as lists.
+
+    Raises:
+        TypeError: ``scenario`` is not a Scenario.
+    """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario = {scenario!r}: must be a Scenario")
     out = {}
@@ -90,6 +100,12 @@ def _build(cls, data, where: str):
 def scenario_from_dict(data) -> Scenario:
     """The :class:`Scenario` of :func:`scenario_to_dict`'s data; a field left out takes its default.
 
+    Args:
+        data: the scenario's fields by name, as :func:`scenario_to_dict` gives them.
+
+    Returns:
+        The scenario.
+
     Raises:
         ConfigError: an unknown field, a value of the wrong kind or out of range (naming it).
     """
@@ -114,7 +130,14 @@ def scenario_from_dict(data) -> Scenario:
 
 
 def scenario_json(scenario: Scenario) -> str:
-    """The scenario as one canonical line of JSON (sorted keys): equal scenarios give equal text."""
+    """The scenario as one canonical line of JSON, with sorted keys: equal scenarios give equal text.
+
+    Args:
+        scenario: the scenario.
+
+    Returns:
+        ``{"format": SCENARIO_FORMAT, "scenario": {...}}`` as text.
+    """
     return json.dumps({"format": SCENARIO_FORMAT, "scenario": scenario_to_dict(scenario)}, sort_keys=True, separators=(",", ":"))
 
 
@@ -133,7 +156,15 @@ def _from_json(text: str, where: str) -> Scenario:
 
 
 def save_scenario(path, scenario: Scenario) -> pathlib.Path:
-    """Write ``scenario`` to a JSON file (through a temporary file and a rename); returns its path."""
+    """Write a scenario to a JSON file, through a temporary file and a rename.
+
+    Args:
+        path: the file to write.
+        scenario: the scenario.
+
+    Returns:
+        The file's path.
+    """
     path = pathlib.Path(path)
     text = json.dumps(json.loads(scenario_json(scenario)), indent=2, sort_keys=True) + "\n"
     with atomic_path(path) as tmp:
@@ -142,8 +173,14 @@ def save_scenario(path, scenario: Scenario) -> pathlib.Path:
 
 
 def load_scenario(path) -> Scenario:
-    """The scenario of a file: the JSON of :func:`save_scenario`, or a NetCDF or Zarr written by
-    :func:`export_scenario` (its ``scenario_json`` attribute).
+    """Read the scenario of a file.
+
+    Args:
+        path: the JSON of :func:`save_scenario`, or a NetCDF file or Zarr store written by
+            :func:`export_scenario` (its ``scenario_json`` attribute).
+
+    Returns:
+        The scenario.
 
     Raises:
         ConfigError: the file holds no scenario, or a bad one (naming the file and the field).
@@ -179,10 +216,30 @@ def load_scenario(path) -> Scenario:
 
 def export_scenario(path, scenario="straight", seed: int = 0, *, x=None, y=None, z=None, duration_s: float = 300.0,
                     interval_s: float = 5.0, dtype=np.float32) -> "pathlib.Path":  # fmt: skip
-    """A scenario's plume and current (spun up as a mission's are) sampled every
-    ``interval_s`` for ``duration_s`` on a grid (default: x over the area every 10 m, y within 100 m
-    of the source every 5 m, the mission depth) and written by :func:`plumesim.fields.gridded.export_fields`,
-    with the scenario flown (a random one's draw for ``seed``) in its ``scenario_json`` attribute."""
+    """Sample a scenario's plume and current on a grid over a time span and write them to a file.
+
+    The plume is spun up as a mission's is. The file is written by
+    :func:`plumesim.fields.gridded.export_fields`, with the scenario flown (a random one's draw for
+    ``seed``) in its ``scenario_json`` attribute, so that :func:`load_scenario` reads it too.
+
+    Args:
+        path: the NetCDF file (``.nc``) or Zarr store (``.zarr``) to write.
+        scenario: a registered scenario's name or a Scenario.
+        seed: the mission's seed, in [0, 2**32 - 1].
+        x: the grid's x nodes (m); None: over the area every 10 m.
+        y: the grid's y nodes (m); None: within 100 m of the source every 5 m.
+        z: the grid's z nodes (m, up); None: the mission depth.
+        duration_s: the time span sampled (s, from the mission's start).
+        interval_s: the time between frames (s).
+        dtype: the values' type in the file.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ConfigError: an unknown scenario or a bad seed.
+        ValueError: a duration or interval that is not finite and positive, or a bad grid.
+    """
     from plumesim.fields.gridded import export_fields
     from plumesim.validation import check_seed
 

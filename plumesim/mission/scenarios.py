@@ -5,7 +5,7 @@ rectangle in any orientation), the start, speed and depth, the mean current's sp
 and its meanders (``flow``), the plume (its :class:`~plumesim.fields.config.PlumeConfig`, spin-up
 and whether it is frozen after it), the chemical sensors, the baseline's flow sensor and the time
 limit. The kinematic harness and the MuJoCo missions read the same table, so both fly the same
-plume for a seed. :data:`SCENARIOS` holds the paper's three missions (``straight``, ``meander``,
+plume for a seed. plumesim.mission.registry.SCENARIOS holds the paper's three missions (``straight``, ``meander``,
 ``dynamic``; Figs. 5-11), the stress test ``dynamic_strong`` (the dynamic preset at full amplitude)
 and their random twins, whose geometry each episode draws (:class:`RandomGeometry`). The values and
 why they were chosen: docs/guide/scenario_values.md.
@@ -155,7 +155,11 @@ class Scenario:
         self.validate()
 
     def validate(self) -> None:
-        """Raise :class:`ConfigError` naming the field, the value and what is allowed."""
+        """Check every field; called when the scenario is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError("Scenario.name", self.name, "must be a non-empty string")
         check_interval(self, "area_x_m", self.area_x_m)
@@ -262,7 +266,14 @@ class Scenario:
         return ConvexArea(rectangle_corners(self.area_x_m, self.area_y_m, math.radians(self.area_rotation_deg)))
 
     def outside_area_m(self, xy) -> float:
-        """How far (m) the point ``xy`` lies outside the operational area (0 inside or on its edge)."""
+        """How far a point lies outside the operational area.
+
+        Args:
+            xy: the point (x, y) in the world (m).
+
+        Returns:
+            The distance to the area (m); 0 inside it or on its edge.
+        """
         return self.area.outside_m(xy)
 
     @property
@@ -352,9 +363,16 @@ class Scenario:
         return dataclasses.replace(cfg, **changes)
 
     def for_seed(self, seed) -> "Scenario":
-        """The scenario an episode of ``seed`` flies: itself, or with a :class:`RandomGeometry` the source,
-        current, start, start heading and prior error drawn from the seed's geometry stream
-        (:data:`~plumesim.mission.random_geometry.GEOMETRY_STREAM`)."""
+        """The scenario an episode of a seed flies.
+
+        Args:
+            seed: the episode's seed (an int or a list of ints, as ``numpy.random.SeedSequence`` takes).
+
+        Returns:
+            The scenario itself when it has no :attr:`geometry`. Otherwise a copy without one, whose
+            source, current, start, start heading and prior error are drawn from the seed's geometry
+            stream (:data:`~plumesim.mission.random_geometry.GEOMETRY_STREAM`).
+        """
         if self.geometry is None:
             return self
         stream = np.random.SeedSequence(seed).spawn(GEOMETRY_STREAM + 1)[GEOMETRY_STREAM]
@@ -379,8 +397,15 @@ class Scenario:
         return dataclasses.replace(scn, start_heading_deg=first_search_heading_deg(scn))
 
     def turned(self, angle_deg: float) -> "Scenario":
-        """The same mission turned by ``angle_deg`` about the world origin: its area, source, start, start
-        heading and current (a random geometry draws in the turned area)."""
+        """The same mission turned about the world origin.
+
+        Args:
+            angle_deg: the turn (deg, counter-clockwise).
+
+        Returns:
+            A copy whose area, source, start, start heading and current are turned; a random
+            geometry draws in the turned area.
+        """
         turn = math.radians(angle_deg)
         sx, sy, sz = self.plume.source
         rotation = math.degrees(wrap_angle(math.radians(self.area_rotation_deg) + turn))
@@ -396,16 +421,35 @@ class Scenario:
 
     # --- fields -------------------------------------------------------------------------------
     def build_flow(self, seed):
-        """This scenario's current (its mean current and meandering config) for ``seed``, not yet stepped."""
+        """Build this scenario's current: its mean current and meandering config.
+
+        Args:
+            seed: the current's seed (an int, a ``SeedSequence`` or a ``Generator``).
+
+        Returns:
+            The current, a plumesim.fields.flow.UniformFlow or MeanderingFlow, not yet stepped.
+        """
         from plumesim.fields.flow import current_from_config
 
         return current_from_config(self.flow_config, seed=seed, velocity_xy=self.mean_current_xy)
 
     def build_plume(self, seed, flow=None):
-        """The developed plume (and its current, ``plume.flow``) for ``seed``; ``flow`` replaces the scenario's current.
+        """Build the developed plume of a seed: released, spun up and (where the scenario says) frozen.
 
         Inside :func:`reusing_plumes` a plume of the scenario's own current is a copy of the one
         built first for the same seed and plume set-up (:meth:`plume_key`): the same plume, bit for bit.
+
+        Args:
+            seed: the plume's seed; its current is drawn from the same seed.
+            flow: a current in place of the scenario's (a field of the protocol); None for the
+                scenario's own.
+
+        Returns:
+            The plume, a plumesim.fields.plume.LagrangianPlume (or, in lockstep, a
+            plumesim.fields.shared.PlumeView of one); its current is ``plume.flow``.
+
+        Raises:
+            RuntimeError: in ``reusing_plumes(lockstep=True)``, the shared plume has moved already.
         """
         key = self.plume_key(seed) if flow is None and _REUSE else None
         if key is not None:
@@ -427,8 +471,15 @@ class Scenario:
         return self._develop_plume(seed, flow)
 
     def plume_key(self, seed):
-        """What the plume of ``seed`` depends on (hashable): every field that shapes it and the seed; None
-        for a seed that is not an int or a list of ints (a SeedSequence, a Generator)."""
+        """What the plume of a seed depends on: every field that shapes it, and the seed.
+
+        Args:
+            seed: the plume's seed.
+
+        Returns:
+            A hashable key; None for a seed that is not an int or a list of ints (a
+            ``SeedSequence``, a ``Generator``), whose plume is not reused.
+        """
         if isinstance(seed, (list, tuple)) and all(isinstance(s, (int, np.integer)) for s in seed):
             seed = tuple(int(s) for s in seed)
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -475,12 +526,17 @@ _REUSE: list[tuple[dict, bool]] = []
 
 @contextlib.contextmanager
 def reusing_plumes(lockstep: bool = False):
-    """Within the block, :meth:`Scenario.build_plume` develops each distinct plume once and hands out
-    copies (a batch's strategies of one seed fly the same plume: one spin-up, not one each).
+    """A block in which :meth:`Scenario.build_plume` develops each distinct plume once and hands out copies.
+
+    A batch's strategies of one seed fly the same plume: one spin-up, not one each.
 
     Args:
-        lockstep: hand out views of that one plume (:class:`plumesim.fields.shared.PlumeView`) for missions
-            all reset before any steps, then stepped in turn (``plumesim.mission.missions.fly_together``).
+        lockstep: hand out views of that one plume (:class:`plumesim.fields.shared.PlumeView`) for
+            missions all reset before any steps, then stepped in turn
+            (plumesim.mission.missions.fly_together).
+
+    Yields:
+        None; the plumes are reused until the block ends.
     """
     _REUSE.append(({}, bool(lockstep)))
     try:
@@ -490,6 +546,13 @@ def reusing_plumes(lockstep: bool = False):
 
 
 def scenario_streams(seed: int) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
-    """The chemical-sensor and flow-sensor noise streams of ``seed`` (children 2 and 3, see the module docstring)."""
+    """The sensors' noise streams of a seed: children 2 and 3 of ``SeedSequence(seed)``.
+
+    Args:
+        seed: the mission's seed.
+
+    Returns:
+        ``(chemical, flow)``: the chemical sensors' and the flow sensor's ``SeedSequence``.
+    """
     children = np.random.SeedSequence(seed).spawn(4)
     return children[2], children[3]
