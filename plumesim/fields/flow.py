@@ -48,7 +48,17 @@ class FlowGrid(NamedTuple):
     velocity: np.ndarray
 
     def sample(self, points) -> np.ndarray:
-        """The current at ``points`` ((n, 3) world metres) as (n, 3) m/s."""
+        """The current at points: bilinear between nodes, the edge value beyond the grid.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m/s, world frame).
+
+        Raises:
+            ValueError: a point that is not finite, or points of another shape.
+        """
         pts = as_points(points)
         if not all_finite(pts):
             raise ValueError("points must be finite")
@@ -57,11 +67,23 @@ class FlowGrid(NamedTuple):
         return out
 
     def copy(self) -> "FlowGrid":
+        """The grid with a copy of its velocity array, valid past the flow's next step.
+
+        Returns:
+            The copy.
+        """
         return self._replace(velocity=self.velocity.copy())
 
 
 class UniformFlow:
-    """A steady, uniform current ``velocity = (u, v, w)`` in m/s (world frame, z up)."""
+    """A steady, uniform current.
+
+    Args:
+        velocity: (u, v, w) in m/s (world frame, z up).
+
+    Raises:
+        ConfigError: ``velocity`` is not 3 finite numbers.
+    """
 
     def __init__(self, velocity=(0.5, 0.0, 0.0)):
         check_vector("UniformFlow", "velocity", velocity, 3)
@@ -74,21 +96,47 @@ class UniformFlow:
     """The grid never changes."""
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Nothing to draw: the current is deterministic."""
+        """Nothing to draw: the current is deterministic.
+
+        Args:
+            rng: unused.
+        """
 
     def step(self, t: float, dt: float) -> None:
-        """Nothing evolves."""
+        """Nothing evolves.
+
+        Args:
+            t: unused.
+            dt: unused.
+        """
 
     def sample(self, points) -> np.ndarray:
+        """The current at points.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m/s, world frame).
+        """
         out = np.empty((len(as_points(points)), 3))
         out[:] = self.velocity  # np.tile's rows, without its Python
         return out
 
     def grid(self) -> FlowGrid:
+        """The current as a grid the plume kernel interpolates inside numba (the fast path).
+
+        Returns:
+            The :class:`FlowGrid`, valid until the flow's next step.
+        """
         return self._grid
 
     def freeze(self) -> "UniformFlow":
-        """Already steady: a copy of itself."""
+        """Already steady: a copy of itself.
+
+        Returns:
+            The copy.
+        """
         return UniformFlow(tuple(self.velocity))
 
     def __repr__(self) -> str:
@@ -96,7 +144,15 @@ class UniformFlow:
 
 
 class FrozenFlow:
-    """A snapshot of a gridded current that no longer evolves (the paper's static meandering plume)."""
+    """A snapshot of a gridded current that no longer evolves (the paper's static meandering plume).
+
+    Args:
+        grid: the current to hold; its velocity is copied.
+
+    Raises:
+        ValueError: a velocity array that is not ``(nx, ny, 3)`` with nx, ny >= 2.
+        ConfigError: a node spacing that is not positive.
+    """
 
     def __init__(self, grid: FlowGrid):
         velocity = np.ascontiguousarray(grid.velocity, dtype=np.float64)
@@ -111,18 +167,45 @@ class FrozenFlow:
     """A snapshot's grid never changes."""
 
     def reset(self, rng: np.random.Generator) -> None:
-        """A snapshot draws nothing."""
+        """A snapshot draws nothing.
+
+        Args:
+            rng: unused.
+        """
 
     def step(self, t: float, dt: float) -> None:
-        """A snapshot does not evolve."""
+        """A snapshot does not evolve.
+
+        Args:
+            t: unused.
+            dt: unused.
+        """
 
     def sample(self, points) -> np.ndarray:
+        """The current at points.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m/s, world frame).
+        """
         return self._grid.sample(points)
 
     def grid(self) -> FlowGrid:
+        """The current as a grid the plume kernel interpolates inside numba (the fast path).
+
+        Returns:
+            The :class:`FlowGrid`, valid until the flow's next step.
+        """
         return self._grid
 
     def freeze(self) -> "FrozenFlow":
+        """Already frozen.
+
+        Returns:
+            Itself.
+        """
         return self
 
 
@@ -135,6 +218,12 @@ class ColouredNoise:
     ``Phi = expm(A dt)``, ``L L^T = P - Phi P Phi^T`` and ``P`` the stationary covariance
     ``diag(sigma**2, sigma**2 omega**2)``, ``sigma**2 = G**2 omega / (4 zeta)``. The statistics
     therefore hold for any step length (an Euler scheme would bias them).
+
+    Args:
+        channels: the number of independent channels.
+        gain: G (the output's unit: m/s for a current).
+        damping: zeta.
+        bandwidth_radps: omega (rad/s).
     """
 
     def __init__(self, channels: int, gain: float, damping: float, bandwidth_radps: float):
@@ -151,7 +240,11 @@ class ColouredNoise:
         self._rng = np.random.default_rng(0)
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Draw the state from the stationary distribution, and keep ``rng`` for the steps."""
+        """Draw the state from the stationary distribution, and keep the generator for the steps.
+
+        Args:
+            rng: the generator.
+        """
         self._rng = rng
         self.state = np.sqrt(np.diag(self._cov))[:, None] * rng.standard_normal((2, self.channels))
 
@@ -161,6 +254,11 @@ class ColouredNoise:
         return self.state[0]
 
     def step(self, dt: float) -> None:
+        """Propagate every channel by one step, exactly.
+
+        Args:
+            dt: the step (s).
+        """
         if dt != self._dt:
             self._phi = _expm2(self._a * dt)
             q = self._cov - self._phi @ self._cov @ self._phi.T
@@ -192,11 +290,15 @@ def _chol2(q: np.ndarray) -> np.ndarray:
 class MeanderingFlow:
     """A spatially and temporally varying 2-D current (Farrell et al. 2002; see :class:`MeanderingFlowConfig`).
 
-    Construction draws everything from ``seed`` (an int, a ``SeedSequence`` or a
-    ``Generator``) and advances the flow for ``config.warm_up_s`` so that its interior is
-    developed before its clock starts at 0. The grid advances in steps of
-    ``config.timestep_s``; a host step of any length accumulates until a grid step is due
-    (the current is held in between), so the clock stays exact.
+    Coloured noise at the grid's four corners drives its edges; the interior is advected and
+    diffused. Construction advances the flow for ``config.warm_up_s`` so that its interior is
+    developed before its clock starts at 0. The grid advances in steps of ``config.timestep_s``;
+    a host step of any length accumulates until a grid step is due (the current is held in
+    between), so the clock stays exact.
+
+    Args:
+        config: the current's grid, noise and mean; None for the default.
+        seed: everything is drawn from it (an int, a ``SeedSequence`` or a ``Generator``).
     """
 
     def __init__(self, config: MeanderingFlowConfig | None = None, *, seed=None):
@@ -222,7 +324,11 @@ class MeanderingFlow:
         return self._time
 
     def reset(self, rng: np.random.Generator) -> None:
-        """A new realisation: corner noise from its stationary law, then ``warm_up_s`` of evolution."""
+        """A new realisation: corner noise from its stationary law, then ``warm_up_s`` of evolution.
+
+        Args:
+            rng: the generator the corner noise is drawn from, now and at every step.
+        """
         self.noise.reset(rng)
         # Start the interior from the bilinear blend of the corners; the warm-up develops it.
         corners = self.corner_velocity()
@@ -245,7 +351,11 @@ class MeanderingFlow:
         self.grid_version += 1
 
     def corner_velocity(self) -> np.ndarray:
-        """(u, v) at the grid's four corners, (4, 2) m/s: mean plus coloured noise."""
+        """The current at the grid's four corners: the mean plus the coloured noise.
+
+        Returns:
+            A (4, 2) array of (u, v) in m/s, corners (x0, y0), (x1, y0), (x0, y1), (x1, y1).
+        """
         mean = np.asarray(self.config.mean_velocity_mps, dtype=float)
         out = self.noise.output
         return np.stack([out[:4], out[4:]], axis=1) + mean
@@ -272,7 +382,15 @@ class MeanderingFlow:
         self._new_grid()
 
     def step(self, t: float, dt: float) -> None:
-        """Advance the clock by ``dt`` s, running every grid step that falls due."""
+        """Advance the clock, running every grid step that falls due.
+
+        Args:
+            t: the host's clock at the start of the step (s); the flow keeps its own.
+            dt: the step (s).
+
+        Raises:
+            ValueError: ``dt`` is not finite and >= 0.
+        """
         if not (math.isfinite(dt) and dt >= 0):
             raise ValueError(f"dt = {dt!r}: must be finite and >= 0")
         self._time += dt
@@ -283,13 +401,30 @@ class MeanderingFlow:
             self._pending -= grid_dt
 
     def sample(self, points) -> np.ndarray:
+        """The current at points.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m/s, world frame).
+        """
         return self.grid().sample(points)
 
     def grid(self) -> FlowGrid:
+        """The current as a grid the plume kernel interpolates inside numba (the fast path).
+
+        Returns:
+            The :class:`FlowGrid`, valid until the flow's next step.
+        """
         return self._grid
 
     def freeze(self) -> FrozenFlow:
-        """A snapshot of the current as it is now."""
+        """A snapshot of the current as it is now.
+
+        Returns:
+            The :class:`FrozenFlow`.
+        """
         return FrozenFlow(self.grid())
 
 

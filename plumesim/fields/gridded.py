@@ -66,6 +66,9 @@ class PlaneFrame:
     Args:
         origin_xy_m: the world position (m) of the grid's point (0, 0).
         rotation_deg: the angle of the grid's x axis from the world's x axis, counter-clockwise (deg).
+
+    Raises:
+        ValueError: an origin that is not two finite numbers, or a rotation that is not finite.
     """
 
     def __init__(self, origin_xy_m=(0.0, 0.0), rotation_deg: float = 0.0):
@@ -81,20 +84,42 @@ class PlaneFrame:
 
     @property
     def identity(self) -> bool:
+        """Whether the grid's axes are the world's (no turn, no shift)."""
         return self.rotation_deg % 360.0 == 0.0 and not self.origin_xy_m.any()
 
     def to_grid(self, points: np.ndarray) -> np.ndarray:
-        """World points (n, 3) as grid points (a copy; z unchanged)."""
+        """World points as grid points.
+
+        Args:
+            points: an ``(n, 3)`` array of world positions (m).
+
+        Returns:
+            A copy in the grid's frame (z unchanged).
+        """
         out = np.array(points, dtype=np.float64)
         out[:, :2] = (out[:, :2] - self.origin_xy_m) @ self._rot  # R^T (p - origin), row-wise
         return out
 
     def to_world(self, xy) -> np.ndarray:
-        """Grid points (n, 2) as world points (n, 2)."""
+        """Grid points as world points.
+
+        Args:
+            xy: an ``(n, 2)`` array of grid positions (m).
+
+        Returns:
+            The ``(n, 2)`` world positions.
+        """
         return np.asarray(xy, dtype=float) @ self._rot.T + self.origin_xy_m
 
     def vectors_to_world(self, vectors: np.ndarray) -> np.ndarray:
-        """Grid-frame vectors (n, 3) in the world frame (the horizontal components rotated)."""
+        """Grid-frame vectors in the world frame.
+
+        Args:
+            vectors: an ``(n, 3)`` array of vectors in the grid's frame.
+
+        Returns:
+            A copy with the horizontal components rotated into the world's frame.
+        """
         out = np.array(vectors, dtype=np.float64)
         out[:, :2] = out[:, :2] @ self._rot.T
         return out
@@ -214,11 +239,23 @@ class _GriddedField:
     _grid: _Grid
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Restart the clock at mission time 0 (a file draws nothing)."""
+        """Restart the clock at mission time 0; a file draws nothing.
+
+        Args:
+            rng: unused.
+        """
         self.time = 0.0
 
     def step(self, t: float | None = None, dt: float = 0.0) -> None:
-        """Mission time becomes ``t + dt`` (the host clock at the end of the step)."""
+        """Mission time becomes ``t + dt``, the host's clock at the end of the step.
+
+        Args:
+            t: the host's clock at the start of the step (s); None goes on from the field's own.
+            dt: the step (s).
+
+        Raises:
+            ValueError: ``dt`` is not finite and >= 0.
+        """
         dt = float(dt)
         if not (math.isfinite(dt) and dt >= 0):
             raise ValueError(f"dt = {dt!r}: must be finite and >= 0")
@@ -231,15 +268,30 @@ class _GriddedField:
 
     @property
     def start_time_s(self) -> float:
+        """The file time (s) that mission time 0 reads."""
         return self._grid.start_time_s
 
 
 class GriddedPlume(_GriddedField):
     """A concentration movie ``c[time, z, y, x]`` (g m-3) as a plume field (see the module docstring).
 
-    ``z`` and ``t`` may be None (one level / one frame: the same at every depth / time); ``c`` may
-    then have fewer dimensions, in the order (time, z, y, x) of those given. ``frame`` places the
-    grid's x, y axes in the world (a :class:`PlaneFrame`; default: they are the world's).
+    Args:
+        c: the concentrations, ``(time, z, y, x)``; with ``z`` or ``t`` None, fewer dimensions, in
+            that order.
+        x: the x nodes (m), strictly monotonic.
+        y: the y nodes (m), strictly monotonic.
+        z: the z nodes (m, up, <= 0); None: the same at every depth.
+        t: the frame times (s); None: one frame, the same at every time.
+        start_time_s: the file time mission time 0 reads (s); None for the first frame's.
+        outside_time: past the last frame, ``'hold'`` it, ``'loop'`` the movie, or ``'error'``.
+        name: the field's name in errors.
+        frame: where the grid's x, y axes lie in the world (a :class:`PlaneFrame`); None: they are
+            the world's.
+
+    Raises:
+        ValueError: a shape that does not match the axes, an axis that is not finite and strictly
+            monotonic, a value that is not finite, a negative concentration, a node above the
+            surface, an unknown ``outside_time``.
     """
 
     def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
@@ -259,8 +311,21 @@ class GriddedPlume(_GriddedField):
     @classmethod
     def open(cls, path, *, variable: str | None = None, engine: str | None = None, start_time_s: float | None = None,
              outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
-        """Read the concentration of a NetCDF file or Zarr store (module docstring); ``variable``
-        names it (default ``c`` or ``concentration``)."""
+        """Read the concentration of a NetCDF file or Zarr store (docs/guide/fields.md, "The file format").
+
+        Args:
+            path: the file or store.
+            variable: the concentration's variable; None for ``c`` or ``concentration``.
+            engine: xarray's engine; None lets xarray choose.
+            start_time_s: as for the class.
+            outside_time: as for the class.
+
+        Returns:
+            The plume.
+
+        Raises:
+            ValueError: no concentration variable, or a file that does not hold the format.
+        """
         with open_dataset(path, engine) as ds:
             name = variable if variable is not None else next((n for n in ("c", "concentration") if n in ds.data_vars), None)
             if name is None or name not in ds.data_vars:
@@ -273,10 +338,20 @@ class GriddedPlume(_GriddedField):
                    outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
 
     def sample(self, points) -> np.ndarray:
-        """Concentration (g m-3) at ``points`` at the current mission time; zero outside the grid.
+        """The concentration at points at the current mission time; zero outside the grid.
 
         A point value: the plume has no ``concentration(points, radius)``, so a sensor's
-        ``SensorConfig.sensing_radius_m`` does not apply (the grid's resolution is the averaging)."""
+        ``SensorConfig.sensing_radius_m`` does not apply (the grid's resolution is the averaging).
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n,)`` concentrations (g m-3).
+
+        Raises:
+            ValueError: a point that is not finite, or a time outside the file with ``'error'``.
+        """
         return self._grid.at(points, self.time)[:, 0]
 
     def __repr__(self) -> str:
@@ -286,11 +361,31 @@ class GriddedPlume(_GriddedField):
 class GriddedCurrent(_GriddedField):
     """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring).
 
-    ``frame`` places the grid's x, y axes (and its u, v) in the world (a :class:`PlaneFrame`).
-    ``wet`` (booleans broadcast to (time, z, y, x)) marks the nodes in water: the others (land,
-    below the seabed) take no part, and a point whose cell has less than half of its weight on wet
-    nodes is on land: sampling it raises ``ValueError`` (``on_land="error"``, naming the point,
-    and ``where(point)`` if given) or gives still water (``"still"``).
+    Args:
+        u: the eastward (grid x) velocity, ``(time, z, y, x)`` (m s-1); with ``z`` or ``t`` None,
+            fewer dimensions, in that order.
+        v: the northward (grid y) velocity, the same shape.
+        x: the x nodes (m), strictly monotonic.
+        y: the y nodes (m), strictly monotonic.
+        z: the z nodes (m, up, <= 0); None: the same at every depth.
+        t: the frame times (s); None: one frame.
+        w: the upward velocity; None for 0.
+        start_time_s: the file time mission time 0 reads (s); None for the first frame's.
+        outside_time: past the last frame, ``'hold'`` it, ``'loop'`` the movie, or ``'error'``.
+        name: the field's name in errors.
+        frame: where the grid's x, y axes (and its u, v) lie in the world (a :class:`PlaneFrame`).
+        wet: booleans broadcast to (time, z, y, x), marking the nodes in water; the others (land,
+            below the seabed) take no part. None: every node is wet.
+        on_land: for a point whose cell has less than half of its weight on wet nodes,
+            ``'error'`` raises ``ValueError`` naming the point; ``'still'`` gives still water.
+        where: ``where(point) -> str``, named in the error of a point on land (its longitude and
+            latitude).
+        max_speed_mps: the fastest current allowed (m s-1).
+
+    Raises:
+        ValueError: a shape that does not match the axes, an axis that is not finite and strictly
+            monotonic, a value that is not finite (on a wet node), every node dry, a current
+            faster than ``max_speed_mps``, an unknown ``outside_time`` or ``on_land``.
     """
 
     def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
@@ -315,13 +410,30 @@ class GriddedCurrent(_GriddedField):
     @classmethod
     def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
              names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS, **geographic) -> "GriddedCurrent":  # fmt: skip
-        """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
-        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store.
+        """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names) from a NetCDF file or Zarr store.
 
         A file on longitude / latitude (an ocean model's, as downloaded) is read by
-        :func:`plumesim.fields.ocean.open_ocean_current`, with the keywords ``geographic`` (``origin``,
-        ``rotation_deg``, ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``): the
-        current's :attr:`geo` then says what was read and the projection's error.
+        :func:`plumesim.fields.ocean.open_ocean_current`; the current's :attr:`geo` then says what
+        was read and the projection's error.
+
+        Args:
+            path: the file or store.
+            engine: xarray's engine; None lets xarray choose.
+            start_time_s: as for the class (not for a longitude / latitude file, which starts at a
+                date: ``start``).
+            outside_time: as for the class.
+            names: maps ``'u'``, ``'v'``, ``'w'`` to other variable names.
+            max_speed_mps: as for the class.
+            **geographic: for a longitude / latitude file, the keywords of
+                :func:`plumesim.fields.ocean.open_ocean_current` (``origin``, ``rotation_deg``,
+                ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``).
+
+        Returns:
+            The current.
+
+        Raises:
+            ValueError: a missing component, components on different grids, a file that does not
+                hold the format, or geographic keywords for a file in metres.
         """
         from plumesim.fields import ocean
 
@@ -357,7 +469,18 @@ class GriddedCurrent(_GriddedField):
                    max_speed_mps=max_speed_mps)  # fmt: skip
 
     def sample(self, points) -> np.ndarray:
-        """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
+        """The current at points at the current mission time; the edge value outside the grid.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m s-1, world frame).
+
+        Raises:
+            ValueError: a point that is not finite or on land (``on_land='error'``), or a time
+                outside the file with ``'error'``.
+        """
         values = self._grid.at(points, self.time)
         return values if self._grid.frame is None else self._grid.frame.vectors_to_world(values)
 
@@ -368,11 +491,31 @@ class GriddedCurrent(_GriddedField):
 # ----------------------------------------------------------------------------- writing files
 def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32,
                   attrs: dict | None = None) -> Path:  # fmt: skip
-    """Sample ``plume`` (``sample(points)``, g m-3) and ``flow`` (m s-1; default ``plume.flow``) on
-    the grid ``x`` x ``y`` x ``z`` (m) at ``times_s`` (s, increasing; the first is now), stepping
-    them in between in steps of at most ``step_s``, and write them in the format of this module:
-    NetCDF (``.nc``) or Zarr (``.zarr``), atomically. ``dtype`` is the stored type (float32 keeps
-    files small; float64 keeps every bit). The fields are advanced: pass ones you no longer need."""
+    """Sample a plume and a current on a grid over time, and write them in this module's format.
+
+    The fields are stepped between the times, so they are advanced: pass ones you no longer need.
+    The file is written atomically.
+
+    Args:
+        path: the NetCDF file (``.nc``) or Zarr store (``.zarr``) to write.
+        plume: the plume (its ``sample(points)``, g m-3).
+        flow: the current (m s-1); None for ``plume.flow``.
+        x: the grid's x nodes (m), strictly increasing.
+        y: the grid's y nodes (m), strictly increasing.
+        z: the grid's z nodes (m, up), strictly increasing.
+        times_s: the frame times (s), strictly increasing; the first is now.
+        step_s: the fields' largest step between frames (s).
+        dtype: the stored type (float32 keeps files small; float64 keeps every bit).
+        attrs: the file's attributes.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ValueError: no current, an axis that is not finite and strictly increasing, a bad step or
+            a path that does not end in ``.nc`` or ``.zarr``.
+        TypeError: a plume or current that is not a field.
+    """
     xr = xarray()
     flow = getattr(plume, "flow", None) if flow is None else flow
     if flow is None:

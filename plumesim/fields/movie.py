@@ -60,6 +60,11 @@ class MovieInfo:
     """The frame's width and height in the world (m)."""
 
     def describe(self) -> str:
+        """What was read, in one line.
+
+        Returns:
+            The line.
+        """
         w, h = self.extent_m
         return (
             f"{self.source}: {self.frames} frames of {self.width_px} x {self.height_px} px at {self.frame_rate_hz:g} Hz; "
@@ -163,8 +168,26 @@ def _video(path: Path, first: int, stop, every: int):
 
 
 def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(0, None), every: int = 1):
-    """The frames of a movie as float32 intensities ``(t, rows, columns)``, its frame rate (Hz, or None
-    where the file does not say) and its name: see the module docstring for the formats."""
+    """Read the frames of a movie.
+
+    Integer pixels are divided by their type's largest value; colour frames become luma (Rec. 601).
+
+    Args:
+        path: an HDF5 file, a video (through imageio's ffmpeg), or a folder (or glob pattern) of
+            PNG / TIFF / JPEG frames in name order.
+        dataset: an HDF5 file's 3-D dataset; None for the file's only one.
+        axes: the dataset's axis order, the letters t, y, x.
+        frames: ``(first, stop)``; stop None for the last.
+        every: read every k-th frame.
+
+    Returns:
+        ``(frames, rate, name)``: float32 intensities ``(t, rows, columns)``, the frame rate (Hz;
+        None where the file does not say) and the movie's name.
+
+    Raises:
+        ValueError: a bad argument, an unknown format or a frame that is not finite.
+        FileNotFoundError: no such file.
+    """
     if sorted(axes) != ["t", "x", "y"]:
         raise ValueError(f"axes = {axes!r}: must order the letters t, y, x (e.g. 'tyx', 'yxt')")
     try:
@@ -200,7 +223,9 @@ def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_
                background: float = 0.0, outside_time: str = "loop", depth_m: float | None = None,
                thickness_m: float | None = None, dataset: str | None = None, axes: str = "tyx", frames=(0, None),
                every: int = 1):  # fmt: skip
-    """A plume movie as a :class:`~plumesim.fields.gridded.GriddedPlume` (module docstring).
+    """Read a plume movie as a :class:`~plumesim.fields.gridded.GriddedPlume`.
+
+    docs/guide/plume_movies.md, "The mapping, the scale and the threshold", gives the mapping.
 
     Args:
         path: an HDF5 file, a video, a folder (or glob) of frames.
@@ -218,8 +243,12 @@ def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_
         concentration_scale_gpm3: g m-3 per unit of intensity above the background; overrides the detection level.
         background: the intensity of no tracer (the camera's floor), subtracted.
         outside_time: past the last frame: 'loop', 'hold' or 'error'.
-        depth_m, thickness_m: the slice holds only within ``thickness_m / 2`` of ``depth_m`` (both or neither).
-        dataset, axes, frames, every: which frames to read (:func:`read_frames`).
+        depth_m: the depth of the layer the slice holds in (m); None (with ``thickness_m``): every depth.
+        thickness_m: the layer's thickness (m): the slice holds within ``thickness_m / 2`` of ``depth_m``.
+        dataset: an HDF5 file's 3-D dataset (:func:`read_frames`).
+        axes: an HDF5 dataset's axis order (:func:`read_frames`).
+        frames: ``(first, stop)``, the frames read (:func:`read_frames`).
+        every: read every k-th frame (:func:`read_frames`).
 
     Returns:
         The plume, with :attr:`movie` (a :class:`MovieInfo`).

@@ -78,6 +78,11 @@ class OceanGrid:
     """The fraction of the nodes read that are dry (land, or below the seabed)."""
 
     def describe(self) -> str:
+        """What was read and the projection, in four lines.
+
+        Returns:
+            The lines.
+        """
         t0, t1 = self.times[0], self.times[-1]
         return "\n".join([
             f"{self.source}: {', '.join(self.variables)} on {self.shape[3]} x {self.shape[2]} x {self.shape[1]} nodes "
@@ -111,7 +116,14 @@ def _coord_kind(ds, dim: str) -> str | None:
 
 
 def is_geographic(ds) -> bool:
-    """True when some data variable of ``ds`` has a longitude or latitude dimension or coordinate."""
+    """Whether a dataset is on longitude / latitude.
+
+    Args:
+        ds: an ``xarray.Dataset``.
+
+    Returns:
+        True when some data variable has a longitude or latitude dimension or coordinate.
+    """
     for var in ds.data_vars.values():
         if any(_coord_kind(ds, d) in ("lon", "lat") for d in var.dims):
             return True
@@ -237,7 +249,7 @@ def _calendar(ds, dim: str) -> str:
 def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=None, depth_range_m=None, time_window=None,
                        start=None, names: dict | None = None, engine: str | None = None, outside_time: str = "hold",
                        on_land: str = "error"):  # fmt: skip
-    """A :class:`~plumesim.fields.gridded.GriddedCurrent` of an ocean-model file on longitude / latitude (module docstring).
+    """Read an ocean-model file on longitude / latitude into a :class:`~plumesim.fields.gridded.GriddedCurrent`.
 
     Args:
         path: a NetCDF file, a Zarr store, or an ``xarray.Dataset`` (lazy: only the selection is read).

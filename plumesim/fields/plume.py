@@ -59,9 +59,19 @@ class LagrangianPlume:
     built with (in :meth:`step` and :meth:`spin_up`: the particles move with the current at the
     start of the step, then the current advances) and exposes it as ``plume.flow``;
     :meth:`reset` restarts the particles only, never the flow. Everything random comes from
-    ``seed`` (int, ``SeedSequence`` or ``Generator``): the same seed gives the same particles,
-    bit for bit, whatever the number of numba threads. ``backend='numpy'`` runs the vectorised
-    NumPy version of the same step (for tests and the benchmark).
+    ``seed``: the same seed gives the same particles, bit for bit, whatever the number of numba
+    threads.
+
+    Args:
+        config: the plume's source, diffusivity, domain, sensing and capacity.
+        flow: the current it is carried by, a field of the protocol.
+        seed: an int, a ``SeedSequence`` or a ``Generator``.
+        backend: ``'numba'``, or ``'numpy'`` for the vectorised NumPy version of the same step
+            (for tests and the benchmark).
+
+    Raises:
+        TypeError: ``config`` is not a PlumeConfig, or ``flow`` not a field.
+        ConfigError: an unknown backend.
     """
 
     def __init__(self, config: PlumeConfig, flow, *, seed=None, backend: str = "numba"):
@@ -107,7 +117,11 @@ class LagrangianPlume:
 
     # ----------------------------------------------------------------------------- state
     def reset(self, rng: np.random.Generator) -> None:
-        """Empty the plume and restart its clock; the stream of random words comes from ``rng``."""
+        """Empty the plume and restart its clock; the flow is left as it is.
+
+        Args:
+            rng: the generator the plume's stream of random words is keyed from.
+        """
         self._key = int(rng.integers(0, 2**64, dtype=np.uint64))
         self._n = 0
         self.time = 0.0
@@ -140,6 +154,7 @@ class LagrangianPlume:
 
     @property
     def n_particles(self) -> int:
+        """The number of live particles."""
         return self._n
 
     def __len__(self) -> int:
@@ -165,10 +180,19 @@ class LagrangianPlume:
 
     @property
     def particle_mass_g(self) -> float:
+        """The tracer mass each particle carries (g)."""
         return self.config.particle_mass_g
 
     def set_particles(self, positions, ages=None) -> None:
-        """Replace the live particles (for tests and benchmarks); ``ages`` default to 0."""
+        """Replace the live particles (for tests and benchmarks).
+
+        Args:
+            positions: an ``(n, 3)`` array of world positions (m).
+            ages: each particle's age (s), or one for all; None for 0.
+
+        Raises:
+            ValueError: more than ``max_particles`` particles, or points of another shape.
+        """
         pts = as_points(positions)
         if len(pts) > self.config.max_particles:
             raise ValueError(f"{len(pts)} particles: more than max_particles = {self.config.max_particles}")
@@ -194,30 +218,46 @@ class LagrangianPlume:
         self._frozen = True
 
     def unfreeze(self) -> None:
+        """Let the plume move again after :meth:`freeze`."""
         self._frozen = False
 
     # -------------------------------------------------------------------------- stepping
     def step(self, dt: float, t: float | None = None) -> None:
-        """Advance the plume (and its flow) by ``dt`` seconds.
+        """Advance the plume and its flow by one step.
 
-        ``t``, the host clock at the start of the step, is accepted for the field protocol
-        (``step(t=..., dt=...)``) and not used: the plume keeps its own clock, :attr:`time`,
-        which also counts the spin-up.
+        The particles move every ``update_interval_s``; a shorter step advances the clock until
+        a move is due.
+
+        Args:
+            dt: the step (s).
+            t: the host's clock at the start of the step, accepted for the field protocol
+                (``step(t=..., dt=...)``) and not used: the plume keeps its own clock,
+                :attr:`time`, which also counts the spin-up.
         """
         move = move_due(self, dt)
         if move:
             self._advance(move)
 
     def spin_up(self, duration: float, dt: float = 1.0, method: str = "stepped") -> None:
-        """Develop the plume for ``duration`` seconds.
+        """Develop the plume before a mission.
 
-        ``method``: ``'stepped'`` moves it in steps of at most ``dt`` (coarser than a mission's
-        is fine); ``'closed_form'`` draws it in one pass (:mod:`plumesim.fields._spinup_kernels`:
-        the same statistics as those steps, for a fresh plume in a uniform steady current, see
-        :func:`closed_form_obstacle`; ``dt`` is then only the interval at which the stepped plume
-        would have looked for particles outside the domain); ``'auto'`` draws it when it can and
-        steps otherwise. A closed-form plume that would outgrow ``max_particles`` is stepped
-        instead (the cap's drop-the-oldest rule depends on the history).
+        A closed-form plume that would outgrow ``max_particles`` is stepped instead (the cap's
+        drop-the-oldest rule depends on the history).
+
+        Args:
+            duration: the development time (s).
+            dt: the step of the stepped spin-up (s; coarser than a mission's is fine). For the
+                closed form, the interval at which the stepped plume would have looked for
+                particles outside the domain.
+            method: ``'stepped'`` moves it in steps of at most ``dt``; ``'closed_form'`` draws it
+                in one pass with the same statistics (:mod:`plumesim.fields._spinup_kernels`), for a
+                fresh plume in a uniform steady current only; ``'auto'`` draws it when it can and
+                steps otherwise.
+
+        Raises:
+            ValueError: a duration or step that is not finite and positive; ``'closed_form'``
+                for a plume that cannot be drawn (saying why).
+            ConfigError: an unknown method.
         """
         if not (math.isfinite(duration) and duration >= 0):
             raise ValueError(f"duration = {duration!r}: must be finite and >= 0")
@@ -362,7 +402,18 @@ class LagrangianPlume:
         return self._pos, self._cell, self._mask, self._starts, self._order
 
     def count_within(self, points, radius: float | None = None) -> np.ndarray:
-        """Number of particles within ``radius`` (default: the query radius) of each point."""
+        """The number of particles within a radius of each point.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+            radius: the sphere's radius (m); None for ``query_radius_m``.
+
+        Returns:
+            ``(n,)`` counts.
+
+        Raises:
+            ValueError: a point that is not finite, or a radius that is not finite and positive.
+        """
         return self._count_within(points, radius, self._near)
 
     def _count_within(self, points, radius: float | None, near: NearSet) -> np.ndarray:
@@ -379,7 +430,18 @@ class LagrangianPlume:
         return out
 
     def concentration(self, points, radius: float | None = None) -> np.ndarray:
-        """Mean concentration (g/m^3) in a sphere of ``radius`` (default: the query radius) around each point."""
+        """The mean concentration in a sphere around each point.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+            radius: the sphere's radius (m); None for ``query_radius_m``.
+
+        Returns:
+            ``(n,)`` concentrations (g/m^3).
+
+        Raises:
+            ValueError: a point that is not finite, or a radius that is not finite and positive.
+        """
         return self._concentration(points, radius, self._near)
 
     def _concentration(self, points, radius: float | None, near: NearSet) -> np.ndarray:
@@ -388,7 +450,17 @@ class LagrangianPlume:
         return counts * (self.config.particle_mass_g / (4.0 / 3.0 * math.pi * radius**3))
 
     def puff_concentration(self, points) -> np.ndarray:
-        """The Gaussian puff field (g/m^3) at each point: every particle a puff of ``puff_sigma_m`` (module docstring)."""
+        """The Gaussian puff field at each point: every particle a puff of ``puff_sigma_m``.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n,)`` concentrations (g/m^3).
+
+        Raises:
+            ValueError: a point that is not finite.
+        """
         return self._puff_concentration(points, self._near)
 
     def _puff_concentration(self, points, near: NearSet) -> np.ndarray:
@@ -406,8 +478,16 @@ class LagrangianPlume:
         return out
 
     def sample(self, points) -> np.ndarray:
-        """What a sensor reads at each point (g/m^3): :meth:`concentration` or :meth:`puff_concentration`,
-        as ``PlumeConfig.sensing_kernel`` says."""
+        """What a sensor reads at each point: :meth:`concentration` or :meth:`puff_concentration`.
+
+        ``PlumeConfig.sensing_kernel`` chooses.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n,)`` concentrations (g/m^3).
+        """
         return self._sample(points, self._near)
 
     def _sample(self, points, near: NearSet) -> np.ndarray:
@@ -420,7 +500,15 @@ class LagrangianPlume:
 
 
 def puff_normaliser(sigma_m: float, cutoff_sigmas: float) -> float:
-    """``(2 pi)**1.5 sigma**3 F``: the integral of ``exp(-r**2 / (2 sigma**2))`` over the ball of radius ``c sigma`` (m^3)."""
+    """The integral of ``exp(-r**2 / (2 sigma**2))`` over the ball of radius ``c sigma``.
+
+    Args:
+        sigma_m: the puff's standard deviation sigma (m).
+        cutoff_sigmas: c.
+
+    Returns:
+        ``(2 pi)**1.5 sigma**3 F`` (m^3), with F the Gaussian's mass inside the ball.
+    """
     c = float(cutoff_sigmas)
     inside = math.erf(c / math.sqrt(2.0)) - math.sqrt(2.0 / math.pi) * c * math.exp(-0.5 * c * c)
     return (2.0 * math.pi) ** 1.5 * sigma_m**3 * inside
@@ -439,14 +527,30 @@ def developed_plume(
     freeze: bool = False,
     spin_up_method: str = "stepped",
 ):
-    """A plume spun up for ``spin_up_s`` (in steps of ``dt``, or drawn: ``spin_up_method``, see
-    :meth:`LagrangianPlume.spin_up`), ready for a mission.
+    """Build a plume and spin it up, ready for a mission.
 
-    The current is ``current_from_config(flow_config, speed_mps=current_mps, velocity_xy=current_xy)``
-    (None: a uniform flow of ``current_xy``, or of ``current_mps`` along +x). The flow and the plume get their own child streams of
-    ``seed``. ``freeze`` freezes the plume after its spin-up (the paper's meandering run uses a
-    static plume, section IV, Fig. 8). ``flow``, when given, is any current field to use instead
-    (``current_mps`` and ``flow_config`` then do not apply); it is reset with the flow's stream.
+    The flow and the plume get their own child streams of ``seed``.
+
+    Args:
+        seed: an int, a ``SeedSequence`` or a ``Generator``.
+        config: the plume; None for the default PlumeConfig.
+        spin_up_s: the development time (s).
+        dt: the stepped spin-up's step (s).
+        current_mps: a uniform current's speed along +x (m/s), where ``current_xy`` is None.
+        current_xy: a uniform current's (u, v) (m/s).
+        flow_config: a MeanderingFlowConfig for a meandering current; None for a uniform one.
+        flow: any current field to use instead (``current_mps``, ``current_xy`` and
+            ``flow_config`` then do not apply); it is reset with the flow's stream.
+        freeze: freeze the plume after its spin-up (the paper's meandering run uses a static
+            plume, section IV, Fig. 8).
+        spin_up_method: as :meth:`LagrangianPlume.spin_up`.
+
+    Returns:
+        The :class:`LagrangianPlume`; its current is ``plume.flow``.
+
+    Raises:
+        ConfigError: an unknown spin-up method or a bad config.
+        ValueError: a spin-up the method cannot do.
     """
     from plumesim.fields.flow import current_from_config
 

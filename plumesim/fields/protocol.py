@@ -26,20 +26,50 @@ __all__ = ["Field", "FieldSet", "as_points", "check_field", "check_current_sampl
 
 @runtime_checkable
 class Field(Protocol):
-    """What every environmental field implements."""
+    """What every environmental field implements: a current or a plume.
+
+    Any object with these three methods is a field (``isinstance(obj, Field)`` checks it), and
+    flies in ``tasks.load(..., flow=..., plume=...)`` in place of the built-in fields.
+    """
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Start a new realisation, drawing every random number from ``rng``."""
+        """Start a new realisation.
+
+        Args:
+            rng: the generator every random number is drawn from.
+        """
 
     def step(self, t: float, dt: float) -> None:
-        """Advance the field from time ``t`` by ``dt`` seconds."""
+        """Advance the field by one step; hosts call it with keywords, ``field.step(t=t, dt=dt)``.
+
+        Args:
+            t: the host's clock at the start of the step (s).
+            dt: the step's length (s).
+        """
 
     def sample(self, points: np.ndarray) -> np.ndarray:
-        """The field's value at ``points`` (``(n, 3)`` world metres)."""
+        """The field's value at points.
+
+        Args:
+            points: an ``(n, 3)`` array of world positions (m, z up).
+
+        Returns:
+            One row per point: ``(n, 3)`` velocities (m/s) for a current, ``(n,)``
+            concentrations (g/m^3) for a plume.
+        """
 
 
 def check_field(name: str, value, *, optional: bool = False) -> None:
-    """Raise ``TypeError`` naming ``name`` unless ``value`` implements :class:`Field` (or is None, if ``optional``)."""
+    """Check that a value implements :class:`Field`.
+
+    Args:
+        name: the argument's name, for the error (``"flow"``).
+        value: the object given.
+        optional: None is accepted too.
+
+    Raises:
+        TypeError: ``value`` does not implement the protocol, naming ``name``.
+    """
     if not (optional and value is None) and not isinstance(value, Field):
         raise TypeError(f"{name} = {value!r}: must implement the field protocol (reset(rng), step(t, dt), sample(points))")
 
@@ -49,10 +79,23 @@ def _field_name(name: str, field) -> str:
 
 
 def check_current_sample(name: str, field, values, n: int, max_speed_mps: float) -> np.ndarray:
-    """``values`` (what ``field.sample`` returned for ``n`` points) as an ``(n, 3)`` array of finite
-    velocities no faster than ``max_speed_mps``; else ``ValueError`` naming the field.
+    """Check what a current's ``sample`` returned.
 
     One shape test, one finiteness test and one norm per call: cheap enough for every sample a host takes.
+
+    Args:
+        name: the field's role, for the error (``"flow"``).
+        field: the current that answered.
+        values: what ``field.sample`` returned.
+        n: how many points it was asked for.
+        max_speed_mps: the fastest current allowed (m/s).
+
+    Returns:
+        ``values`` as an ``(n, 3)`` float array.
+
+    Raises:
+        ValueError: naming the field, for another shape, a value that is not finite, or a current
+            faster than ``max_speed_mps``.
     """
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):
@@ -77,10 +120,23 @@ def check_current_sample(name: str, field, values, n: int, max_speed_mps: float)
 
 
 def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
-    """``values`` (what a plume's ``sample``/``concentration`` returned for ``n`` points) as an ``(n,)``
-    array of finite concentrations >= 0; else ``ValueError`` naming the field (a NaN is not "nothing
-    detected", an inf not a detection, a negative value no amount of tracer, an ``(n, 1)`` or scalar
-    answer no reading per point)."""
+    """Check what a plume's ``sample`` (or ``concentration``) returned.
+
+    A NaN is not "nothing detected", an inf not a detection, a negative value no amount of tracer,
+    an ``(n, 1)`` or scalar answer no reading per point.
+
+    Args:
+        name: the field's role, for the error (``"plume"``).
+        field: the plume that answered.
+        values: what it returned.
+        n: how many points it was asked for.
+
+    Returns:
+        ``values`` as an ``(n,)`` float array.
+
+    Raises:
+        ValueError: naming the field, for another shape, a value that is not finite, or a negative one.
+    """
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n,):
         raise ValueError(
@@ -94,8 +150,14 @@ def check_plume_sample(name: str, field, values, n: int) -> np.ndarray:
 
 
 class CheckedPlume:
-    """A plume as a sensor sees it: ``sample`` (and ``concentration``, if the plume has it) with
-    their results checked by :func:`check_plume_sample`. Nothing else of the plume is exposed."""
+    """A plume as a sensor sees it: ``sample`` (and ``concentration``, if the plume has it), checked.
+
+    Their results go through :func:`check_plume_sample`. Nothing else of the plume is exposed.
+
+    Args:
+        plume: the plume (a field of the protocol).
+        name: its role, for the errors.
+    """
 
     def __init__(self, plume, name: str = "plume"):
         self.plume = plume
@@ -104,6 +166,17 @@ class CheckedPlume:
             self.concentration = self._concentration
 
     def sample(self, points) -> np.ndarray:
+        """The plume's concentrations at points, checked.
+
+        Args:
+            points: an ``(n, 3)`` array of world positions (m).
+
+        Returns:
+            ``(n,)`` concentrations (g/m^3).
+
+        Raises:
+            ValueError: the plume answered something that is not ``n`` finite concentrations >= 0.
+        """
         return check_plume_sample(self.name, self.plume, self.plume.sample(points), len(points))
 
     def _concentration(self, points, radius=None) -> np.ndarray:
@@ -111,7 +184,17 @@ class CheckedPlume:
 
 
 def as_points(points) -> np.ndarray:
-    """``points`` as a C-contiguous float64 ``(n, 3)`` array; a single point becomes ``(1, 3)``."""
+    """Points as the fields take them.
+
+    Args:
+        points: an ``(n, 3)`` array, or one point ``(3,)``.
+
+    Returns:
+        A C-contiguous float64 ``(n, 3)`` array; a single point becomes ``(1, 3)``.
+
+    Raises:
+        ValueError: another shape.
+    """
     arr = np.ascontiguousarray(points, dtype=np.float64)
     if arr.ndim == 1:
         arr = arr.reshape(1, -1)
@@ -129,6 +212,13 @@ class FieldSet:
     ``plume.flow``; when that is this set's ``flow``, the set leaves the stepping to the
     plume so the current never advances twice. ``reset`` gives each field its own child
     random stream, spawned from one ``numpy.random.SeedSequence``.
+
+    Args:
+        flow: the current.
+        plume: the plume; None for none.
+
+    Raises:
+        TypeError: a field that does not implement the protocol.
     """
 
     def __init__(self, flow: Field, plume: Field | None = None):
@@ -138,6 +228,11 @@ class FieldSet:
         self.plume = plume
 
     def reset(self, seed_sequence: np.random.SeedSequence) -> None:
+        """Start a new realisation of both fields.
+
+        Args:
+            seed_sequence: spawns two children: the current's stream, then the plume's.
+        """
         flow_seq, plume_seq = seed_sequence.spawn(2)
         self.flow.reset(np.random.default_rng(flow_seq))
         if self.plume is not None:
@@ -146,20 +241,41 @@ class FieldSet:
 
     @property
     def plume_advances_flow(self) -> bool:
+        """Whether the plume steps this set's current itself (``plume.flow is flow``)."""
         return self.plume is not None and getattr(self.plume, "flow", None) is self.flow
 
     def step(self, t: float, dt: float) -> None:
+        """Advance the current, then the plume, by one step.
+
+        Args:
+            t: the host's clock at the start of the step (s).
+            dt: the step's length (s).
+        """
         if not self.plume_advances_flow:
             self.flow.step(t=t, dt=dt)
         if self.plume is not None:
             self.plume.step(t=t, dt=dt)
 
     def current(self, points) -> np.ndarray:
-        """Current velocity (m/s, world frame) at ``points``."""
+        """The current at points.
+
+        Args:
+            points: an ``(n, 3)`` array or one point (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m/s, world frame).
+        """
         return self.flow.sample(as_points(points))
 
     def concentration(self, points) -> np.ndarray:
-        """Plume concentration at ``points``; zeros when there is no plume."""
+        """The plume's concentration at points.
+
+        Args:
+            points: an ``(n, 3)`` array or one point (m).
+
+        Returns:
+            ``(n,)`` concentrations (g/m^3); zeros when there is no plume.
+        """
         pts = as_points(points)
         if self.plume is None:
             return np.zeros(len(pts))
