@@ -54,6 +54,7 @@ __all__ = [
 ]
 
 BACKENDS = ("local", "ray", "serial")
+"""Where a batch runs: a pool of local processes, Ray tasks, or this process."""
 MAX_MISSIONS = 100_000
 """The most missions one batch may hold: its specs and rows are held in memory, and 100 000
 missions are about 4 CPU-days (a mission of the paper's tasks takes a few core-seconds); a
@@ -68,8 +69,11 @@ class MissionSpec:
     """One mission of a batch."""
 
     task: str
+    """The task's name (a scenario of plumesim.mission.registry.SCENARIOS, or :attr:`scenario`'s)."""
     strategy: str
+    """One of plumesim.planner.STRATEGIES."""
     seed: int
+    """The mission's seed, in [0, 2**32 - 1]."""
     vehicle: str = "mujoco"
     """``mujoco`` (the full vehicle) or ``kinematic`` (the fast point-vehicle harness)."""
     overrides: tuple[tuple[str, Any], ...] = ()
@@ -91,6 +95,12 @@ class MissionSpec:
         return json.dumps(parts, separators=(",", ":"))
 
     def to_dict(self) -> dict:
+        """The spec as a results row holds it.
+
+        Returns:
+            ``task``, ``strategy``, ``seed``, ``vehicle``, ``overrides`` (a dict) and, if set,
+            ``scenario`` (as JSON data).
+        """
         out = {
             "task": self.task,
             "strategy": self.strategy,
@@ -104,6 +114,14 @@ class MissionSpec:
 
     @classmethod
     def from_dict(cls, row: Mapping[str, Any]) -> "MissionSpec":
+        """The spec of a results row (:meth:`to_dict`'s fields).
+
+        Args:
+            row: a row, or :meth:`to_dict`'s dict.
+
+        Returns:
+            The spec.
+        """
         scenario = row.get("scenario")
         return cls(
             task=row["task"],
@@ -123,10 +141,21 @@ def _hashable(value):
 
 
 def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
-    """Seeds from ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive), in order, without repeats.
+    """Parse a list of seeds: ``"0-99"``, ``"3"`` or ``"0-9,20,30-32"`` (ranges inclusive).
 
-    Each seed is in [0, SEED_MAX] (plumesim.validation.check_seed); more than ``max_count`` seeds
-    are refused before any list is built (``0-1000000000`` would not fit in memory).
+    More than ``max_count`` seeds are refused before any list is built (``0-1000000000`` would
+    not fit in memory).
+
+    Args:
+        text: the seeds, ranges ``N-M`` and single seeds separated by commas.
+        max_count: the most seeds taken.
+
+    Returns:
+        The seeds in order, without repeats.
+
+    Raises:
+        ValueError: a part that is not ``N`` or ``N-M`` with ``0 <= N <= M``, a seed outside
+            [0, SEED_MAX] (plumesim.validation.SEED_MAX), more than ``max_count`` seeds, or none.
     """
     ranges: list[tuple[int, int]] = []
     count = 0
@@ -182,10 +211,20 @@ def _split_values(text: str, values: str) -> list[str]:
 
 
 def parse_sweep(text: str) -> tuple[str, list[Any]]:
-    """A ``--set`` argument ``"planner.theta_tr_deg=15,25,35"`` as ``("planner.theta_tr_deg", [15, 25, 35])``.
+    """Parse one ``--set`` argument: ``"planner.theta_tr_deg=15,25,35"``.
 
-    A vector is written in brackets, ``scenario.start_xy=[480,-200]`` (and ``[480,-200],[400,0]`` sweeps
-    two); a value that is not JSON stays a string (``sensor.kind=gaussian``); a value given twice is refused.
+    A vector is written in brackets, ``scenario.start_xy=[480,-200]`` (and ``[480,-200],[400,0]``
+    sweeps two). A value that is not JSON stays a string (``sensor.kind=gaussian``).
+
+    Args:
+        text: ``PATH=V1[,V2...]``, the path ``section.field``.
+
+    Returns:
+        ``(path, values)``: ``("planner.theta_tr_deg", [15, 25, 35])``.
+
+    Raises:
+        ValueError: no ``=``, a path that is not ``section.field``, no values, a value given
+            twice, or a bracket that is not closed.
     """
     if "=" not in text:
         raise ValueError(f"--set {text!r}: expected PATH=V1[,V2...], e.g. planner.theta_tr_deg=15,25,35")
@@ -206,7 +245,17 @@ def parse_sweep(text: str) -> tuple[str, list[Any]]:
 
 
 def parse_sweeps(texts: Iterable[str]) -> dict[str, list[Any]]:
-    """Every ``--set`` of a batch as ``{path: values}``; the same path given twice is refused."""
+    """Parse every ``--set`` of a batch.
+
+    Args:
+        texts: the ``--set`` arguments (:func:`parse_sweep`).
+
+    Returns:
+        ``{path: values}``.
+
+    Raises:
+        ValueError: a bad argument, or the same path given twice.
+    """
     sweeps: dict[str, list[Any]] = {}
     for text in texts:
         path, values = parse_sweep(text)
@@ -224,9 +273,22 @@ def expand_batch(
     vehicle: str = "mujoco",
     scenarios: Mapping[str, str] | None = None,
 ) -> list[MissionSpec]:
-    """Every combination of tasks, strategies, sweep values and seeds, as mission specs (at most :data:`MAX_MISSIONS`).
+    """Every combination of tasks, strategies, sweep values and seeds, as mission specs.
 
-    ``scenarios`` maps a task of ``tasks`` to its own scenario's JSON (:attr:`MissionSpec.scenario`).
+    Args:
+        tasks: the tasks' names.
+        strategies: the strategies' names.
+        seeds: the seeds (:func:`parse_seeds`).
+        sweeps: ``{path: values}`` (:func:`parse_sweeps`); each combination of values is a
+            mission's overrides.
+        vehicle: ``"mujoco"`` or ``"kinematic"``.
+        scenarios: maps a task of ``tasks`` to its own scenario's JSON (:attr:`MissionSpec.scenario`).
+
+    Returns:
+        The specs: by task, strategy, sweep values, then seed.
+
+    Raises:
+        ValueError: more than :data:`MAX_MISSIONS` missions.
     """
     scenarios = dict(scenarios or {})
     total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
@@ -257,11 +319,17 @@ def _group_key(spec: MissionSpec) -> tuple:
 
 
 def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] = ()) -> list[list[MissionSpec]]:
-    """The jobs of a batch: the missions that share a plume together (in the batch's order), the
-    longest expected job first.
+    """The jobs of a batch: the missions that share a plume together, the longest expected job first.
 
     A mission's expected wall time is the median of the ``ok`` rows of its task, strategy and
     vehicle in ``rows`` (else of its task, else of all rows, else 1 s); ties keep the batch's order.
+
+    Args:
+        pending: the missions to run.
+        rows: the results file's rows, for the expected wall times.
+
+    Returns:
+        The jobs, each a list of specs in the batch's order.
     """
     groups: dict[tuple, list[MissionSpec]] = {}
     for spec in pending:
@@ -355,18 +423,40 @@ def run_batch(
     wait: bool = False,
     mix_versions: bool = False,
 ) -> list[dict]:
-    """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
+    """Run every mission not already done in the results file.
 
-    Missions whose rows in the file are errors are run again (``say``, if given, is told how
-    many, and what a repair of the file dropped). ``runner`` must be picklable (a module-level
-    function or a ``functools.partial`` of one) for the ``local`` and ``ray`` backends.
-    ``reuse_plumes``: run the missions that share a plume as one job and spin it up once (module docstring).
-    ``numba_threads``: each worker's numba threads (``local``: default the cores shared out among the
-    workers, at least one, :mod:`plumesim.evaluation._workers`; ``ray``: default one, a Ray task's CPU;
-    ``serial`` leaves this process's alone).
-    The results file is locked while the batch runs: held by another process, ResultsLockedError is
-    raised (``wait``: the batch waits for it). Rows of the file made under other software versions
-    raise MixedVersionsError before anything runs, unless ``mix_versions``.
+    Missions whose rows in the file are errors are run again. The results file is locked while
+    the batch runs.
+
+    Args:
+        specs: the batch's missions (:func:`expand_batch`).
+        results_path: the JSON-lines results file; rows are appended as missions finish.
+        runner: ``runner(spec) -> summary``, picklable (a module-level function or a
+            ``functools.partial`` of one) for the ``local`` and ``ray`` backends:
+            ``functools.partial(plumesim.mission.runners.mujoco_runner, make_env=tasks.load)``
+            or plumesim.mission.runners.kinematic_runner.
+        backend: one of :data:`BACKENDS`.
+        workers: the local pool's processes, or Ray's concurrent tasks; None for the CPU count.
+        address: the Ray cluster's address; None starts (or joins) a local Ray.
+        progress: show a progress bar.
+        say: told what happens (missions retried, what a repair of the file dropped); None is silent.
+        reuse_plumes: run the missions that share a plume as one job and spin it up once.
+        numba_threads: each worker's numba threads. ``local``: None shares the cores out among
+            the workers, at least one each; ``ray``: None is one, a Ray task's CPU; ``serial``
+            leaves this process's alone.
+        wait: wait for another process's lock on the results file instead of refusing.
+        mix_versions: accept rows of the file made under other software versions.
+
+    Returns:
+        Every row of the batch, one per mission, from the file.
+
+    Raises:
+        ValueError: an unknown backend.
+        plumesim.evaluation.results.ResultsFileError: the file is not a results file.
+        plumesim.evaluation.results.ResultsLockedError: another process holds the file (without ``wait``).
+        plumesim.evaluation.versions.MixedVersionsError: the file's rows were made under other
+            versions (without ``mix_versions``), before anything runs.
+        plumesim.evaluation.results.ResultsWriteError: a row could not be written (a full disk).
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")

@@ -14,7 +14,14 @@ __all__ = ["summary_markdown", "write_report", "paper_estimators_markdown"]
 
 
 def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
-    """The summary as a Markdown table."""
+    """The summary as a Markdown table.
+
+    Args:
+        summary: the rows of plumesim.evaluation.statistics.summarize.
+
+    Returns:
+        The table, one line per group.
+    """
     header = (
         "| task | strategy | vehicle | overrides | n | success | 95 % CI | mean error (m) | mean error of successes (m) "
         "| p90 error (m) | worst error (m) | far off (> 10 m) | radius coverage | mean t_declared (s) "
@@ -41,11 +48,21 @@ def summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
 
 
 def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence[str] = ()) -> list[Path]:
-    """The batch's summary as ``summary.md`` and ``summary.json`` and its plots, in ``out_dir``.
+    """Write a batch's report folder.
 
-    Plots: ``success_rate.png`` (per task and strategy, without overrides or, if every row has
+    The folder holds ``summary.md`` and ``summary.json``; ``estimators.md`` (section III.E's two
+    estimates) and ``paired.md`` (each strategy against ``dual``) where the rows allow them; the
+    plots ``success_rate.png`` (per task and strategy, without overrides or, if every row has
     some, all), ``distributions.png`` (error and time to declaration) and one
-    ``sweep_<parameter>.png`` per swept parameter.
+    ``sweep_<parameter>.png`` per swept parameter; and ``results.csv`` (and ``.parquet``).
+
+    Args:
+        rows: the batch's rows.
+        out_dir: the folder; made if missing.
+        sweeps: the swept parameters' paths, one figure each.
+
+    Returns:
+        The paths written.
     """
     from plumesim.atomic import write_json
     from plumesim.evaluation import plots, tables
@@ -69,7 +86,14 @@ def write_report(rows: Sequence[Mapping[str, Any]], out_dir, *, sweeps: Sequence
 
 
 def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
-    """:func:`paper_estimators` as a Markdown table."""
+    """Section III.E's two estimates as a Markdown table.
+
+    Args:
+        table: the rows of plumesim.evaluation.statistics.paper_estimators.
+
+    Returns:
+        The table.
+    """
     lines = [
         "| task | strategy | overrides | estimator (III.E) | success | mean error (m) | mean error of successes (m) | worst error (m) |",
         "| --- | --- | --- | --- | ---: | ---: | ---: | ---: |",
@@ -83,7 +107,14 @@ def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
 
 
 def paired_times_markdown(table: Sequence[Mapping[str, Any]]) -> str:
-    """:func:`~plumesim.evaluation.statistics.paired_times` as a Markdown table."""
+    """Each strategy against a baseline, seed by seed, as a Markdown table.
+
+    Args:
+        table: the rows of :func:`~plumesim.evaluation.statistics.paired_times`.
+
+    Returns:
+        The table.
+    """
     lines = [
         "| task | strategy | baseline | seeds | both declared | mean t_declared (s) | baseline's (s) | ratio "
         "| only it succeeded | only the baseline succeeded |",

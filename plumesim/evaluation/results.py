@@ -56,7 +56,12 @@ class ResultsWriteError(OSError):
 
 
 class ResultsLockedError(ResultsFileError):
-    """The results file is being written by another batch (its process id in :attr:`pid`)."""
+    """The results file is being written by another batch.
+
+    Args:
+        path: the results file.
+        pid: the holder's process id, as its lock file says.
+    """
 
     def __init__(self, path, pid: str):
         self.path, self.pid = Path(path), pid
@@ -168,13 +173,19 @@ def _fields():
 
 
 def row_problem(row) -> str | None:
-    """Why ``row`` is not a mission row as a batch writes it, in words (None if it is one).
+    """Why a row is not a mission row as a batch writes it.
 
     A row is a JSON object with a string ``key``, a known ``task`` (any name where the row holds a
-    ``scenario`` of its own) and ``strategy``, an integer
-    ``seed`` in [0, SEED_MAX] and a ``status`` of 'ok' or 'error'; its other known fields, where
-    not null, have their types (a number for ``error_m``, [x, y] for ``source_estimate``, ...),
-    and no number in it is NaN or infinite.
+    ``scenario`` of its own) and ``strategy``, an integer ``seed`` in [0, SEED_MAX] and a
+    ``status`` of 'ok' or 'error'. Its other known fields, where not null, have their types (a
+    number for ``error_m``, [x, y] for ``source_estimate``, ...), and no number in it is NaN or
+    infinite.
+
+    Args:
+        row: a decoded JSON line.
+
+    Returns:
+        The reason in words; None when it is a row.
     """
     missing = [f for f in _ROW_FIELDS if not isinstance(row, dict) or f not in row]
     if missing or not isinstance(row["key"], str):
@@ -200,6 +211,13 @@ class ResultsFile:
     does (``{"key":``) and is not JSON; any other line that is not a row (:func:`row_problem`),
     bytes that are not UTF-8 text, or a file that is no regular file raise
     :class:`ResultsFileError` naming the line: the file is left as it is (it may not be ours).
+
+    Args:
+        path: the file; it need not exist yet.
+        repair: write a repair back to the file; False only reads.
+
+    Raises:
+        ResultsFileError: the file is not a results file, naming the line.
     """
 
     def __init__(self, path: str | os.PathLike, *, repair: bool = True):
@@ -259,10 +277,18 @@ class ResultsFile:
 
     @property
     def failed_keys(self) -> set[str]:
+        """The missions whose latest row is an error: a rerun retries them."""
         return {key for key, row in self._rows.items() if row.get("status") != "ok"}
 
     def append(self, row: dict) -> None:
-        """Append ``row`` as one line, flushed and fsynced; a write that fails is cut back off (ResultsWriteError)."""
+        """Append a row as one line, flushed and fsynced.
+
+        Args:
+            row: a mission's row, with its ``key``.
+
+        Raises:
+            ResultsWriteError: the write failed; what was written of the line is cut back off.
+        """
         data = (json.dumps(row, separators=(",", ":"), default=json_default) + "\n").encode()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
@@ -299,11 +325,20 @@ def _cut_off(raw: bytes) -> bool:
 
 
 def read_rows(path: str | os.PathLike) -> dict[str, dict]:
-    """The rows of a results file by mission key (the last row of a key wins, as in :class:`ResultsFile`), read only.
+    """Read the rows of a results file by mission key; the file is not changed.
 
-    A line that is not a JSON object with a string ``key`` (or not text, or too long, or nested too
-    deep) raises :class:`ResultsFileError` naming the file and line; the fields are not checked
-    further (a comparison shows whatever they hold, NaN included).
+    The last row of a key wins, as in :class:`ResultsFile`. The fields are not checked further
+    than the key (a comparison shows whatever they hold, NaN included).
+
+    Args:
+        path: the results file.
+
+    Returns:
+        ``{key: row}``.
+
+    Raises:
+        ResultsFileError: a line that is not a JSON object with a string ``key`` (or not text,
+            too long, or nested too deep), naming the file and line.
     """
     rows: dict[str, dict] = {}
     for number, raw, _ in _open_regular(path):
@@ -328,11 +363,18 @@ def _same(a, b) -> bool:
 
 
 def compare_rows(a: dict[str, dict], b: dict[str, dict], *, ignore=("wall_time_s",)) -> list[str]:
-    """The differences between two batches' rows (by mission key; key order within a row does not count).
+    """The differences between two batches' rows, by mission key.
 
-    Fields in ``ignore`` (default the wall time, the one thing a rerun may change) are left out;
-    every other value must be equal, floats bit for bit (NaN equal to NaN). Returns one line per
-    difference, none if identical.
+    Every value must be equal, floats bit for bit (NaN equal to NaN); the order of the fields in a
+    row does not count.
+
+    Args:
+        a: the first batch's rows (:func:`read_rows`).
+        b: the second's.
+        ignore: fields left out; by default the wall time, the one thing a rerun may change.
+
+    Returns:
+        One line per difference; none when the batches are identical.
     """
     skip = set(ignore)
     out = [f"{k}: only in the first" for k in sorted(a.keys() - b.keys())]
@@ -358,8 +400,18 @@ def results_lock(path: str | os.PathLike, *, wait: bool = False, say=None):
     The lock is ``fcntl.flock`` on ``.<name>.lock`` beside the file, which holds the holder's
     process id while it is held and is removed when it is let go; the kernel releases the lock
     when the holder ends, however it ends (a SIGKILL leaves the file, not a lock: the next batch
-    takes it). Held by another process: :class:`ResultsLockedError`, or with ``wait`` block
-    until it is free (``say``, if given, is told once). Re-entrant in one process.
+    takes it). Re-entrant in one process.
+
+    Args:
+        path: the results file.
+        wait: block until another process's lock is free, instead of refusing.
+        say: told once that the batch waits; None is silent.
+
+    Yields:
+        None, while the lock is held.
+
+    Raises:
+        ResultsLockedError: another process holds the lock (without ``wait``).
     """
     path = Path(path)
     lock_path = path.with_name(f".{path.name}.lock")

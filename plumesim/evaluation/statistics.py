@@ -15,7 +15,19 @@ __all__ = ["FAR_OFF_M", "wilson_interval", "summarize", "paper_estimators"]
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (Wilson 1927); ``(0, 1)`` when ``n`` is 0."""
+    """The Wilson score interval of a binomial proportion (Wilson 1927).
+
+    Args:
+        successes: the successes.
+        n: the trials.
+        confidence: the interval's confidence level.
+
+    Returns:
+        ``(low, high)``; ``(0, 1)`` when ``n`` is 0.
+
+    Raises:
+        ValueError: unless ``0 <= successes <= n``.
+    """
     if n < 0 or not 0 <= successes <= n:
         raise ValueError(f"successes = {successes}, n = {n}: need 0 <= successes <= n")
     if n == 0:
@@ -45,13 +57,20 @@ FAR_OFF_M = 10.0
 
 
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
-    """Per task, strategy, vehicle and override set: success rate with its 95 % Wilson interval,
-    mean, median, 90th-percentile and worst localisation error and mean time to declaration (over
-    declared missions), the mean error over the successes, the declarations farther than
-    ``FAR_OFF_M`` (``far_off``), the share of stated radii that hold the true source
-    (``radius_coverage``, None where no radius is stated), mean time to the first detection (over
-    missions with one; these None when there are none), and the count of missions that failed
-    with an error (not counted in ``n``)."""
+    """Summarise a batch per task, strategy, vehicle and override set.
+
+    Args:
+        rows: the batch's rows.
+
+    Returns:
+        One dict per group, in the registry's task order: the success rate with its 95 % Wilson
+        interval; the mean, median, 90th-percentile and worst localisation error and the mean
+        time to declaration (over declared missions); the mean error over the successes; the
+        declarations farther than :data:`FAR_OFF_M` (``far_off``); the share of stated radii that
+        hold the true source (``radius_coverage``, None where no radius is stated); the mean time
+        to the first detection (over missions with one); the mean path length; and the count of
+        missions that failed with an error (not counted in ``n``). A figure over no missions is None.
+    """
     groups: dict[tuple, list] = defaultdict(list)
     for row in rows:
         overrides = tuple(sorted((row.get("overrides") or {}).items()))
@@ -101,12 +120,20 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
 
 
 def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
-    """Section III.E's two source estimates recomputed from each declaration's evidence, per task and strategy.
+    """Section III.E's two source estimates recomputed from each declaration's evidence.
 
     Every declared row whose evidence holds the declaring LCDP-S and CL_dir (the ``dual`` and
-    ``dual_robust`` strategies) is re-estimated with each of ``SOURCE_ESTIMATORS`` (eq. 5-6 and
-    the most-left LCDP-S): the declaration's timing is the rule's, only the estimate differs, so
-    both are measured on the same missions without flying them again.
+    ``dual_robust`` strategies) is re-estimated with each of
+    plumesim.planner.estimation.SOURCE_ESTIMATORS (eq. 5-6, and the most-left LCDP-S). The
+    declaration's timing is the rule's; only the estimate differs, so both are measured on the
+    same missions without flying them again.
+
+    Args:
+        rows: the batch's rows.
+
+    Returns:
+        One dict per task, strategy, override set and estimator: the missions, the declared, the
+        successes, the mean error, the mean error of the successes and the worst error.
     """
     from plumesim.planner.estimation import SOURCE_ESTIMATORS
 
@@ -136,9 +163,16 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
 
 
 def paired_times(rows: Iterable[Mapping[str, Any]], baseline: str = "dual") -> list[dict]:
-    """Each strategy against ``baseline`` on the same tasks and seeds (no overrides): the seeds both
-    declared, the mean time to declaration of each over those, their ratio, and the seeds each
-    succeeded on that the other did not."""
+    """Each strategy against a baseline on the same tasks and seeds (rows without overrides).
+
+    Args:
+        rows: the batch's rows.
+        baseline: the strategy compared against.
+
+    Returns:
+        One dict per task and strategy: the seeds both declared, the mean time to declaration of
+        each over those and their ratio, and the seeds each succeeded on that the other did not.
+    """
     plain = [r for r in rows if r.get("status") == "ok" and not r.get("overrides")]
     base = {(r["task"], r["seed"]): r for r in plain if r["strategy"] == baseline}
     groups: dict[tuple, list] = defaultdict(list)

@@ -112,7 +112,14 @@ _PREFIXES = tuple((name, unit) for name, unit, _ in COLUMNS if name.endswith("."
 
 
 def column_unit(name: str) -> str | None:
-    """The documented unit of column ``name`` (None for a column :data:`COLUMNS` does not list)."""
+    """The documented unit of a column.
+
+    Args:
+        name: the column's (dotted) name.
+
+    Returns:
+        Its unit; None for a column :data:`COLUMNS` does not list.
+    """
     if name in _EXACT:
         return _EXACT[name]
     for prefix, unit in _PREFIXES:
@@ -131,7 +138,15 @@ def _scalar(value):
 
 
 def flatten_row(row: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """``row`` with nested dicts flattened to dotted keys and lists as JSON strings (scalars kept)."""
+    """A row with nested dicts flattened to dotted keys and lists as JSON strings; scalars are kept.
+
+    Args:
+        row: a mission row.
+        prefix: put before every key (the nested dict's path and a dot).
+
+    Returns:
+        The flat row.
+    """
     out: dict[str, Any] = {}
     for key, value in row.items():
         name = f"{prefix}{key}"
@@ -143,7 +158,14 @@ def flatten_row(row: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def results_table(rows: Iterable[Mapping[str, Any]]) -> tuple[list[str], list[dict[str, Any]]]:
-    """(columns, flat rows): every key of every row, in the order they first appear."""
+    """The rows as one table.
+
+    Args:
+        rows: mission rows.
+
+    Returns:
+        ``(columns, flat rows)``: every key of every flattened row, in the order they first appear.
+    """
     flat = [flatten_row(r) for r in rows]
     columns: dict[str, None] = {}
     for r in flat:
@@ -162,7 +184,15 @@ def _csv_cell(value) -> str:
 
 
 def write_results_csv(rows: Iterable[Mapping[str, Any]], path) -> Path:
-    """The rows as CSV (standard library only), atomically: a header of the columns, one line per mission."""
+    """Write rows as CSV (standard library only), atomically: a header of the columns, one line per mission.
+
+    Args:
+        rows: mission rows.
+        path: the file to write.
+
+    Returns:
+        The path written.
+    """
     columns, flat = results_table(rows)
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="") as fh:
@@ -200,7 +230,18 @@ def _write_parquet(pa, pq, fields, arrays, path, metadata: Mapping[str, str] | N
 
 
 def write_results_parquet(rows: Iterable[Mapping[str, Any]], path) -> Path:
-    """The rows as Parquet (needs pyarrow), atomically; each field's unit in its metadata."""
+    """Write rows as Parquet, atomically; each field's unit in its metadata. Needs pyarrow.
+
+    Args:
+        rows: mission rows.
+        path: the file to write.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ImportError: pyarrow is not installed.
+    """
     pa, pq = _pyarrow()
     columns, flat = results_table(rows)
     pairs = [_arrow_column(pa, c, [r.get(c) for r in flat]) for c in columns]
@@ -208,8 +249,15 @@ def write_results_parquet(rows: Iterable[Mapping[str, Any]], path) -> Path:
 
 
 def write_results_tables(rows: Sequence[Mapping[str, Any]], out_dir) -> list[Path]:
-    """``results.csv`` in ``out_dir``, and ``results.parquet`` where pyarrow is installed (else a
-    warning says it was skipped and why); returns the paths written."""
+    """Write ``results.csv``, and ``results.parquet`` where pyarrow is installed (else a warning says why not).
+
+    Args:
+        rows: mission rows.
+        out_dir: the folder.
+
+    Returns:
+        The paths written.
+    """
     out_dir = Path(out_dir)
     paths = [write_results_csv(rows, out_dir / "results.csv")]
     try:
@@ -221,8 +269,20 @@ def write_results_tables(rows: Sequence[Mapping[str, Any]], out_dir) -> list[Pat
 
 # ------------------------------------------------------------------------------ mission logs
 def mission_steps(source) -> tuple[dict[str, np.ndarray], dict[str, Any] | None]:
-    """The per-step columns of a mission log and its summary: ``source`` is a ``MissionRecorder``,
-    the dict of ``mission_log.load_npz`` or the path of a ``mission.npz``."""
+    """The per-step columns of a mission log, and its summary.
+
+    Args:
+        source: a plumesim.mission.log.MissionRecorder, the dict of
+            plumesim.mission.log.load_npz, or the path of a ``mission.npz``.
+
+    Returns:
+        ``(columns, summary)``: one array per column (2-D arrays split into one column each), and
+        the summary (None where the source has none).
+
+    Raises:
+        TypeError: a source of another kind.
+        ValueError: arrays of more than two dimensions or of different lengths.
+    """
     from plumesim.mission.log import MissionRecorder, load_npz
 
     if isinstance(source, MissionRecorder):
@@ -261,8 +321,20 @@ def mission_steps(source) -> tuple[dict[str, np.ndarray], dict[str, Any] | None]
 
 
 def write_mission_parquet(source, path) -> Path:
-    """A mission log (see :func:`mission_steps`) as Parquet, one row per control step (needs pyarrow);
-    the mission summary is the file's metadata (``b"summary"``, JSON), each field's unit its own."""
+    """Write a mission log as Parquet, one row per control step. Needs pyarrow.
+
+    The mission summary is the file's metadata (``b"summary"``, JSON); each field's unit is its own.
+
+    Args:
+        source: as for :func:`mission_steps`.
+        path: the file to write.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ImportError: pyarrow is not installed.
+    """
     pa, pq = _pyarrow()
     columns, summary = mission_steps(source)
     fields, arrays = [], []

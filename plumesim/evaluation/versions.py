@@ -56,8 +56,15 @@ def version_record() -> dict[str, str | None]:
 
 
 def git_commit(root: Path) -> str | None:
-    """The commit checked out at ``root`` (read from ``root/.git``: a folder, or a worktree's file), with
-    ``-dirty`` when git says tracked files have changes; None where ``root`` is no checkout."""
+    """The commit checked out at a folder, read from its ``.git`` (a folder, or a worktree's file).
+
+    Args:
+        root: the checkout's folder.
+
+    Returns:
+        The commit, with ``-dirty`` when git says tracked files have changes; None where ``root``
+        is no checkout.
+    """
     dot_git = root / ".git"
     try:
         if dot_git.is_file():  # a worktree or a submodule: "gitdir: <path>"
@@ -114,8 +121,15 @@ def _where(label: str, n: int) -> str:
 
 
 def describe_mix(sources: Mapping[str, Iterable], fields: Iterable[str] = SOFTWARE_FIELDS) -> str | None:
-    """How the version records of ``sources`` (label -> the records of its rows: a dict, or None for a
-    row without one) differ in ``fields``, in one line; None where they agree (or none has a record)."""
+    """How the version records of several sources differ, in one line.
+
+    Args:
+        sources: label -> the records of its rows (a dict, or None for a row without one).
+        fields: the record's fields compared.
+
+    Returns:
+        The differences; None where they agree (or none has a record).
+    """
     sources = {label: list(records) for label, records in sources.items()}
     unrecorded = {label: sum(not isinstance(r, dict) for r in records) for label, records in sources.items()}
     recorded = {label: [r for r in records if isinstance(r, dict)] for label, records in sources.items()}
@@ -134,8 +148,16 @@ def describe_mix(sources: Mapping[str, Iterable], fields: Iterable[str] = SOFTWA
 
 
 def check_versions(sources: Mapping[str, Iterable], *, mix: bool = False, say: Callable[[str], None] | None = None) -> None:
-    """Refuse to mix rows made under other software versions (:class:`MixedVersionsError`, one line)
-    unless ``mix``; ``say`` (if given) is told of a mix allowed and of rows made on other CPUs."""
+    """Refuse to mix rows made under other software versions.
+
+    Args:
+        sources: label -> the version records of its rows (:func:`describe_mix`).
+        mix: allow the mix.
+        say: told of a mix allowed and of rows made on other CPUs; None is silent.
+
+    Raises:
+        MixedVersionsError: the software versions differ (without ``mix``), in one line.
+    """
     sources = {label: list(records) for label, records in sources.items()}
     software = describe_mix(sources, SOFTWARE_FIELDS)
     if software and not mix:
