@@ -57,6 +57,11 @@ class ConfigError(ValueError):
 
     The message always names the field, the value and what is allowed, e.g.
     ``PlumeConfig.release_rate = -1.0: must be > 0``.
+
+    Args:
+        field: the field's dotted name (``PlumeConfig.release_rate``).
+        value: the value refused.
+        allowed: what is allowed, in words (``must be > 0``).
     """
 
     def __init__(self, field: str, value: Any, allowed: str):
@@ -67,7 +72,14 @@ class ConfigError(ValueError):
 
 
 def short_repr(value: Any) -> str:
-    """``repr(value)`` for a message: a long one cut to its first and last 40 characters."""
+    """``repr(value)`` for a message: a long one cut to its first and last 40 characters.
+
+    Args:
+        value: anything.
+
+    Returns:
+        The text.
+    """
     try:
         text = repr(value)
     except ValueError:  # an integer of more digits than Python converts
@@ -80,18 +92,37 @@ _ASCII_DECIMAL = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?|
 
 
 def ascii_number(text: str, kind: type = float):
-    """``text`` as an ``int`` or ``float`` written in ASCII decimal digits only (``12``, ``-0.5``, ``1e3``; for a
-    float also ``nan`` and ``inf``, which bounds then refuse); ValueError for anything else that Python
-    would take: other scripts' digits (``٣``, full-width ``３``), ``1_000``, surrounding spaces."""
+    """A number written in ASCII decimal digits only: ``12``, ``-0.5``, ``1e3``.
+
+    For a float ``nan`` and ``inf`` are taken too (bounds then refuse them).
+
+    Args:
+        text: the number as written.
+        kind: ``int`` or ``float``.
+
+    Returns:
+        The number.
+
+    Raises:
+        ValueError: anything else that Python would take: other scripts' digits (``٣``,
+            full-width ``３``), ``1_000``, surrounding spaces.
+    """
     if not isinstance(text, str) or not (_ASCII_INTEGER if kind is int else _ASCII_DECIMAL).fullmatch(text):
         raise ValueError(f"{text!r} is not an ASCII decimal number")
     return kind(text)
 
 
 def config(cls):
-    """Decorator: a frozen, keyword-only dataclass that validates itself on creation.
+    """Make a class a config: a frozen, keyword-only dataclass that validates itself on creation.
 
-    The class defines ``validate(self)``; it is called from ``__post_init__``.
+    The class defines ``validate(self)``; it is called from ``__post_init__``, so an invalid
+    config never exists (docs/design.md, "Configuration").
+
+    Args:
+        cls: the class, its fields annotated, each with a docstring under it.
+
+    Returns:
+        The dataclass.
     """
     user_post_init = getattr(cls, "__post_init__", None)
 
@@ -107,12 +138,30 @@ def config(cls):
 
 
 def field_name(owner: Any, field: str) -> str:
+    """The dotted name of a field, for a message.
+
+    Args:
+        owner: the config, or the name of what holds the field.
+        field: the field's name.
+
+    Returns:
+        ``Owner.field``.
+    """
     cls = owner if isinstance(owner, str) else type(owner).__name__
     return f"{cls}.{field}"
 
 
 def check_finite(owner: Any, field: str, value: float) -> None:
-    """Raise unless ``value`` is a finite real number."""
+    """Raise unless ``value`` is a finite real number.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(field_name(owner, field), value, "must be a real number")
     if not math.isfinite(float(value)):
@@ -124,28 +173,64 @@ FEW = 8
 
 
 def all_finite(values: np.ndarray) -> bool:
-    """Whether every number of the float array ``values`` is finite (``np.isfinite(values).all()``): for a
-    few (a sensor pair's points, an action) on plain floats, several times faster than the array test."""
+    """Whether every number of a float array is finite, as ``np.isfinite(values).all()``.
+
+    A few numbers (a sensor pair's points, an action) are tested as plain floats, several times
+    faster than the array test.
+
+    Args:
+        values: a float array.
+
+    Returns:
+        True when every number is finite.
+    """
     if values.size <= FEW:
         return all(map(math.isfinite, values.ravel().tolist()))
     return bool(np.isfinite(values).all())
 
 
 def check_positive(owner: Any, field: str, value: float) -> None:
-    """Raise unless ``value`` is finite and > 0."""
+    """Raise unless ``value`` is finite and > 0.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     check_finite(owner, field, value)
     if not value > 0:
         raise ConfigError(field_name(owner, field), value, "must be > 0")
 
 
 def check_bool(owner: Any, field: str, value: Any) -> None:
-    """Raise unless ``value`` is True or False (not 0, 1 or a string)."""
+    """Raise unless ``value`` is True or False (not 0, 1 or a string).
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     if not isinstance(value, bool):
         raise ConfigError(field_name(owner, field), value, "must be True or False")
 
 
 def check_nonnegative(owner: Any, field: str, value: float) -> None:
-    """Raise unless ``value`` is finite and >= 0."""
+    """Raise unless ``value`` is finite and >= 0.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     check_finite(owner, field, value)
     if not value >= 0:
         raise ConfigError(field_name(owner, field), value, "must be >= 0")
@@ -161,7 +246,20 @@ def check_range(
     low_open: bool = False,
     high_open: bool = False,
 ) -> None:
-    """Raise unless ``low <= value <= high`` (open ends where asked)."""
+    """Raise unless ``low <= value <= high`` (open ends where asked).
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+        low: the lower bound; None for none.
+        high: the upper bound; None for none.
+        low_open: exclude ``low`` itself.
+        high_open: exclude ``high`` itself.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     check_finite(owner, field, value)
     lo_ok = low is None or (value > low if low_open else value >= low)
     hi_ok = high is None or (value < high if high_open else value <= high)
@@ -174,7 +272,18 @@ def check_range(
 
 
 def check_int(owner: Any, field: str, value: int, low: int | None = None, high: int | None = None) -> None:
-    """Raise unless ``value`` is an integer in ``[low, high]``."""
+    """Raise unless ``value`` is an integer in ``[low, high]``.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+        low: the lower bound; None for none.
+        high: the upper bound; None for none.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise ConfigError(field_name(owner, field), value, "must be an integer")
     if (low is not None and value < low) or (high is not None and value > high):
@@ -184,7 +293,18 @@ def check_int(owner: Any, field: str, value: int, low: int | None = None, high: 
 
 
 def check_vector(owner: Any, field: str, value: Iterable[float], length: int, *, nonnegative: bool = False) -> None:
-    """Raise unless ``value`` is a sequence of ``length`` finite numbers (>= 0 if asked)."""
+    """Raise unless ``value`` is a sequence of ``length`` finite numbers (>= 0 if asked).
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+        length: how many numbers.
+        nonnegative: each must be >= 0 too.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -198,7 +318,16 @@ def check_vector(owner: Any, field: str, value: Iterable[float], length: int, *,
 
 
 def check_seed(owner: Any, field: str, value: Any) -> None:
-    """Raise unless ``value`` is an integer seed in ``[0, SEED_MAX]``."""
+    """Raise unless ``value`` is an integer seed in ``[0, SEED_MAX]``.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise ConfigError(field_name(owner, field), value, f"must be an integer seed in [0, {SEED_MAX}]")
     if not 0 <= int(value) <= SEED_MAX:
@@ -223,14 +352,33 @@ def check_seed_argument(owner: Any, name: str, value: Any) -> None:
 
 
 def check_interval(owner: Any, field: str, value: tuple[float, float]) -> None:
-    """Raise unless ``value`` is ``(low, high)`` with finite ``low < high``."""
+    """Raise unless ``value`` is ``(low, high)`` with finite ``low < high``.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     check_vector(owner, field, value, 2)
     if not value[0] < value[1]:
         raise ConfigError(field_name(owner, field), value, "must be (low, high) with low < high")
 
 
 def check_choice(owner: Any, field: str, value: Any, choices: Iterable[Any]) -> None:
-    """Raise unless ``value`` is one of ``choices``."""
+    """Raise unless ``value`` is one of ``choices``.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+        choices: the values allowed.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     choices = tuple(choices)
     if value not in choices:
         raise ConfigError(field_name(owner, field), value, f"must be one of {', '.join(map(repr, choices))}")
@@ -242,7 +390,18 @@ def check_choice(owner: Any, field: str, value: Any, choices: Iterable[Any]) -> 
 
 
 def check_pair_tuple(owner: Any, field: str, value: Any, length: int, names: str) -> None:
-    """Raise unless ``value`` is ``length`` (low, high) intervals with low < high, one per axis in ``names``."""
+    """Raise unless ``value`` is ``length`` (low, high) intervals with low < high, one per axis in ``names``.
+
+    Args:
+        owner: the config, or the name of what holds the field, named in the error.
+        field: the field's name.
+        value: the value checked.
+        length: how many intervals.
+        names: one letter per axis (``"xyz"``), named in the error.
+
+    Raises:
+        ConfigError: naming the field, the value and what is allowed.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -113,6 +113,12 @@ class MeanderingFlowConfig:
 
         Corner perturbations of 0.084 m/s (standard deviation) with a 140 s integral time scale
         on a 0.5 m/s mean current: the centreline swings by tens of metres over 400 m, slowly.
+
+        Args:
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
         """
         return cls(**{**_MEANDER, **overrides})
 
@@ -122,12 +128,29 @@ class MeanderingFlowConfig:
 
         Corner perturbations of 0.14 m/s with a 25 s integral time scale: the plume's location
         and shape change within the time the vehicle crosses it.
+
+        Args:
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
         """
         return cls(**{**_DYNAMIC, **overrides})
 
     @classmethod
     def preset(cls, name: str, **overrides) -> "MeanderingFlowConfig":
-        """The preset called ``name`` (``'meander'`` or ``'dynamic'``)."""
+        """A preset by name.
+
+        Args:
+            name: ``'meander'`` or ``'dynamic'``.
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
+
+        Raises:
+            ConfigError: an unknown preset.
+        """
         check_choice(cls.__name__, "preset", name, ("meander", "dynamic"))
         return getattr(cls, name)(**overrides)
 

@@ -50,7 +50,14 @@ _PROBE_XML = '<mujoco><worldbody><geom type="sphere" size="1"/></worldbody></muj
 
 
 class RenderBackendError(RuntimeError):
-    """The OpenGL backend named by MUJOCO_GL could not give MuJoCo an off-screen context."""
+    """The OpenGL backend named by MUJOCO_GL could not give MuJoCo an off-screen context.
+
+    Its message says why and lists the alternatives.
+
+    Args:
+        backend: the value of MUJOCO_GL.
+        reason: why it did not start, in one line.
+    """
 
     def __init__(self, backend: str, reason: str):
         self.backend = backend
@@ -81,14 +88,25 @@ class GLInfo:
         return any(s in name for s in SOFTWARE_RENDERERS)
 
     def describe(self) -> str:
+        """The backend and the OpenGL that draws, in one line.
+
+        Returns:
+            The line.
+        """
         kind = "software rendering on the CPU" if self.software else "hardware rendering"
         return f"MUJOCO_GL={self.backend}: GL_RENDERER {self.renderer!r}, GL_VERSION {self.version!r} ({kind})"
 
 
 def select_backend(default: str = DEFAULT_BACKEND) -> str:
-    """Set ``MUJOCO_GL`` to ``default`` unless the user chose a backend; returns the backend to be used.
+    """Set ``MUJOCO_GL`` unless the user chose a backend.
 
     Call it before MuJoCo is imported (MuJoCo reads the variable once, on import).
+
+    Args:
+        default: the backend set where ``MUJOCO_GL`` is not.
+
+    Returns:
+        The backend to be used.
     """
     return os.environ.setdefault("MUJOCO_GL", default)
 
@@ -101,12 +119,21 @@ NO_RENDERING = ("disable", "disabled", "off", "false", "0")
 
 
 def check_backend_name(*, renders: bool = True) -> str:
-    """Raise :class:`RenderBackendError` unless MuJoCo and dm_control can be imported with ``MUJOCO_GL`` as set.
+    """Check that MuJoCo and dm_control can be imported with ``MUJOCO_GL`` as set.
 
     Imports nothing: it checks the value (dm_control takes it exactly, in lower case, so
     ``EGL`` or `` egl`` fails at import), and that ``egl`` / ``osmesa`` find their library. It
-    does not start a context (:func:`probe_backend` does). ``renders=False`` (a script that never
-    renders) also accepts :data:`NO_RENDERING`; with ``renders=True`` those are refused.
+    does not start a context (:func:`probe_backend` does).
+
+    Args:
+        renders: the caller renders; False (a script that never renders) also accepts
+            :data:`NO_RENDERING`.
+
+    Returns:
+        The backend, ``"glfw"`` where ``MUJOCO_GL`` is not set.
+
+    Raises:
+        RenderBackendError: a value they do not accept, or a backend whose library is missing.
     """
     raw = os.environ.get("MUJOCO_GL")
     if raw is None:
@@ -127,7 +154,11 @@ def check_backend_name(*, renders: bool = True) -> str:
 
 
 def current_backend() -> str:
-    """The backend MuJoCo uses in this process ('' reads as MuJoCo's default, glfw)."""
+    """The backend MuJoCo uses in this process.
+
+    Returns:
+        ``MUJOCO_GL`` in lower case; an empty one reads as MuJoCo's default, ``"glfw"``.
+    """
     return os.environ.get("MUJOCO_GL", "").strip().lower() or "glfw"
 
 
@@ -145,11 +176,15 @@ def _reason(backend: str, exc: BaseException) -> str:
 
 
 def import_renderers() -> None:
-    """Import MuJoCo (and so its OpenGL module) and dm_control's, or raise :class:`RenderBackendError`.
+    """Import MuJoCo (and so its OpenGL module) and dm_control's.
 
-    Starts no backend: dm_control's is deferred to its first frame (:func:`defer_dm_control_rendering`),
-    MuJoCo's starts when a renderer is made. A script that builds dm_control tasks calls this
-    before importing them, so that a value MuJoCo refuses on import is told in one line.
+    Starts no backend: dm_control's is deferred to its first frame
+    (plumesim.deferred_gl.defer_dm_control_rendering), MuJoCo's starts when a renderer is made. A
+    script that builds dm_control tasks calls this before importing them, so that a value MuJoCo
+    refuses on import is told in one line.
+
+    Raises:
+        RenderBackendError: the import failed, saying why.
     """
     _import_mujoco()
     backend = current_backend()
@@ -169,10 +204,22 @@ def _import_mujoco():
 
 
 def open_renderer(model, width_px: int, height_px: int, *, max_geom: int = 10_000):
-    """A ``mujoco.Renderer`` of ``model`` at ``width_px`` x ``height_px``, or a :class:`RenderBackendError`.
+    """Open a ``mujoco.Renderer`` of a model.
 
-    ``model``'s off-screen buffer (``vis.global_.offwidth/offheight``) must hold the size; pass
-    a copy of a simulation's model to change it without touching the simulation.
+    Args:
+        model: the ``MjModel``; its off-screen buffer (``vis.global_.offwidth/offheight``) must
+            hold the size. Pass a copy of a simulation's model to change it without touching the
+            simulation.
+        width_px: the frame's width.
+        height_px: the frame's height.
+        max_geom: room for geoms in the scene.
+
+    Returns:
+        The renderer.
+
+    Raises:
+        ValueError: the size does not fit the model's off-screen buffer.
+        RenderBackendError: the backend cannot start, saying why.
     """
     mujoco = _import_mujoco()
     backend = current_backend()
@@ -188,7 +235,11 @@ def open_renderer(model, width_px: int, height_px: int, *, max_geom: int = 10_00
 
 
 def gl_strings() -> tuple[str, str, str]:
-    """(GL_VENDOR, GL_RENDERER, GL_VERSION) of the context current on this thread."""
+    """The strings of the OpenGL context current on this thread.
+
+    Returns:
+        ``(GL_VENDOR, GL_RENDERER, GL_VERSION)``.
+    """
     from OpenGL import GL
 
     def text(name) -> str:
@@ -202,7 +253,13 @@ def gl_strings() -> tuple[str, str, str]:
 def probe_backend() -> GLInfo:
     """Start the backend once on a one-sphere model, render a frame, and say which OpenGL drew it.
 
-    Raises :class:`RenderBackendError` when the backend cannot start (cached after success).
+    Cached after a success.
+
+    Returns:
+        The backend and its GL_VENDOR, GL_RENDERER and GL_VERSION.
+
+    Raises:
+        RenderBackendError: the backend cannot start.
     """
     mujoco = _import_mujoco()
     backend = current_backend()

@@ -88,8 +88,16 @@ def _frame_overview(model, corners) -> None:
 
 
 def layout(config: RenderConfig) -> list[Panel]:
-    """The panels of a frame: one view filling it, or the composite (overview square on the left,
-    chase above top-down on the right)."""
+    """The panels of a frame: one view filling it, or the composite.
+
+    The composite is the overview, square, on the left, and chase above top-down on the right.
+
+    Args:
+        config: the frame's size and view.
+
+    Returns:
+        The panels, each a view and its place in the frame (px).
+    """
     w, h = config.width_px, config.height_px
     if config.view != "composite":
         return [Panel(config.view, 0, 0, w, h)]
@@ -106,10 +114,21 @@ _NO_PLANNER_LOG = PlannerLog()
 
 
 def hud_state(env, time_step, policy: RenderedPolicy | None, *, speedup: float, title: str = "") -> HudState:
-    """The HUD's values for the environment's current state (true source distance included: the HUD is for people).
+    """The HUD's values for the environment's current state.
 
-    ``env.task`` is a :class:`~plumesim.render.interfaces.RenderedTask`; ``policy`` None is an agent
-    without a planner (the Gymnasium adapter's): no behaviour, no centreline.
+    The true source's distance is among them: the HUD is for people, not for the planner.
+
+    Args:
+        env: a ``tasks`` environment; ``env.task`` is a :class:`~plumesim.render.interfaces.RenderedTask`.
+        time_step: its last dm_env time step.
+        policy: the policy flying it; None for an agent without a planner (the Gymnasium
+            adapter's): no behaviour, no centreline.
+        speedup: simulated over video time, shown.
+        title: a line of text shown above the values.
+
+    Returns:
+        The HUD's state: time, behaviour, readings, detections, CL_dir, the distance to the source
+        and the declaration with its error.
     """
     task: RenderedTask = env.task
     obs = time_step.observation
@@ -143,8 +162,16 @@ def hud_state(env, time_step, policy: RenderedPolicy | None, *, speedup: float, 
 
 
 def scene_decorator(env, config: RenderConfig) -> SceneDecorator:
-    """The :class:`SceneDecorator` of an environment's mission: its true source, success radius,
-    sensing radius, depth and area (the frames' and the interactive viewer's, plumesim.render.viewer)."""
+    """The scene decoration of an environment's mission, for the frames and the interactive viewer.
+
+    Args:
+        env: a ``tasks`` environment.
+        config: what to draw.
+
+    Returns:
+        A :class:`SceneDecorator` with the mission's true source, success radius, sensing radius,
+        depth and area.
+    """
     task: RenderedTask = env.task
     scenario = task.scenario
     # The true source the task scores against (a user's plume field replaces the particles, not the source).
@@ -161,9 +188,15 @@ def scene_decorator(env, config: RenderConfig) -> SceneDecorator:
 class MissionRenderer:
     """Frames of a plume-tracing environment (see the module docstring).
 
+    A context manager: leaving the block closes its OpenGL contexts.
+
     Args:
         env: a ``tasks`` environment (reset or not: the renderer reads its physics at each frame).
-        config: what to draw and at what size.
+        config: what to draw and at what size; None for the default.
+
+    Raises:
+        plumesim.render.backend.RenderBackendError: the OpenGL backend of ``MUJOCO_GL`` cannot
+            start, saying why and what to try.
     """
 
     def __init__(self, env, config: RenderConfig | None = None):
@@ -209,7 +242,18 @@ class MissionRenderer:
         return m
 
     def render(self, env, policy: RenderedPolicy | None, trace: MissionTrace, *, hud: HudState | None = None) -> np.ndarray:
-        """One frame (height, width, 3) uint8 of the environment's current state; ``hud`` overlays the HUD."""
+        """Draw one frame of the environment's current state.
+
+        Args:
+            env: the environment the renderer was made for.
+            policy: the policy flying it (its planner's markers are drawn); None for an agent
+                without a planner.
+            trace: the mission's trail and detections so far.
+            hud: the HUD's values (:func:`hud_state`), overlaid; None for no HUD.
+
+        Returns:
+            The frame, a ``(height, width, 3)`` uint8 array.
+        """
         physics = env.physics
         cfg = self.config
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [p.view for p in self.panels])
@@ -234,6 +278,7 @@ class MissionRenderer:
         return frame
 
     def close(self) -> None:
+        """Free the OpenGL contexts; the renderer draws no more frames."""
         for r in self._renderers.values():
             r.close()
         self._renderers = {}

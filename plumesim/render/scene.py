@@ -118,12 +118,17 @@ def _splitmix64(x: np.ndarray) -> np.ndarray:
 def particle_keys(plume_time_s: float, ages_s: np.ndarray) -> np.ndarray:
     """A hash of each particle's release instant (plume time - age, to the microsecond), constant over its life.
 
-    ``plume_time_s`` is the clock at which ``ages_s`` hold (``LagrangianPlume.ages_time_s``,
-    which lags ``time`` between the plume's moves and while it is frozen).
-
     The plume's compaction moves particles around its arrays, so an index does not identify a
     particle from one frame to the next; its release instant does (release instants are uniform
     within a step, so two particles share one with probability ~1e-6 per step).
+
+    Args:
+        plume_time_s: the clock at which ``ages_s`` hold (``LagrangianPlume.ages_time_s``, which
+            lags ``time`` between the plume's moves and while it is frozen).
+        ages_s: the particles' ages (s).
+
+    Returns:
+        One uint64 key per particle.
     """
     release_us = np.rint((plume_time_s - np.asarray(ages_s, dtype=float)) * 1e6).astype(np.int64)
     return _splitmix64(release_us.view(np.uint64))
@@ -135,11 +140,19 @@ def plume_particle_keys(plume: ParticlePlume) -> np.ndarray:
 
 
 def stable_subsample(keys: np.ndarray, count: int, candidates: np.ndarray | None = None) -> np.ndarray:
-    """Indices of at most ``count`` particles: those of smallest key among ``candidates`` (all by default).
+    """A subsample of particles that stays the same from frame to frame.
 
-    The keys are uniform hashes, so this is a uniform random subsample that keeps the same
-    particles from frame to frame (and adds or drops a few as the candidates change): the plume
-    does not flicker between frames.
+    The keys are uniform hashes, so the particles of smallest key are a uniform random subsample
+    that keeps the same particles from frame to frame (and adds or drops a few as the candidates
+    change): the plume does not flicker between frames.
+
+    Args:
+        keys: the particles' keys (:func:`particle_keys`).
+        count: the most particles taken.
+        candidates: a mask of the particles to choose among; None for all.
+
+    Returns:
+        The indices of at most ``count`` particles, sorted.
     """
     idx = np.arange(len(keys)) if candidates is None else np.flatnonzero(candidates)
     if len(idx) <= count:
@@ -151,13 +164,31 @@ def stable_subsample(keys: np.ndarray, count: int, candidates: np.ndarray | None
 
 
 def colour_lut(name: str = "plasma", low: float = 0.25, n: int = 256) -> np.ndarray:
-    """(n, 4) float32 RGBA of the matplotlib colormap ``name`` from ``low`` to 1 (its dark end is lost in dark water)."""
+    """A matplotlib colormap from ``low`` to 1, as a lookup table (its dark end is lost in dark water).
+
+    Args:
+        name: the colormap.
+        low: where on the colormap the table starts.
+        n: the table's length.
+
+    Returns:
+        ``(n, 4)`` float32 RGBA.
+    """
     cmap = colormaps[name]
     return np.asarray(cmap(np.linspace(low, 1.0, n)), dtype=np.float32)
 
 
 def log_fraction(values: np.ndarray, low: float, high: float) -> np.ndarray:
-    """Where ``values`` fall on the log scale [low, high], in [0, 1] (0 also for values <= 0)."""
+    """Where values fall on a log scale.
+
+    Args:
+        values: the values.
+        low: the scale's bottom (> 0).
+        high: its top.
+
+    Returns:
+        Each value's place on [low, high], in [0, 1]; 0 also for values <= 0.
+    """
     v = np.maximum(np.asarray(values, dtype=float), low)
     return np.clip(np.log(v / low) / math.log(high / low), 0.0, 1.0)
 
@@ -198,7 +229,11 @@ class _Decimated:
 
 
 class MissionTrace:
-    """The trail (position and behaviour) and the detections of the mission so far, at bounded counts."""
+    """The trail (position and behaviour) and the detections of the mission so far, at bounded counts.
+
+    Args:
+        config: the trail's and the detections' spacing and counts; None for the default.
+    """
 
     def __init__(self, config: RenderConfig | None = None):
         cfg = config if config is not None else RenderConfig()
@@ -209,7 +244,14 @@ class MissionTrace:
         self.behaviour: str | None = None
 
     def record(self, position_xyz, heading_rad: float, behaviour: str | None, detected: bool) -> None:
-        """One control step: where the vehicle is, its heading, the behaviour it flies, whether a sensor detects."""
+        """Record one control step.
+
+        Args:
+            position_xyz: where the vehicle is (m).
+            heading_rad: its heading (rad).
+            behaviour: the behaviour it flies; None for none.
+            detected: whether a sensor detects.
+        """
         p = np.asarray(position_xyz, dtype=float)
         self.heading_rad = float(heading_rad)
         changed = behaviour != self.behaviour
@@ -222,23 +264,32 @@ class MissionTrace:
 
     @property
     def trail_xyz(self) -> np.ndarray:
+        """The trail's points, ``(n, 3)`` (m)."""
         return self._trail.points
 
     @property
     def trail_behaviours(self) -> list:
+        """The behaviour at each trail point."""
         return self._trail.labels
 
     @property
     def detections_xyz(self) -> np.ndarray:
+        """Where a sensor detected, ``(n, 3)`` (m)."""
         return self._detections.points
 
 
 def centreline_of(planner_log: PlannerLog) -> tuple[tuple[float, float], float] | None:
-    """The latest centreline estimate as (a point on it, CL_dir in rad), or None before the first.
+    """The latest centreline estimate of a planner's log.
 
     Eq. 3 fits the most recent ``n_points`` of L_T, so the line passes through their centroid
     (plumesim.planner.estimation.fit_centreline); CL_dir (eq. 4) is the planner's reference
     direction after the fit, which the log records.
+
+    Args:
+        planner_log: the planner's log.
+
+    Returns:
+        ``(a point on the line, CL_dir in rad)``; None before the first estimate.
     """
     estimates = planner_log.cl_estimates
     if not estimates:
@@ -266,7 +317,8 @@ class SceneDecorator:
         sensing_radius_m: the sensors' sensing sphere: a particle's colour is the concentration in it.
         depth_m: the mission depth, where the 2-D markers are drawn.
         area_xy: the operational area, outlined in the overview: ranges ((x0, x1), (y0, y1)) or its corners (n, 2).
-        seabed_z_m, surface_z_m: the ends of the source beacons.
+        seabed_z_m: the source beacon's lower end (m).
+        surface_z_m: its upper end (m).
     """
 
     def __init__(self, config: RenderConfig, *, source_xyz, success_radius_m: float, sensing_radius_m: float | None,
@@ -289,7 +341,13 @@ class SceneDecorator:
 
     # ------------------------------------------------------------------- particles
     def prepare_particles(self, plume, vehicle_xyz, views) -> None:
-        """Pick and colour this frame's particles once for the ``views`` to be decorated (call before :meth:`decorate`)."""
+        """Pick and colour this frame's particles once for the views to be decorated; call before :meth:`decorate`.
+
+        Args:
+            plume: the plume (its particles are drawn where it has them).
+            vehicle_xyz: the vehicle's position (m): the chase view draws the particles near it.
+            views: the views this frame will decorate.
+        """
         self._particles = {}
         if not self.config.draw_plume or not isinstance(plume, ParticlePlume):
             return
@@ -319,7 +377,15 @@ class SceneDecorator:
 
     # ------------------------------------------------------------------- the scene
     def decorate(self, scene, view: str, trace: MissionTrace, planner_log=None, declared_xy=None) -> None:
-        """Append this view's decorations to ``scene`` (right after ``mjv_updateScene``)."""
+        """Append a view's decorations to its scene, right after ``mjv_updateScene``.
+
+        Args:
+            scene: the view's ``mjvScene``.
+            view: the view's name (``"chase"``, ``"topdown"``, ``"overview"``, ...).
+            trace: the mission's trail and detections.
+            planner_log: the planner's log, whose markers are drawn; None for none.
+            declared_xy: the declared source; None before a declaration.
+        """
         style = self.styles[view]
         chosen = self._particles.get("local" if style.local_particles else "global")
         if chosen is not None:

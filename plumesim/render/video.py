@@ -35,7 +35,15 @@ _EPS_S = 1e-6
 
 
 def scheduled_frame_count(config: VideoConfig, end_s: float) -> int:
-    """How many scheduled frames a mission ending at ``end_s`` gets (the end hold not included)."""
+    """How many scheduled frames a mission gets, the end hold not included.
+
+    Args:
+        config: the video's schedule.
+        end_s: the mission's last simulated time (s).
+
+    Returns:
+        The number of frames due from ``start_s`` to the end of the mission or of the window.
+    """
     stop = end_s if config.duration_s is None else min(end_s, config.start_s + config.duration_s)
     if stop < config.start_s - _EPS_S:
         return 0
@@ -70,6 +78,11 @@ class VideoResult:
         return self.rendered / self.render_time_s if self.render_time_s > 0 else float("nan")
 
     def describe(self) -> str:
+        """What was made, in one line.
+
+        Returns:
+            The line.
+        """
         where = f"{self.path} ({self.size_bytes / 1e6:.1f} MB)" if self.path is not None else "no video file"
         return (
             f"{self.frames} frames in {self.wall_time_s:.1f} s of wall time: {where}, {self.width_px}x{self.height_px} "
@@ -90,6 +103,9 @@ class MissionVideo:
         progress: a tqdm progress bar on stderr.
         title: shown in the HUD (e.g. 'straight / dual / seed 0').
         sim_end_hint_s: the latest the mission can end (its time limit), for the progress bar's total.
+
+    Raises:
+        ValueError: a path that does not end in ``.mp4``, or neither a path nor ``frames_dir``.
     """
 
     def __init__(self, path=None, *, render_config: RenderConfig | None = None, video_config: VideoConfig | None = None,
@@ -124,7 +140,18 @@ class MissionVideo:
 
     # ----------------------------------------------------------------- the observer
     def __call__(self, env, time_step, policy) -> None:
-        """After reset and after every control step (``run_mission``'s ``on_step``)."""
+        """Record the step, and render every frame that falls due by its time (``run_mission``'s ``on_step``).
+
+        The first call opens the renderer and the encoder.
+
+        Args:
+            env: the mission's environment.
+            time_step: its last dm_env time step.
+            policy: the policy flying it (``last_output`` and its planner's log are drawn).
+
+        Raises:
+            plumesim.render.backend.RenderBackendError: the OpenGL backend cannot start.
+        """
         if self._done:
             return
         if self._renderer is None:
@@ -217,7 +244,15 @@ class MissionVideo:
 
     # --------------------------------------------------------------------- closing
     def close(self) -> VideoResult:
-        """Finish the file (rename it into place) and say what was made; idempotent."""
+        """Finish the file, renaming it into place, and say what was made; a second call returns the same.
+
+        Returns:
+            What was made: frames, times, the file's size and the GL renderer.
+
+        Raises:
+            RuntimeError: the video never saw a step.
+            NoFrameError: the mission ended before ``start_s``; nothing is left behind.
+        """
         if self._result is not None:
             return self._result
         if self._renderer is None:
@@ -276,8 +311,16 @@ class MissionVideo:
 
 
 def h264_writer(path, render_config: RenderConfig, video_config: VideoConfig):
-    """A started imageio-ffmpeg generator writing RGB frames of ``render_config``'s size to ``path``
-    as H.264 (``video_config``'s fps, crf and preset; yuv420p, moov atom first): ``send(frame)``, ``close()``."""
+    """Start an H.264 encoder of RGB frames (yuv420p, the moov atom first).
+
+    Args:
+        path: the file to write.
+        render_config: the frames' size.
+        video_config: the fps, crf and preset.
+
+    Returns:
+        A started imageio-ffmpeg generator: ``send(frame)``, then ``close()``.
+    """
     import imageio_ffmpeg
 
     writer = imageio_ffmpeg.write_frames(

@@ -68,7 +68,14 @@ KEY_C = ord("C")
 
 
 def display_available(environ=None) -> bool:
-    """True where a window can open: ``DISPLAY`` (X11) or ``WAYLAND_DISPLAY`` is set and not empty."""
+    """Whether a window can open: ``DISPLAY`` (X11) or ``WAYLAND_DISPLAY`` is set and not empty.
+
+    Args:
+        environ: the environment to read; None for ``os.environ``.
+
+    Returns:
+        True where a window can open.
+    """
     env = os.environ if environ is None else environ
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
@@ -83,6 +90,9 @@ class MissionScene:
             ``'tracking'`` (the chase style's markers, the particles near the vehicle at a size that
             reads from the tracking camera) and ``'viewer'`` (the whole plume's particle subsample,
             for the free camera). :attr:`style` may be changed between fills.
+
+    Raises:
+        ValueError: an unknown style.
     """
 
     def __init__(self, env, config: RenderConfig | None = None, style: str = "viewer"):
@@ -108,7 +118,12 @@ class MissionScene:
         self.trace = type(self.trace)(self.config)
 
     def record(self, time_step, policy=None) -> None:
-        """Add a control step's position, heading, behaviour and detection to the trail."""
+        """Add a control step's position, heading, behaviour and detection to the trail.
+
+        Args:
+            time_step: the step's dm_env time step.
+            policy: the policy flying (its ``behaviour``); None for none.
+        """
         obs = time_step.observation
         behaviour = getattr(policy, "behaviour", None)
         self.trace.record(
@@ -116,7 +131,16 @@ class MissionScene:
         )
 
     def fill(self, scene, env, policy=None) -> int:
-        """Replace ``scene``'s geoms by the mission's decorations (particles, trail, markers); returns their count."""
+        """Replace a scene's geoms by the mission's decorations: particles, trail, markers.
+
+        Args:
+            scene: the viewer's ``user_scn``.
+            env: the mission's environment.
+            policy: the policy flying (its planner's markers are drawn); None for none.
+
+        Returns:
+            The number of geoms written.
+        """
         scene.ngeom = 0
         physics = env.physics
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [self.style])
@@ -127,11 +151,20 @@ class MissionScene:
 
 
 def aim_camera(camera, model, name: str, position_xyz, heading_rad: float) -> None:
-    """Point the viewer's ``camera`` (an ``mjvCamera``) as the camera ``name`` of :data:`CAMERAS`.
+    """Point the viewer's camera as one of :data:`CAMERAS`.
 
-    ``'tracking'``: MuJoCo's tracking camera on the vehicle's body (``remus100``), from behind
-    along ``heading_rad`` and above; ``'chase'``, ``'topdown'``, ``'overview'``: the MJCF's fixed
-    cameras of those names; ``'free'``: the free camera, over the vehicle at ``position_xyz``.
+    Args:
+        camera: the viewer's ``mjvCamera``.
+        model: the ``MjModel``.
+        name: ``'tracking'`` (MuJoCo's tracking camera on the vehicle's body, ``remus100``, from
+            behind along ``heading_rad`` and above); ``'chase'``, ``'topdown'``, ``'overview'``
+            (the MJCF's fixed cameras of those names); ``'free'`` (the free camera, over the
+            vehicle).
+        position_xyz: the vehicle's position (m).
+        heading_rad: its heading (rad).
+
+    Raises:
+        ValueError: an unknown camera, or a model without the body or camera it names.
     """
     import mujoco
 
@@ -173,6 +206,11 @@ class HeadingFollower:
     camera by the change of a smoothed heading (a first-order lag of ``time_constant_s``
     simulated seconds: a zigzag's turns swing it gently), so an azimuth the user set with the
     mouse is kept as an offset.
+
+    Args:
+        heading_rad: the vehicle's heading at the start (rad).
+        time_s: the simulated time at the start (s).
+        time_constant_s: the smoothing's time constant (simulated s).
     """
 
     def __init__(self, heading_rad: float, time_s: float, time_constant_s: float = 4.0):
@@ -181,7 +219,13 @@ class HeadingFollower:
         self.time_constant_s = float(time_constant_s)
 
     def update(self, camera, heading_rad: float, time_s: float) -> None:
-        """Turn ``camera`` (its azimuth, degrees) by the smoothed heading's change since the last update."""
+        """Turn the camera by the smoothed heading's change since the last update.
+
+        Args:
+            camera: the ``mjvCamera`` (its azimuth, degrees).
+            heading_rad: the vehicle's heading now (rad).
+            time_s: the simulated time now (s).
+        """
         dt = max(float(time_s) - self.time_s, 0.0)
         error = math.remainder(float(heading_rad) - self.heading_rad, 2.0 * math.pi)
         turn = error * (1.0 - math.exp(-dt / self.time_constant_s))
@@ -196,6 +240,9 @@ class ViewerKeys:
     Args:
         paused: start paused.
         camera: the camera of :data:`CAMERAS` to start on; C moves to the next one.
+
+    Raises:
+        ValueError: an unknown camera.
     """
 
     def __init__(self, paused: bool = False, camera: str = "tracking"):
@@ -208,6 +255,11 @@ class ViewerKeys:
         self._camera_changed = True  # the first camera is to be set
 
     def __call__(self, keycode: int) -> None:
+        """Take a key press (the viewer's ``key_callback``).
+
+        Args:
+            keycode: the GLFW key code.
+        """
         if keycode == KEY_SPACE:
             self.paused = not self.paused
         elif keycode in (KEY_RIGHT, KEY_N):
@@ -219,17 +271,29 @@ class ViewerKeys:
             self._camera_changed = True
 
     def take_restart(self) -> bool:
-        """True once after R was pressed."""
+        """Whether R was pressed since the last call.
+
+        Returns:
+            True once after R was pressed.
+        """
         restart, self._restart = self._restart, False
         return restart
 
     def take_camera(self) -> str | None:
-        """The camera to switch to, once after C was pressed (and once at the start); else None."""
+        """The camera to switch to.
+
+        Returns:
+            The camera's name once after C was pressed (and once at the start); else None.
+        """
         changed, self._camera_changed = self._camera_changed, False
         return self.camera if changed else None
 
     def take_step(self) -> bool:
-        """Whether the loop should fly one control step now: always while running, once per key press while paused."""
+        """Whether the loop should fly one control step now.
+
+        Returns:
+            Always True while running; while paused, True once per key press.
+        """
         if not self.paused:
             self._steps = 0
             return True
@@ -256,6 +320,9 @@ class ViewerPace:
         draw_share: most fraction of the wall time spent drawing, in (0, 1].
         min_fps: least frames per wall second.
         clock: the wall clock (s), ``time.perf_counter`` by default.
+
+    Raises:
+        ValueError: a value out of range.
     """
 
     def __init__(self, speed: float, control_dt_s: float, *, max_fps: float = 30.0, draw_share: float = 0.5,
@@ -279,19 +346,34 @@ class ViewerPace:
         self.anchor(0.0)
 
     def anchor(self, sim_time_s: float) -> None:
-        """The mission is at ``sim_time_s`` now: its pace is counted from here."""
+        """Count the mission's pace from now.
+
+        Args:
+            sim_time_s: the mission's simulated time now (s).
+        """
         self._wall0 = self.clock()
         self._sim0 = float(sim_time_s)
 
     def target_s(self) -> float:
-        """Where the mission should be now (simulated s); infinite when unpaced."""
+        """Where the mission should be now.
+
+        Returns:
+            The simulated time (s); infinite when unpaced.
+        """
         if self.speed == 0:
             return math.inf
         return self._sim0 + self.speed * (self.clock() - self._wall0)
 
     def should_step(self, sim_time_s: float) -> bool:
-        """Fly another control step now: the mission is behind the clock and no frame is overdue
-        (unpaced: until the next frame is due)."""
+        """Whether to fly another control step now.
+
+        Args:
+            sim_time_s: the mission's simulated time (s).
+
+        Returns:
+            True while the mission is behind the clock and no frame is overdue (unpaced: until the
+            next frame is due).
+        """
         now = self.clock()
         if now >= self._latest_draw:
             return False
@@ -317,10 +399,19 @@ class ViewerPace:
         return flown
 
     def draw_due(self) -> bool:
+        """Whether a frame is due.
+
+        Returns:
+            True once the next frame's time has come.
+        """
         return self.clock() >= self._next_draw
 
     def drew(self, started_s: float) -> None:
-        """A frame was drawn from ``started_s`` (the clock when drawing began) until now."""
+        """Note a frame drawn from ``started_s`` until now; the next is due after it, as the pace says.
+
+        Args:
+            started_s: the clock when drawing began (s).
+        """
         now = self.clock()
         cost = max(now - started_s, 0.0)
         self.frames += 1
@@ -329,7 +420,14 @@ class ViewerPace:
         self._latest_draw = now + 1.0 / self.min_fps
 
     def wait_s(self, sim_time_s: float) -> float:
-        """How long the loop may sleep before a step or a frame falls due (s, at most 50 ms)."""
+        """How long the loop may sleep before a step or a frame falls due.
+
+        Args:
+            sim_time_s: the mission's simulated time (s).
+
+        Returns:
+            The time (s), at most 50 ms.
+        """
         now = self.clock()
         until = self._next_draw - now
         if self.speed > 0:
@@ -337,6 +435,13 @@ class ViewerPace:
         return min(max(until, 0.0), 0.05)
 
     def achieved_speed(self, sim_time_s: float) -> float:
-        """Simulated seconds per wall second since the last :meth:`anchor`."""
+        """The pace the mission kept since the last :meth:`anchor`.
+
+        Args:
+            sim_time_s: the mission's simulated time now (s).
+
+        Returns:
+            Simulated seconds per wall second.
+        """
         wall = self.clock() - self._wall0
         return (float(sim_time_s) - self._sim0) / wall if wall > 0 else 0.0
