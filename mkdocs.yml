@@ -90,6 +90,7 @@ nav:
       - Planners: reference/planner.md
       - Fields: reference/fields.md
       - Batches: reference/evaluation.md
+      - Rendering: reference/render.md
       - Configs: reference/configs.md
   - Validation: validation.md
   - Results: results.md
