@@ -1,37 +1,23 @@
 """Gymnasium adapter of the plume-tracing tasks (extra ``gym``: ``pip install plumesim[gym]``).
 
-``import plumesim.gym`` registers one Gymnasium id per task of the ``tasks`` domain:
-``plumesim/Straight-v0``, ``plumesim/Meander-v0``, ``plumesim/Dynamic-v0`` and
-``plumesim/DynamicStrong-v0`` (:data:`GYM_IDS`); ``gymnasium.make(id, render_mode="rgb_array",
-**task_kwargs)`` builds ``tasks.load(name, **task_kwargs)`` and wraps it in :class:`PlumeTracingGym`.
+``import plumesim.gym`` registers one Gymnasium id per task of the ``tasks`` domain
+(:data:`GYM_IDS`: ``plumesim/Straight-v0``, ``plumesim/Meander-v0``, ...).
+``gymnasium.make(id, render_mode="rgb_array", **task_kwargs)`` builds
+``tasks.load(name, **task_kwargs)`` and wraps it in :class:`PlumeTracingGym`::
 
     import gymnasium as gym
     import plumesim.gym
     env = gym.make("plumesim/Straight-v0", render_mode="rgb_array", time_limit=600.0)
-    obs, info = env.reset(seed=3)          # exactly the first episode of tasks.load("straight", seed=3)
+    obs, info = env.reset(seed=3)  # the first episode of tasks.load("straight", seed=3)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-    frame = env.render()                   # (H, W, 3) uint8: the mission frame, plume particles included
+    frame = env.render()  # (H, W, 3) uint8, plume particles included
 
-- Spaces come from the dm_env specs: a ``Dict`` of unbounded float64 ``Box`` observations (the
-  keys of ``tasks/plume_tracing.py``), and the ``Box`` action of the six channels (propeller,
-  rudder, stern planes in [-1, 1], the declaration flag in [0, 1], the declared x, y within the area).
-- ``terminated`` on a declaration (``info["end_reason"] == "declared"``); ``truncated`` at the time
-  limit (``end_reason`` ``'time_limit'``) and when the task truncates (``'left_area'``, the detail in
-  ``info["end_detail"]``). Stepping an ended episode raises: call ``reset``.
-- ``reset(seed=s)`` makes the episode the first of ``tasks.load(task, seed=s)`` (plume, current,
-  sensor noise: the task's own episode seeding, ``PlumeTracing.reseed``; a generic dm_control
-  wrapper would reseed ``task.random``, which these tasks do not read). ``reset()`` without a seed
-  goes on to the environment's next episode (``[s, 1]``, ``[s, 2]``, ...), deterministically.
-- ``render()`` (``render_mode="rgb_array"``) draws the frame of ``plumesim.render.MissionRenderer``
-  at ``render_config``'s size (default 640 x 360, the composite view; off-screen, ``MUJOCO_GL=egl``),
-  with the HUD unless ``RenderConfig(hud=False)`` (below about 480 px wide the HUD covers the frame).
-
-The layering of the project holds (plumesim never imports ``tasks``): the ids point at the entry
-point ``tasks:make_gym``, which Gymnasium imports when an id is made; :class:`PlumeTracingGym`
-itself wraps any environment of the domain it is given.
-
-A dm_env policy (``plumesim.mission.policy.PlannerPolicy``) flies through the adapter with
-:func:`dm_time_step`: ``action = policy(dm_time_step(obs, first))``.
+The spaces come from the dm_env specs. ``terminated`` is set on a declaration, ``truncated`` at the
+time limit and when the vehicle leaves the area. ``reset(seed=s)`` gives the first episode of
+``tasks.load(task, seed=s)``; ``render()`` draws the frame of
+:class:`plumesim.render.renderer.MissionRenderer`. A dm_env policy flies through the adapter with
+:func:`dm_time_step`. The spaces, the episodes, the seeding and the frame are described in
+docs/guide/gymnasium.md.
 """
 
 from __future__ import annotations
@@ -60,7 +46,14 @@ RENDER_MODES = ("rgb_array",)
 
 
 def gym_id(task_name: str) -> str:
-    """The Gymnasium id of a task: ``'dynamic_strong'`` -> ``'plumesim/DynamicStrong-v0'``."""
+    """The Gymnasium id of a task: ``'dynamic_strong'`` -> ``'plumesim/DynamicStrong-v0'``.
+
+    Args:
+        task_name: a task of the ``tasks`` domain.
+
+    Returns:
+        The id.
+    """
     return "plumesim/" + "".join(part.capitalize() for part in task_name.split("_")) + "-v0"
 
 
@@ -74,7 +67,14 @@ def check_render_mode(render_mode) -> None:
 
 
 def observation_space(spec: dict) -> spaces.Dict:
-    """The Gymnasium space of a dm_env observation spec (a mapping of ``specs.Array``)."""
+    """The Gymnasium space of a dm_env observation spec.
+
+    Args:
+        spec: a mapping of name to ``specs.Array``.
+
+    Returns:
+        A ``Dict`` of unbounded ``Box`` spaces (bounded ones for a ``BoundedArray``).
+    """
     out = {}
     for name, s in spec.items():
         if isinstance(s, dm_env.specs.BoundedArray):
@@ -85,27 +85,49 @@ def observation_space(spec: dict) -> spaces.Dict:
 
 
 def action_space(spec) -> spaces.Box:
-    """The Gymnasium ``Box`` of a dm_env ``BoundedArray`` action spec."""
+    """The Gymnasium ``Box`` of a dm_env ``BoundedArray`` action spec.
+
+    Args:
+        spec: the action spec.
+
+    Returns:
+        A ``Box`` with the spec's bounds, shape and dtype.
+    """
     low = np.broadcast_to(np.asarray(spec.minimum, dtype=spec.dtype), spec.shape).copy()
     high = np.broadcast_to(np.asarray(spec.maximum, dtype=spec.dtype), spec.shape).copy()
     return spaces.Box(low=low, high=high, shape=spec.shape, dtype=spec.dtype)
 
 
 def dm_time_step(observation, first: bool = False) -> dm_env.TimeStep:
-    """A dm_env time step holding a Gymnasium observation, for a policy written for dm_env
-    (``PlannerPolicy``): FIRST after a reset (the policy forgets its last mission), MID otherwise."""
+    """A dm_env time step holding a Gymnasium observation, for a policy written for dm_env.
+
+    ``PlannerPolicy`` forgets its last mission on a FIRST step: pass ``first=True`` after a reset.
+
+    Args:
+        observation: the observation ``reset`` or ``step`` returned.
+        first: True for the observation of a reset.
+
+    Returns:
+        A FIRST time step when ``first``, else a MID one (reward 0, discount 1).
+    """
     if first:
         return dm_env.restart(observation)
     return dm_env.TimeStep(dm_env.StepType.MID, 0.0, 1.0, observation)
 
 
 class PlumeTracingGym(gymnasium.Env):
-    """A ``tasks`` environment (``tasks.load(...)``) as a Gymnasium ``Env`` (see the module docstring).
+    """A ``tasks`` environment (``tasks.load(...)``) as a Gymnasium ``Env``.
 
     Args:
         env: a dm_control environment of the ``tasks`` domain.
         render_mode: None or ``'rgb_array'``.
-        render_config: the frames' size and view (a :class:`plumesim.render.RenderConfig`).
+        render_config: the frames' size and view (a :class:`plumesim.render.RenderConfig`);
+            default 640 x 360.
+
+    Raises:
+        ValueError: ``render_mode`` is not None or ``'rgb_array'``.
+        TypeError: ``env`` is not an environment of the ``tasks`` domain, or ``render_config``
+            not a RenderConfig.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -128,10 +150,12 @@ class PlumeTracingGym(gymnasium.Env):
 
     @property
     def task(self):
+        """The dm_control task of the wrapped environment."""
         return self.dm_env.task
 
     @property
     def physics(self):
+        """The MuJoCo physics of the wrapped environment."""
         return self.dm_env.physics
 
     @property
@@ -155,6 +179,21 @@ class PlumeTracingGym(gymnasium.Env):
         return {name: np.array(value, dtype=np.float64) for name, value in time_step.observation.items()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode.
+
+        Args:
+            seed: None for the environment's next episode, or an integer: the episode becomes the
+                first of ``tasks.load(task, seed=seed)``.
+            options: must be empty; the environment takes no reset options.
+
+        Returns:
+            ``(observation, info)``; ``info`` holds ``time_s``, ``end_reason``, ``end_detail``,
+            ``declared_xy``, ``success`` and ``seed``.
+
+        Raises:
+            ValueError: ``options`` given; ConfigError (a ValueError) for a seed out of range.
+            TypeError: a seed that is not an integer.
+        """
         if options:  # refused before anything changes: the next valid reset is as if this one had not been
             raise ValueError(f"options = {options!r}: this environment takes no reset options")
         if seed is not None:
@@ -171,6 +210,18 @@ class PlumeTracingGym(gymnasium.Env):
         return self._obs(self._time_step), self._info()
 
     def step(self, action):
+        """Advance the mission by one control step.
+
+        Args:
+            action: the six channels of :attr:`action_space`.
+
+        Returns:
+            ``(observation, reward, terminated, truncated, info)``: ``terminated`` on a
+            declaration, ``truncated`` at the time limit or when the vehicle leaves the area.
+
+        Raises:
+            RuntimeError: before the first reset or after the episode ended.
+        """
         if self._time_step is None or self._time_step.last():
             raise RuntimeError("step() after the episode ended (or before the first reset): call reset()")
         self._time_step = ts = self.dm_env.step(np.asarray(action, dtype=np.float64))
@@ -192,6 +243,15 @@ class PlumeTracingGym(gymnasium.Env):
         self._trace.record(obs["position"], float(obs["heading"][0]), None, bool(np.any(obs["chem_detected"] > 0.5)))
 
     def render(self):
+        """The mission frame of the last step, plume particles included.
+
+        Returns:
+            An ``(H, W, 3)`` uint8 array at ``render_config``'s size, or None (with a warning) when
+            the environment was made without a render mode.
+
+        Raises:
+            RuntimeError: before the first reset.
+        """
         if self.render_mode is None:
             gymnasium.logger.warn("render() without a render_mode: make the environment with render_mode='rgb_array'")
             return None
@@ -209,6 +269,7 @@ class PlumeTracingGym(gymnasium.Env):
         return self._renderer.render(self.dm_env, None, self._trace, hud=hud)
 
     def close(self) -> None:
+        """Release the renderer (if one was made)."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
