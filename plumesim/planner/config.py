@@ -183,7 +183,11 @@ class PlannerConfig(_SharedPlannerFields):
         _check_reacquire_covers_lcdp(self, self.theta_tr_deg, self.theta_tl_deg)
 
     def source_estimators(self) -> tuple[str, ...]:
-        """The allowed values of ``source_estimator``."""
+        """The allowed values of ``source_estimator``.
+
+        Returns:
+            The paper's two estimates of section III.E: ``('eq56', 'most_left')``.
+        """
         return tuple(SOURCE_ESTIMATORS)
 
     @property

@@ -16,10 +16,8 @@ class RobustPlannerConfig(PlannerConfig):
     d_t_m: float = 8.0
     """Rule 8, D_T of section III.B (m): Track-In's distance without a detection before the plume
     is lost, 8 m where the paper flies 5 (``PlannerConfig.d_t_m``). III.B asks D_T to bridge the
-    gaps of an intermittent plume; in the strongly moving plume those gaps are longer, and each
-    false loss costs a Track-Out and a Reacquire that re-detects down-flow. On dynamic_strong
-    seeds 200-299 (rules 1-7): 91 -> 99 of 100 within 5 m, the successes' mean time 1288 ->
-    1213 s (README, "How dual_robust was chosen")."""
+    gaps of an intermittent plume; in the strongly moving plume those gaps are longer
+    (docs/guide/dual_robust.md, "How the values were chosen")."""
     source_estimator: str = "robust"
     """Rule 4's estimate ('robust'), or one of the paper's two (III.E) with rule 4's radius."""
     fit_balanced: bool = True
@@ -28,9 +26,8 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 1: the fitted points must span this far along the plume (m), two zigzag legs' advance; 0 turns the guard off."""
     max_track_offset_deg: float = 30.0
     """Rule 5: CL_dir is held within this angle of the assumed up-flow direction f_dir + 180 deg
-    (deg); a fit farther off is clamped to the bound; 90 or more leaves it free. On seeds 100-109
-    of dynamic_strong: 5 of 10 within 5 m free, 8 at 45 deg, 10 at 30 deg; 20 deg cost meander
-    3 of 10 (2 far off), 30 deg none (README, "How dual_robust was chosen")."""
+    (deg); a fit farther off is clamped to the bound; 90 or more leaves it free
+    (docs/guide/dual_robust.md, "How the values were chosen")."""
     remap_after_losses: int = 4
     """Rule 2: Track-In losses in a row, each without a side switch and all on one side, that prove CL_dir wrong."""
     remap_side_margin_m: float = 3.0
@@ -59,7 +56,7 @@ class RobustPlannerConfig(PlannerConfig):
     verify_half_width_m: float = 10.0
     """Rule 3: the leg's half-length across the plume (m): it also crosses a plume whose true
     axis is 60 deg off CL_dir (4 m tan 60 deg = 6.9 m) with the 2.5 m half-width of the plume
-    near the source (15 m, measured first, was sized for a leg 8 m up-flow)."""
+    near the source."""
     verify_reuse_sweeps: bool = True
     """Rule 3: the leg flies only what the sensors have not just swept. Within the last
     ``verify_memory_s``, samples from ``verify_margin_m`` to ``verify_upflow_m + verify_band_m``
@@ -83,17 +80,13 @@ class RobustPlannerConfig(PlannerConfig):
     drift_step_m: float = 8.0
     """Rule 6: the least step down-flow between LCDP-S gathered one after the other (m): a
     Reacquire cycle of 25-35 s at the mean current's 0.5 m/s carries a torn-off end 12-18 m
-    down (dynamic_strong seed 8: seven LCDP-S 12-16 m and 30-47 s apart)."""
+    down (docs/guide/dual_robust.md, "How the values were chosen")."""
     source_gain: float = 3.0
     """Rule 7: a candidate is refused, and the plume mapped again, unless the highest reading within
     ``estimate_near_m`` of its LCDP-S in the last ``estimate_memory_s`` is this many times the
     highest of the first ``reference_window_s`` after the first detection (0 turns the rule off).
-    Near a source the plume is strongest. On the tuning seeds (100-139 of the paper's tasks,
-    140-299 of dynamic_strong) the 266 declarations read 5.1-396 times their far plume (median
-    28; 8.1 and more but one), the five candidates refused at plume ends 180-280 m down-flow
-    0.7-2.0 times:
-    3 lies between the two (their geometric mean, 3.2, rounded). It assumes, as the paper's runs
-    do, that the plume is first met far down-flow of the source (there 215-334 m)."""
+    Near a source the plume is strongest (docs/guide/dual_robust.md, "How the values were chosen"). It assumes, as the paper's runs do, that the
+    plume is first met far down-flow of the source (there 215-334 m)."""
     reference_window_s: float = 60.0
     """Rule 7: how long after the first detection the far plume's reference peak is gathered (s)."""
     reference_min_distance_m: float = 50.0
@@ -111,24 +104,20 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 4: the detections within this distance of the cluster's most up-flow LCDP-S are the evidence (m)."""
     estimate_band_m: float = 5.0
     """Rule 4: the detections this far down-flow of the tip give the plume's axis (m): the plume
-    near the source is narrow there, wider further down (5 m measured best of 3, 5, 8, 12)."""
+    near the source is narrow there, wider further down (docs/guide/dual_robust.md, "How the values were chosen")."""
     estimate_from_track: bool = True
     """Rule 4: move the tip along the plume by what the samples that did not detect say
-    (:func:`~plumesim.planner.estimation.upflow_offset_posterior`); False: the tip itself. On the
-    logs of seeds 100-139 (100-199 on dynamic_strong) the mean error of the successes fell from
-    1.48, 1.45, 1.41 and 1.53 m to 1.32, 1.19, 1.12 and 1.36 m (straight, meander, dynamic,
-    dynamic_strong), no success lost (README, "How dual_robust was chosen")."""
+    (:func:`~plumesim.planner.estimation.upflow_offset_posterior`); False: the tip itself
+    (docs/guide/dual_robust.md, "How the values were chosen")."""
     tip_reach_m: float = 1.0
     """Rule 4: how far up-flow of the source the tip of the detections may lie (m): the source's
-    own puffs reach up to 1.5 m (the tips measured on those logs lay up to 1.5 m up-flow of it);
-    of 0.75, 1 and 1.5 m, 1 m gave the smallest errors with no success lost."""
+    own puffs reach up to 1.5 m (docs/guide/dual_robust.md, "How the values were chosen")."""
     tip_half_width_m: float = 2.0
     """Rule 4: a sample this close to the plume's axis (m) would have been in the plume: inside
-    the 2.5 m half-width of the detectable plume near the source (2 m against 1, 1.5 and 2.5 m on
-    those logs: the narrower bands count too few samples, the wider one its edges)."""
+    the 2.5 m half-width of the detectable plume near the source (docs/guide/dual_robust.md, "How the values were chosen")."""
     estimate_memory_s: float = 300.0
-    """Rule 4: the samples of the last this many seconds are the evidence (s): on those logs 120 s
-    kept little of the gain (none on dynamic_strong), 300 s nearly all of the whole mission's."""
+    """Rule 4: the samples of the last this many seconds are the evidence (s)
+    (docs/guide/dual_robust.md, "How the values were chosen")."""
     plume_width_m: float = 5.0
     """Rule 4: the detectable width of the plume near the source (m): a core of 1-2 m and the
     puffs' 1.5 m reach on each side (plumesim.mission.scenarios)."""
@@ -138,9 +127,19 @@ class RobustPlannerConfig(PlannerConfig):
     """Rule 4: the radius's growth per metre of plume width the band did not see, halved (m/m)."""
 
     def source_estimators(self) -> tuple[str, ...]:
+        """The names ``source_estimator`` may take: rule 4's and the paper's two (III.E).
+
+        Returns:
+            ``('robust', 'eq56', 'most_left')``.
+        """
         return ("robust", *super().source_estimators())
 
     def validate(self):
+        """Check the paper's parameters and every rule's (called when the config is built).
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         super().validate()
         check_bool(self, "fit_balanced", self.fit_balanced)
         check_nonnegative(self, "fit_min_span_m", self.fit_min_span_m)
