@@ -2,26 +2,17 @@
 
 The commanded course is ``psi_c = f_dir + sign(eta) * Delta_psi`` with
 ``eta = 0.5 (Y_max + Y_min) - y`` (section II). ``sign(eta)`` is evaluated when a search leg
-starts and again whenever the vehicle reaches a y edge of the area, where it points back
-inside: so the legs run edge to edge and reverse at the y edges (evaluated continuously, the
-sign would flip at the mid-line and the vehicle would chatter along it). ``Delta_psi`` takes
-one of two values: up-flow search moves at ``find_offset_up_deg`` (80 deg, section IV) from
-the up-flow direction, i.e. ``Delta_psi_up = 180 - 80 = 100`` deg from ``f_dir``; down-flow
-search at ``find_offset_down_deg`` from the down-flow direction. The search switches to
-down-flow at X_min and back to up-flow at X_max.
+starts and again at each y edge of the area, where it points back inside: the legs run edge to
+edge. ``Delta_psi`` is ``180 - find_offset_up_deg`` from ``f_dir`` on the up-flow search (80 deg
+from up-flow, section IV) and ``find_offset_down_deg`` on the down-flow search. The search turns
+down-flow at X_min and back up-flow at X_max.
 
-Everything is in the plume frame (x along f_dir, plumesim.planner.frame), where the paper's area
-is the rectangle [X_min, X_max] x [Y_min, Y_max]. An area in any other orientation is a convex
-polygon there, and the same rules read it where the vehicle is: Y_min and Y_max are the ends of
-the polygon's chord across the flow at the vehicle's x (so a leg reverses at whichever edge it
-meets), X_min and X_max the up- and down-flow ends of the part of the polygon at least
-``find_min_leg_m`` wide. For the paper's rectangle these are its own four numbers. A leg shorter than
-``find_min_leg_m`` between two reversals makes no way along the flow (its U-turns drift down with
-the current as far as the leg gains): the search then turns along the flow too, as at X_min or X_max.
-
-From the paper's start (500, -250) this heads 100 deg (CCW from +x), toward +y and slightly
-up-flow, which is the course that reaches the paper's first detection (452.6, -21.3) at 120 s.
-The dual-sensor planner's ``f_dir`` is the x axis (III.A); the baseline's is its measured flow.
+The rules work in the plume frame (x along f_dir, :mod:`plumesim.planner.frame`). An area in any
+orientation is a convex polygon there: Y_min and Y_max are the ends of its chord across the flow
+at the vehicle's x, X_min and X_max the ends of the part at least ``find_min_leg_m`` wide. A leg
+shorter than ``find_min_leg_m`` turns the search along the flow, as X_min or X_max does. Why the
+sign is held per leg and how the polygon is read are explained in docs/guide/planners.md,
+"How the behaviours fly".
 """
 
 from __future__ import annotations

@@ -1,34 +1,22 @@
 """The flow-sensor baseline: the original moth-inspired strategy of Li et al. (2006).
 
-As section II of the seed paper summarises it, with a flow sensor and (here) either chemical
-sensor as its single detector:
-- Find-Plume: the same zigzag as the dual-sensor planner, across the *measured* flow
+As section II of the seed paper summarises it, with a flow sensor and either chemical sensor as
+its single detector:
+
+- Find-Plume: the dual planner's zigzag, across the *measured* flow
   (``psi_c = f_dir(t) + sign(eta) Delta_psi``);
 - Track-In (eq. 1): up-flow with a fixed offset toward the side being crossed,
   ``psi_c = f_dir + 180 deg + Delta_psi_Track-In``; after D_T without detection the LCDP is saved;
-- Track-Out (eq. 2): cross-flow back toward the plume for at most D_O;
+- Track-Out (eq. 2): across the flow back toward the plume, for at most D_O;
 - Reacquire-Plume: the rectangular variant of the cloverleaf (Farrell et al. 2005) around the
   last LCDP, aligned with the measured flow;
-- Declare-Source: each new LCDP activates it; the first three LCDPs along the flow within
-  4 m declare the most up-flow one as the source (Farrell, Pang and Li).
-Every behaviour that is the same idea is the dual planner's own class; only Track-In
-(:class:`~plumesim.planner.track_in.FixedOffsetTrackIn`) and the declaration rule differ, and
-the direction reference is the filtered measured flow instead of an estimated centreline.
+- Declare-Source: each new LCDP activates it; the first three LCDPs along the flow within 4 m
+  declare the most up-flow one as the source (Farrell, Pang and Li).
 
-``FLOW_TRANSITIONS``:
-
-================  ============  ==============  ===========================================
-behaviour         outcome       next            Li et al. 2006 / seed paper section II
-================  ============  ==============  ===========================================
-find_plume        detected      track_in        detection
-track_in          lost          declare_source  an LCDP is saved: try to declare
-declare_source    declared      return          the source is declared
-declare_source    not_declared  track_out       Track-Out follows the loss of contact
-track_out         detected      track_in        re-contact
-track_out         exhausted     reacquire       no re-contact within D_O
-reacquire         detected      track_in        re-contact
-reacquire         exhausted     find_plume      N_R rectangles without detection
-================  ============  ==============  ===========================================
+Only Track-In (:class:`~plumesim.planner.track_in.FixedOffsetTrackIn`) and the declaration rule
+are its own; the other behaviours are the dual planner's classes, referred to the filtered
+measured flow instead of an estimated centreline. ``FLOW_TRANSITIONS`` is listed in
+docs/guide/planners.md, "Behaviours and the transition table".
 """
 
 from __future__ import annotations

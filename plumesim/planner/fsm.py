@@ -1,29 +1,16 @@
 """The coordinator: behaviours wired by a transition table, and the dual-sensor planner.
 
-The paper coordinates its behaviours by their outcomes (sections II-III); here that wiring
-is data: a table ``{(behaviour, outcome): next behaviour}`` that :class:`Coordinator` checks
-when a planner is built (every outcome of every behaviour has a target, every target exists,
-every behaviour is reachable from the first, no entry is left over). A behaviour that ends
-hands over in the same cycle, so a detection that ends Track-Out has Track-In's new command
-on that very cycle; Declare-Source takes no cycle at all.
+The paper coordinates its behaviours by their outcomes (sections II-III); here that wiring is
+data: a table ``{(behaviour, outcome): next behaviour}`` that :class:`Coordinator` checks when a
+planner is built (every outcome has a target, every target exists, every behaviour is reachable
+from the first, no entry is left over). A behaviour that ends hands over in the same cycle: a
+detection that ends Track-Out has Track-In's new command on that very cycle. Declare-Source takes
+no cycle at all.
 
-``DUAL_TRANSITIONS`` is the seed paper's strategy (section III):
-
-================  ===============  ==============  ==========================================
-behaviour         outcome          next            paper
-================  ===============  ==============  ==========================================
-find_plume        detected         track_in        III.A: detection by either sensor
-track_in          lost             track_out       III.B: D_T without detection, LCDP saved
-track_in          mapping_failed   find_plume      (paper silent: mapping never re-entered)
-track_out         detected         track_in        III.C: same cross direction
-track_out         exhausted        reacquire       III.C: D_O without detection
-reacquire         detected         track_in        III.D: side of the rectangle's centreline
-reacquire         detected_lcdp_s  declare_source  III.D-E: a new LCDP-S activates Declare-Source
-reacquire         exhausted        find_plume      III.D: N_R rectangles without detection; the
-                                                   plume is forgotten (CL_dir, L_T, LCDP-S)
-declare_source    declared         return          III.E, IV: then return to (0, 0)
-declare_source    not_declared     track_in        III.E: tracking goes on
-================  ===============  ==============  ==========================================
+``DUAL_TRANSITIONS`` is the seed paper's strategy (section III): Find-Plume (III.A), Track-In
+(III.B), Track-Out (III.C), Reacquire-Plume (III.D), Declare-Source (III.E), then the return to
+(0, 0) (section IV). Its rows, each with the paper's section, are listed in
+docs/guide/planners.md, "Behaviours and the transition table".
 """
 
 from __future__ import annotations

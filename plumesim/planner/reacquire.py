@@ -1,31 +1,17 @@
 """Reacquire-Plume (seed paper, section III.D): a rectangle around the LCDP, aligned with CL_dir.
 
-Geometry (local frame at the LCDP, x along CL_dir - 180 deg, i.e. down the plume; y to its
-left). Track-In ran D_T past the LCDP at theta from CL_dir and Track-Out D_O across, so
-Reacquire starts about D_T cos(theta) up-flow of the LCDP and D_O - D_T sin(theta) to one
-side of the line through it. The rectangle is fixed by the paper's two constraints:
-- its centreline "is parallel with the estimated plume centerline and passes LCDP", so its
-  cross half-width is the vehicle's distance from that line (at least
-  ``min_half_width_m``, one turning radius);
-- it reaches D_R down-flow of where it starts, and D_R > D_T cos(theta) "to make the
-  rectangle cover the LCDP": its up-flow edge passes through the start, its down-flow edge
-  D_R further down the plume.
+The rectangle is fixed by the paper's two constraints. Its centreline "is parallel with the
+estimated plume centerline and passes LCDP": its cross half-width is the vehicle's distance from
+that line (at least ``min_half_width_m``). It reaches D_R down-flow of where it starts, with
+D_R > D_T cos(theta) "to make the rectangle cover the LCDP": its up-flow edge passes through the
+start.
 
-Order of the legs. Any detection ends Reacquire, so the order decides what an LCDP-S can
-mean: the LCDP is an LCDP-S when the plume is found down-flow of it and not up-flow
-(III.D, "plumes could only be detected down flow of the source"). The legs are therefore
-flown up-flow side first: (1) the up-flow edge, back across the LCDP line from the side
-Track-Out ended on; (2) the far side, from up-flow to down-flow; (3) the down-flow edge,
-back across; (4) the near side, up to the start. Legs (1) and the first D_T cos(theta) of
-(2) cover the up-flow side before a down-flow detection can end the pattern, the far end of
-Track-Out's own path already having swept the near side up-flow. This is the "second
-scenario" of Fig. 4: Track-Out left in the wrong direction, and the turn back across the
-up-flow edge is what re-crosses the plume if it is still there.
-
-A detection left of the LCDP line (port side, facing CL_dir) starts Track-In right-to-left
-(Track-In-to-Left), otherwise left-to-right. After ``n_r`` laps without detection
-('exhausted') the vehicle returns to Find-Plume; laps are counted from the path flown (N_R
-perimeters), which the planner measures itself.
+The legs are flown up-flow side first (the "second scenario" of Fig. 4): the up-flow edge, the
+far side, the down-flow edge, the near side. Any detection ends Reacquire, and the LCDP is an
+LCDP-S only when the plume is found down-flow of it and not up-flow (III.D). A detection left of
+the LCDP line starts Track-In-to-Left, otherwise Track-In-to-Right. After ``n_r`` laps without a
+detection ('exhausted') the vehicle returns to Find-Plume. The geometry and the order of the legs
+are explained in docs/guide/planners.md, "How the behaviours fly".
 """
 
 from __future__ import annotations

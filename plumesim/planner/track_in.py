@@ -1,25 +1,18 @@
 """Track-In (seed paper, section III.B): plume mapping, then Track-In-to-Right / -to-Left.
 
-Adaptive plume mapping (no prior CL_dir). It continues the Find-Plume zigzag over two
-tracklines. Trackline 1 goes on along the Find-Plume leg; its entry (the first detection) and
-its exit (the last detection once the vehicle is D_F past it) are boundary points 1 and 2.
-The cross-plume direction then reverses (the Find-Plume course mirrored about f_dir) for
-trackline 2, whose entry and exit (again D_F past) are points 3 and 4. Each reversed trackline
-starts where the vehicle has turned onto its course (``LineCommand(start_xy=None)``), so
-that it crosses the plume on the mirrored course over ground. The least-squares line
-through the four points (eq. 3) gives the initial CL_dir (eq. 4). The direction reverses once
-more to return into the plume, and at the first detection of that return Track-In-to-Right or
--to-Left starts in the same cross direction, so that the vehicle "continue[s] moving into the
-plume" (III.B) and the D_T rule starts from a detection rather than from D_F outside.
+Adaptive plume mapping (no prior CL_dir) continues the Find-Plume zigzag over two tracklines, the
+second on the mirrored course. The entry and exit of each (the exit D_F past the last detection)
+are four boundary points; their least-squares line (eq. 3) gives the initial CL_dir (eq. 4). The
+vehicle then turns back into the plume, and its first detection there starts Track-In-to-Right or
+-to-Left in the same cross direction.
 
-Track-In-to-Right follows a line from where it activates at the world heading
-``CL_dir - theta_TR`` (to starboard, see plumesim.planner.config), Track-In-to-Left at
+Track-In-to-Right follows the world heading ``CL_dir - theta_TR`` (to starboard), Track-In-to-Left
 ``CL_dir - theta_TL``. Each keeps the comparisons of the most recent s f readings; in
-Track-In-to-Right, ``sum[C(S_L) > C(S_R)] > [(s f)/p_T]`` says the vehicle is on the right
-of the centreline: its position (x_bs, y_bs) joins L_T, the centreline is refitted on the
-most recent n points (eq. 3-4) and Track-In-to-Left starts; symmetrically for Left. After
-D_T without a detection the most recent detected location is saved as an LCDP and the
-behaviour ends ('lost').
+Track-In-to-Right, ``sum[C(S_L) > C(S_R)] > [(s f)/p_T]`` says the vehicle is right of the
+centreline: its position joins L_T, the centreline is refitted on the most recent n points
+(eq. 3-4) and Track-In-to-Left starts; symmetrically for Left. After D_T without a detection the
+last detected location is saved as an LCDP and the behaviour ends ('lost'). The mapping's steps
+are explained in docs/guide/planners.md, "How the behaviours fly".
 
 The baseline's Track-In (Li et al. 2006, eq. 1) is :class:`FixedOffsetTrackIn`: up-flow with a
 fixed offset toward the side being crossed, no side test; it shares the D_T rule.
