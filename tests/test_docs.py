@@ -11,7 +11,6 @@ import re
 import subprocess
 import sys
 import tokenize
-import warnings
 from pathlib import Path
 
 import pytest
@@ -32,27 +31,31 @@ DATING = re.compile(
     r"\bissues? \d+|#\d+\b|\b(?:this|previous|earlier|last) session\b|\bas it was\s+then\b|\bmeasured\s+earlier\b", re.I
 )
 FILE_SUFFIXES = {"md", "py", "json", "jsonl", "png", "txt", "csv", "nc", "npz", "mp4", "parquet", "toml", "yml", "xml"}
-COMMIT_HASH = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,40}\b")
+# Hex of 7-40 digits with a letter and a digit; a float's mantissa (6.978645345245837e-05) is none.
+COMMIT_HASH = re.compile(r"(?<!\.)\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,40}\b(?![-+]\d)")
+# Every text file of the project: what a grep of it for tracker numbers and dating phrases sees.
+TEXT_SUFFIXES = {".py", ".md", ".json", ".jsonl", ".toml", ".yml", ".yaml", ".txt", ".csv", ".xml", ".cfg", ".sh"}
+TEXT_FILES = sorted(
+    [
+        ROOT / "README.md",
+        ROOT / "CHANGELOG.md",
+        ROOT / "Makefile",
+        ROOT / "pyproject.toml",
+        ROOT / "mkdocs.yml",
+        *(
+            path
+            for folder in ("plumesim", "tasks", "tests", "scripts", "docs", "assets")
+            for path in (ROOT / folder).rglob("*")
+            if path.suffix in TEXT_SUFFIXES and path.is_file() and "__pycache__" not in path.parts
+        ),
+    ]
+)
 # A page of the repository named in a docstring or comment: docs/guide/tasks.md, assets/remus100/README.md, README.md.
 PAGE_NAME = re.compile(r"(?<![\w/.-])((?:docs|assets)/[\w/.-]+?\.md|[A-Z][A-Z_]*\.md)\b")
 # A section of a page named by its title: docs/design.md, "Layers"; the README's "Install"; README 'Results'.
 SECTION = re.compile(
     r"(?<![\w/.-])((?:docs|assets)/[\w/.-]+?\.md|README(?:\.md)?)(?:'s|,)?\s+(?:section\s+)?[\"'“]([^\"'”\n]+)[\"'”]"
 )
-# Files whose text is still to be brought under a package check, per check: their findings are left out
-# (and a warning says when an entry is no longer needed). Remove an entry once its file passes.
-PENDING = {
-    "paths": {"plumesim/gym.py"},
-    "sections": {"plumesim/planner/robust_config.py"},
-    "docstring_size": {
-        "plumesim/gym.py",
-        "plumesim/planner/flow_moth.py",
-        "plumesim/planner/find_plume.py",
-        "plumesim/planner/fsm.py",
-        "plumesim/planner/reacquire.py",
-        "plumesim/planner/track_in.py",
-    },
-}
 
 
 def _page_id(path: Path) -> str:
@@ -109,18 +112,9 @@ def _source_id(path: Path) -> str:
     return path.relative_to(ROOT).as_posix()
 
 
-def _check_sources(check: str, findings) -> None:
-    """Assert that ``findings(path)`` (a list of lines) is empty for every source, PENDING[check] apart."""
-    found, pending_clean = [], []
-    for path in SOURCES:
-        lines = findings(path)
-        if _source_id(path) in PENDING.get(check, ()):
-            if not lines:
-                pending_clean.append(_source_id(path))
-        elif lines:
-            found.append(f"{_source_id(path)}:\n  " + "\n  ".join(lines))
-    if pending_clean:
-        warnings.warn(f"PENDING[{check!r}] lists files that pass now: {', '.join(pending_clean)}", stacklevel=2)
+def _check_sources(findings) -> None:
+    """Assert that ``findings(path)`` (a list of lines) is empty for every source."""
+    found = [f"{_source_id(path)}:\n  " + "\n  ".join(lines) for path in SOURCES if (lines := findings(path))]
     assert not found, "\n".join(found)
 
 
@@ -155,18 +149,25 @@ def test_the_path_check_finds_a_path_that_does_not_resolve():
     assert dotted_paths("plumesim/planner/__init__.py, docs/tasks.md, (tasks.md), plumesim/Straight-v0") == []
 
 
-@pytest.mark.parametrize("page", PAGES, ids=_page_id)
-def test_the_text_names_no_tracker_number_commit_or_session(page):
-    text = page.read_text()
-    found = DATING.findall(text) + COMMIT_HASH.findall(text)
-    assert not found, f"{_page_id(page)}: {found}"
+def test_no_file_names_a_tracker_number_commit_or_session():
+    found = []
+    for path in TEXT_FILES:
+        for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            hits = DATING.findall(line) + COMMIT_HASH.findall(line)
+            if hits:
+                found.append(f"{_source_id(path)}:{number}: {hits}")
+    assert not found, "\n".join(found)
 
 
 def test_the_dating_check_sees_what_it_looks_for():
     issue, session, then = "issue" + " 14", "this " + "session", "as it was " + "then"
     assert DATING.findall(f"as {issue} asked, measured {session}, {then}") == [issue, session, then]
-    assert COMMIT_HASH.findall("flown at 6ae3dc1, 1200 missions, 0.5826 sigma") == ["6ae3dc1"]
+    commit = "6ae3" + "dc1"
+    assert COMMIT_HASH.findall(f"flown at {commit}, 1200 missions, 0.5826 sigma") == [commit]
     assert COMMIT_HASH.findall("results/final600 and 4294967295") == []
+    assert COMMIT_HASH.findall("-6.978645345245837e-05, 12345678e-05") == []
+    assert {ROOT / "README.md", ROOT / "tests" / "test_docs.py", ROOT / "docs" / "data" / "benchmark.json"} <= set(TEXT_FILES)
+    assert ROOT / "scripts" / "docs" / "pages.py" in TEXT_FILES
 
 
 def test_the_generated_pages_match_their_json():
@@ -227,10 +228,6 @@ def _missing_sections(path: Path) -> list[str]:
     return lines
 
 
-def _dating(path: Path) -> list[str]:
-    return [f"line {line}: {hit}" for line, text in source_text(path) for hit in DATING.findall(text) + COMMIT_HASH.findall(text)]
-
-
 def _long_module_docstring(path: Path) -> list[str]:
     docstring = ast.get_docstring(ast.parse(path.read_text()), clean=False) or ""
     if len(docstring) <= MODULE_DOCSTRING_MAX_CHARS:
@@ -239,23 +236,19 @@ def _long_module_docstring(path: Path) -> list[str]:
 
 
 def test_every_dotted_path_in_the_package_text_resolves():
-    _check_sources("paths", _unresolved)
+    _check_sources(_unresolved)
 
 
 def test_every_page_the_package_text_names_exists():
-    _check_sources("pages", _missing_pages)
+    _check_sources(_missing_pages)
 
 
 def test_every_section_the_package_text_names_exists():
-    _check_sources("sections", _missing_sections)
-
-
-def test_the_package_text_names_no_tracker_number_commit_or_session():
-    _check_sources("dating", _dating)
+    _check_sources(_missing_sections)
 
 
 def test_no_module_docstring_is_longer_than_the_limit():
-    _check_sources("docstring_size", _long_module_docstring)
+    _check_sources(_long_module_docstring)
 
 
 def test_the_package_checks_see_what_they_look_for(tmp_path):

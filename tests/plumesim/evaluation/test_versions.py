@@ -44,7 +44,7 @@ def test_the_record_names_the_versions_and_the_cpu():
 
 def test_the_commit_is_read_from_the_git_files(tmp_path):
     assert git_commit(tmp_path) is None  # no checkout
-    sha = "0123456789abcdef0123456789abcdef01234567"
+    sha = "a1" * 20  # 40 hex digits
     (tmp_path / "repo" / ".git" / "refs" / "heads").mkdir(parents=True)
     (tmp_path / "repo" / ".git" / "HEAD").write_text("ref: refs/heads/main\n")
     (tmp_path / "repo" / ".git" / "packed-refs").write_text(f"# pack-refs\n{sha} refs/heads/main\n")
