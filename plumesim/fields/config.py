@@ -71,6 +71,11 @@ class MeanderingFlowConfig:
     developed: about one crossing of the grid by the mean current."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_vector(self, "mean_velocity_mps", self.mean_velocity_mps, 2)
         check_nonnegative(self, "noise_gain", self.noise_gain)
         check_positive(self, "noise_damping", self.noise_damping)
@@ -228,6 +233,11 @@ class PlumeConfig:
     millisecond). The result is the same either way."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_vector(self, "source", self.source, 3)
         check_nonnegative(self, "source_diameter", self.source_diameter)
         check_positive(self, "release_rate", self.release_rate)

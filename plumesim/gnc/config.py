@@ -65,6 +65,11 @@ class AutopilotConfig:
     U-turn (docs/guide/vehicle.md, "The turn-rate limit")."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         for f in dataclasses.fields(self):
             if f.name != "max_turn_rate_deg_s":
                 check_nonnegative(self, f.name, getattr(self, f.name))
@@ -103,6 +108,11 @@ class GuidanceConfig:
     5 deg), and a residual 5 deg error displaces the track by well under a metre."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "lookahead_m", self.lookahead_m)
         check_range(self, "kappa", self.kappa, 0.0, MAX_GAIN_FACTOR * GuidanceConfig.kappa)
         check_positive(self, "integral_limit_m", self.integral_limit_m)

@@ -64,6 +64,11 @@ class KinematicVehicleConfig:
     """tau of the first-order heading response (s)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "speed_mps", self.speed_mps)
         check_positive(self, "turning_diameter_m", self.turning_diameter_m)
         check_positive(self, "heading_time_constant_s", self.heading_time_constant_s)

@@ -64,6 +64,11 @@ class RandomGeometry:
     """Draws tried before giving up (a geometry no start fits in is a configuration error)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_nonnegative(self, "source_margin_m", self.source_margin_m)
         _check_span(self, "current_speed_mps", self.current_speed_mps)
         if self.current_speed_mps[0] <= 0.0:

@@ -76,14 +76,36 @@ STRATEGIES = tuple(PLANNERS)
 
 
 def make_planner(strategy: str = "dual", config=None) -> BasePlanner:
-    """A planner by name (one of STRATEGIES), with its default config or ``config``."""
+    """A planner by name, with its default config or ``config``.
+
+    Args:
+        strategy: one of :data:`STRATEGIES` (``'dual'``, ``'dual_robust'``, ``'flow'``, ``'blind'``).
+        config: the planner's config (of :func:`config_class`), or None for its default.
+
+    Returns:
+        The planner, reset and ready for its first step.
+
+    Raises:
+        ValueError: an unknown strategy.
+        TypeError: a config that is not of the strategy's config class.
+    """
     if strategy not in PLANNERS:
         raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
     return PLANNERS[strategy](config)
 
 
 def config_class(strategy: str):
-    """The config class of a strategy's planner (PlannerConfig, RobustPlannerConfig, FlowMothConfig)."""
+    """The config class of a strategy's planner.
+
+    Args:
+        strategy: one of :data:`STRATEGIES`.
+
+    Returns:
+        The class: PlannerConfig, RobustPlannerConfig, FlowMothConfig or BlindConfig.
+
+    Raises:
+        ValueError: an unknown strategy.
+    """
     if strategy not in PLANNERS:
         raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
     return PLANNERS[strategy].config_class

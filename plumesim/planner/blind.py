@@ -30,6 +30,11 @@ class BlindConfig(_SharedPlannerFields):
     distances, 150-400 m (``RandomGeometry.start_distance_m``)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         self._validate_shared()
         check_nonnegative(self, "upflow_distance_m", self.upflow_distance_m)
 

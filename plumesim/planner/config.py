@@ -164,6 +164,11 @@ class PlannerConfig(_SharedPlannerFields):
     of the LCDP-S in the local coordinate system")."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         self._validate_shared()
         check_choice(self, "source_estimator", self.source_estimator, self.source_estimators())
         if self.initial_cl_dir_deg is not None:
@@ -225,6 +230,11 @@ class FlowMothConfig(_SharedPlannerFields):
     """A line command is re-issued when the filtered flow direction moves this far from the one it was built on (deg)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         self._validate_shared()
         check_range(self, "track_in_offset_deg", self.track_in_offset_deg, 0.0, 90.0, high_open=True)
         check_range(self, "track_out_offset_deg", self.track_out_offset_deg, 0.0, 180.0, low_open=True, high_open=True)
@@ -250,5 +260,10 @@ class FlowSensorConfig:
     """Constant bias added to the measured (x, y) current (m/s)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_nonnegative(self, "noise_std_mps", self.noise_std_mps)
         check_vector(self, "bias_xy_mps", self.bias_xy_mps, 2)

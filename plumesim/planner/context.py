@@ -44,9 +44,33 @@ class Behaviour:
     outcomes: tuple[str, ...] = ()
 
     def enter(self, ctx: "PlannerContext", inp: PlannerInput) -> Result:
+        """Start the behaviour on the cycle it is handed over to.
+
+        Args:
+            ctx: the planner's memory of the mission.
+            inp: this cycle's input, in the plume frame.
+
+        Returns:
+            The behaviour's first command, or an outcome that ends it at once.
+
+        Raises:
+            NotImplementedError: a behaviour must define it.
+        """
         raise NotImplementedError
 
     def step(self, ctx: "PlannerContext", inp: PlannerInput) -> Result:
+        """One cycle of the active behaviour.
+
+        Args:
+            ctx: the planner's memory of the mission.
+            inp: this cycle's input, in the plume frame.
+
+        Returns:
+            :data:`STAY`, a new command, or an outcome (one of :attr:`outcomes`) that ends it.
+
+        Raises:
+            NotImplementedError: a behaviour must define it.
+        """
         raise NotImplementedError
 
 

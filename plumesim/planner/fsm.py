@@ -60,7 +60,17 @@ _MAX_HANDOVERS = 8
 
 
 class Coordinator:
-    """Behaviours and the table that connects their outcomes, checked on construction."""
+    """Behaviours and the table that connects their outcomes, checked on construction.
+
+    Args:
+        behaviours: the behaviours, each with a unique name.
+        transitions: ``{(behaviour, outcome): next behaviour}``, one entry per outcome.
+        initial: the name of the behaviour a mission starts in.
+
+    Raises:
+        ValueError: names that are not unique, or a table with an outcome without a target, an
+            entry that is no outcome, an unknown target or an unreachable behaviour (each listed).
+    """
 
     def __init__(self, behaviours: Sequence[Behaviour], transitions: Mapping[tuple[str, str], str], initial: str):
         self.behaviours = {b.name: b for b in behaviours}
@@ -95,6 +105,15 @@ class Coordinator:
             raise ValueError("invalid transition table: " + "; ".join(problems))
 
     def target(self, behaviour: str, outcome: str) -> str:
+        """The behaviour that follows an outcome.
+
+        Args:
+            behaviour: the name of the behaviour that ended.
+            outcome: its outcome.
+
+        Returns:
+            The name of the next behaviour.
+        """
         return self.transitions[(behaviour, outcome)]
 
 
@@ -109,6 +128,9 @@ class BasePlanner:
 
     The behaviours work in the plume frame of ``config.assumed_flow_dir_deg`` (:mod:`plumesim.planner.frame`):
     each input is turned into it, each command, estimate and log record back into the world.
+
+    Args:
+        config: the planner's config (its mission brief and parameters).
     """
 
     strategy = ""
@@ -131,6 +153,9 @@ class BasePlanner:
         """Take ``config`` (a new mission brief: another area, speed, depth or f_dir) and forget the mission.
 
         The log stays the same object (a recorder that holds it goes on reading it), emptied.
+
+        Args:
+            config: the new config, of the planner's config class.
 
         Raises:
             TypeError: ``config`` is not of the planner's config class.

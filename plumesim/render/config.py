@@ -95,6 +95,11 @@ class RenderConfig:
     """Overlay the heads-up display: time, behaviour, sensor bars, CL_dir, distance to source."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         for name in ("width_px", "height_px"):
             value = getattr(self, name)
             check_int(self, name, value, 16, 8192)
@@ -155,6 +160,11 @@ class VideoConfig:
     """x264 speed preset."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_range(self, "fps", self.fps, 1.0, 240.0)
         check_positive(self, "speedup", self.speedup)
         check_nonnegative(self, "start_s", self.start_s)

@@ -69,6 +69,11 @@ class SensorConfig:
     """Highest reading a sensor can give (g/m^3); ``None`` for no saturation."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "rate_hz", self.rate_hz)
         check_range(self, "separation_m", self.separation_m, *SENSOR_SEPARATION_RANGE_M)
         check_finite(self, "nose_offset_m", self.nose_offset_m)
@@ -121,6 +126,11 @@ class VehicleConfig:
     """Propeller thrust at ctrl 1 (N); negative ctrl reverses it."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_range(self, "sensor_separation_m", self.sensor_separation_m, *SENSOR_SEPARATION_RANGE_M)
         check_choice(self, "hydrodynamics", self.hydrodynamics, HYDRODYNAMICS_MODELS)
         check_range(self, "timestep_s", self.timestep_s, 0.0005, 0.02)
@@ -269,6 +279,11 @@ class PresteroConfig:
     """Propeller tip radius (m), the MJCF's blades: the thrust scales with the submerged part of this disc."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         for f in dataclasses.fields(self):
             if f.name in ("free_surface", "hull_stations"):
                 continue
@@ -305,6 +320,11 @@ class MujocoFluidConfig:
     """(blunt, slender, angular, Kutta, Magnus) of each fin ellipsoid, from fit_mujoco_fluid()."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "density_kg_m3", self.density_kg_m3)
         check_vector(self, "hull_fluidcoef", self.hull_fluidcoef, 5, nonnegative=True)
         check_vector(self, "fin_fluidcoef", self.fin_fluidcoef, 5, nonnegative=True)
