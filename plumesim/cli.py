@@ -176,8 +176,13 @@ def number(
             raise argparse.ArgumentTypeError(f"{text!r}: {allowed}") from None
         if math.isfinite(value) and 0 < abs(value) < sys.float_info.min:
             raise argparse.ArgumentTypeError(f"{text}: is subnormal (below {sys.float_info.min:.3g}): {allowed}")
-        if not math.isfinite(value) or (gt is not None and not value > gt) or (ge is not None and not value >= ge) \
-                or (lt is not None and not value < lt) or (le is not None and not value <= le):  # fmt: skip
+        if (
+            not math.isfinite(value)
+            or (gt is not None and not value > gt)
+            or (ge is not None and not value >= ge)
+            or (lt is not None and not value < lt)
+            or (le is not None and not value <= le)
+        ):
             raise argparse.ArgumentTypeError(f"{text}: {allowed}")
         return value
 
@@ -186,9 +191,10 @@ def number(
 
 
 TIME_LIMIT_S = number(
-    ge=CONTROL_PERIOD_S, le=MAX_TIME_LIMIT_S,
+    ge=CONTROL_PERIOD_S,
+    le=MAX_TIME_LIMIT_S,
     why="seconds; at least one control step, at most a day, longer than a REMUS 100's battery lasts",
-)  # fmt: skip
+)
 """The argparse type of a mission's time limit on a command line (the bounds of ``Scenario.time_limit_s``)."""
 
 

@@ -56,8 +56,11 @@ ACTUATORS = ("propeller", "rudder", "stern_planes")
 SUITE = containers.TaggedTasks()
 
 
-def get_model_and_assets(sensor_separation_m: float = SENSOR_SEPARATION_M, hydrodynamics: str = "prestero",
-                         timestep_s: float = VehicleConfig.timestep_s):  # fmt: skip
+def get_model_and_assets(
+    sensor_separation_m: float = SENSOR_SEPARATION_M,
+    hydrodynamics: str = "prestero",
+    timestep_s: float = VehicleConfig.timestep_s,
+):
     """The scene MJCF (vehicle, seabed, light, cameras) and its mesh assets; ``timestep_s`` its physics step."""
     config = VehicleConfig(sensor_separation_m=sensor_separation_m, hydrodynamics=hydrodynamics, timestep_s=timestep_s)
     return remus.get_model_xml_and_assets(config=config, scene=True)
@@ -110,8 +113,9 @@ class Physics(mujoco.Physics):
         self._hydro = make_hydrodynamics(self.model.ptr, "mujoco" if self.model.opt.density > 0 else "prestero")
 
     # ----------------------------------------------------------------- the plug-ins
-    def host(self, fields: FieldSet, sensors: ChemicalSensorPair, flow_sensor: FlowSensor,
-             max_current_mps: float = MAX_CURRENT_MPS) -> None:  # fmt: skip
+    def host(
+        self, fields: FieldSet, sensors: ChemicalSensorPair, flow_sensor: FlowSensor, max_current_mps: float = MAX_CURRENT_MPS
+    ) -> None:
         """Plug the fields, the chemical sensor pair and the flow sensor into this physics; a current
         sample faster than ``max_current_mps`` is refused."""
         self._fields = fields
@@ -269,8 +273,16 @@ class PlumeTracing(base.Task):
         ConfigError: a value out of range.
     """
 
-    def __init__(self, scenario: Scenario, *, flow: Field | None = None, plume: Field | None = None, random=None,
-                 max_current_mps: float = MAX_CURRENT_MPS, reward: str = "outcome"):  # fmt: skip
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        flow: Field | None = None,
+        plume: Field | None = None,
+        random=None,
+        max_current_mps: float = MAX_CURRENT_MPS,
+        reward: str = "outcome",
+    ):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario")
         check_field("flow", flow, optional=True)
@@ -359,9 +371,12 @@ class PlumeTracing(base.Task):
         low = np.array([-1.0] * N_ACTUATORS + [0.0, x0, y0])
         high = np.array([1.0] * N_ACTUATORS + [1.0, x1, y1])
         return specs.BoundedArray(
-            shape=(N_ACTUATORS + 3,), dtype=np.float64, minimum=low, maximum=high,
+            shape=(N_ACTUATORS + 3,),
+            dtype=np.float64,
+            minimum=low,
+            maximum=high,
             name="propeller,rudder,stern_planes,declare,declare_x,declare_y",
-        )  # fmt: skip
+        )
 
     def before_step(self, action, physics: Physics) -> None:
         action = np.asarray(action, dtype=np.float64)
@@ -438,9 +453,20 @@ class _Environment(control.Environment):
         return time_step
 
 
-def _load(scenario_name: str, *, time_limit: float | None, random, environment_kwargs, flow, plume,
-          hydrodynamics: str, scenario: Scenario | None, max_current_mps: float, timestep_s: float,
-          reward: str = "outcome"):  # fmt: skip
+def _load(
+    scenario_name: str,
+    *,
+    time_limit: float | None,
+    random,
+    environment_kwargs,
+    flow,
+    plume,
+    hydrodynamics: str,
+    scenario: Scenario | None,
+    max_current_mps: float,
+    timestep_s: float,
+    reward: str = "outcome",
+):
     check_arguments(time_limit, environment_kwargs, hydrodynamics, scenario, max_current_mps, timestep_s)
     if random is not None:
         check_seed_argument("tasks.load", "random", random)
@@ -449,9 +475,10 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
     scn = scenario if scenario is not None else get_scenario(scenario_name)
     if scn.chem_sensor.nose_offset_m != remus.SENSOR_X_M:  # the sites are on the hull: only the separation is free
         raise ConfigError(
-            "SensorConfig.nose_offset_m", scn.chem_sensor.nose_offset_m,
+            "SensorConfig.nose_offset_m",
+            scn.chem_sensor.nose_offset_m,
             f"must be {remus.SENSOR_X_M:g} m for the MuJoCo REMUS 100 (its chem_left/chem_right sites; the kinematic vehicle takes any)",
-        )  # fmt: skip
+        )
     physics = _scene_physics(scn.chem_sensor.separation_m, hydrodynamics, timestep_s)
     check_reward(reward)
     task = PlumeTracing(scn, flow=flow, plume=plume, random=random, max_current_mps=max_current_mps, reward=reward)
@@ -465,20 +492,43 @@ def _load(scenario_name: str, *, time_limit: float | None, random, environment_k
 
 
 def _make_task(name: str):
-    def task(time_limit=None, random=None, environment_kwargs=None, *, flow=None, plume=None,
-             hydrodynamics="prestero", scenario=None, max_current_mps=MAX_CURRENT_MPS,
-             timestep_s=VehicleConfig.timestep_s, reward="outcome"):  # fmt: skip
+    def task(
+        time_limit=None,
+        random=None,
+        environment_kwargs=None,
+        *,
+        flow=None,
+        plume=None,
+        hydrodynamics="prestero",
+        scenario=None,
+        max_current_mps=MAX_CURRENT_MPS,
+        timestep_s=VehicleConfig.timestep_s,
+        reward="outcome",
+    ):
         """The named scenario (see the module docstring); ``scenario`` replaces its values."""
-        return _load(name, time_limit=time_limit, random=random, environment_kwargs=environment_kwargs,
-                     flow=flow, plume=plume, hydrodynamics=hydrodynamics, scenario=scenario,
-                     max_current_mps=max_current_mps, timestep_s=timestep_s, reward=reward)  # fmt: skip
+        return _load(
+            name,
+            time_limit=time_limit,
+            random=random,
+            environment_kwargs=environment_kwargs,
+            flow=flow,
+            plume=plume,
+            hydrodynamics=hydrodynamics,
+            scenario=scenario,
+            max_current_mps=max_current_mps,
+            timestep_s=timestep_s,
+            reward=reward,
+        )
 
     task.__name__ = name
     return task
 
 
-TASK_TAGS = {**dict.fromkeys(PAPER_TASKS, "paper"), **dict.fromkeys(STRESS_TASKS, "stress"),
-             **dict.fromkeys(RANDOM_TASKS, "random")}  # fmt: skip
+TASK_TAGS = {
+    **dict.fromkeys(PAPER_TASKS, "paper"),
+    **dict.fromkeys(STRESS_TASKS, "stress"),
+    **dict.fromkeys(RANDOM_TASKS, "random"),
+}
 """The suite's tag of each scenario of the registry (plumesim.mission.registry.SCENARIOS)."""
 for _name in SCENARIOS:
     SUITE.add(TASK_TAGS[_name])(_make_task(_name))

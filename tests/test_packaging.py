@@ -43,8 +43,12 @@ def installed(tmp_path_factory):
     _run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", str(wheel)])
     # Dependencies (mujoco, numpy, numba) come from this project's environment; its plumesim is an
     # editable .pth hook, which PYTHONPATH does not process, so only the wheel's copy is importable.
-    env = {"PYTHONPATH": sysconfig.get_paths()["purelib"], "PATH": "/usr/bin:/bin", "NUMBA_CACHE_DIR": str(tmp_path / "nb"),
-           "MUJOCO_GL": "egl"}  # fmt: skip
+    env = {
+        "PYTHONPATH": sysconfig.get_paths()["purelib"],
+        "PATH": "/usr/bin:/bin",
+        "NUMBA_CACHE_DIR": str(tmp_path / "nb"),
+        "MUJOCO_GL": "egl",
+    }
     cwd = tmp_path / "elsewhere"
     cwd.mkdir()
     return venv, env, cwd
@@ -65,8 +69,15 @@ def test_the_plumesim_command_works_from_the_wheel(installed):
     venv, env, cwd = installed
     plumesim = venv / "bin" / "plumesim"  # the console script of [project.scripts], made by the install
     assert plumesim.read_text().splitlines()[0] == f"#!{venv / 'bin' / 'python'}"
-    where = _run([str(venv / "bin" / "python"), "-c", "import plumesim.commands, tasks; print(plumesim.commands.__file__); print(tasks.__file__)"],
-                 cwd=cwd, env=env).stdout.split()  # fmt: skip
+    where = _run(
+        [
+            str(venv / "bin" / "python"),
+            "-c",
+            "import plumesim.commands, tasks; print(plumesim.commands.__file__); print(tasks.__file__)",
+        ],
+        cwd=cwd,
+        env=env,
+    ).stdout.split()
     assert all(Path(p).resolve().is_relative_to(venv.resolve()) for p in where), where  # not the checkout's copy
     help_text = _run([str(plumesim), "--help"], cwd=cwd, env=env).stdout
     assert help_text.startswith("usage: plumesim ") and "  mission " in help_text and "  mc " in help_text
@@ -75,8 +86,11 @@ def test_the_plumesim_command_works_from_the_wheel(installed):
         [str(plumesim), "mission", "--seed", "-1"], capture_output=True, text=True, cwd=cwd, env=env, timeout=120
     )
     assert bad.returncode == 2 and bad.stderr.startswith("plumesim mission: error: argument --seed: -1: ")
-    proc = _run([str(plumesim), "mission", "--task", "straight", "--seed", "0", "--time-limit-s", "20", "--out", "m", "--json"],
-                cwd=cwd, env=env)  # fmt: skip
+    proc = _run(
+        [str(plumesim), "mission", "--task", "straight", "--seed", "0", "--time-limit-s", "20", "--out", "m", "--json"],
+        cwd=cwd,
+        env=env,
+    )
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     assert (summary["task"], summary["seed"], summary["sim_time_s"]) == ("straight", 0, 20.0)
     assert (cwd / "m" / "summary.json").is_file() and (cwd / "m" / "trajectory.png").is_file()

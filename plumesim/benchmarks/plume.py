@@ -172,9 +172,12 @@ def _mission_step_figures(repeats: int, all_threads: int) -> dict:
     try:
         for label, min_particles in (("default", PlumeConfig().parallel_min_particles), ("forced_parallel", 0)):
             plume = developed_plume(
-                flow_config=MeanderingFlowConfig.dynamic(), seed=0, spin_up_s=1200.0, dt=1.0,
+                flow_config=MeanderingFlowConfig.dynamic(),
+                seed=0,
+                spin_up_s=1200.0,
+                dt=1.0,
                 config=PlumeConfig(parallel_min_particles=min_particles),
-            )  # fmt: skip
+            )
             numba.set_num_threads(all_threads)
             samples = []
             for _ in range(repeats):

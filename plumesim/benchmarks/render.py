@@ -87,8 +87,11 @@ def frame_rates(env, policy, *, fly_to_s: float = 200.0, repeats: int = 15, case
                         samples.append(time.perf_counter() - start)
             ms = _median_ms(samples)
             key = f"{view}_{width}x{height}_{'plume' if draw else 'no_plume'}"
-            figures["views"][key] = {"frame_ms": round(ms, 1), "frames_per_s": round(1e3 / ms, 2),
-                                      "range_ms": [round(1e3 * min(samples), 1), round(1e3 * max(samples), 1)]}  # fmt: skip
+            figures["views"][key] = {
+                "frame_ms": round(ms, 1),
+                "frames_per_s": round(1e3 / ms, 2),
+                "range_ms": [round(1e3 * min(samples), 1), round(1e3 * max(samples), 1)],
+            }
     figures["encode"] = _encode_ms(env, policy, flight, encode_frames)
     figures["trace_step_us"] = _trace_step_us(env, flight.trace)
     figures["sim_time_s"] = flight.time_s
@@ -117,8 +120,13 @@ def _encode_ms(env, policy, flight: _Flight, n: int) -> dict:
         writer.close()
         elapsed = time.perf_counter() - start
         size = os.path.getsize(path)
-    return {"size": f"{cfg.width_px}x{cfg.height_px}", "crf": vcfg.crf, "preset": vcfg.preset,
-            "ms_per_frame": round(1e3 * elapsed / n, 1), "bytes_per_frame": int(size / n)}  # fmt: skip
+    return {
+        "size": f"{cfg.width_px}x{cfg.height_px}",
+        "crf": vcfg.crf,
+        "preset": vcfg.preset,
+        "ms_per_frame": round(1e3 * elapsed / n, 1),
+        "bytes_per_frame": int(size / n),
+    }
 
 
 def _trace_step_us(env, trace, n: int = 2000) -> float:

@@ -23,8 +23,13 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("first", help="a results.jsonl (plumesim mc --out)")
     parser.add_argument("second", help="the results.jsonl to compare it with")
-    parser.add_argument("--ignore", action="append", default=None, metavar="FIELD",
-                        help="a row field left out of the comparison (repeatable; default wall_time_s)")  # fmt: skip
+    parser.add_argument(
+        "--ignore",
+        action="append",
+        default=None,
+        metavar="FIELD",
+        help="a row field left out of the comparison (repeatable; default wall_time_s)",
+    )
     parser.add_argument("--max-lines", type=cli.number(kind=int, ge=1), default=20, help="differences printed at most")
     parser.add_argument("--mix-versions", action="store_true", help="compare files that other versions made (said in one line)")
     return parser

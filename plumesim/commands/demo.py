@@ -93,8 +93,12 @@ def main(argv=None, prog: str | None = None) -> int:
         with staged_folder(args.out) as stage:  # the log, figures and video appear together, or none
             video = None
             if render:
-                video = MissionVideo(stage / "mission.mp4", render_config=RenderConfig(width_px=960, height_px=540),
-                                     video_config=video_config, title=f"{args.task} / {args.strategy} / seed {args.seed}")  # fmt: skip
+                video = MissionVideo(
+                    stage / "mission.mp4",
+                    render_config=RenderConfig(width_px=960, height_px=540),
+                    video_config=video_config,
+                    title=f"{args.task} / {args.strategy} / seed {args.seed}",
+                )
             with video if video is not None else contextlib.nullcontext():  # an error removes the half-written video
                 summary, recorder = run_mission(
                     env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video
@@ -106,7 +110,7 @@ def main(argv=None, prog: str | None = None) -> int:
                     stage / "plume.png",
                     title=f"{args.task} plume at the end of the mission",
                     area=env.task.scenario.area.vertices,
-                )  # fmt: skip
+                )
             )
             if video is not None:
                 result = video.close()
@@ -121,9 +125,11 @@ def main(argv=None, prog: str | None = None) -> int:
         print(f"video: {result.describe()}")
     if summary["declared"]:
         est = summary["source_estimate"]
-        print(f"{args.task} / {args.strategy} / seed {args.seed}: declared ({est[0]:.1f}, {est[1]:.1f}) at "
-              f"{summary['t_declared_s']:.1f} s, error {summary['error_m']:.2f} m "
-              f"({'success' if summary['success'] else 'failure'}); {summary['wall_time_s']:.1f} s of wall time")  # fmt: skip
+        print(
+            f"{args.task} / {args.strategy} / seed {args.seed}: declared ({est[0]:.1f}, {est[1]:.1f}) at "
+            f"{summary['t_declared_s']:.1f} s, error {summary['error_m']:.2f} m "
+            f"({'success' if summary['success'] else 'failure'}); {summary['wall_time_s']:.1f} s of wall time"
+        )
     else:
         print(f"{args.task} / {args.strategy} / seed {args.seed}: no declaration within {summary['sim_time_s']:.0f} s")
     return 0

@@ -21,17 +21,41 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("maneuver", choices=MANEUVERS)
-    parser.add_argument("--thrust-n", type=cli.number(gt=0.0, le=VehicleConfig.max_thrust_n, why="N, up to VehicleConfig.max_thrust_n"),
-                        required=True, help="constant propeller thrust (N)")  # fmt: skip
-    parser.add_argument("--rudder-deg", type=cli.number(ge=-VehicleConfig.max_fin_deg, le=VehicleConfig.max_fin_deg, why="degrees, the fins' limit"),
-                        default=None, help="turn: fixed rudder (default 10); zigzag: +-rudder (default 20)")  # fmt: skip
-    parser.add_argument("--pitch-ref-deg", type=cli.number(gt=-90.0, lt=90.0, why="degrees, nose up positive"), default=None,
-                        help="dive: pitch reference, nose up positive (default 0)")  # fmt: skip
-    parser.add_argument("--duration", type=cli.number(ge=MIN_DURATION_S, le=MAX_DURATION_S, why="seconds; the figures need a second, every trial settles well within an hour"),
-                        default=None, help="seconds (defaults: speed 60, turn 120, zigzag 60, dive 30)")  # fmt: skip
+    parser.add_argument(
+        "--thrust-n",
+        type=cli.number(gt=0.0, le=VehicleConfig.max_thrust_n, why="N, up to VehicleConfig.max_thrust_n"),
+        required=True,
+        help="constant propeller thrust (N)",
+    )
+    parser.add_argument(
+        "--rudder-deg",
+        type=cli.number(ge=-VehicleConfig.max_fin_deg, le=VehicleConfig.max_fin_deg, why="degrees, the fins' limit"),
+        default=None,
+        help="turn: fixed rudder (default 10); zigzag: +-rudder (default 20)",
+    )
+    parser.add_argument(
+        "--pitch-ref-deg",
+        type=cli.number(gt=-90.0, lt=90.0, why="degrees, nose up positive"),
+        default=None,
+        help="dive: pitch reference, nose up positive (default 0)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=cli.number(
+            ge=MIN_DURATION_S,
+            le=MAX_DURATION_S,
+            why="seconds; the figures need a second, every trial settles well within an hour",
+        ),
+        default=None,
+        help="seconds (defaults: speed 60, turn 120, zigzag 60, dive 30)",
+    )
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
-    parser.add_argument("--timestep-s", type=cli.number(gt=0.0, why="seconds"), default=VehicleConfig.timestep_s,
-                        help="the physics step (default 0.01 s; it must divide the 0.1 s control step)")  # fmt: skip
+    parser.add_argument(
+        "--timestep-s",
+        type=cli.number(gt=0.0, why="seconds"),
+        default=VehicleConfig.timestep_s,
+        help="the physics step (default 0.01 s; it must divide the 0.1 s control step)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (the default output too)")
     return parser
 

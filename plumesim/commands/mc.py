@@ -62,25 +62,50 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     from plumesim.planner import STRATEGIES
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
-    parser.add_argument("--tasks", default=None, help="comma-separated, from " + ", ".join(tasks.ALL_TASKS)
-                        + " (default straight,meander,dynamic; none with --scenario)")  # fmt: skip
-    parser.add_argument("--scenario", action="append", default=[], metavar="FILE", type=cli.input_path,
-                        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) as a task of its name (repeatable)")  # fmt: skip
+    parser.add_argument(
+        "--tasks",
+        default=None,
+        help="comma-separated, from " + ", ".join(tasks.ALL_TASKS) + " (default straight,meander,dynamic; none with --scenario)",
+    )
+    parser.add_argument(
+        "--scenario",
+        action="append",
+        default=[],
+        metavar="FILE",
+        type=cli.input_path,
+        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) as a task of its name (repeatable)",
+    )
     parser.add_argument("--strategies", default="dual,flow", help="comma-separated, from " + ", ".join(STRATEGIES))
     parser.add_argument("--seeds", default="0-9", help="e.g. 0-99 or 0,3,5-7 (each in [0, 2**32 - 1])")
-    parser.add_argument("--set", action="append", default=[], metavar="PATH=V1,V2",
-                        help="sweep a parameter, e.g. planner.theta_tr_deg=15,25,35 or sensor.separation_m=0.05,0.2,1 (repeatable, once per PATH)")  # fmt: skip
-    parser.add_argument("--vehicle", choices=("mujoco", "kinematic"), default="mujoco",
-                        help="mujoco: the REMUS 100 in the dm_control tasks; kinematic: the fast point vehicle")  # fmt: skip
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=V1,V2",
+        help="sweep a parameter, e.g. planner.theta_tr_deg=15,25,35 or sensor.separation_m=0.05,0.2,1 (repeatable, once per PATH)",
+    )
+    parser.add_argument(
+        "--vehicle",
+        choices=("mujoco", "kinematic"),
+        default="mujoco",
+        help="mujoco: the REMUS 100 in the dm_control tasks; kinematic: the fast point vehicle",
+    )
     parser.add_argument("--out", type=cli.output_path, default="results", help="output folder (default results/)")
     parser.add_argument("--backend", choices=BACKENDS, default="local")
     parser.add_argument("--address", default=None, help="Ray cluster address (backend ray only); default: a local Ray")
-    parser.add_argument("--workers", type=cli.number(kind=int, ge=1, le=MAX_WORKERS, why="each is a process with its own MuJoCo and plume"),
-                        default=None, help="parallel missions (default: all cores; not with --backend serial)")  # fmt: skip
+    parser.add_argument(
+        "--workers",
+        type=cli.number(kind=int, ge=1, le=MAX_WORKERS, why="each is a process with its own MuJoCo and plume"),
+        default=None,
+        help="parallel missions (default: all cores; not with --backend serial)",
+    )
     parser.add_argument("--no-plots", action="store_true", help="only the table and the results file")
     parser.add_argument("--wait", action="store_true", help="if another batch is writing OUT/results.jsonl, wait for it to end")
-    parser.add_argument("--mix-versions", action="store_true",
-                        help="resume a results file whose rows other versions made (each row keeps its own record)")  # fmt: skip
+    parser.add_argument(
+        "--mix-versions",
+        action="store_true",
+        help="resume a results file whose rows other versions made (each row keeps its own record)",
+    )
     return parser
 
 
@@ -172,8 +197,17 @@ def _run(args, specs, sweeps, results_path, say) -> int:
     runner = kinematic_runner if args.vehicle == "kinematic" else functools.partial(mujoco_runner, make_env=tasks.load)
     t0 = time.perf_counter()
     try:
-        rows = run_batch(specs, results_path, runner, backend=args.backend, workers=args.workers, address=args.address,
-                         progress=sys.stderr.isatty(), say=say, mix_versions=args.mix_versions)  # fmt: skip
+        rows = run_batch(
+            specs,
+            results_path,
+            runner,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            progress=sys.stderr.isatty(),
+            say=say,
+            mix_versions=args.mix_versions,
+        )
         wall = time.perf_counter() - t0
         print(summary_markdown(summarize(rows)))
         if not args.no_plots:

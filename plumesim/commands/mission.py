@@ -23,8 +23,13 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
 
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     add_flight_options(parser)
-    parser.add_argument("--scenario", type=cli.input_path, default=None, metavar="FILE",
-                        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) instead of --task")  # fmt: skip
+    parser.add_argument(
+        "--scenario",
+        type=cli.input_path,
+        default=None,
+        metavar="FILE",
+        help="fly a scenario saved as a file (save_scenario's JSON or export_scenario's .nc/.zarr) instead of --task",
+    )
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--hydrodynamics", choices=HYDRODYNAMICS_MODELS, default="prestero")
     parser.add_argument("--out", type=cli.output_path, default=None, help="folder for the log, summary and figures")
@@ -56,8 +61,7 @@ def main(argv=None, prog: str | None = None) -> int:
         parser.fail(err)
 
     # A file's scenario replaces the task's own (the task then only names the suite's entry it is loaded in).
-    env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics,
-                     scenario=scenario)  # fmt: skip
+    env = tasks.load(args.task, seed=args.seed, time_limit=args.time_limit_s, hydrodynamics=args.hydrodynamics, scenario=scenario)
     policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     summary, recorder = run_mission(env, policy, task=task, strategy=args.strategy, seed=args.seed)
     if args.out is not None:

@@ -20,8 +20,12 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     max_fly_to_s = get_scenario("straight").time_limit_s  # the mission ends there: a later --fly-to has nothing to fly to
     parser = cli.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("--quick", action="store_true", help="5 frames per case instead of 15")
-    parser.add_argument("--fly-to", type=cli.number(ge=0.0, le=max_fly_to_s, why="seconds; the straight mission's time limit"),
-                        default=200.0, help="simulated time to fly to before timing (s)")  # fmt: skip
+    parser.add_argument(
+        "--fly-to",
+        type=cli.number(ge=0.0, le=max_fly_to_s, why="seconds; the straight mission's time limit"),
+        default=200.0,
+        help="simulated time to fly to before timing (s)",
+    )
     return parser
 
 

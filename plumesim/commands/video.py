@@ -20,8 +20,16 @@ could not be written (a full disk: none was left).
 from plumesim import cli  # imports no MuJoCo; the rest is imported once MUJOCO_GL is checked (and started)
 from plumesim.commands._options import add_flight_options
 
-_OPTIONS = {"width_px": "--width", "height_px": "--height", "fps": "--fps", "speedup": "--speedup", "start_s": "--start",
-            "duration_s": "--duration", "hold_end_s": "--hold", "crf": "--crf"}  # fmt: skip
+_OPTIONS = {
+    "width_px": "--width",
+    "height_px": "--height",
+    "fps": "--fps",
+    "speedup": "--speedup",
+    "start_s": "--start",
+    "duration_s": "--duration",
+    "hold_end_s": "--hold",
+    "crf": "--crf",
+}
 
 
 def build_parser(prog: str | None = None) -> cli.ArgumentParser:
@@ -71,10 +79,12 @@ def main(argv=None, prog: str | None = None) -> int:
 
     out = args.out if args.out is not None or args.frames is not None else cli.output_path("mission.mp4")
     try:
-        render_config = RenderConfig(width_px=args.width, height_px=args.height, view=args.camera,
-                                     draw_plume=not args.no_plume, hud=not args.no_hud)  # fmt: skip
-        video_config = VideoConfig(fps=args.fps, speedup=args.speedup, start_s=args.start, duration_s=args.duration,
-                                   hold_end_s=args.hold, crf=args.crf)  # fmt: skip
+        render_config = RenderConfig(
+            width_px=args.width, height_px=args.height, view=args.camera, draw_plume=not args.no_plume, hud=not args.no_hud
+        )
+        video_config = VideoConfig(
+            fps=args.fps, speedup=args.speedup, start_s=args.start, duration_s=args.duration, hold_end_s=args.hold, crf=args.crf
+        )
     except ConfigError as exc:
         parser.fail(f"{_OPTIONS.get(exc.field.rpartition('.')[2], '--' + exc.field)}: {exc}")
     try:
@@ -94,9 +104,15 @@ def main(argv=None, prog: str | None = None) -> int:
     time_limit = None if args.duration is None else args.start + args.duration + 0.05
     env = tasks.load(args.task, seed=args.seed, time_limit=time_limit)
     policy = PlannerPolicy(args.strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
-    video = MissionVideo(out, render_config=render_config, video_config=video_config, frames_dir=args.frames,
-                         progress=not args.no_progress, title=f"{args.task} / {args.strategy} / seed {args.seed}",
-                         sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s)  # fmt: skip
+    video = MissionVideo(
+        out,
+        render_config=render_config,
+        video_config=video_config,
+        frames_dir=args.frames,
+        progress=not args.no_progress,
+        title=f"{args.task} / {args.strategy} / seed {args.seed}",
+        sim_end_hint_s=time_limit if time_limit is not None else env.task.scenario.time_limit_s,
+    )
     try:
         with video:  # closes the video on the way out: a mission that ended before --start raises here
             summary, _ = run_mission(env, policy, task=args.task, strategy=args.strategy, seed=args.seed, on_step=video)

@@ -37,8 +37,9 @@ def build_parser(prog: str | None = None) -> cli.ArgumentParser:
     parser.add_argument("--time-limit-s", type=cli.TIME_LIMIT_S, default=None, help="default: the task's (1800 s); at most a day")
     parser.add_argument("--speed", type=cli.number(ge=0.0), default=10.0, help="simulated seconds per wall second (0: unpaced)")
     parser.add_argument("--camera", choices=CAMERAS, default="tracking", help="the camera it opens on (C cycles them)")
-    parser.add_argument("--style", choices=VIEWER_STYLES, default=None,
-                        help="how the decorations are drawn (default: the camera's own)")  # fmt: skip
+    parser.add_argument(
+        "--style", choices=VIEWER_STYLES, default=None, help="how the decorations are drawn (default: the camera's own)"
+    )
     parser.add_argument("--particles", type=cli.number(kind=int, ge=0), default=5000, help="most plume particles drawn")
     parser.add_argument("--max-fps", type=cli.number(ge=2.0, le=240.0), default=30.0, help="most frames drawn per wall second")
     parser.add_argument("--paused", action="store_true", help="start paused (space resumes, right arrow steps)")
@@ -72,8 +73,10 @@ def main(argv=None, prog: str | None = None) -> int:
     problem = None if display_available() else "no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
     problem = problem or _window_problem()
     if problem is not None:
-        print(f"view: {problem}; the viewer needs a window "
-              "(for a video without one: plumesim video, or scripts/render_video.py)", file=sys.stderr)  # fmt: skip
+        print(
+            f"view: {problem}; the viewer needs a window (for a video without one: plumesim video, or scripts/render_video.py)",
+            file=sys.stderr,
+        )
         return NO_DISPLAY_EXIT
 
     os.environ["MUJOCO_GL"] = "glfw"  # the viewer's window; before MuJoCo is imported
@@ -103,16 +106,19 @@ def main(argv=None, prog: str | None = None) -> int:
         scene.record(time_step, policy)
         if time_step.last():
             reason = env.task.end_reason or "time_limit"
-            print(f"{args.task} / {args.strategy} / seed {args.seed}: ended ({reason}) at {now_s():.1f} s, "
-                  f"{pace.achieved_speed(now_s()):.1f}x ({args.speed:g}x asked), {pace.frames} frames drawn; R restarts",
-                  flush=True)  # fmt: skip
+            print(
+                f"{args.task} / {args.strategy} / seed {args.seed}: ended ({reason}) at {now_s():.1f} s, "
+                f"{pace.achieved_speed(now_s()):.1f}x ({args.speed:g}x asked), {pace.frames} frames drawn; R restarts",
+                flush=True,
+            )
 
     def heading() -> float:
         return float(time_step.observation["heading"][0])
 
     follower = HeadingFollower(heading(), now_s())
-    with mujoco.viewer.launch_passive(physics.model.ptr, physics.data.ptr, key_callback=keys,
-                                      show_left_ui=False, show_right_ui=False) as handle:  # fmt: skip
+    with mujoco.viewer.launch_passive(
+        physics.model.ptr, physics.data.ptr, key_callback=keys, show_left_ui=False, show_right_ui=False
+    ) as handle:
         paused, changed, camera = keys.paused, True, args.camera
         pace.anchor(now_s())
         while handle.is_running():

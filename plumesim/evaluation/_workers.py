@@ -140,8 +140,13 @@ def start_reaper(sparing: dict[int, str] | None = None) -> subprocess.Popen | No
     if not sys.platform.startswith("linux"):
         return None
     spared = [f"{pid}:{started}" for pid, started in (sparing or {}).items()]
-    return subprocess.Popen([sys.executable, "-m", __name__, str(os.getpid()), *spared], stdin=subprocess.DEVNULL,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", __name__, str(os.getpid()), *spared],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
 
 
 def _started(pid: int) -> str | None:

@@ -293,8 +293,9 @@ def expand_batch(
     scenarios = dict(scenarios or {})
     total = len(tasks) * len(strategies) * len(seeds) * math.prod(len(v) for v in (sweeps or {}).values())
     if total > MAX_MISSIONS:
-        raise ValueError(f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most "
-                         f"{MAX_MISSIONS} ({_WHY_MAX})")  # fmt: skip
+        raise ValueError(
+            f"the batch holds {total} missions (tasks x strategies x seeds x --set values): at most {MAX_MISSIONS} ({_WHY_MAX})"
+        )
     combos: list[tuple[tuple[str, Any], ...]] = [()]
     for path, values in (sweeps or {}).items():
         combos = [c + ((path, v),) for c in combos for v in values]
@@ -462,15 +463,29 @@ def run_batch(
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
     specs = list(dict.fromkeys(specs))
     with results_lock(results_path, wait=wait, say=say):
-        return _run_locked(specs, ResultsFile(results_path), runner, backend, workers, address, progress, say, reuse_plumes,
-                           numba_threads, mix_versions)  # fmt: skip
+        return _run_locked(
+            specs,
+            ResultsFile(results_path),
+            runner,
+            backend,
+            workers,
+            address,
+            progress,
+            say,
+            reuse_plumes,
+            numba_threads,
+            mix_versions,
+        )
 
 
 def _run_locked(specs, results, runner, backend, workers, address, progress, say, reuse_plumes, numba_threads, mix_versions):
     """:func:`run_batch` once the results file is locked and read."""
     if results.rows:
-        check_versions({str(results.path): [r.get("versions") for r in results.rows], THIS_RUN: [version_record()]},
-                       mix=mix_versions, say=say)  # fmt: skip
+        check_versions(
+            {str(results.path): [r.get("versions") for r in results.rows], THIS_RUN: [version_record()]},
+            mix=mix_versions,
+            say=say,
+        )
     done, failed = results.done_keys, results.failed_keys
     pending = [s for s in specs if s.key not in done]
     retried = sum(s.key in failed for s in pending)
@@ -518,8 +533,9 @@ def _run_local(jobs, runner, workers, record, reuse=True, threads=None) -> None:
     for attempt in range(_POOL_RESTARTS + 1):
         if not remaining:
             return
-        pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(remaining)), mp_context=context,
-                                      initializer=die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+        pool = cf.ProcessPoolExecutor(
+            max_workers=min(workers, len(remaining)), mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),)
+        )
         try:
             futures = {
                 pool.submit(_run_job, runner, [s.to_dict() for s in job], reuse, threads): k for k, job in remaining.items()

@@ -203,8 +203,15 @@ def trajectory_figure(arrays, planner_log, summary, path, *, plume=None, title="
     ax.plot(*true, marker="*", ms=16, mfc="gold", mec="k", ls="none", label=f"true source ({true[0]:.0f}, {true[1]:.0f})")
     if summary.get("source_estimate") is not None:
         est = summary["source_estimate"]
-        ax.plot(*est, marker="X", ms=11, mfc="red", mec="k", ls="none",
-                label=f"declared ({est[0]:.1f}, {est[1]:.1f}), error {summary['error_m']:.1f} m")  # fmt: skip
+        ax.plot(
+            *est,
+            marker="X",
+            ms=11,
+            mfc="red",
+            mec="k",
+            ls="none",
+            label=f"declared ({est[0]:.1f}, {est[1]:.1f}), error {summary['error_m']:.1f} m",
+        )
     if zoom and len(xy):
         centre = np.asarray(true, dtype=float)
         ax.set_xlim(centre[0] - 40, centre[0] + 80)
@@ -271,7 +278,7 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="", area=OPERATIONA
     return [
         trajectory_figure(
             arrays, log, summary, out_dir / f"{prefix}trajectory.png", plume=plume, title=f"{name}: {result}", area=area
-        ),  # fmt: skip
+        ),
         trajectory_figure(
             arrays,
             log,
@@ -281,7 +288,7 @@ def mission_figures(recorder, out_dir, *, plume=None, prefix="", area=OPERATIONA
             title=f"{name}: near the source",
             zoom=True,
             area=area,
-        ),  # fmt: skip
+        ),
         cl_dir_figure(log, summary, out_dir / f"{prefix}cl_dir.png"),
         heading_figure(arrays, out_dir / f"{prefix}heading.png", title=f"{name}: heading"),
     ]
@@ -296,8 +303,18 @@ def geometry_draws_figure(scenario, seeds, path, *, title: str = ""):
         d = scenario.for_seed(seed)
         (sx, sy), (px, py), (u, v) = d.source_xy, d.start_xy, d.mean_current_xy
         ax.plot([sx, px], [sy, py], color="0.75", lw=0.6, zorder=1)
-        ax.arrow(sx, sy, 60.0 * u, 60.0 * v, width=1.2, head_width=7.0, color="tab:blue", alpha=0.7, zorder=2,
-                 label="current (60 s of it)" if k == 0 else None)  # fmt: skip
+        ax.arrow(
+            sx,
+            sy,
+            60.0 * u,
+            60.0 * v,
+            width=1.2,
+            head_width=7.0,
+            color="tab:blue",
+            alpha=0.7,
+            zorder=2,
+            label="current (60 s of it)" if k == 0 else None,
+        )
         ax.plot(sx, sy, "*", ms=9, mfc="gold", mec="k", mew=0.5, zorder=3, label="source" if k == 0 else None)
         ax.plot(px, py, "o", ms=4, mfc="tab:red", mec="none", zorder=3, label="start" if k == 0 else None)
     ax.set_xlim(x0 - 30, x1 + 30)

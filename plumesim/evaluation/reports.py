@@ -101,8 +101,10 @@ def paper_estimators_markdown(table: Sequence[Mapping[str, Any]]) -> str:
     for s in table:
         ov = ", ".join(f"{k}={v}" for k, v in s["overrides"].items()) or "-"
         mean_s = "-" if s["error_mean_success_m"] is None else f"{s['error_mean_success_m']:.2f}"
-        lines.append(f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
-                     f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |")  # fmt: skip
+        lines.append(
+            f"| {s['task']} | {s['strategy']} | {ov} | {s['estimator']} | {s['successes']}/{s['n']} | "
+            f"{s['error_mean_m']:.2f} | {mean_s} | {s['error_max_m']:.1f} |"
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -65,8 +65,9 @@ class ResultsLockedError(ResultsFileError):
 
     def __init__(self, path, pid: str):
         self.path, self.pid = Path(path), pid
-        super().__init__(f"{path} is in use by another batch (pid {pid}): let it finish, wait for it (plumesim mc --wait) "
-                         "or use another --out")  # fmt: skip
+        super().__init__(
+            f"{path} is in use by another batch (pid {pid}): let it finish, wait for it (plumesim mc --wait) or use another --out"
+        )
 
 
 _ROW_FIELDS = ("key", "task", "strategy", "seed", "status")
@@ -95,8 +96,10 @@ def _open_regular(path) -> Iterator[tuple[int, bytes, bool]]:
                 number += 1
                 ended = raw.endswith(b"\n")
                 if len(raw) > MAX_LINE_BYTES and not ended:
-                    raise ResultsFileError(f"{path}: line {number} is longer than {MAX_LINE_BYTES} bytes: not a mission row "
-                                           "of plumesim.evaluation.batch (remove it or use another --out)")  # fmt: skip
+                    raise ResultsFileError(
+                        f"{path}: line {number} is longer than {MAX_LINE_BYTES} bytes: not a mission row "
+                        "of plumesim.evaluation.batch (remove it or use another --out)"
+                    )
                 yield number, raw[:-1] if ended else raw, ended
         except OSError as exc:
             raise ResultsFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
@@ -108,8 +111,10 @@ def _decode(raw: bytes, where: str, tail: str = ""):
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ResultsFileError(f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
-                               f"of plumesim.evaluation.batch{tail}") from None  # fmt: skip
+        raise ResultsFileError(
+            f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
+            f"of plumesim.evaluation.batch{tail}"
+        ) from None
     try:
         value = json.loads(text)
     except RecursionError:  # deeper than the interpreter's stack
@@ -158,18 +163,31 @@ def _fields():
         "key": text,
         "task": (lambda v: isinstance(v, str) and v in SCENARIOS, f"must be a task, one of {', '.join(SCENARIOS)}"),
         "strategy": (lambda v: isinstance(v, str) and v in STRATEGIES, f"must be a strategy, one of {', '.join(STRATEGIES)}"),
-        "seed": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= SEED_MAX,
-                 f"must be an integer seed in [0, {SEED_MAX}]"),  # fmt: skip
+        "seed": (
+            lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= SEED_MAX,
+            f"must be an integer seed in [0, {SEED_MAX}]",
+        ),
         "status": (lambda v: v in ("ok", "error"), "must be 'ok' or 'error'"),
         "vehicle": (lambda v: v in ("mujoco", "kinematic"), "must be 'mujoco' or 'kinematic'"),
-        "overrides": mapping, "evidence": mapping, "versions": mapping,
+        "overrides": mapping,
+        "evidence": mapping,
+        "versions": mapping,
         "time_in_behaviour_s": (lambda v: isinstance(v, dict) and all(map(_real, v.values())), "must map behaviours to seconds"),
-        "declared": flag, "success": flag,
-        "source_true": point, "source_estimate": point, "first_detection_xy": point,
-        "error_m": number, "t_first_detection_s": number, "t_declared_s": number, "sim_time_s": number,
-        "wall_time_s": number, "distance_m": number,
-        "end_reason": text, "error": text, "traceback": text,
-    }  # fmt: skip
+        "declared": flag,
+        "success": flag,
+        "source_true": point,
+        "source_estimate": point,
+        "first_detection_xy": point,
+        "error_m": number,
+        "t_first_detection_s": number,
+        "t_declared_s": number,
+        "sim_time_s": number,
+        "wall_time_s": number,
+        "distance_m": number,
+        "end_reason": text,
+        "error": text,
+        "traceback": text,
+    }
 
 
 def row_problem(row) -> str | None:
@@ -303,9 +321,12 @@ class ResultsFile:
                 os.ftruncate(fd, size)  # no cut line left behind
             except OSError:
                 pass
-            raise ResultsWriteError(exc.errno, f"{self.path}: the row of {row.get('key')} could not be written "
-                                    f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
-                                    "a rerun resumes from them") from exc  # fmt: skip
+            raise ResultsWriteError(
+                exc.errno,
+                f"{self.path}: the row of {row.get('key')} could not be written "
+                f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
+                "a rerun resumes from them",
+            ) from exc
         finally:
             os.close(fd)
         key = row["key"]

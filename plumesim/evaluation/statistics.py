@@ -144,8 +144,13 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
             groups[(row["task"], row["strategy"], tuple(sorted((row.get("overrides") or {}).items())))].append(row)
     out = []
     for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
-        n = sum(1 for r in rows if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy)
-                and tuple(sorted((r.get("overrides") or {}).items())) == overrides)  # fmt: skip
+        n = sum(
+            1
+            for r in rows
+            if r.get("status") == "ok"
+            and (r["task"], r["strategy"]) == (task, strategy)
+            and tuple(sorted((r.get("overrides") or {}).items())) == overrides
+        )
         for name, estimator in SOURCE_ESTIMATORS.items():
             errors = []
             for r in members:
@@ -153,12 +158,20 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
                 errors.append(math.dist(est.xy, r["source_true"]))
             errors = np.array(errors)
             wins = errors <= get_scenario(task).success_radius_m
-            out.append({
-                "task": task, "strategy": strategy, "overrides": dict(overrides), "estimator": name, "n": n,
-                "declared": len(members), "successes": int(wins.sum()),
-                "error_mean_m": float(errors.mean()), "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
-                "error_max_m": float(errors.max()),
-            })  # fmt: skip
+            out.append(
+                {
+                    "task": task,
+                    "strategy": strategy,
+                    "overrides": dict(overrides),
+                    "estimator": name,
+                    "n": n,
+                    "declared": len(members),
+                    "successes": int(wins.sum()),
+                    "error_mean_m": float(errors.mean()),
+                    "error_mean_success_m": float(errors[wins].mean()) if wins.any() else None,
+                    "error_max_m": float(errors.max()),
+                }
+            )
     return out
 
 

@@ -82,8 +82,13 @@ def git_commit(root: Path) -> str | None:
     if commit is None:
         return None
     try:  # an argument list, no shell; git may be missing or refuse the folder (another owner)
-        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                                capture_output=True, text=True, timeout=20, check=False)  # fmt: skip
+        status = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=20,
+            check=False,
+        )
     except (OSError, subprocess.SubprocessError):
         return commit
     return commit + "-dirty" if status.returncode == 0 and status.stdout.strip() else commit
@@ -161,8 +166,10 @@ def check_versions(sources: Mapping[str, Iterable], *, mix: bool = False, say: C
     sources = {label: list(records) for label, records in sources.items()}
     software = describe_mix(sources, SOFTWARE_FIELDS)
     if software and not mix:
-        raise MixedVersionsError(f"rows made under other versions: {software}; pass --mix-versions to mix them anyway, "
-                                 "or keep them apart (another --out)")  # fmt: skip
+        raise MixedVersionsError(
+            f"rows made under other versions: {software}; pass --mix-versions to mix them anyway, "
+            "or keep them apart (another --out)"
+        )
     if say is not None:
         if software:
             say(f"note: mixing rows made under other versions, as asked: {software}")

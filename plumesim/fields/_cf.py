@@ -16,8 +16,23 @@ MAX_GRID_BYTES = 2**30
 interpolation holds the whole grid in memory; a larger movie or current is cut (in time or space)
 first. Checked on the declared shape, before any value is read (a small compressed file can declare any)."""
 
-__all__ = ["xarray", "open_dataset", "norm_units", "units_factor", "find_variable", "axis_of", "read_variable",
-           "same", "check_size", "MAX_GRID_BYTES", "LENGTH", "TIME", "VELOCITY", "CONCENTRATION", "CURRENT_NAMES"]  # fmt: skip
+__all__ = [
+    "xarray",
+    "open_dataset",
+    "norm_units",
+    "units_factor",
+    "find_variable",
+    "axis_of",
+    "read_variable",
+    "same",
+    "check_size",
+    "MAX_GRID_BYTES",
+    "LENGTH",
+    "TIME",
+    "VELOCITY",
+    "CONCENTRATION",
+    "CURRENT_NAMES",
+]
 
 AXES = {
     "x": ({"x"}, "X", {"projection_x_coordinate"}),
@@ -26,8 +41,18 @@ AXES = {
     "time": ({"time", "t"}, "T", {"time"}),
 }
 LENGTH = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0}
-TIME = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "min": 60.0, "minute": 60.0, "minutes": 60.0,
-         "h": 3600.0, "hour": 3600.0, "hours": 3600.0}  # fmt: skip
+TIME = {
+    "s": 1.0,
+    "sec": 1.0,
+    "second": 1.0,
+    "seconds": 1.0,
+    "min": 60.0,
+    "minute": 60.0,
+    "minutes": 60.0,
+    "h": 3600.0,
+    "hour": 3600.0,
+    "hours": 3600.0,
+}
 VELOCITY = {"ms-1": 1.0, "m/s": 1.0, "cms-1": 0.01, "cm/s": 0.01}
 CONCENTRATION = {"gm-3": 1.0, "g/m3": 1.0, "kgm-3": 1e3, "kg/m3": 1e3, "mgm-3": 1e-3, "mg/m3": 1e-3}
 CURRENT_NAMES = {
@@ -124,8 +149,10 @@ def units_factor(label: str, units, table: dict, expected: str) -> float:
 def check_size(name: str, var) -> None:
     """Raise unless ``var`` (an xarray variable, not yet read) holds at most MAX_GRID_BYTES as float64."""
     if var.size * 8 > MAX_GRID_BYTES:
-        raise ValueError(f"variable {name!r} declares {var.size} values ({'x'.join(map(str, var.shape))}, {var.size * 8 / 2**30:.1f} "
-                         f"GiB as float64): at most {MAX_GRID_BYTES // 2**30} GiB (MAX_GRID_BYTES) is read; cut it first")  # fmt: skip
+        raise ValueError(
+            f"variable {name!r} declares {var.size} values ({'x'.join(map(str, var.shape))}, {var.size * 8 / 2**30:.1f} "
+            f"GiB as float64): at most {MAX_GRID_BYTES // 2**30} GiB (MAX_GRID_BYTES) is read; cut it first"
+        )
 
 
 def read_variable(ds, name: str, unit_table: dict, expected_units: str):
@@ -161,8 +188,12 @@ def read_variable(ds, name: str, unit_table: dict, expected_units: str):
         c = ds[dim]
         label = f"coordinate {axis}" if dim == axis else f"coordinate {axis} ({dim!r})"
         if axis == "time":
-            f = units_factor(f"coordinate time ({dim!r})" if dim != "time" else "coordinate time", c.attrs.get("units"),
-                              TIME, "s (seconds; also minutes, hours, or 'seconds since ...')")  # fmt: skip
+            f = units_factor(
+                f"coordinate time ({dim!r})" if dim != "time" else "coordinate time",
+                c.attrs.get("units"),
+                TIME,
+                "s (seconds; also minutes, hours, or 'seconds since ...')",
+            )
         else:
             f = units_factor(label, c.attrs.get("units"), LENGTH, "m")
         values = np.asarray(c.values, dtype=np.float64) * f

@@ -194,9 +194,30 @@ def _any_listed(flat, age, lo, hi, box, max_age, near_box):
 
 @numba.njit(cache=True, inline="always")
 def _step_chunk(
-    c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count, cols,
-):  # fmt: skip
+    c,
+    pos,
+    age,
+    n,
+    dt,
+    amp,
+    mode,
+    uvel,
+    corners,
+    grid,
+    pvel,
+    box,
+    max_age,
+    rise,
+    reflect,
+    key,
+    inv_h,
+    gather,
+    removed,
+    removed_count,
+    near,
+    near_count,
+    cols,
+):
     """Move the particles of chunk c (see :func:`step_particles`), :data:`BLOCK` at a time.
 
     Each block is moved by :func:`_move_span` (in a gridded current, through the rows of the block's
@@ -281,9 +302,28 @@ def _scratch(k):
 
 @numba.njit(cache=True, parallel=True)
 def step_particles(
-    pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count,
-):  # fmt: skip
+    pos,
+    age,
+    n,
+    dt,
+    amp,
+    mode,
+    uvel,
+    corners,
+    grid,
+    pvel,
+    box,
+    max_age,
+    rise,
+    reflect,
+    key,
+    inv_h,
+    gather,
+    removed,
+    removed_count,
+    near,
+    near_count,
+):
     """Move the first ``n`` particles by one step of ``dt`` seconds, in parallel over fixed chunks.
 
     Each particle is advected by the current (``mode``: :data:`MODE_UNIFORM`, the velocity
@@ -303,24 +343,85 @@ def step_particles(
     cols = _scratch(nchunks)
     for c in numba.prange(nchunks):
         _step_chunk(
-            c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count, cols[c],
-        )  # fmt: skip
+            c,
+            pos,
+            age,
+            n,
+            dt,
+            amp,
+            mode,
+            uvel,
+            corners,
+            grid,
+            pvel,
+            box,
+            max_age,
+            rise,
+            reflect,
+            key,
+            inv_h,
+            gather,
+            removed,
+            removed_count,
+            near,
+            near_count,
+            cols[c],
+        )
 
 
 @numba.njit(cache=True)
 def step_particles_serial(
-    pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-    removed, removed_count, near, near_count,
-):  # fmt: skip
+    pos,
+    age,
+    n,
+    dt,
+    amp,
+    mode,
+    uvel,
+    corners,
+    grid,
+    pvel,
+    box,
+    max_age,
+    rise,
+    reflect,
+    key,
+    inv_h,
+    gather,
+    removed,
+    removed_count,
+    near,
+    near_count,
+):
     """:func:`step_particles` on the calling thread only: the same chunks, the same result, no thread start-up."""
     _check_lengths(pos, n, mode, pvel, removed, removed_count, near, near_count)
     cols = _scratch(1)
     for c in range((n + CHUNK - 1) // CHUNK):
         _step_chunk(
-            c, pos, age, n, dt, amp, mode, uvel, corners, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-            removed, removed_count, near, near_count, cols[0],
-        )  # fmt: skip
+            c,
+            pos,
+            age,
+            n,
+            dt,
+            amp,
+            mode,
+            uvel,
+            corners,
+            grid,
+            pvel,
+            box,
+            max_age,
+            rise,
+            reflect,
+            key,
+            inv_h,
+            gather,
+            removed,
+            removed_count,
+            near,
+            near_count,
+            cols[0],
+        )
 
 
 @numba.njit(cache=True)

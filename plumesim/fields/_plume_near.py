@@ -65,8 +65,9 @@ class NearSet:
         the next queries will visit, the last ones' reach plus :data:`NEAR_SPEED_MPS` times ``dt``; the
         empty box when no small query came since the last move or the box is too big
         (``_near_kernels.near_gather_box``)."""
-        if NK.near_gather_box(self.query_box, NEAR_SPEED_MPS * dt, self.inv_h, self.cell_box, NEAR_MAX_CELLS, self.cells,
-                             self._gather):  # fmt: skip
+        if NK.near_gather_box(
+            self.query_box, NEAR_SPEED_MPS * dt, self.inv_h, self.cell_box, NEAR_MAX_CELLS, self.cells, self._gather
+        ):
             return self._gather
         return _NO_GATHER
 

@@ -101,8 +101,9 @@ class TangentPlane:
         return f"TangentPlane(lon0={self.lon0!r}, lat0={self.lat0!r})"
 
 
-def geodesic_inverse(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float,
-                     tol: float = 1e-12, max_iter: int = 200) -> tuple[float, float]:  # fmt: skip
+def geodesic_inverse(
+    lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float, tol: float = 1e-12, max_iter: int = 200
+) -> tuple[float, float]:
     """Distance (m) and forward azimuth at point 1 (rad, clockwise from north) of the geodesic
     between two points on WGS84: Vincenty's inverse formula (Vincenty 1975, Survey Review 23).
 
@@ -138,8 +139,19 @@ def geodesic_inverse(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg
     u_sq = cos2_alpha * (a * a - b * b) / (b * b)
     big_a = 1.0 + u_sq / 16384.0 * (4096.0 + u_sq * (-768.0 + u_sq * (320.0 - 175.0 * u_sq)))
     big_b = u_sq / 1024.0 * (256.0 + u_sq * (-128.0 + u_sq * (74.0 - 47.0 * u_sq)))
-    delta_sigma = big_b * sin_sigma * (cos_2sm + big_b / 4.0 * (cos_sigma * (-1.0 + 2.0 * cos_2sm**2)
-                  - big_b / 6.0 * cos_2sm * (-3.0 + 4.0 * sin_sigma**2) * (-3.0 + 4.0 * cos_2sm**2)))  # fmt: skip
+    delta_sigma = (
+        big_b
+        * sin_sigma
+        * (
+            cos_2sm
+            + big_b
+            / 4.0
+            * (
+                cos_sigma * (-1.0 + 2.0 * cos_2sm**2)
+                - big_b / 6.0 * cos_2sm * (-3.0 + 4.0 * sin_sigma**2) * (-3.0 + 4.0 * cos_2sm**2)
+            )
+        )
+    )
     distance = b * big_a * (sigma - delta_sigma)
     azimuth = math.atan2(cos_u2 * math.sin(lam), cos_u1 * sin_u2 - sin_u1 * cos_u2 * math.cos(lam))
     return distance, azimuth % (2.0 * math.pi)

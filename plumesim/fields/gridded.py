@@ -48,8 +48,16 @@ from plumesim.fields._cf import (
 from plumesim.fields._gridded_kernels import interpolate
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND", "MAX_GRID_BYTES",
-           "MAX_SPEED_MPS"]  # fmt: skip
+__all__ = [
+    "GriddedPlume",
+    "GriddedCurrent",
+    "PlaneFrame",
+    "export_fields",
+    "OUTSIDE_TIME",
+    "ON_LAND",
+    "MAX_GRID_BYTES",
+    "MAX_SPEED_MPS",
+]
 
 OUTSIDE_TIME = ("hold", "loop", "error")
 ON_LAND = ("error", "still")
@@ -131,8 +139,23 @@ class PlaneFrame:
 class _Grid:
     """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
 
-    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s,
-                 frame: "PlaneFrame | None" = None, wet=None, on_land: str = "error", where=None):  # fmt: skip
+    def __init__(
+        self,
+        name: str,
+        data,
+        x,
+        y,
+        z,
+        t,
+        *,
+        outside_zero: bool,
+        outside_time: str,
+        start_time_s,
+        frame: "PlaneFrame | None" = None,
+        wet=None,
+        on_land: str = "error",
+        where=None,
+    ):
         if outside_time not in OUTSIDE_TIME:
             raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
         if on_land not in ON_LAND:
@@ -156,8 +179,10 @@ class _Grid:
                     raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
             axes[label] = np.ascontiguousarray(a)
         if axes["z"][-1] > 0:
-            raise ValueError(f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
-                             "<= 0, or a depth axis says positive = 'down' (depths >= 0)")  # fmt: skip
+            raise ValueError(
+                f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
+                "<= 0, or a depth axis says positive = 'down' (depths >= 0)"
+            )
         shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
         if data.shape[1:] != shape:
             raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
@@ -294,23 +319,53 @@ class GriddedPlume(_GriddedField):
             surface, an unknown ``outside_time``.
     """
 
-    def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
-                 name: str = "c", frame: PlaneFrame | None = None):  # fmt: skip
+    def __init__(
+        self,
+        c,
+        x,
+        y,
+        z=None,
+        t=None,
+        *,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        name: str = "c",
+        frame: PlaneFrame | None = None,
+    ):
         c = np.asarray(c)
         c = c.astype(np.float32 if c.dtype == np.float32 else np.float64, copy=False)
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         if c.size != math.prod(shape):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
-        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t, outside_zero=True, outside_time=outside_time,
-                           start_time_s=start_time_s, frame=frame)  # fmt: skip
+        self._grid = _Grid(
+            name,
+            c.reshape(1, *shape),
+            x,
+            y,
+            z,
+            t,
+            outside_zero=True,
+            outside_time=outside_time,
+            start_time_s=start_time_s,
+            frame=frame,
+        )
         if self._grid.data.min() < 0:
-            raise ValueError(f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
-                             f"{self._grid.data.min():g} g m-3): a concentration is >= 0")  # fmt: skip
+            raise ValueError(
+                f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
+                f"{self._grid.data.min():g} g m-3): a concentration is >= 0"
+            )
         self.time = 0.0
 
     @classmethod
-    def open(cls, path, *, variable: str | None = None, engine: str | None = None, start_time_s: float | None = None,
-             outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
+    def open(
+        cls,
+        path,
+        *,
+        variable: str | None = None,
+        engine: str | None = None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+    ) -> "GriddedPlume":
         """Read the concentration of a NetCDF file or Zarr store (docs/guide/fields.md, "The file format").
 
         Args:
@@ -334,8 +389,16 @@ class GriddedPlume(_GriddedField):
                     "pass variable=NAME, its units g m-3 (or kg m-3, mg m-3)"
                 )
             values, coords = read_variable(ds, name, CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
-        return cls(values, coords["x"], coords["y"], coords["z"], coords["time"], start_time_s=start_time_s,
-                   outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
+        return cls(
+            values,
+            coords["x"],
+            coords["y"],
+            coords["z"],
+            coords["time"],
+            start_time_s=start_time_s,
+            outside_time=outside_time,
+            name=f"{path}:{name}",
+        )
 
     def sample(self, points) -> np.ndarray:
         """The concentration at points at the current mission time; zero outside the grid.
@@ -388,9 +451,25 @@ class GriddedCurrent(_GriddedField):
             faster than ``max_speed_mps``, an unknown ``outside_time`` or ``on_land``.
     """
 
-    def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
-                 outside_time: str = "hold", name: str = "u,v,w", frame: PlaneFrame | None = None, wet=None,
-                 on_land: str = "error", where=None, max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
+    def __init__(
+        self,
+        u,
+        v,
+        x,
+        y,
+        z=None,
+        t=None,
+        *,
+        w=None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        name: str = "u,v,w",
+        frame: PlaneFrame | None = None,
+        wet=None,
+        on_land: str = "error",
+        where=None,
+        max_speed_mps: float = MAX_SPEED_MPS,
+    ):
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -398,18 +477,42 @@ class GriddedCurrent(_GriddedField):
             if arr.size != math.prod(shape):
                 raise ValueError(f"{name}: {label} has shape {arr.shape}: expected {shape} (time, z, y, x)")
             comps.append(arr.reshape(shape))
-        self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
-                           start_time_s=start_time_s, frame=frame, wet=wet, on_land=on_land, where=where)  # fmt: skip
+        self._grid = _Grid(
+            name,
+            np.stack(comps),
+            x,
+            y,
+            z,
+            t,
+            outside_zero=False,
+            outside_time=outside_time,
+            start_time_s=start_time_s,
+            frame=frame,
+            wet=wet,
+            on_land=on_land,
+            where=where,
+        )
         speed = float(np.sqrt((self._grid.data[:3].astype(np.float64) ** 2).sum(axis=0)).max())  # u, v, w (0 on dry nodes)
         if not speed <= max_speed_mps:
-            raise ValueError(f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
-                             "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)")  # fmt: skip
+            raise ValueError(
+                f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
+                "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)"
+            )
         self.time = 0.0
         self.geo = None
 
     @classmethod
-    def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS, **geographic) -> "GriddedCurrent":  # fmt: skip
+    def open(
+        cls,
+        path,
+        *,
+        engine: str | None = None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        names: dict | None = None,
+        max_speed_mps: float = MAX_SPEED_MPS,
+        **geographic,
+    ) -> "GriddedCurrent":
         """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names) from a NetCDF file or Zarr store.
 
         A file on longitude / latitude (an ocean model's, as downloaded) is read by
@@ -464,9 +567,19 @@ class GriddedCurrent(_GriddedField):
                 if coords is not None and not all(same(c[a], coords[a]) for a in c):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
-        return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
-                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}",
-                   max_speed_mps=max_speed_mps)  # fmt: skip
+        return cls(
+            found["u"],
+            found["v"],
+            coords["x"],
+            coords["y"],
+            coords["z"],
+            coords["time"],
+            w=found.get("w"),
+            start_time_s=start_time_s,
+            outside_time=outside_time,
+            name=f"{path}:{','.join(found)}",
+            max_speed_mps=max_speed_mps,
+        )
 
     def sample(self, points) -> np.ndarray:
         """The current at points at the current mission time; the edge value outside the grid.
@@ -489,8 +602,9 @@ class GriddedCurrent(_GriddedField):
 
 
 # ----------------------------------------------------------------------------- writing files
-def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32,
-                  attrs: dict | None = None) -> Path:  # fmt: skip
+def export_fields(
+    path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32, attrs: dict | None = None
+) -> Path:
     """Sample a plume and a current on a grid over time, and write them in this module's format.
 
     The fields are stepped between the times, so they are advanced: pass ones you no longer need.

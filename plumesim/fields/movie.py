@@ -207,8 +207,10 @@ def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         raw, rate, name = _video(p, first, stop, int(every))
     else:
-        raise ValueError(f"{p}: a movie is an HDF5 file ({', '.join(HDF5_SUFFIXES)}), a video ({', '.join(VIDEO_SUFFIXES)}) "
-                         "or a folder of frames")  # fmt: skip
+        raise ValueError(
+            f"{p}: a movie is an HDF5 file ({', '.join(HDF5_SUFFIXES)}), a video ({', '.join(VIDEO_SUFFIXES)}) "
+            "or a folder of frames"
+        )
     frames_out = _normalise(np.asarray(raw))
     if frames_out.ndim != 3 or min(frames_out.shape) < 1:
         raise ValueError(f"{name}: frames of shape {frames_out.shape}: expected (t, rows, columns)")
@@ -217,12 +219,29 @@ def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(
     return frames_out, rate, name
 
 
-def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_hz: float | None = None,
-               rotation_deg: float = 0.0, scale: float = 1.0, time_scale: float = 1.0, rows_up: bool = False,
-               threshold_gpm3: float = 1e-3, detection_level: float = 0.05, concentration_scale_gpm3: float | None = None,
-               background: float = 0.0, outside_time: str = "loop", depth_m: float | None = None,
-               thickness_m: float | None = None, dataset: str | None = None, axes: str = "tyx", frames=(0, None),
-               every: int = 1):  # fmt: skip
+def open_movie(
+    path,
+    *,
+    pixel_size_m: float,
+    source_px,
+    source_xy_m,
+    frame_rate_hz: float | None = None,
+    rotation_deg: float = 0.0,
+    scale: float = 1.0,
+    time_scale: float = 1.0,
+    rows_up: bool = False,
+    threshold_gpm3: float = 1e-3,
+    detection_level: float = 0.05,
+    concentration_scale_gpm3: float | None = None,
+    background: float = 0.0,
+    outside_time: str = "loop",
+    depth_m: float | None = None,
+    thickness_m: float | None = None,
+    dataset: str | None = None,
+    axes: str = "tyx",
+    frames=(0, None),
+    every: int = 1,
+):
     """Read a plume movie as a :class:`~plumesim.fields.gridded.GriddedPlume`.
 
     docs/guide/plume_movies.md, "The mapping, the scale and the threshold", gives the mapping.
@@ -305,8 +324,16 @@ def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_
         c = np.repeat(c[:, None], 2, axis=1)
     plume = GriddedPlume(c if t is not None else c[0], u, v, z, t, outside_time=outside_time, name=name, frame=frame)
     plume.movie = MovieInfo(
-        source=name, frames=nt, height_px=rows, width_px=cols, frame_rate_hz=float(frame_rate_hz), metres_per_pixel=step,
-        seconds_per_frame=time_scale / frame_rate_hz, concentration_scale_gpm3=float(concentration_scale_gpm3),
-        background=float(background), detected_fraction=detected, extent_m=(cols * step, rows * step),
-    )  # fmt: skip
+        source=name,
+        frames=nt,
+        height_px=rows,
+        width_px=cols,
+        frame_rate_hz=float(frame_rate_hz),
+        metres_per_pixel=step,
+        seconds_per_frame=time_scale / frame_rate_hz,
+        concentration_scale_gpm3=float(concentration_scale_gpm3),
+        background=float(background),
+        detected_fraction=detected,
+        extent_m=(cols * step, rows * step),
+    )
     return plume

@@ -84,16 +84,18 @@ class OceanGrid:
             The lines.
         """
         t0, t1 = self.times[0], self.times[-1]
-        return "\n".join([
-            f"{self.source}: {', '.join(self.variables)} on {self.shape[3]} x {self.shape[2]} x {self.shape[1]} nodes "
-            f"(lon x lat x depth) x {self.shape[0]} frames ({t0} to {t1}, calendar {self.calendar}); "
-            f"{100 * self.dry_fraction:.1f} % of them dry",
-            f"longitude {self.lon_range_deg[0]:.4f} to {self.lon_range_deg[1]:.4f}, latitude {self.lat_range_deg[0]:.4f} "
-            f"to {self.lat_range_deg[1]:.4f}, depth {self.depth_range_m[0]:g} to {self.depth_range_m[1]:g} m",
-            f"projection: {self.plane.describe()}, world x axis {self.rotation_deg:g} deg from east; "
-            f"its error at the edges of the area read: {self.projection_error_m:.2f} m",
-            f"mission time 0 = {_iso(self.start)}",
-        ])  # fmt: skip
+        return "\n".join(
+            [
+                f"{self.source}: {', '.join(self.variables)} on {self.shape[3]} x {self.shape[2]} x {self.shape[1]} nodes "
+                f"(lon x lat x depth) x {self.shape[0]} frames ({t0} to {t1}, calendar {self.calendar}); "
+                f"{100 * self.dry_fraction:.1f} % of them dry",
+                f"longitude {self.lon_range_deg[0]:.4f} to {self.lon_range_deg[1]:.4f}, latitude {self.lat_range_deg[0]:.4f} "
+                f"to {self.lat_range_deg[1]:.4f}, depth {self.depth_range_m[0]:g} to {self.depth_range_m[1]:g} m",
+                f"projection: {self.plane.describe()}, world x axis {self.rotation_deg:g} deg from east; "
+                f"its error at the edges of the area read: {self.projection_error_m:.2f} m",
+                f"mission time 0 = {_iso(self.start)}",
+            ]
+        )
 
 
 def _coord_kind(ds, dim: str) -> str | None:
@@ -215,8 +217,7 @@ def _as_time(value, like, calendar: str, label: str):
         raise ValueError(f"{label} = {value!r}: must be a date, e.g. '2024-03-01' or '2024-03-01T06:00:00'")
     y, mo, d, h, mi, sec = (float(g) if g else 0.0 for g in m.groups())
     try:
-        return cftime.datetime(int(y), int(mo), int(d), int(h), int(mi), int(sec),
-                               int(round((sec % 1) * 1e6)), calendar=calendar)  # fmt: skip
+        return cftime.datetime(int(y), int(mo), int(d), int(h), int(mi), int(sec), int(round((sec % 1) * 1e6)), calendar=calendar)
     except ValueError as exc:
         raise ValueError(f"{label} = {value!r}: not a date of the {calendar!r} calendar ({exc})") from None
 
@@ -246,9 +247,20 @@ def _calendar(ds, dim: str) -> str:
     return str(cal or "standard")
 
 
-def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=None, depth_range_m=None, time_window=None,
-                       start=None, names: dict | None = None, engine: str | None = None, outside_time: str = "hold",
-                       on_land: str = "error"):  # fmt: skip
+def open_ocean_current(
+    path,
+    *,
+    origin=None,
+    rotation_deg: float = 0.0,
+    area=None,
+    depth_range_m=None,
+    time_window=None,
+    start=None,
+    names: dict | None = None,
+    engine: str | None = None,
+    outside_time: str = "hold",
+    on_land: str = "error",
+):
     """Read an ocean-model file on longitude / latitude into a :class:`~plumesim.fields.gridded.GriddedCurrent`.
 
     Args:
@@ -321,8 +333,12 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
         z, iz = None, None
         if depth_dim is not None:
             c = ds[depth_dim]
-            f = units_factor(f"{source}: coordinate {depth_dim!r}", c.attrs.get("units"), {"m": 1.0, "meter": 1.0, "meters": 1.0,
-                             "metre": 1.0, "metres": 1.0, "km": 1000.0}, "m")  # fmt: skip
+            f = units_factor(
+                f"{source}: coordinate {depth_dim!r}",
+                c.attrs.get("units"),
+                {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0, "km": 1000.0},
+                "m",
+            )
             positive = str(c.attrs.get("positive", "down")).lower()
             if positive not in ("up", "down"):
                 raise ValueError(
@@ -387,26 +403,67 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
         values[comp] = values[comp].reshape(shape)
         wet &= np.isfinite(values[comp])
     lon_read, lat_read = lon[ix], lat[iy]
-    corners_lon = np.array([lon_read[0], lon_read[-1], lon_read[-1], lon_read[0], lon_read[len(ix) // 2], lon_read[len(ix) // 2],
-                            lon_read[0], lon_read[-1]])  # fmt: skip
-    corners_lat = np.array([lat_read[0], lat_read[0], lat_read[-1], lat_read[-1], lat_read[0], lat_read[-1],
-                            lat_read[len(iy) // 2], lat_read[len(iy) // 2]])  # fmt: skip
+    corners_lon = np.array(
+        [
+            lon_read[0],
+            lon_read[-1],
+            lon_read[-1],
+            lon_read[0],
+            lon_read[len(ix) // 2],
+            lon_read[len(ix) // 2],
+            lon_read[0],
+            lon_read[-1],
+        ]
+    )
+    corners_lat = np.array(
+        [
+            lat_read[0],
+            lat_read[0],
+            lat_read[-1],
+            lat_read[-1],
+            lat_read[0],
+            lat_read[-1],
+            lat_read[len(iy) // 2],
+            lat_read[len(iy) // 2],
+        ]
+    )
     geo = OceanGrid(
-        source=source, variables=tuple(found.values()), plane=plane, rotation_deg=float(rotation_deg),
-        lon_range_deg=(float(lon_read[0]), float(lon_read[-1])), lat_range_deg=(float(lat_read[0]), float(lat_read[-1])),
-        depth_range_m=(0.0, 0.0) if z is None else (float(-z[0]), float(-z[-1])), start=start_t, times=iso, calendar=calendar,
-        shape=shape, projection_error_m=float(plane.error_m(corners_lon, corners_lat).max()),
+        source=source,
+        variables=tuple(found.values()),
+        plane=plane,
+        rotation_deg=float(rotation_deg),
+        lon_range_deg=(float(lon_read[0]), float(lon_read[-1])),
+        lat_range_deg=(float(lat_read[0]), float(lat_read[-1])),
+        depth_range_m=(0.0, 0.0) if z is None else (float(-z[0]), float(-z[-1])),
+        start=start_t,
+        times=iso,
+        calendar=calendar,
+        shape=shape,
+        projection_error_m=float(plane.error_m(corners_lon, corners_lat).max()),
         dry_fraction=float(1.0 - wet.mean()),
-    )  # fmt: skip
+    )
 
     def where(point) -> str:
         e, n = frame.to_grid(np.asarray(point, dtype=float).reshape(1, 3))[0, :2]
         lon_p, lat_p = plane.inverse(e, n)
         return f"{float(lon_p):.5f} E, {float(lat_p):.5f} N"
 
-    current = GriddedCurrent(values["u"], values["v"], xs[ix], ys[iy], z, t_s, w=values.get("w"), start_time_s=0.0,
-                             outside_time=outside_time, name=f"{source}:{','.join(found.values())}", frame=frame, wet=wet,
-                             on_land=on_land, where=where)  # fmt: skip
+    current = GriddedCurrent(
+        values["u"],
+        values["v"],
+        xs[ix],
+        ys[iy],
+        z,
+        t_s,
+        w=values.get("w"),
+        start_time_s=0.0,
+        outside_time=outside_time,
+        name=f"{source}:{','.join(found.values())}",
+        frame=frame,
+        wet=wet,
+        on_land=on_land,
+        where=where,
+    )
     current.geo = geo
     return current
 

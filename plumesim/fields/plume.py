@@ -307,10 +307,28 @@ class LagrangianPlume:
             use_threads = n >= cfg.parallel_min_particles and numba.get_num_threads() > 1
             kernel = K.step_particles if use_threads else K.step_particles_serial
             kernel(
-                self._pos, self._age, n, dt, amp, terms.mode, terms.uvel, terms.corners, terms.gridp, pvel, self._box,
-                cfg.max_age, self._rise, reflect, key, self._inv_h, gather, self._removed, self._removed_count, near.near,
+                self._pos,
+                self._age,
+                n,
+                dt,
+                amp,
+                terms.mode,
+                terms.uvel,
+                terms.corners,
+                terms.gridp,
+                pvel,
+                self._box,
+                cfg.max_age,
+                self._rise,
+                reflect,
+                key,
+                self._inv_h,
+                gather,
+                self._removed,
+                self._removed_count,
+                near.near,
                 near.count,
-            )  # fmt: skip
+            )
             removed_count = self._removed_count[:nchunks]
             moves = near.moves(removed_count, gather)
             m = K.compact(self._pos, self._age, n, self._removed, removed_count, K.CHUNK, moves)
@@ -321,9 +339,19 @@ class LagrangianPlume:
                 near.index(self._pos, m, self._n, moves, gather, nchunks)
         else:
             new = R.step_reference(
-                self._pos[:n], self._age[:n], dt, amp, terms.grid, pvel, self._box, cfg.max_age, self._rise, reflect, key,
+                self._pos[:n],
+                self._age[:n],
+                dt,
+                amp,
+                terms.grid,
+                pvel,
+                self._box,
+                cfg.max_age,
+                self._rise,
+                reflect,
+                key,
                 uniform=terms.uniform,
-            )  # fmt: skip
+            )
             pos, age = R.compact_reference(*new[:2], new[2])
             n = len(age)
             self._pos[:n], self._age[:n] = pos, age

@@ -42,9 +42,23 @@ def draw_closed_form(plume, duration: float, monitor_dt: float) -> bool:
     velocity = np.array(plume.flow.velocity, dtype=float)
     key = K.step_key(plume._key, 0, SPIN_UP_SALT)
     n = S.draw_developed(
-        plume._pos, plume._age, plume._cell, count, float(duration), plume._source, 0.5 * cfg.source_diameter, velocity,
-        plume._diffusivity, plume._box, cfg.max_age, plume._rise, reflect, float(monitor_dt), key, plume._inv_h,
-    )  # fmt: skip
+        plume._pos,
+        plume._age,
+        plume._cell,
+        count,
+        float(duration),
+        plume._source,
+        0.5 * cfg.source_diameter,
+        velocity,
+        plume._diffusivity,
+        plume._box,
+        cfg.max_age,
+        plume._rise,
+        reflect,
+        float(monitor_dt),
+        key,
+        plume._inv_h,
+    )
     if n > cfg.max_particles:
         return False
     plume._n = n

@@ -17,8 +17,18 @@ MAX_GAIN_FACTOR = 1000.0
 """A gain is at most this many times its tuned default: a thousand times the gain saturates the
 actuator at a thousandth of the error, a switch (bang-bang) rather than a loop, and past that a
 number such as 1e300 means nothing (the loops' products overflow)."""
-_GAINS = ("speed_kp", "speed_ki", "drag_feedforward_kg_m", "heading_kp", "heading_kd", "heading_ki", "depth_kp",
-          "depth_ki", "pitch_kp", "pitch_kd")  # fmt: skip
+_GAINS = (
+    "speed_kp",
+    "speed_ki",
+    "drag_feedforward_kg_m",
+    "heading_kp",
+    "heading_kd",
+    "heading_ki",
+    "depth_kp",
+    "depth_ki",
+    "pitch_kp",
+    "pitch_kd",
+)
 
 
 @config

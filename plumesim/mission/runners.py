@@ -44,8 +44,10 @@ __all__ = [
 
 SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "geometry", "vehicle", "guidance", "autopilot")
 """The sections of an override path ``section.field`` (docs/guide/evaluation.md, "Sweeps")."""
-DRAWN_FIELDS = {"scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
-                "plume": ("source",)}  # fmt: skip
+DRAWN_FIELDS = {
+    "scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
+    "plume": ("source",),
+}
 """The fields a random task draws for each episode: an override of them is refused there."""
 
 
@@ -65,8 +67,12 @@ def _check_type(config, section: str, field: str, value):
             raise ConfigError(name, value, "is too large for a float (at most about 1.8e308)") from None
         if tiny:
             raise ConfigError(name, value, f"is subnormal (below {sys.float_info.min:.3g}): no value a user means")
-    if isinstance(value, (list, tuple, dict)) and not isinstance(current, tuple) and not dataclasses.is_dataclass(current) \
-            and current is not None:  # fmt: skip
+    if (
+        isinstance(value, (list, tuple, dict))
+        and not isinstance(current, tuple)
+        and not dataclasses.is_dataclass(current)
+        and current is not None
+    ):
         kind, shown = ("an object", value) if isinstance(value, dict) else ("a list", list(value))
         raise ConfigError(name, shown, f"is {kind}: the field holds one value, like {current!r}")
     if isinstance(current, bool):
@@ -192,8 +198,11 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_
         for section, fields in DRAWN_FIELDS.items():
             for field in fields:
                 if field in sections.get(section, {}):
-                    raise ConfigError(f"{section}.{field}", sections[section][field],
-                                      f"is drawn for each episode of {name!r} (a random task): set geometry.* instead")  # fmt: skip
+                    raise ConfigError(
+                        f"{section}.{field}",
+                        sections[section][field],
+                        f"is drawn for each episode of {name!r} (a random task): set geometry.* instead",
+                    )
     if sections.get("geometry"):
         if scn.geometry is None:
             raise ConfigError(
@@ -243,9 +252,10 @@ def _mujoco_configs(spec) -> dict[str, Any]:
     known = {k: vehicle.pop(k) for k in MUJOCO_VEHICLE_FIELDS if k in vehicle}
     if vehicle:
         raise ConfigError(
-            "overrides", sorted(f"vehicle.{k}" for k in vehicle),
+            "overrides",
+            sorted(f"vehicle.{k}" for k in vehicle),
             f"the MuJoCo runner knows {' and '.join(f'vehicle.{k}' for k in MUJOCO_VEHICLE_FIELDS)} only",
-        )  # fmt: skip
+        )
     from plumesim.validation import check_choice
     from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 
@@ -304,8 +314,13 @@ def mujoco_flight(spec, *, make_env: Callable[..., Any]):
     configs = _mujoco_configs(spec)
     # A file's scenario replaces a task's own: the name then only picks a task of the suite to load it in.
     task = spec.task if spec.scenario is None else "straight"
-    env = make_env(task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"],
-                   timestep_s=configs["timestep_s"])  # fmt: skip
+    env = make_env(
+        task,
+        seed=spec.seed,
+        scenario=configs["scenario"],
+        hydrodynamics=configs["hydrodynamics"],
+        timestep_s=configs["timestep_s"],
+    )
     policy = PlannerPolicy(
         spec.strategy,
         configs["planner"],

@@ -38,8 +38,13 @@ __all__ = [
 
 SCENARIO_FORMAT = "plumesim-scenario/1"
 """The ``format`` of a scenario file (JSON: ``{"format": ..., "scenario": {...}}``)."""
-_NESTED = {"plume": PlumeConfig, "flow": MeanderingFlowConfig, "chem_sensor": SensorConfig,
-           "flow_sensor": FlowSensorConfig, "geometry": RandomGeometry}  # fmt: skip
+_NESTED = {
+    "plume": PlumeConfig,
+    "flow": MeanderingFlowConfig,
+    "chem_sensor": SensorConfig,
+    "flow_sensor": FlowSensorConfig,
+    "geometry": RandomGeometry,
+}
 """The Scenario fields that hold a config, and its class."""
 
 
@@ -214,8 +219,18 @@ def load_scenario(path) -> Scenario:
     return _from_json(text, where)
 
 
-def export_scenario(path, scenario="straight", seed: int = 0, *, x=None, y=None, z=None, duration_s: float = 300.0,
-                    interval_s: float = 5.0, dtype=np.float32) -> "pathlib.Path":  # fmt: skip
+def export_scenario(
+    path,
+    scenario="straight",
+    seed: int = 0,
+    *,
+    x=None,
+    y=None,
+    z=None,
+    duration_s: float = 300.0,
+    interval_s: float = 5.0,
+    dtype=np.float32,
+) -> "pathlib.Path":
     """Sample a scenario's plume and current on a grid over a time span and write them to a file.
 
     The plume is spun up as a mission's is. The file is written by
@@ -257,7 +272,22 @@ def export_scenario(path, scenario="straight", seed: int = 0, *, x=None, y=None,
     z = (-scn.depth_m,) if z is None else z
     times = np.arange(0.0, duration_s + 1e-9, interval_s)
     plume = scn.build_plume(seed)
-    meta = {"scenario": scn.name, "seed": int(seed), "spin_up_s": scn.spin_up_time_s,
-            "source_xyz_m": list(map(float, scn.plume.source)), "scenario_json": scenario_json(scn)}  # fmt: skip
-    return export_fields(path, plume, plume.flow, x=x, y=y, z=z, times_s=times, step_s=scn.plume.update_interval_s,
-                         dtype=dtype, attrs={k: (str(v) if isinstance(v, list) else v) for k, v in meta.items()})  # fmt: skip
+    meta = {
+        "scenario": scn.name,
+        "seed": int(seed),
+        "spin_up_s": scn.spin_up_time_s,
+        "source_xyz_m": list(map(float, scn.plume.source)),
+        "scenario_json": scenario_json(scn),
+    }
+    return export_fields(
+        path,
+        plume,
+        plume.flow,
+        x=x,
+        y=y,
+        z=z,
+        times_s=times,
+        step_s=scn.plume.update_interval_s,
+        dtype=dtype,
+        attrs={k: (str(v) if isinstance(v, list) else v) for k, v in meta.items()},
+    )

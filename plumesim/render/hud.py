@@ -95,8 +95,14 @@ def _reading_text(value: float) -> str:
     return "0" if value <= 0 else f"{value:.1e}"
 
 
-def draw_hud(frame: np.ndarray, panels: list[Panel], state: HudState, colour_range_gpm3: tuple[float, float],
-             colour_by: str = "concentration", age_range_s=(0.0, 1200.0)) -> np.ndarray:  # fmt: skip
+def draw_hud(
+    frame: np.ndarray,
+    panels: list[Panel],
+    state: HudState,
+    colour_range_gpm3: tuple[float, float],
+    colour_by: str = "concentration",
+    age_range_s=(0.0, 1200.0),
+) -> np.ndarray:
     """Draw the HUD onto ``frame`` (H, W, 3) uint8 in place, and return it."""
     h = frame.shape[0]
     s = max(0.5, h / 720.0)  # everything scales with the frame height

@@ -321,9 +321,18 @@ class SceneDecorator:
         surface_z_m: its upper end (m).
     """
 
-    def __init__(self, config: RenderConfig, *, source_xyz, success_radius_m: float, sensing_radius_m: float | None,
-                 depth_m: float, area_xy=((0.0, 500.0), (-250.0, 250.0)), seabed_z_m: float = -30.0,
-                 surface_z_m: float = 0.0):  # fmt: skip
+    def __init__(
+        self,
+        config: RenderConfig,
+        *,
+        source_xyz,
+        success_radius_m: float,
+        sensing_radius_m: float | None,
+        depth_m: float,
+        area_xy=((0.0, 500.0), (-250.0, 250.0)),
+        seabed_z_m: float = -30.0,
+        surface_z_m: float = 0.0,
+    ):
         self.config = config
         self.styles = _styles(config)
         self.source_xyz = np.asarray(source_xyz, dtype=float)
@@ -455,8 +464,14 @@ class SceneDecorator:
         source_at = src[None, :] if style.map_z_m is None else self._at(style, src[:2])
         out.spheres(source_at, max(style.marker_radius_m, 0.5), TRUE_SOURCE_RGBA, emission=0.8)
         if style.beacons:
-            out.connector(GEOM.mjGEOM_LINE, 3.0, (src[0], src[1], self.seabed_z_m), (src[0], src[1], self.surface_z_m),
-                          TRUE_SOURCE_RGBA, emission=1.0)  # fmt: skip
+            out.connector(
+                GEOM.mjGEOM_LINE,
+                3.0,
+                (src[0], src[1], self.seabed_z_m),
+                (src[0], src[1], self.surface_z_m),
+                TRUE_SOURCE_RGBA,
+                emission=1.0,
+            )
         if planner_log is not None:
             lt = [p["position_xy"] for p in planner_log.lt_points[-MAX_LT_POINTS:]]
             if lt:
@@ -477,5 +492,11 @@ class SceneDecorator:
                 d = w * np.array([math.cos(angle), math.sin(angle), 0.0])
                 out.connector(GEOM.mjGEOM_CAPSULE, 0.25 * w, mid - d, mid + d, DECLARED_RGBA, emission=0.8)
             if style.beacons:
-                out.connector(GEOM.mjGEOM_LINE, 3.0, (declared_xy[0], declared_xy[1], self.seabed_z_m),
-                              (declared_xy[0], declared_xy[1], self.surface_z_m), DECLARED_RGBA, emission=1.0)  # fmt: skip
+                out.connector(
+                    GEOM.mjGEOM_LINE,
+                    3.0,
+                    (declared_xy[0], declared_xy[1], self.seabed_z_m),
+                    (declared_xy[0], declared_xy[1], self.surface_z_m),
+                    DECLARED_RGBA,
+                    emission=1.0,
+                )

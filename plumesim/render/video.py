@@ -108,8 +108,17 @@ class MissionVideo:
         ValueError: a path that does not end in ``.mp4``, or neither a path nor ``frames_dir``.
     """
 
-    def __init__(self, path=None, *, render_config: RenderConfig | None = None, video_config: VideoConfig | None = None,
-                 frames_dir=None, progress: bool = False, title: str = "", sim_end_hint_s: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        path=None,
+        *,
+        render_config: RenderConfig | None = None,
+        video_config: VideoConfig | None = None,
+        frames_dir=None,
+        progress: bool = False,
+        title: str = "",
+        sim_end_hint_s: float | None = None,
+    ):
         self.path = None if path is None else Path(path)
         if self.path is not None and self.path.suffix.lower() != ".mp4":
             raise ValueError(f"path = {str(path)!r}: must end in .mp4 (H.264 in an MP4 container)")
@@ -275,12 +284,20 @@ class MissionVideo:
         size = self.path.stat().st_size if self.path is not None else 0
         cfg = self.render_config
         self._result = VideoResult(
-            path=self.path, frames=self._frames, rendered=self._renderer.frames_rendered, stills=self._stills,
-            width_px=cfg.width_px, height_px=cfg.height_px, fps=self.video_config.fps,
-            sim_start_s=self._sim_first if self._sim_first is not None else float("nan"), sim_end_s=self._sim_last,
-            wall_time_s=time.perf_counter() - self._wall_start, render_time_s=self._render_s, size_bytes=size,
+            path=self.path,
+            frames=self._frames,
+            rendered=self._renderer.frames_rendered,
+            stills=self._stills,
+            width_px=cfg.width_px,
+            height_px=cfg.height_px,
+            fps=self.video_config.fps,
+            sim_start_s=self._sim_first if self._sim_first is not None else float("nan"),
+            sim_end_s=self._sim_last,
+            wall_time_s=time.perf_counter() - self._wall_start,
+            render_time_s=self._render_s,
+            size_bytes=size,
             gl_renderer=gl,
-        )  # fmt: skip
+        )
         return self._result
 
     def abort(self) -> None:

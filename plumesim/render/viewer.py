@@ -325,11 +325,23 @@ class ViewerPace:
         ValueError: a value out of range.
     """
 
-    def __init__(self, speed: float, control_dt_s: float, *, max_fps: float = 30.0, draw_share: float = 0.5,
-                 min_fps: float = 2.0, clock=time.perf_counter):  # fmt: skip
-        for name, value, ok in (("speed", speed, speed >= 0), ("control_dt_s", control_dt_s, control_dt_s > 0),
-                                ("max_fps", max_fps, max_fps > 0), ("draw_share", draw_share, 0 < draw_share <= 1),
-                                ("min_fps", min_fps, 0 < min_fps <= max_fps)):  # fmt: skip
+    def __init__(
+        self,
+        speed: float,
+        control_dt_s: float,
+        *,
+        max_fps: float = 30.0,
+        draw_share: float = 0.5,
+        min_fps: float = 2.0,
+        clock=time.perf_counter,
+    ):
+        for name, value, ok in (
+            ("speed", speed, speed >= 0),
+            ("control_dt_s", control_dt_s, control_dt_s > 0),
+            ("max_fps", max_fps, max_fps > 0),
+            ("draw_share", draw_share, 0 < draw_share <= 1),
+            ("min_fps", min_fps, 0 < min_fps <= max_fps),
+        ):
             if not (math.isfinite(value) and ok):
                 raise ValueError(f"{name} = {value!r}: out of range")
         self.speed = float(speed)

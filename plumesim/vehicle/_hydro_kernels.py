@@ -202,8 +202,7 @@ def _solve6(a, b, out):
 
 
 @numba.njit(cache=True)
-def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied,
-                    acc_ned, surface):  # fmt: skip
+def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied, acc_ned, surface):
     """Write Prestero's hydrodynamic generalised force on the hull into ``qfrc_applied``, and spin the
     propeller joint at the rpm of the commanded thrust (a visual, no force:
     :func:`propeller_speed`, written into ``qvel`` after the forces are found).
@@ -289,15 +288,43 @@ def prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, 
     Xh = (
         params[P_Xuu] * u * abs(u) + params[P_Xwq] * w * q + params[P_Xqq] * q * q + params[P_Xvr] * v * r + params[P_Xrr] * r * r
     )
-    Yh = (params[P_Yvv] * v * abs(v) + params[P_Yrr] * r * abs(r) + params[P_Yuv] * u * v + params[P_Yur] * u * r
-          + params[P_Ywp] * w * p + params[P_Ypq] * p * q + params[P_Yuudr] * uu * dr)  # fmt: skip
-    Zh = (params[P_Zww] * w * abs(w) + params[P_Zqq] * q * abs(q) + params[P_Zuw] * u * w + params[P_Zuq] * u * q
-          + params[P_Zvp] * v * p + params[P_Zrp] * r * p + params[P_Zuuds] * uu * ds)  # fmt: skip
+    Yh = (
+        params[P_Yvv] * v * abs(v)
+        + params[P_Yrr] * r * abs(r)
+        + params[P_Yuv] * u * v
+        + params[P_Yur] * u * r
+        + params[P_Ywp] * w * p
+        + params[P_Ypq] * p * q
+        + params[P_Yuudr] * uu * dr
+    )
+    Zh = (
+        params[P_Zww] * w * abs(w)
+        + params[P_Zqq] * q * abs(q)
+        + params[P_Zuw] * u * w
+        + params[P_Zuq] * u * q
+        + params[P_Zvp] * v * p
+        + params[P_Zrp] * r * p
+        + params[P_Zuuds] * uu * ds
+    )
     Kh = params[P_Kpp] * p * abs(p)
-    Mh = (params[P_Mww] * w * abs(w) + params[P_Mqq] * q * abs(q) + params[P_Muw] * u * w + params[P_Muq] * u * q
-          + params[P_Mvp] * v * p + params[P_Mrp] * r * p + params[P_Muuds] * uu * ds)  # fmt: skip
-    Nh = (params[P_Nvv] * v * abs(v) + params[P_Nrr] * r * abs(r) + params[P_Nuv] * u * v + params[P_Nur] * u * r
-          + params[P_Nwp] * w * p + params[P_Npq] * p * q + params[P_Nuudr] * uu * dr)  # fmt: skip
+    Mh = (
+        params[P_Mww] * w * abs(w)
+        + params[P_Mqq] * q * abs(q)
+        + params[P_Muw] * u * w
+        + params[P_Muq] * u * q
+        + params[P_Mvp] * v * p
+        + params[P_Mrp] * r * p
+        + params[P_Muuds] * uu * ds
+    )
+    Nh = (
+        params[P_Nvv] * v * abs(v)
+        + params[P_Nrr] * r * abs(r)
+        + params[P_Nuv] * u * v
+        + params[P_Nur] * u * r
+        + params[P_Nwp] * w * p
+        + params[P_Npq] * p * q
+        + params[P_Nuudr] * uu * dr
+    )
     if partial:
         Xh *= fsub
         Yh *= fsub

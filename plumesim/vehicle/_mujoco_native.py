@@ -70,11 +70,30 @@ def _call_void2(typingctx, fn, a, b):
 
 
 @numba.njit(cache=True)
-def prestero_substeps(mj_step, model, data, nstep, qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull,
-                      work, qfrc_applied, acc_ned, surface):  # fmt: skip
+def prestero_substeps(
+    mj_step,
+    model,
+    data,
+    nstep,
+    qpos,
+    qvel,
+    ctrl,
+    current_world,
+    params,
+    index,
+    minv,
+    madd,
+    mrb,
+    hull,
+    work,
+    qfrc_applied,
+    acc_ned,
+    surface,
+):
     """``nstep`` times: :func:`prestero_forces` (its arguments, the arrays of ``data``), then
     ``mj_step(model, data)`` through the address ``mj_step`` (``model`` and ``data``: :func:`addresses`)."""
     for _ in range(nstep):
-        prestero_forces(qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied, acc_ned,
-                        surface)  # fmt: skip
+        prestero_forces(
+            qpos, qvel, ctrl, current_world, params, index, minv, madd, mrb, hull, work, qfrc_applied, acc_ned, surface
+        )
         _call_void2(mj_step, model, data)

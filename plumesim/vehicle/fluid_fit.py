@@ -31,8 +31,9 @@ from plumesim.vehicle.config import MujocoFluidConfig, PresteroConfig
 __all__ = ["fluid_wrench_body", "fit_mujoco_fluid"]
 
 
-def fluid_wrench_body(fluid: MujocoFluidConfig, velocity_body, angular_body=(0.0, 0.0, 0.0),
-                      rudder_rad: float = 0.0) -> np.ndarray:  # fmt: skip
+def fluid_wrench_body(
+    fluid: MujocoFluidConfig, velocity_body, angular_body=(0.0, 0.0, 0.0), rudder_rad: float = 0.0
+) -> np.ndarray:
     """MuJoCo's fluid force and moment on the vehicle (body axes x fwd, y left, z up; about the CB)."""
     from plumesim.vehicle.remus100 import Remus100Accessors, build_model
 
@@ -80,8 +81,9 @@ def fit_mujoco_fluid(prestero: PresteroConfig | None = None, density_kg_m3: floa
     unit = fluid_wrench_body(dataclasses.replace(base, fin_fluidcoef=(0, 0, 0, 1, 0)), (u, 0, 0), rudder_rad=delta)[1]
     fin_target = -(c.Yuudr * u * u * delta)  # positive delta_r pushes the tail to starboard (-y)
     fin_kutta = fin_target / (unit - no_fin)
-    return MujocoFluidConfig(density_kg_m3=density_kg_m3, hull_fluidcoef=hull_coefs,
-                             fin_fluidcoef=(0.0, 0.0, 0.0, float(fin_kutta), 0.0))  # fmt: skip
+    return MujocoFluidConfig(
+        density_kg_m3=density_kg_m3, hull_fluidcoef=hull_coefs, fin_fluidcoef=(0.0, 0.0, 0.0, float(fin_kutta), 0.0)
+    )
 
 
 if __name__ == "__main__":  # pragma: no cover - a developer's tool: prints the fitted values

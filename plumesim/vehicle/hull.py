@@ -19,9 +19,20 @@ import math
 import numpy as np
 
 __all__ = [
-    "A_NOSE", "A_OFFSET", "B_MID", "C_TAIL", "C_OFFSET", "N_NOSE", "THETA_TAIL", "DIAMETER",
-    "LENGTH", "L_F", "CB_FROM_NOSE", "myring_radius", "hull_stations",
-]  # fmt: skip
+    "A_NOSE",
+    "A_OFFSET",
+    "B_MID",
+    "C_TAIL",
+    "C_OFFSET",
+    "N_NOSE",
+    "THETA_TAIL",
+    "DIAMETER",
+    "LENGTH",
+    "L_F",
+    "CB_FROM_NOSE",
+    "myring_radius",
+    "hull_stations",
+]
 
 # Prestero (2001) table 2.1, metres and radians.
 A_NOSE = 0.191

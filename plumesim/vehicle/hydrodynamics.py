@@ -136,8 +136,9 @@ class FreeSurface:
         self.propeller_x_m = float(model.body_pos[body][0])
         self.propeller_radius_m = float(config.propeller_radius_m)
         # Every slice's disc and the propeller's lie within this distance of the CB.
-        self.reach_m = max(float(np.max(np.abs(self.hull[:, 0]) + self.hull[:, 1])),
-                           abs(self.propeller_x_m) + self.propeller_radius_m)  # fmt: skip
+        self.reach_m = max(
+            float(np.max(np.abs(self.hull[:, 0]) + self.hull[:, 1])), abs(self.propeller_x_m) + self.propeller_radius_m
+        )
 
     def submersion(self, z_cb: float, axis_z: float) -> tuple[float, float, float]:
         """(f, xb, f_prop) for the CB at height ``z_cb`` (m; the surface is 0) and the body x axis's
@@ -205,10 +206,21 @@ class PresteroHydrodynamics:
         self._data = data
         self._native = None  # (model, its address, data's address), taken by substeps
         self._args = (
-            data.qpos, data.qvel, data.ctrl, self._current, self.params, self.index, self.minv, self.madd,
-            self.mrb, self.surface.hull, self._work, data.qfrc_applied, self.last_acceleration_ned,
+            data.qpos,
+            data.qvel,
+            data.ctrl,
+            self._current,
+            self.params,
+            self.index,
+            self.minv,
+            self.madd,
+            self.mrb,
+            self.surface.hull,
+            self._work,
+            data.qfrc_applied,
+            self.last_acceleration_ned,
             self.last_surface,
-        )  # fmt: skip
+        )
 
     def apply(self, data, current_world_xyz=None) -> None:
         """Write the hydrodynamic force for the current state of ``data`` (current in world m/s)."""
@@ -312,8 +324,7 @@ class MujocoFluidHydrodynamics:
             mujoco.mj_step(model, data)
 
 
-def make_hydrodynamics(model, kind: str = "prestero", config: PresteroConfig | None = None,
-                       vehicle: VehicleConfig | None = None):  # fmt: skip
+def make_hydrodynamics(model, kind: str = "prestero", config: PresteroConfig | None = None, vehicle: VehicleConfig | None = None):
     """The hydrodynamics object for ``kind`` ('prestero' or 'mujoco') on ``model``."""
     if kind == "prestero":
         return PresteroHydrodynamics(model, config, vehicle)

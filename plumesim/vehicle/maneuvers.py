@@ -127,8 +127,10 @@ def run_maneuver(
         raise ValueError(f"pitch_ref_deg = {pitch_ref_deg!r}: must be in (-90, 90) degrees")
     duration_s = DEFAULT_DURATION_S[kind] if duration_s is None else float(duration_s)
     if not MIN_DURATION_S <= duration_s <= MAX_DURATION_S:
-        raise ValueError(f"duration_s = {duration_s!r}: must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s "
-                         "(the figures need a second; an hour is far past where every trial settles)")  # fmt: skip
+        raise ValueError(
+            f"duration_s = {duration_s!r}: must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s "
+            "(the figures need a second; an hour is far past where every trial settles)"
+        )
     max_fin = math.radians(config.max_fin_deg)
     default_rudder = {"turn": 10.0, "zigzag": 20.0}.get(kind, 0.0)
     rudder = math.radians(default_rudder if rudder_deg is None else rudder_deg)
@@ -217,8 +219,13 @@ def maneuver_report(kind: str, thrust_n: float, **kwargs) -> dict:
     """Run a trial and return its metrics with the settings (what scripts/maneuver.py prints)."""
     config = kwargs.get("config") or VehicleConfig()
     record = run_maneuver(kind, thrust_n, **kwargs)
-    report = {"maneuver": kind, "thrust_n": thrust_n, "hydrodynamics": config.hydrodynamics,
-              "timestep_s": config.timestep_s, "duration_s": float(record["t"][-1])}  # fmt: skip
+    report = {
+        "maneuver": kind,
+        "thrust_n": thrust_n,
+        "hydrodynamics": config.hydrodynamics,
+        "timestep_s": config.timestep_s,
+        "duration_s": float(record["t"][-1]),
+    }
     for key in ("rudder_deg", "pitch_ref_deg"):
         if kwargs.get(key) is not None:
             report[key] = kwargs[key]

@@ -234,9 +234,13 @@ def _set_hull_inertial(spec: mujoco.MjSpec, prestero: PresteroConfig) -> None:
     hull.ipos = c_hull
     hull.iquat = [1.0, 0.0, 0.0, 0.0]
     hull.fullinertia = [
-        inertia_hull[0, 0], inertia_hull[1, 1], inertia_hull[2, 2],
-        inertia_hull[0, 1], inertia_hull[0, 2], inertia_hull[1, 2],
-    ]  # fmt: skip
+        inertia_hull[0, 0],
+        inertia_hull[1, 1],
+        inertia_hull[2, 2],
+        inertia_hull[0, 1],
+        inertia_hull[0, 2],
+        inertia_hull[1, 2],
+    ]
 
 
 # --------------------------------------------------------------------------------------- accessors
@@ -448,8 +452,15 @@ class Remus100Sim:
     its host, not here.
     """
 
-    def __init__(self, model=None, current=None, *, config: VehicleConfig | None = None,
-                 prestero: PresteroConfig | None = None, fluid: MujocoFluidConfig | None = None):  # fmt: skip
+    def __init__(
+        self,
+        model=None,
+        current=None,
+        *,
+        config: VehicleConfig | None = None,
+        prestero: PresteroConfig | None = None,
+        fluid: MujocoFluidConfig | None = None,
+    ):
         self.config = config or VehicleConfig()
         self.model = model if model is not None else build_model(scene=False, config=self.config, prestero=prestero, fluid=fluid)
         self.data = mujoco.MjData(self.model)
@@ -471,8 +482,14 @@ class Remus100Sim:
             self._current_now[:] = c
         return self._current_now
 
-    def reset(self, position=(0.0, 0.0, -10.0), heading_rad: float = 0.0, speed_mps: float = 0.0,
-              pitch_rad: float = 0.0, roll_rad: float = 0.0) -> None:  # fmt: skip
+    def reset(
+        self,
+        position=(0.0, 0.0, -10.0),
+        heading_rad: float = 0.0,
+        speed_mps: float = 0.0,
+        pitch_rad: float = 0.0,
+        roll_rad: float = 0.0,
+    ) -> None:
         """Put the vehicle at ``position`` (world m), heading CCW from +x, moving ``speed_mps``
         forward through the water; fins centred, time 0."""
         m, d = self.model, self.data

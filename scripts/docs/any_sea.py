@@ -34,8 +34,9 @@ def main(argv=None) -> int:
     from plumesim.mission.registry import get_scenario
 
     if args.only in (None, "draws"):
-        path = geometry_draws_figure(get_scenario("random_straight"), range(100), OUT / "draws.png",
-                                     title="random tasks: the geometry of seeds 0-99")  # fmt: skip
+        path = geometry_draws_figure(
+            get_scenario("random_straight"), range(100), OUT / "draws.png", title="random tasks: the geometry of seeds 0-99"
+        )
         print(f"wrote {path}")
     if args.only in (None, "scenarios"):
         from plumesim.mission.scenario_files import save_scenario
@@ -58,9 +59,15 @@ def main(argv=None) -> int:
             if summary["declared"]
             else "no declaration"
         )
-        path = trajectory_figure(recorder.arrays(), recorder.planner_log.to_dict(), summary, OUT / "turned_225.png",
-                                 plume=env.physics.plume, area=scenario.area.vertices,
-                                 title=f"{scenario.name} / dual_robust / seed 0: {result}")  # fmt: skip
+        path = trajectory_figure(
+            recorder.arrays(),
+            recorder.planner_log.to_dict(),
+            summary,
+            OUT / "turned_225.png",
+            plume=env.physics.plume,
+            area=scenario.area.vertices,
+            title=f"{scenario.name} / dual_robust / seed 0: {result}",
+        )
         print(f"wrote {path}: {result}")
     return 0
 

@@ -207,11 +207,15 @@ def _plume_section(runs) -> str:
         ratio = [k for k in figure if k.startswith("ratio_") and k.endswith("_threads_over_1_thread")]
         step_rows.append(
             [f"{n:,}"]
-            + [_cell([v / 1e6 for v in _values([r["plume"]["step"][i] for r in runs], key)], "{:.1f}")
-               for key in ["numpy_particle_steps_per_s", "numba_1_thread_particle_steps_per_s"] + many[:1]]
-            + [_cell(_values([r["plume"]["step"][i] for r in runs], key), fmt)
-               for key, fmt in [("ratio_1_thread_over_numpy", "{:.1f}x")] + [(k, "{:.2f}x") for k in ratio[:1]]]
-        )  # fmt: skip
+            + [
+                _cell([v / 1e6 for v in _values([r["plume"]["step"][i] for r in runs], key)], "{:.1f}")
+                for key in ["numpy_particle_steps_per_s", "numba_1_thread_particle_steps_per_s"] + many[:1]
+            ]
+            + [
+                _cell(_values([r["plume"]["step"][i] for r in runs], key), fmt)
+                for key, fmt in [("ratio_1_thread_over_numpy", "{:.1f}x")] + [(k, "{:.2f}x") for k in ratio[:1]]
+            ]
+        )
     if step_rows:
         out.append(
             "`LagrangianPlume.step` in the meandering current, in millions of particle-steps per second,\n"
@@ -235,11 +239,16 @@ def _plume_section(runs) -> str:
     if uniform:
         rows = [
             [f"{u['particles']:,}"]
-            + [_cell(_values([r["plume"]["uniform_step_vs_minimal_numpy"][i] for r in runs], key), fmt)
-               for key, fmt in (("step_ms", "{:.2f}"), ("minimal_numpy_walk_ms", "{:.2f}"),
-                                ("ratio_1_thread_over_minimal_numpy", "{:.1f}x"))]
+            + [
+                _cell(_values([r["plume"]["uniform_step_vs_minimal_numpy"][i] for r in runs], key), fmt)
+                for key, fmt in (
+                    ("step_ms", "{:.2f}"),
+                    ("minimal_numpy_walk_ms", "{:.2f}"),
+                    ("ratio_1_thread_over_minimal_numpy", "{:.1f}x"),
+                )
+            ]
             for i, u in enumerate(uniform)
-        ]  # fmt: skip
+        ]
         out.append(
             "The one-thread step in a uniform current (removal and release included) against the least a\n"
             + "NumPy random walk of as many particles does, `pos += U dt + sqrt(2 K dt) N(0, 1)`:\n\n"
@@ -250,10 +259,12 @@ def _plume_section(runs) -> str:
     if scenarios:
         rows = [
             [s]
-            + [_cell(_values(runs, "plume", "scenarios", s, key), fmt)
-               for key, fmt in (("particles", "{:,.0f}"), ("spin_up_s", "{:.2f}"), ("plume_ms_per_control_step", "{:.3f}"))]
+            + [
+                _cell(_values(runs, "plume", "scenarios", s, key), fmt)
+                for key, fmt in (("particles", "{:,.0f}"), ("spin_up_s", "{:.2f}"), ("plume_ms_per_control_step", "{:.3f}"))
+            ]
             for s in scenarios
-        ]  # fmt: skip
+        ]
         out.append(
             "The tasks' plumes: the live particles, the spin-up, and the plume's cost per 0.1 s control step\n"
             + "(its move and the two sensors' reading):\n\n"

@@ -66,19 +66,38 @@ def body_acceleration(nu, phi, theta, delta_r, delta_s, thrust_n) -> np.ndarray:
     hs = np.array([-(W - B) * st, (W - B) * ct * sf, (W - B) * ct * cf, -ZG * W * ct * sf, -ZG * W * st, 0.0])
     tau = hs + np.array(
         [
-            c["Xuu"] * u * abs(u) + c["Xwq"] * w * q + c["Xqq"] * q * q + c["Xvr"] * v * r + c["Xrr"] * r * r
-            + thrust_n,
-            c["Yvv"] * v * abs(v) + c["Yrr"] * r * abs(r) + c["Yuv"] * u * v + c["Yur"] * u * r + c["Ywp"] * w * p
-            + c["Ypq"] * p * q + c["Yuudr"] * u * u * delta_r,
-            c["Zww"] * w * abs(w) + c["Zqq"] * q * abs(q) + c["Zuw"] * u * w + c["Zuq"] * u * q + c["Zvp"] * v * p
-            + c["Zrp"] * r * p + c["Zuuds"] * u * u * delta_s,
+            c["Xuu"] * u * abs(u) + c["Xwq"] * w * q + c["Xqq"] * q * q + c["Xvr"] * v * r + c["Xrr"] * r * r + thrust_n,
+            c["Yvv"] * v * abs(v)
+            + c["Yrr"] * r * abs(r)
+            + c["Yuv"] * u * v
+            + c["Yur"] * u * r
+            + c["Ywp"] * w * p
+            + c["Ypq"] * p * q
+            + c["Yuudr"] * u * u * delta_r,
+            c["Zww"] * w * abs(w)
+            + c["Zqq"] * q * abs(q)
+            + c["Zuw"] * u * w
+            + c["Zuq"] * u * q
+            + c["Zvp"] * v * p
+            + c["Zrp"] * r * p
+            + c["Zuuds"] * u * u * delta_s,
             c["Kpp"] * p * abs(p) + KPROP_PER_N * thrust_n,
-            c["Mww"] * w * abs(w) + c["Mqq"] * q * abs(q) + c["Muw"] * u * w + c["Muq"] * u * q + c["Mvp"] * v * p
-            + c["Mrp"] * r * p + c["Muuds"] * u * u * delta_s,
-            c["Nvv"] * v * abs(v) + c["Nrr"] * r * abs(r) + c["Nuv"] * u * v + c["Nur"] * u * r + c["Nwp"] * w * p
-            + c["Npq"] * p * q + c["Nuudr"] * u * u * delta_r,
+            c["Mww"] * w * abs(w)
+            + c["Mqq"] * q * abs(q)
+            + c["Muw"] * u * w
+            + c["Muq"] * u * q
+            + c["Mvp"] * v * p
+            + c["Mrp"] * r * p
+            + c["Muuds"] * u * u * delta_s,
+            c["Nvv"] * v * abs(v)
+            + c["Nrr"] * r * abs(r)
+            + c["Nuv"] * u * v
+            + c["Nur"] * u * r
+            + c["Nwp"] * w * p
+            + c["Npq"] * p * q
+            + c["Nuudr"] * u * u * delta_r,
         ]
-    )  # fmt: skip
+    )
     # Rigid-body velocity terms of the left-hand side (xg = yg = 0).
     rb = np.array(
         [

@@ -111,11 +111,14 @@ def test_a_bad_argument_exits_2_with_one_line_naming_the_option(capsys):
     assert not Path("never").exists()
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["fly"], "plumesim: error: argument COMMAND: invalid choice: 'fly' (choose from 'demo', 'mission', "),
-    ([], "plumesim: error: the following arguments are required: COMMAND"),
-    (["--seed", "3"], "plumesim: error: "),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["fly"], "plumesim: error: argument COMMAND: invalid choice: 'fly' (choose from 'demo', 'mission', "),
+        ([], "plumesim: error: the following arguments are required: COMMAND"),
+        (["--seed", "3"], "plumesim: error: "),
+    ],
+)
 def test_an_unknown_or_missing_command_exits_2_with_one_line(capsys, argv, message):
     code, out, err = _call(capsys, argv)
     assert code == 2 and out == ""
@@ -134,8 +137,14 @@ def test_mission_json_is_the_scripts(capsys):
     code, out, err = _call(capsys, ["mission", *argv])
     assert code == 0, err
     by_command = json.loads(out.strip().splitlines()[-1])
-    proc = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_mission.py"), *argv], capture_output=True, text=True,
-                          timeout=300, env=ENV, cwd=ROOT)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "run_mission.py"), *argv],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=ENV,
+        cwd=ROOT,
+    )
     assert proc.returncode == 0, proc.stderr
     by_script = json.loads(proc.stdout.strip().splitlines()[-1])
     assert tuple(by_command) == tuple(by_script) == SUMMARY_KEYS
@@ -144,14 +153,30 @@ def test_mission_json_is_the_scripts(capsys):
     assert by_command == by_script  # the same seed, the same mission, whichever way it is called
 
 
-@pytest.mark.parametrize(("argv", "env", "message"), [
-    (["maneuver", "speed", "--thrust-n", "3.9"], {"MUJOCO_GL": "foo"}, "error: cannot render off-screen with MUJOCO_GL=foo: "),
-    (["view", "--seed", "3"], {"DISPLAY": None, "WAYLAND_DISPLAY": None}, "view: no display (neither DISPLAY nor WAYLAND_DISPLAY"),
-    (["view", "--seed", "3"], {"DISPLAY": ":987", "WAYLAND_DISPLAY": None}, "view: no window can open on the display ':987' (GLFW: "),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "env", "message"),
+    [
+        (
+            ["maneuver", "speed", "--thrust-n", "3.9"],
+            {"MUJOCO_GL": "foo"},
+            "error: cannot render off-screen with MUJOCO_GL=foo: ",
+        ),
+        (
+            ["view", "--seed", "3"],
+            {"DISPLAY": None, "WAYLAND_DISPLAY": None},
+            "view: no display (neither DISPLAY nor WAYLAND_DISPLAY",
+        ),
+        (
+            ["view", "--seed", "3"],
+            {"DISPLAY": ":987", "WAYLAND_DISPLAY": None},
+            "view: no window can open on the display ':987' (GLFW: ",
+        ),
+    ],
+)
 def test_the_exit_code_3_cases_are_the_scripts(tmp_path, argv, env, message):
     environ = {k: v for k, v in {**ENV, **env}.items() if v is not None}
-    proc = subprocess.run([sys.executable, "-m", "plumesim", *argv], capture_output=True, text=True, timeout=120, env=environ,
-                          cwd=tmp_path)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "plumesim", *argv], capture_output=True, text=True, timeout=120, env=environ, cwd=tmp_path
+    )
     assert proc.returncode == 3 and proc.stderr.startswith(message), proc.stderr
     assert proc.stdout == "" and "Traceback" not in proc.stderr and not list(tmp_path.iterdir())

@@ -25,9 +25,16 @@ def quick(name="straight", **changes):
 def test_one_id_per_task():
     assert sorted(pgym.GYM_IDS.values()) == sorted(tasks.ALL_TASKS)
     assert pgym.gym_id("dynamic_strong") == "plumesim/DynamicStrong-v0"
-    for gid in ("plumesim/Straight-v0", "plumesim/Meander-v0", "plumesim/Dynamic-v0", "plumesim/DynamicStrong-v0",
-                "plumesim/RandomStraight-v0", "plumesim/RandomMeander-v0", "plumesim/RandomDynamic-v0",
-                "plumesim/RandomDynamicStrong-v0"):  # fmt: skip
+    for gid in (
+        "plumesim/Straight-v0",
+        "plumesim/Meander-v0",
+        "plumesim/Dynamic-v0",
+        "plumesim/DynamicStrong-v0",
+        "plumesim/RandomStraight-v0",
+        "plumesim/RandomMeander-v0",
+        "plumesim/RandomDynamic-v0",
+        "plumesim/RandomDynamicStrong-v0",
+    ):
         assert gid in gym.registry
         assert gym.registry[gid].entry_point == "tasks:make_gym"
 
@@ -166,8 +173,13 @@ def test_render_is_the_mission_frame_with_the_plume():
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
-    bare = gym.make("plumesim/Straight-v0", render_mode="rgb_array", scenario=scn, time_limit=1.0,
-                    render_config=dataclasses.replace(TINY, draw_plume=False))  # fmt: skip
+    bare = gym.make(
+        "plumesim/Straight-v0",
+        render_mode="rgb_array",
+        scenario=scn,
+        time_limit=1.0,
+        render_config=dataclasses.replace(TINY, draw_plume=False),
+    )
     bare.reset(seed=0)
     without = bare.render()
     differs = np.any(frame != without, axis=2)

@@ -18,11 +18,21 @@ def _main():
 
 def _row(strategy, seed, error, t):
     return {
-        "key": json.dumps(["straight", strategy, seed, "mujoco", []]), "task": "straight", "strategy": strategy, "seed": seed,
-        "vehicle": "mujoco", "overrides": {}, "status": "ok", "declared": True, "success": error <= 5.0, "error_m": error,
-        "source_true": [50.0, 0.0], "t_declared_s": t, "t_first_detection_s": 120.0,
+        "key": json.dumps(["straight", strategy, seed, "mujoco", []]),
+        "task": "straight",
+        "strategy": strategy,
+        "seed": seed,
+        "vehicle": "mujoco",
+        "overrides": {},
+        "status": "ok",
+        "declared": True,
+        "success": error <= 5.0,
+        "error_m": error,
+        "source_true": [50.0, 0.0],
+        "t_declared_s": t,
+        "t_first_detection_s": 120.0,
         "evidence": {"lcdp_s_used": [[50.0 + error, 0.0]], "cl_dir_deg": 180.0, "radius_m": None},
-    }  # fmt: skip
+    }
 
 
 def test_two_batches_are_merged_into_one_report(tmp_path, capsys):

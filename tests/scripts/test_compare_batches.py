@@ -18,8 +18,15 @@ def _run(*args):
     return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=120)
 
 
-ROW = {"key": "straight/dual/0", "task": "straight", "seed": 0, "status": "ok", "error_m": 1.25, "wall_time_s": 3.0,
-       "source_declared": [1.0, 2.5]}  # fmt: skip
+ROW = {
+    "key": "straight/dual/0",
+    "task": "straight",
+    "seed": 0,
+    "status": "ok",
+    "error_m": 1.25,
+    "wall_time_s": 3.0,
+    "source_declared": [1.0, 2.5],
+}
 
 
 def test_rows_equal_but_for_wall_time_and_order_are_identical(tmp_path):

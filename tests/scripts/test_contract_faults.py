@@ -16,13 +16,31 @@ ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 MC = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py")]
 # Eight missions of the point vehicle, a few seconds each: long enough for a second batch to start while the first flies.
-EIGHT = ["--tasks", "straight", "--strategies", "dual,flow", "--seeds", "0-3", "--vehicle", "kinematic", "--backend", "serial",
-         "--no-plots", "--set", "scenario.time_limit_s=300", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+EIGHT = [
+    "--tasks",
+    "straight",
+    "--strategies",
+    "dual,flow",
+    "--seeds",
+    "0-3",
+    "--vehicle",
+    "kinematic",
+    "--backend",
+    "serial",
+    "--no-plots",
+    "--set",
+    "scenario.time_limit_s=300",
+    "--set",
+    "scenario.spin_up_s=60",
+    "--set",
+    "scenario.allow_short_spin_up=true",
+]
 
 
 def _start(out, *extra):
-    return subprocess.Popen([*MC, "--out", str(out), *EIGHT, *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=ENV)  # fmt: skip
+    return subprocess.Popen(
+        [*MC, "--out", str(out), *EIGHT, *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV
+    )
 
 
 def _wait_for_lock(out, proc, timeout=60):
@@ -82,8 +100,13 @@ def test_a_full_disk_is_said_naming_the_file(tmp_path, script, args, named):
     results.write_text(json.dumps(row) + "\n")
     out = tmp_path / "out"
     argv = [a.format(out=out, results=results) for a in args]
-    proc = subprocess.run([sys.executable, "-c", _FULL_DISK, "100", str(ROOT / "scripts" / script), *argv], capture_output=True,
-                          text=True, env=ENV, timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _FULL_DISK, "100", str(ROOT / "scripts" / script), *argv],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=300,
+    )
     assert proc.returncode == 4, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
     assert re.fullmatch(
@@ -97,8 +120,28 @@ def test_a_full_disk_is_said_naming_the_file(tmp_path, script, args, named):
 def test_sigterm_ends_a_batch_as_ctrl_c_does(tmp_path):
     from tests.scripts.test_faults import _workers
 
-    command = [*MC, "--tasks", "straight", "--strategies", "dual", "--seeds", "0-3", "--backend", "local", "--workers", "2",
-               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+    command = [
+        *MC,
+        "--tasks",
+        "straight",
+        "--strategies",
+        "dual",
+        "--seeds",
+        "0-3",
+        "--backend",
+        "local",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--no-plots",
+        "--set",
+        "sensor.threshold_gpm3=1e9",
+        "--set",
+        "scenario.spin_up_s=60",
+        "--set",
+        "scenario.allow_short_spin_up=true",
+    ]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     workers = []
     try:
@@ -143,8 +186,28 @@ def _alive(pid):
 def test_a_killed_batch_stops_the_local_ray_it_started(tmp_path, signum):
     pytest.importorskip("ray", reason="the Ray backend needs the cluster extra (make test-all installs it)")
     before = _ray_agents()
-    command = [*MC, "--tasks", "straight", "--strategies", "dual", "--seeds", "0-3", "--backend", "ray", "--workers", "2",
-               "--out", str(tmp_path), "--no-plots", "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+    command = [
+        *MC,
+        "--tasks",
+        "straight",
+        "--strategies",
+        "dual",
+        "--seeds",
+        "0-3",
+        "--backend",
+        "ray",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--no-plots",
+        "--set",
+        "sensor.threshold_gpm3=1e9",
+        "--set",
+        "scenario.spin_up_s=60",
+        "--set",
+        "scenario.allow_short_spin_up=true",
+    ]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     try:
         t0 = time.time()

@@ -88,9 +88,29 @@ def _interruptible():
 def test_pool_workers_exit_promptly_when_the_batch_dies(tmp_path, signum):
     # Missions that never detect (a threshold no reading reaches) fly their whole 1800 s, tens of seconds of wall time:
     # without the parent-death watch the workers fly on that long after the batch died.
-    command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
-               "--seeds", "0-3", "--backend", "local", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "sensor.threshold_gpm3=1e9", "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+    command = [
+        sys.executable,
+        str(ROOT / "scripts" / "monte_carlo.py"),
+        "--tasks",
+        "straight",
+        "--strategies",
+        "dual",
+        "--seeds",
+        "0-3",
+        "--backend",
+        "local",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--no-plots",
+        "--set",
+        "sensor.threshold_gpm3=1e9",
+        "--set",
+        "scenario.spin_up_s=60",
+        "--set",
+        "scenario.allow_short_spin_up=true",
+    ]
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
     )
@@ -131,9 +151,27 @@ def test_ray_tasks_are_cancelled_on_sigint(tmp_path):
     # first Ray task (one job per task and seed: batch._run_job) starts. A fixed 30 s wait for
     # four 600 s missions let the whole batch finish first once missions got faster, and the
     # check below looked for tasks named _run_one, which no longer exist, so it always passed.
-    command = [sys.executable, str(ROOT / "scripts" / "monte_carlo.py"), "--tasks", "straight", "--strategies", "dual",
-               "--seeds", "0-7", "--backend", "ray", "--workers", "2", "--out", str(tmp_path), "--no-plots",
-               "--set", "scenario.spin_up_s=60", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+    command = [
+        sys.executable,
+        str(ROOT / "scripts" / "monte_carlo.py"),
+        "--tasks",
+        "straight",
+        "--strategies",
+        "dual",
+        "--seeds",
+        "0-7",
+        "--backend",
+        "ray",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--no-plots",
+        "--set",
+        "scenario.spin_up_s=60",
+        "--set",
+        "scenario.allow_short_spin_up=true",
+    ]
     proc = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, preexec_fn=_interruptible
     )

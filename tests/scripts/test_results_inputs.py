@@ -8,9 +8,25 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
-             "--set", "scenario.time_limit_s=30", "--set", "scenario.spin_up_s=10", "--set", "scenario.allow_short_spin_up=true",
-             "--seeds", "0"]  # fmt: skip
+KINEMATIC = [
+    "--tasks",
+    "straight",
+    "--strategies",
+    "dual",
+    "--vehicle",
+    "kinematic",
+    "--backend",
+    "serial",
+    "--no-plots",
+    "--set",
+    "scenario.time_limit_s=30",
+    "--set",
+    "scenario.spin_up_s=10",
+    "--set",
+    "scenario.allow_short_spin_up=true",
+    "--seeds",
+    "0",
+]
 
 
 def _main(script):
@@ -22,9 +38,21 @@ def _main(script):
 
 def _row(seed=0, **changes):
     key = json.dumps(["straight", "dual", seed, "mujoco", []], separators=(",", ":"))
-    return {"key": key, "task": "straight", "strategy": "dual", "seed": seed, "vehicle": "mujoco", "overrides": {},
-            "status": "ok", "declared": True, "success": True, "error_m": 1.0, "t_declared_s": 600.0,
-            "source_true": [50.0, 0.0], **changes}  # fmt: skip
+    return {
+        "key": key,
+        "task": "straight",
+        "strategy": "dual",
+        "seed": seed,
+        "vehicle": "mujoco",
+        "overrides": {},
+        "status": "ok",
+        "declared": True,
+        "success": True,
+        "error_m": 1.0,
+        "t_declared_s": 600.0,
+        "source_true": [50.0, 0.0],
+        **changes,
+    }
 
 
 def _exit(main, argv):

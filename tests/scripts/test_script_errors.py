@@ -49,9 +49,14 @@ def _no_flight(monkeypatch, module):
     import plumesim.vehicle.maneuvers
     import tasks
 
-    for owner, name in ((tasks, "load"), (plumesim.mission.missions, "run_mission"), (plumesim.evaluation.batch, "run_batch"),
-                        (plumesim.vehicle.maneuvers, "run_maneuver"), (plumesim.benchmarks, "run_suites"),
-                        (plumesim.benchmarks.render, "frame_rates")):  # fmt: skip
+    for owner, name in (
+        (tasks, "load"),
+        (plumesim.mission.missions, "run_mission"),
+        (plumesim.evaluation.batch, "run_batch"),
+        (plumesim.vehicle.maneuvers, "run_maneuver"),
+        (plumesim.benchmarks, "run_suites"),
+        (plumesim.benchmarks.render, "frame_rates"),
+    ):
         monkeypatch.setattr(owner, name, flew)
     command = sys.modules[module.main.__module__]  # the script calls plumesim.commands' main
     for name in ("run_mission", "run_batch", "maneuver_report", "run_suites"):
@@ -197,7 +202,7 @@ CASES = {
                 "planner.theta_tr_deg=10,20,30,40,50,60,70,80",
             ],
             "the batch holds 480000 missions (tasks x strategies x seeds x --set values): at most 100000",
-        ),  # fmt: skip
+        ),
         (
             ["--seeds", "0-99999", "--strategies", "dual,flow", "--tasks", "straight"],
             "the batch holds 200000 missions (tasks x strategies x seeds x --set values): at most 100000 (its missions are held in memory",
@@ -248,8 +253,11 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize(("name", "argv", "message"), [(n, a, m) for n, cases in CASES.items() for a, m in cases],
-                         ids=lambda v: " ".join(v) if isinstance(v, list) else None)  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "argv", "message"),
+    [(n, a, m) for n, cases in CASES.items() for a, m in cases],
+    ids=lambda v: " ".join(v) if isinstance(v, list) else None,
+)
 def test_bad_argument_is_refused_before_anything_runs(capsys, monkeypatch, places, name, argv, message):
     line = _refused(capsys, monkeypatch, places, name, argv)
     assert message in line, line
@@ -262,8 +270,15 @@ def test_the_ray_backend_without_ray_is_refused_before_the_batch(capsys, monkeyp
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder (the /proc cases cover it)")
-@pytest.mark.parametrize(("name", "argv"), [("run_mission", ["--out", "ro/out"]), ("monte_carlo", ["--out", "ro"]),
-                                            ("render_video", ["--out", "ro/x.mp4"]), ("demo", ["--out", "ro/sub/deeper"])])  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "argv"),
+    [
+        ("run_mission", ["--out", "ro/out"]),
+        ("monte_carlo", ["--out", "ro"]),
+        ("render_video", ["--out", "ro/x.mp4"]),
+        ("demo", ["--out", "ro/sub/deeper"]),
+    ],
+)
 def test_read_only_parent_is_refused(capsys, monkeypatch, tmp_path, name, argv):
     (tmp_path / "ro").mkdir()
     (tmp_path / "ro").chmod(0o555)
@@ -286,8 +301,14 @@ def test_output_checks_accept_what_can_be_written_and_create_nothing(tmp_path):
 
 def _run(name, *args, env=None, cwd=None, timeout=120):
     environ = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
-    return subprocess.run([sys.executable, str(ROOT / "scripts" / f"{name}.py"), *args], capture_output=True, text=True,
-                          timeout=timeout, env=environ, cwd=cwd or ROOT)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / f"{name}.py"), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=environ,
+        cwd=cwd or ROOT,
+    )
 
 
 @pytest.mark.parametrize(
@@ -317,8 +338,12 @@ _GL_CASES = [
         "osmesa", "libOSMesa was not found", marks=pytest.mark.skipif(not _NO_OSMESA, reason="libOSMesa is installed here")
     ),
 ]
-_NON_RENDERING = {"run_mission": [], "monte_carlo": ["--tasks", "straight", "--seeds", "0"],
-                  "maneuver": ["speed", "--thrust-n", "3.9"], "benchmark": ["--only", "plume"]}  # fmt: skip
+_NON_RENDERING = {
+    "run_mission": [],
+    "monte_carlo": ["--tasks", "straight", "--seeds", "0"],
+    "maneuver": ["speed", "--thrust-n", "3.9"],
+    "benchmark": ["--only", "plume"],
+}
 _RENDERING = {"render_video": ["--duration", "1"], "render_benchmark": ["--quick"]}
 
 
@@ -326,8 +351,11 @@ _RENDERING = {"render_video": ["--duration", "1"], "render_benchmark": ["--quick
 @pytest.mark.parametrize("name", sorted({**_NON_RENDERING, **_RENDERING}))
 def test_unusable_mujoco_gl_exits_3_before_import(tmp_path, name, value, reason):
     args = {**_NON_RENDERING, **_RENDERING}[name]
-    proc = _run(name, *args, "--out", str(tmp_path / "out"), env={"MUJOCO_GL": value}) if name in ("run_mission", "monte_carlo") \
-        else _run(name, *args, env={"MUJOCO_GL": value}, cwd=tmp_path)  # fmt: skip
+    proc = (
+        _run(name, *args, "--out", str(tmp_path / "out"), env={"MUJOCO_GL": value})
+        if name in ("run_mission", "monte_carlo")
+        else _run(name, *args, env={"MUJOCO_GL": value}, cwd=tmp_path)
+    )
     assert proc.returncode == 3, proc.stderr
     assert proc.stderr.startswith(f"error: cannot render off-screen with MUJOCO_GL={value}: "), proc.stderr
     assert reason in proc.stderr and "MUJOCO_GL=osmesa" in proc.stderr

@@ -46,10 +46,28 @@ def test_task_conforms_to_its_specs(name, seed):
     ts = env.reset()
     assert ts.step_type == StepType.FIRST
     obs_spec = env.observation_spec()
-    assert list(obs_spec) == list(ts.observation) == [
-        "chem_left", "chem_right", "chem_detected", "position", "heading", "velocity", "depth", "time",
-        "current", "attitude", "angular_velocity", "speed", "area", "flow_dir_prior", "mission_speed", "mission_depth",
-    ]  # fmt: skip
+    assert (
+        list(obs_spec)
+        == list(ts.observation)
+        == [
+            "chem_left",
+            "chem_right",
+            "chem_detected",
+            "position",
+            "heading",
+            "velocity",
+            "depth",
+            "time",
+            "current",
+            "attitude",
+            "angular_velocity",
+            "speed",
+            "area",
+            "flow_dir_prior",
+            "mission_speed",
+            "mission_depth",
+        ]
+    )
     action_spec = env.action_spec()
     assert isinstance(action_spec, specs.BoundedArray) and action_spec.shape == (6,)
     np.testing.assert_array_equal(action_spec.minimum, [-1, -1, -1, 0, 0, -250])

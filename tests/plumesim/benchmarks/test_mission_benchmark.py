@@ -96,8 +96,15 @@ def test_spin_up_times_leave_the_first_reset_in_the_process_out_of_the_spin_up()
 
 
 def test_plume_free_cap_leaves_out_the_plume_and_the_hook_only():
-    per_step = dict.fromkeys(CATEGORIES, 0.0) | {"plume": 200.0, "sensing": 70.0, "physics": 120.0, "planner": 10.0,
-                                                 "policy": 50.0, "host": 70.0, "hook": 4.0}  # fmt: skip
+    per_step = dict.fromkeys(CATEGORIES, 0.0) | {
+        "plume": 200.0,
+        "sensing": 70.0,
+        "physics": 120.0,
+        "planner": 10.0,
+        "policy": 50.0,
+        "host": 70.0,
+        "hook": 4.0,
+    }
     assert plume_free_realtime_cap(per_step, 0.1) == pytest.approx(0.1 / 320e-6, rel=1e-12)  # 312.5x
     # every other part counts, hydrodynamics included (the Python loop of substeps where MuJoCo's library is missing)
     assert plume_free_realtime_cap(per_step | {"hydrodynamics": 80.0}, 0.1) == pytest.approx(250.0, rel=1e-12)

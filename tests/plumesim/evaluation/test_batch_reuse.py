@@ -37,8 +37,11 @@ def test_reused_plumes_give_the_rows_of_plumes_built_per_mission(tmp_path, devel
         for s in ("dual", "flow")
     ]
     # a sweep that leaves the plume alone reuses it too
-    specs.append(MissionSpec(task="meander", strategy="dual", seed=0, vehicle="kinematic",
-                             overrides=short + (("sensor.separation_m", 0.5),)))  # fmt: skip
+    specs.append(
+        MissionSpec(
+            task="meander", strategy="dual", seed=0, vehicle="kinematic", overrides=short + (("sensor.separation_m", 0.5),)
+        )
+    )
     fresh = run_batch(specs, tmp_path / "fresh.jsonl", kinematic_runner, backend="serial", progress=False, reuse_plumes=False)
     assert len(developments) == len(specs)
     developments.clear()
@@ -83,10 +86,12 @@ def test_jobs_group_the_missions_of_one_plume_longest_first():
     assert sorted(len(j) for j in jobs) == [1, 4, 4, 4, 4]
     assert all(len({(s.task, s.seed) for s in job}) == 1 for job in jobs)
     assert [len(j) for j in jobs] == [4, 4, 4, 4, 1]  # no history: the largest jobs first
-    rows = [{"status": "ok", "task": "meander", "strategy": "flow", "wall_time_s": 9.0},
-            {"status": "ok", "task": "straight", "strategy": "dual", "wall_time_s": 1.0},
-            {"status": "ok", "task": "straight", "strategy": "flow", "wall_time_s": 2.0},
-            {"status": "error", "task": "straight", "strategy": "dual", "wall_time_s": 99.0}]  # fmt: skip
+    rows = [
+        {"status": "ok", "task": "meander", "strategy": "flow", "wall_time_s": 9.0},
+        {"status": "ok", "task": "straight", "strategy": "dual", "wall_time_s": 1.0},
+        {"status": "ok", "task": "straight", "strategy": "flow", "wall_time_s": 2.0},
+        {"status": "error", "task": "straight", "strategy": "dual", "wall_time_s": 99.0},
+    ]
     ordered = plan_jobs(specs, rows)
     assert [j[0].task for j in ordered][:2] == ["meander", "meander"] and len(ordered[-1]) == 1
 

@@ -140,11 +140,20 @@ def test_summary_lists_tasks_in_the_papers_order():
 def _summary_row(seed, error, *, strategy="dual", radius=None, points=None, cl=180.0):
     declared = error is not None
     return {
-        "key": f"straight/{strategy}/{seed}", "task": "straight", "strategy": strategy, "seed": seed, "status": "ok",
-        "overrides": {}, "declared": declared, "success": declared and error <= 5.0, "error_m": error,
-        "source_true": [50.0, 0.0], "t_declared_s": 600.0 if declared else None, "t_first_detection_s": 120.0,
+        "key": f"straight/{strategy}/{seed}",
+        "task": "straight",
+        "strategy": strategy,
+        "seed": seed,
+        "status": "ok",
+        "overrides": {},
+        "declared": declared,
+        "success": declared and error <= 5.0,
+        "error_m": error,
+        "source_true": [50.0, 0.0],
+        "t_declared_s": 600.0 if declared else None,
+        "t_first_detection_s": 120.0,
         "evidence": {"radius_m": radius, "lcdp_s_used": points, "cl_dir_deg": cl if points else None},
-    }  # fmt: skip
+    }
 
 
 def test_summary_counts_far_off_declarations_and_the_radius_coverage():

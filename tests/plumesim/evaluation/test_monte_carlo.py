@@ -22,8 +22,23 @@ QUICK = ["--set", "scenario.time_limit_s=40", "--set", "scenario.spin_up_s=60", 
 
 
 def _command(out, backend, seeds="0-7", extra=()):
-    return [sys.executable, str(SCRIPT), "--tasks", "straight", "--strategies", "dual", "--seeds", seeds,
-            "--backend", backend, "--out", str(out), "--no-plots", *QUICK, *extra]  # fmt: skip
+    return [
+        sys.executable,
+        str(SCRIPT),
+        "--tasks",
+        "straight",
+        "--strategies",
+        "dual",
+        "--seeds",
+        seeds,
+        "--backend",
+        backend,
+        "--out",
+        str(out),
+        "--no-plots",
+        *QUICK,
+        *extra,
+    ]
 
 
 def _rows(out):
@@ -72,8 +87,9 @@ def test_an_interrupted_batch_resumes_with_each_mission_once(tmp_path):
 
 
 def test_a_killed_worker_does_not_lose_or_repeat_missions(tmp_path):
-    proc = subprocess.Popen(_command(tmp_path, "local", extra=("--workers", "2")), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        _command(tmp_path, "local", extra=("--workers", "2")), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     try:
         _wait_for_rows(tmp_path, proc, 1)
         workers = _pool_workers(proc.pid)

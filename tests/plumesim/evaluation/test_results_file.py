@@ -16,8 +16,23 @@ from plumesim.evaluation.statistics import summarize
 
 ROOT = Path(__file__).resolve().parents[3]
 SCRIPT = ROOT / "scripts" / "monte_carlo.py"
-KINEMATIC = ["--tasks", "straight", "--strategies", "dual", "--vehicle", "kinematic", "--backend", "serial", "--no-plots",
-             "--set", "scenario.time_limit_s=60", "--set", "scenario.spin_up_s=30", "--set", "scenario.allow_short_spin_up=true"]  # fmt: skip
+KINEMATIC = [
+    "--tasks",
+    "straight",
+    "--strategies",
+    "dual",
+    "--vehicle",
+    "kinematic",
+    "--backend",
+    "serial",
+    "--no-plots",
+    "--set",
+    "scenario.time_limit_s=60",
+    "--set",
+    "scenario.spin_up_s=30",
+    "--set",
+    "scenario.allow_short_spin_up=true",
+]
 
 
 def _line(key, status="ok", **extra):
@@ -49,8 +64,13 @@ def test_the_script_refuses_a_foreign_results_file_before_flying(tmp_path, middl
     path = tmp_path / "results.jsonl"
     data = _line("a").encode() + middle + _line("b").encode()
     path.write_bytes(data)
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0", *KINEMATIC],
-                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0", *KINEMATIC],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {path}: line 2 "), proc.stderr
@@ -68,8 +88,14 @@ def test_a_cut_last_line_with_binary_bytes_is_dropped_and_said(tmp_path):
 
 def test_repeated_rows_are_counted_once_and_the_file_compacted(tmp_path):
     path = tmp_path / "results.jsonl"
-    path.write_text(_line("a", success=True) + _line("b", "error") + _line("a", success=True) + _line("b", success=False)
-                    + _line("c", success=True) + _line("c", "error"))  # fmt: skip
+    path.write_text(
+        _line("a", success=True)
+        + _line("b", "error")
+        + _line("a", success=True)
+        + _line("b", success=False)
+        + _line("c", success=True)
+        + _line("c", "error")
+    )
     results = ResultsFile(path)
     assert sorted(r["key"] for r in results.rows) == ["a", "b", "c"]
     assert results.repairs == [f"{path}: 3 repeated row(s) of the same mission counted once (the last that ran)"]
@@ -121,8 +147,13 @@ def test_a_full_disk_leaves_no_cut_line(tmp_path):
     path = tmp_path / "results.jsonl"
     path.write_text(_line("a") + _line("b"))
     before = path.read_bytes()
-    proc = subprocess.run([sys.executable, "-c", _FULL_DISK, str(path)], capture_output=True, text=True, timeout=60,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _FULL_DISK, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert proc.returncode == 0, proc.stderr
     assert f"{path}: the row of z could not be written (File too large); the file keeps its 2 whole rows" in proc.stdout
     assert path.read_bytes() == before  # what was written of the row was cut back off
@@ -131,8 +162,13 @@ def test_a_full_disk_leaves_no_cut_line(tmp_path):
 
 def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
     out = tmp_path / "out"
-    first = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0", *KINEMATIC], capture_output=True,
-                           text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    first = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0", *KINEMATIC],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert first.returncode == 0, first.stderr
     path = out / "results.jsonl"
     before = path.read_bytes()
@@ -145,8 +181,14 @@ def test_the_script_says_what_happened_when_the_disk_fills(tmp_path):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, resource.RLIM_INFINITY))
 
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0-2", *KINEMATIC], capture_output=True,
-                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)}, preexec_fn=full_disk)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(out), "--seeds", "0-2", *KINEMATIC],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        preexec_fn=full_disk,
+    )
     assert proc.returncode == 4, proc.stderr
     assert f"error: {path}: the row of " in proc.stderr and "could not be written (File too large)" in proc.stderr, proc.stderr
     assert "a rerun resumes from them; nothing half-written was left behind" in proc.stderr and "Traceback" not in proc.stderr
@@ -162,8 +204,13 @@ def test_the_script_retries_a_failed_row_and_says_so(tmp_path):
     path = tmp_path / "results.jsonl"
     row = {"key": spec.key, **spec.to_dict(), "status": "error", "error": "RuntimeError: earlier", "versions": version_record()}
     path.write_text(json.dumps(row) + "\n")
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0-1", *KINEMATIC],
-                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(tmp_path), "--seeds", "0-1", *KINEMATIC],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert proc.returncode == 0, proc.stderr
     assert f"{path}: retrying 1 mission(s) that failed in an earlier run" in proc.stderr
     assert "2 missions (0 failed)" in proc.stdout
@@ -284,8 +331,9 @@ def test_a_results_file_held_by_another_process_is_refused_naming_it(tmp_path):
     from plumesim.evaluation.results import ResultsLockedError, results_lock
 
     path = tmp_path / "results.jsonl"
-    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(path)], stdout=subprocess.PIPE, text=True,
-                              env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _HOLD, str(path)], stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}
+    )
     try:
         assert holder.stdout.readline() == "held\n"
         with pytest.raises(ResultsLockedError, match=re.escape(f"{path} is in use by another batch (pid {holder.pid})")):

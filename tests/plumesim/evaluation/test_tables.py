@@ -118,9 +118,19 @@ def test_a_row_that_cannot_be_written_leaves_no_file(tmp_path):
 def _recorder():
     rec = MissionRecorder(task="straight", strategy="dual", seed=4, source_true_xy=(50.0, 0.0))
     for i in range(5):
-        rec.record(time_s=0.1 * i, position_xy=(500.0 - i, -250.0 + 2 * i), heading_rad=1.7, velocity_xyz=(0.1, 2.0, -0.01 * i),
-                   depth_m=10.0 + 0.01 * i, c_left=0.001 * i, c_right=0.002 * i, detect_left=i > 2, detect_right=i > 3,
-                   behaviour="find_plume" if i < 3 else "track_in", sub_behaviour=None if i < 3 else "left")  # fmt: skip
+        rec.record(
+            time_s=0.1 * i,
+            position_xy=(500.0 - i, -250.0 + 2 * i),
+            heading_rad=1.7,
+            velocity_xyz=(0.1, 2.0, -0.01 * i),
+            depth_m=10.0 + 0.01 * i,
+            c_left=0.001 * i,
+            c_right=0.002 * i,
+            detect_left=i > 2,
+            detect_right=i > 3,
+            behaviour="find_plume" if i < 3 else "track_in",
+            sub_behaviour=None if i < 3 else "left",
+        )
     rec.finish(end_reason="time_limit")
     return rec
 

@@ -108,8 +108,10 @@ def test_describe_mix_says_each_field_that_differs_once():
     a = version_record()
     b = {**a, "numpy": "9.9", "numba": "0.1"}
     line = describe_mix({"x.jsonl": [a, a], "y.jsonl": [b]})
-    assert line == (f"numpy {a['numpy']} (2 row(s) of x.jsonl) against 9.9 (1 row(s) of y.jsonl); "
-                    f"numba {a['numba']} (2 row(s) of x.jsonl) against 0.1 (1 row(s) of y.jsonl)")  # fmt: skip
+    assert line == (
+        f"numpy {a['numpy']} (2 row(s) of x.jsonl) against 9.9 (1 row(s) of y.jsonl); "
+        f"numba {a['numba']} (2 row(s) of x.jsonl) against 0.1 (1 row(s) of y.jsonl)"
+    )
     assert describe_mix({"x.jsonl": [a], "y.jsonl": [dict(a)]}) is None
     assert describe_mix({"x.jsonl": [None], "y.jsonl": [None]}) is None  # no record anywhere: nothing to tell apart
 

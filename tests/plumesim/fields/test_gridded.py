@@ -78,11 +78,17 @@ def _dataset(**overrides):
     t = np.array([0.0, 60.0])
     c = np.ones((2, len(y), len(x)))
     ds = xr.Dataset(
-        {"c": (("time", "y", "x"), c, {"units": "g m-3"}),
-         "u": (("time", "y", "x"), 0.3 * c, {"units": "m s-1"}),
-         "v": (("time", "y", "x"), 0.1 * c, {"units": "m/s"})},
-        coords={"x": ("x", x, {"units": "m"}), "y": ("y", y, {"units": "metres"}), "time": ("time", t, {"units": "seconds since 2020-01-01"})},
-    )  # fmt: skip
+        {
+            "c": (("time", "y", "x"), c, {"units": "g m-3"}),
+            "u": (("time", "y", "x"), 0.3 * c, {"units": "m s-1"}),
+            "v": (("time", "y", "x"), 0.1 * c, {"units": "m/s"}),
+        },
+        coords={
+            "x": ("x", x, {"units": "m"}),
+            "y": ("y", y, {"units": "metres"}),
+            "time": ("time", t, {"units": "seconds since 2020-01-01"}),
+        },
+    )
     for name, attrs in overrides.items():
         ds[name].attrs.update(attrs)
         for k, v in list(ds[name].attrs.items()):
@@ -218,11 +224,13 @@ def test_a_mission_flies_in_a_file_plume_and_current(tmp_path):
     tt, yy, xx = np.meshgrid(t, y, x, indexing="ij")
     c = 0.02 * np.exp(-((xx - 495.0 + 0.2 * tt) ** 2 + (yy + 225.0) ** 2) / (2 * 15.0**2))
     ds = xr.Dataset(
-        {"c": (("time", "y", "x"), c, {"units": "kg m-3"}),
-         "u": (("time", "y", "x"), np.full_like(c, 0.3), {"units": "m s-1"}),
-         "v": (("time", "y", "x"), np.full_like(c, -0.1), {"units": "m s-1"})},
+        {
+            "c": (("time", "y", "x"), c, {"units": "kg m-3"}),
+            "u": (("time", "y", "x"), np.full_like(c, 0.3), {"units": "m s-1"}),
+            "v": (("time", "y", "x"), np.full_like(c, -0.1), {"units": "m s-1"}),
+        },
         coords={"x": ("x", x, {"units": "m"}), "y": ("y", y, {"units": "m"}), "time": ("time", t, {"units": "s"})},
-    )  # fmt: skip
+    )
     ds.to_zarr(tmp_path / "movie.zarr")
     plume, flow = GriddedPlume.open(tmp_path / "movie.zarr"), GriddedCurrent.open(tmp_path / "movie.zarr")
     env = tasks.load("straight", seed=0, plume=plume, flow=flow, scenario=_quiet())
@@ -286,8 +294,9 @@ def test_a_file_declaring_gigabytes_is_refused_before_it_is_read(tmp_path):
         axis = root.create_array(name, shape=(size,), dtype="f8", dimension_names=(name,))
         axis[:] = np.arange(size, dtype=float) - (size if name == "z" else 0)
         axis.attrs["units"] = units
-    c = root.create_array("c", shape=(2, n, n, n), chunks=(1, 100, 100, 100), dtype="f8", fill_value=0.0,
-                          dimension_names=("time", "z", "y", "x"))  # fmt: skip
+    c = root.create_array(
+        "c", shape=(2, n, n, n), chunks=(1, 100, 100, 100), dtype="f8", fill_value=0.0, dimension_names=("time", "z", "y", "x")
+    )
     c.attrs["units"] = "g m-3"
     zarr.consolidate_metadata(store)
     assert sum(f.stat().st_size for f in store.rglob("*") if f.is_file()) < 1e6  # the file is small

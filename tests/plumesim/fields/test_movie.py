@@ -48,8 +48,17 @@ def test_pixels_are_placed_in_the_world(tmp_path, rows_up):
     with h5py.File(tmp_path / "m.h5", "w") as f:
         f.create_dataset("frames", data=frames).attrs["fps"] = 5.0
     c0, r0, s, source, turn = 2.0, 3.0, 0.01 * 250.0, np.array([100.0, -20.0]), 30.0
-    plume = open_movie(tmp_path / "m.h5", pixel_size_m=0.01, scale=250.0, time_scale=2.0, source_px=(c0, r0), source_xy_m=source,
-                       rotation_deg=turn, rows_up=rows_up, concentration_scale_gpm3=0.5)  # fmt: skip
+    plume = open_movie(
+        tmp_path / "m.h5",
+        pixel_size_m=0.01,
+        scale=250.0,
+        time_scale=2.0,
+        source_px=(c0, r0),
+        source_xy_m=source,
+        rotation_deg=turn,
+        rows_up=rows_up,
+        concentration_scale_gpm3=0.5,
+    )
     assert isinstance(plume, Field) and plume.movie.seconds_per_frame == pytest.approx(0.4)
     rr, cc = np.meshgrid(np.arange(7), np.arange(9), indexing="ij")
     uv = np.c_[(cc.ravel() - c0) * s, ((rr.ravel() - r0) if rows_up else (r0 - rr.ravel())) * s]
@@ -72,8 +81,15 @@ def test_pixels_are_placed_in_the_world(tmp_path, rows_up):
 
 def test_the_detection_level_sets_the_concentration_scale(tmp_path):
     frames = _plif(tmp_path / "plif.h5", nt=8)
-    plume = open_movie(tmp_path / "plif.h5", pixel_size_m=0.74e-3, source_px=(5, 30), source_xy_m=(0.0, 0.0),
-                       threshold_gpm3=2e-3, detection_level=0.04, background=0.01)  # fmt: skip
+    plume = open_movie(
+        tmp_path / "plif.h5",
+        pixel_size_m=0.74e-3,
+        source_px=(5, 30),
+        source_xy_m=(0.0, 0.0),
+        threshold_gpm3=2e-3,
+        detection_level=0.04,
+        background=0.01,
+    )
     info = plume.movie
     assert info.frame_rate_hz == 15.0  # from Attributes/imagingParameters/frameRate
     assert info.concentration_scale_gpm3 == pytest.approx(2e-3 / 0.04)
@@ -125,10 +141,19 @@ def test_an_image_sequence_and_a_video_read_as_the_hdf5_does(tmp_path):
 def test_a_layer_at_the_mission_depth(tmp_path):
     with h5py.File(tmp_path / "m.h5", "w") as f:
         f["d"] = np.ones((2, 3, 3), dtype=np.float32)
-    plume = open_movie(tmp_path / "m.h5", pixel_size_m=1.0, source_px=(1, 1), source_xy_m=(0.0, 0.0), frame_rate_hz=1.0,
-                       concentration_scale_gpm3=1.0, depth_m=10.0, thickness_m=4.0)  # fmt: skip
-    np.testing.assert_array_equal(plume.sample([[0.0, 0.0, -10.0], [0.0, 0.0, -11.9], [0.0, 0.0, -12.1], [0.0, 0.0, -7.0]]),
-                                  [1.0, 1.0, 0.0, 0.0])  # fmt: skip
+    plume = open_movie(
+        tmp_path / "m.h5",
+        pixel_size_m=1.0,
+        source_px=(1, 1),
+        source_xy_m=(0.0, 0.0),
+        frame_rate_hz=1.0,
+        concentration_scale_gpm3=1.0,
+        depth_m=10.0,
+        thickness_m=4.0,
+    )
+    np.testing.assert_array_equal(
+        plume.sample([[0.0, 0.0, -10.0], [0.0, 0.0, -11.9], [0.0, 0.0, -12.1], [0.0, 0.0, -7.0]]), [1.0, 1.0, 0.0, 0.0]
+    )
 
 
 def test_bad_movies_and_arguments_are_refused(tmp_path):
@@ -160,9 +185,16 @@ def test_a_mission_flies_in_a_plif_movie(tmp_path):
     # the source pixel is placed on the straight scenario's source, the rightward axis along the world's x.
     _plif(tmp_path / "10302017_10cms_bounded.h5")
     scenario = get_scenario("straight")
-    plume = open_movie(tmp_path / "10302017_10cms_bounded.h5", pixel_size_m=0.74e-3, scale=4000.0, time_scale=60.0,
-                       source_px=(5, 30), source_xy_m=scenario.plume.source[:2],
-                       threshold_gpm3=scenario.chem_sensor.threshold_gpm3, detection_level=0.05)  # fmt: skip
+    plume = open_movie(
+        tmp_path / "10302017_10cms_bounded.h5",
+        pixel_size_m=0.74e-3,
+        scale=4000.0,
+        time_scale=60.0,
+        source_px=(5, 30),
+        source_xy_m=scenario.plume.source[:2],
+        threshold_gpm3=scenario.chem_sensor.threshold_gpm3,
+        detection_level=0.05,
+    )
     env = tasks.load("straight", seed=0, plume=plume)
     policy = PlannerPolicy("dual")
     ts = env.reset()

@@ -29,9 +29,22 @@ def _linear(lon, lat, depth, hours):
     return u, v
 
 
-def _copernicus(path, *, n_lon=41, n_lat=31, depths=(0.494, 1.541, 2.646, 5.078, 9.573, 11.405, 13.467, 18.496),
-                hours=(0.0, 6.0, 12.0, 18.0), t0="2024-03-01T00:00:00", land=None, packed=False, field=_linear,
-                lon=None, names=("uo", "vo"), calendar="gregorian", units="hours since 1950-01-01 00:00:00"):  # fmt: skip
+def _copernicus(
+    path,
+    *,
+    n_lon=41,
+    n_lat=31,
+    depths=(0.494, 1.541, 2.646, 5.078, 9.573, 11.405, 13.467, 18.496),
+    hours=(0.0, 6.0, 12.0, 18.0),
+    t0="2024-03-01T00:00:00",
+    land=None,
+    packed=False,
+    field=_linear,
+    lon=None,
+    names=("uo", "vo"),
+    calendar="gregorian",
+    units="hours since 1950-01-01 00:00:00",
+):
     """A file as the Copernicus Marine toolbox writes one: (time, depth, latitude, longitude), CF attributes."""
     lon = LON0 + STEP_DEG * (np.arange(n_lon) - n_lon // 2) if lon is None else np.asarray(lon)
     lat = LAT0 + STEP_DEG * (np.arange(n_lat) - n_lat // 2)
@@ -50,20 +63,49 @@ def _copernicus(path, *, n_lon=41, n_lat=31, depths=(0.494, 1.541, 2.646, 5.078,
     dims = ("time", "depth", "latitude", "longitude")
     ds = xr.Dataset(
         {
-            names[0]: (dims, u.astype(np.float32), {"standard_name": "eastward_sea_water_velocity", "long_name": "Eastward velocity",
-                                                    "units": "m s-1", "valid_min": -5.0, "valid_max": 5.0}),
-            names[1]: (dims, v.astype(np.float32), {"standard_name": "northward_sea_water_velocity", "long_name": "Northward velocity",
-                                                    "units": "m s-1", "valid_min": -5.0, "valid_max": 5.0}),
+            names[0]: (
+                dims,
+                u.astype(np.float32),
+                {
+                    "standard_name": "eastward_sea_water_velocity",
+                    "long_name": "Eastward velocity",
+                    "units": "m s-1",
+                    "valid_min": -5.0,
+                    "valid_max": 5.0,
+                },
+            ),
+            names[1]: (
+                dims,
+                v.astype(np.float32),
+                {
+                    "standard_name": "northward_sea_water_velocity",
+                    "long_name": "Northward velocity",
+                    "units": "m s-1",
+                    "valid_min": -5.0,
+                    "valid_max": 5.0,
+                },
+            ),
         },
         coords={
             "time": ("time", times, {"standard_name": "time", "long_name": "Time", "axis": "T"}),
-            "depth": ("depth", depth.astype(np.float32), {"standard_name": "depth", "long_name": "Depth", "units": "m",
-                                                          "positive": "down", "axis": "Z"}),
-            "latitude": ("latitude", lat.astype(np.float32), {"standard_name": "latitude", "units": "degrees_north", "axis": "Y"}),
-            "longitude": ("longitude", lon.astype(np.float32), {"standard_name": "longitude", "units": "degrees_east", "axis": "X"}),
+            "depth": (
+                "depth",
+                depth.astype(np.float32),
+                {"standard_name": "depth", "long_name": "Depth", "units": "m", "positive": "down", "axis": "Z"},
+            ),
+            "latitude": (
+                "latitude",
+                lat.astype(np.float32),
+                {"standard_name": "latitude", "units": "degrees_north", "axis": "Y"},
+            ),
+            "longitude": (
+                "longitude",
+                lon.astype(np.float32),
+                {"standard_name": "longitude", "units": "degrees_east", "axis": "X"},
+            ),
         },
         attrs={"Conventions": "CF-1.6", "source": "MERCATOR PSY4QV3R1", "institution": "Mercator Ocean International"},
-    )  # fmt: skip
+    )
     encoding = {"time": {"units": units, "calendar": calendar, "dtype": "float64"}}
     for n in names:
         encoding[n] = (
@@ -123,8 +165,16 @@ def test_hycom_packed_values_fill_and_a_longitude_seam(tmp_path):
     # HYCOM: water_u / water_v packed in int16 with a fill value, longitudes 0-360; the area crosses 0 deg E
     lon = np.r_[np.arange(359.8, 360.0, 0.04), np.arange(0.0, 0.2, 0.04)]
     seam = lambda lo, la, dd, hh: (0.3 + 0.0 * lo, -0.2 + 0.5 * (la - LAT0))  # noqa: E731
-    path = _copernicus(tmp_path / "hycom.nc", lon=lon, n_lat=11, names=("water_u", "water_v"), packed=True, field=seam,
-                       land=lambda lo, la, dd: dd > 10.0, units="hours since 2000-01-01 00:00:00")  # fmt: skip
+    path = _copernicus(
+        tmp_path / "hycom.nc",
+        lon=lon,
+        n_lat=11,
+        names=("water_u", "water_v"),
+        packed=True,
+        field=seam,
+        land=lambda lo, la, dd: dd > 10.0,
+        units="hours since 2000-01-01 00:00:00",
+    )
     with h5py.File(path) as f:
         assert f["water_u"].dtype == np.int16 and f["water_u"].attrs["_FillValue"] == -32767
     current = GriddedCurrent.open(path, origin=(0.0, LAT0), area=((-3000.0, 3000.0), (-1000.0, 1000.0)))
@@ -166,12 +216,30 @@ def test_a_vehicle_over_land_is_an_error_and_the_coast_uses_its_wet_nodes(tmp_pa
     np.testing.assert_array_equal(still.sample([centre]), [[0.0, 0.0, 0.0]])
 
 
-@pytest.mark.parametrize("calendar, t0, hours, window, start, frames, seconds",
-                         # 2024 is a leap year, but not in the noleap calendar: Feb 28 12:00 to Mar 1 is 12 h there
-                         [("noleap", "2024-02-27", (0.0, 24.0, 48.0, 72.0), ("2024-02-28T12:00", "2024-03-01T12:00"), None,
-                           ("2024-02-28", "2024-03-01", "2024-03-02"), (-43200.0, 43200.0, 129600.0)),
-                          ("360_day", "2023-02-29", (0.0, 24.0, 48.0), ("2023-02-30", "2023-03-01"), "2023-02-30T12:00",
-                           ("2023-02-30", "2023-03-01"), (-43200.0, 43200.0))])  # fmt: skip
+@pytest.mark.parametrize(
+    "calendar, t0, hours, window, start, frames, seconds",
+    # 2024 is a leap year, but not in the noleap calendar: Feb 28 12:00 to Mar 1 is 12 h there
+    [
+        (
+            "noleap",
+            "2024-02-27",
+            (0.0, 24.0, 48.0, 72.0),
+            ("2024-02-28T12:00", "2024-03-01T12:00"),
+            None,
+            ("2024-02-28", "2024-03-01", "2024-03-02"),
+            (-43200.0, 43200.0, 129600.0),
+        ),
+        (
+            "360_day",
+            "2023-02-29",
+            (0.0, 24.0, 48.0),
+            ("2023-02-30", "2023-03-01"),
+            "2023-02-30T12:00",
+            ("2023-02-30", "2023-03-01"),
+            (-43200.0, 43200.0),
+        ),
+    ],
+)
 def test_calendars_and_the_time_window(tmp_path, calendar, t0, hours, window, start, frames, seconds):
     path = _copernicus(tmp_path / f"{calendar}.nc", hours=hours, t0=t0, calendar=calendar, units=f"hours since {t0} 00:00:00")
     current = GriddedCurrent.open(path, origin=(LON0, LAT0), time_window=window, start=start)
@@ -220,16 +288,32 @@ def test_only_the_area_and_the_window_are_read(tmp_path):
     arrays = [_Basin(shape, lon, lat, depth, hours, k) for k in (0, 1)]
     attrs = {"units": "m s-1"}
     ds = xr.Dataset(
-        {"uo": xr.Variable(("time", "depth", "latitude", "longitude"), indexing.LazilyIndexedArray(arrays[0]),
-                           {**attrs, "standard_name": "eastward_sea_water_velocity"}),
-         "vo": xr.Variable(("time", "depth", "latitude", "longitude"), indexing.LazilyIndexedArray(arrays[1]),
-                           {**attrs, "standard_name": "northward_sea_water_velocity"})},
-        coords={"time": np.datetime64("2024-03-01", "ns") + (hours * 3600e9).astype("timedelta64[ns]"),
-                "depth": ("depth", depth, {"units": "m", "positive": "down", "standard_name": "depth"}),
-                "latitude": ("latitude", lat, {"units": "degrees_north"}), "longitude": ("longitude", lon, {"units": "degrees_east"})},
-    )  # fmt: skip
-    current = GriddedCurrent.open(ds, origin=(LON0, LAT0), area=((-500.0, 2500.0), (-1500.0, 1500.0)), depth_range_m=(5.0, 20.0),
-                                  time_window=("2024-03-02T06:00", "2024-03-02T10:30"))  # fmt: skip
+        {
+            "uo": xr.Variable(
+                ("time", "depth", "latitude", "longitude"),
+                indexing.LazilyIndexedArray(arrays[0]),
+                {**attrs, "standard_name": "eastward_sea_water_velocity"},
+            ),
+            "vo": xr.Variable(
+                ("time", "depth", "latitude", "longitude"),
+                indexing.LazilyIndexedArray(arrays[1]),
+                {**attrs, "standard_name": "northward_sea_water_velocity"},
+            ),
+        },
+        coords={
+            "time": np.datetime64("2024-03-01", "ns") + (hours * 3600e9).astype("timedelta64[ns]"),
+            "depth": ("depth", depth, {"units": "m", "positive": "down", "standard_name": "depth"}),
+            "latitude": ("latitude", lat, {"units": "degrees_north"}),
+            "longitude": ("longitude", lon, {"units": "degrees_east"}),
+        },
+    )
+    current = GriddedCurrent.open(
+        ds,
+        origin=(LON0, LAT0),
+        area=((-500.0, 2500.0), (-1500.0, 1500.0)),
+        depth_range_m=(5.0, 20.0),
+        time_window=("2024-03-02T06:00", "2024-03-02T10:30"),
+    )
     nt, nz, ny, nx = current.geo.shape
     # 3 km x 3 km within a 1/12 deg cell (6.2 km x 9.3 km here) and the nodes beyond; 5-20 m; 06:00-11:00 hourly
     x, y, z = current._grid.x, current._grid.y, current._grid.z
@@ -260,17 +344,39 @@ def test_bad_files_are_refused_before_reading(tmp_path):
     # NEMO on its native grid: nav_lon / nav_lat 2-D over (y, x)
     raw = xr.open_dataset(path)
     nemo = xr.Dataset(
-        {"vozocrtx": (("time_counter", "y", "x"), raw.uo.values[:, 0], {"units": "m s-1", "standard_name": "sea_water_x_velocity"}),
-         "vomecrty": (("time_counter", "y", "x"), raw.vo.values[:, 0], {"units": "m s-1", "standard_name": "sea_water_y_velocity"})},
-        coords={"nav_lon": (("y", "x"), np.meshgrid(raw.longitude, raw.latitude)[0], {"standard_name": "longitude", "units": "degrees_east"}),
-                "nav_lat": (("y", "x"), np.meshgrid(raw.longitude, raw.latitude)[1], {"standard_name": "latitude", "units": "degrees_north"}),
-                "time_counter": raw.time.values},
-    )  # fmt: skip
+        {
+            "vozocrtx": (
+                ("time_counter", "y", "x"),
+                raw.uo.values[:, 0],
+                {"units": "m s-1", "standard_name": "sea_water_x_velocity"},
+            ),
+            "vomecrty": (
+                ("time_counter", "y", "x"),
+                raw.vo.values[:, 0],
+                {"units": "m s-1", "standard_name": "sea_water_y_velocity"},
+            ),
+        },
+        coords={
+            "nav_lon": (
+                ("y", "x"),
+                np.meshgrid(raw.longitude, raw.latitude)[0],
+                {"standard_name": "longitude", "units": "degrees_east"},
+            ),
+            "nav_lat": (
+                ("y", "x"),
+                np.meshgrid(raw.longitude, raw.latitude)[1],
+                {"standard_name": "latitude", "units": "degrees_north"},
+            ),
+            "time_counter": raw.time.values,
+        },
+    )
     with pytest.raises(ValueError, match=r"curvilinear grid \('nav_lon' is 2-D over \('y', 'x'\)\).*regrid it first"):
         GriddedCurrent.open(nemo)
     # metres files keep their own options
-    xy = xr.Dataset({"u": (("y", "x"), np.zeros((2, 2)), {"units": "m s-1"}), "v": (("y", "x"), np.zeros((2, 2)), {"units": "m s-1"})},
-                    coords={"x": ("x", [0.0, 1.0], {"units": "m"}), "y": ("y", [0.0, 1.0], {"units": "m"})})  # fmt: skip
+    xy = xr.Dataset(
+        {"u": (("y", "x"), np.zeros((2, 2)), {"units": "m s-1"}), "v": (("y", "x"), np.zeros((2, 2)), {"units": "m s-1"})},
+        coords={"x": ("x", [0.0, 1.0], {"units": "m"}), "y": ("y", [0.0, 1.0], {"units": "m"})},
+    )
     xy.to_netcdf(tmp_path / "xy.nc")
     with pytest.raises(ValueError, match=r"origin: .*xy.nc's grid is in metres"):
         GriddedCurrent.open(tmp_path / "xy.nc", origin=(0.0, 0.0))
@@ -311,8 +417,13 @@ def test_a_mission_flies_in_a_current_read_from_a_copernicus_file(tmp_path):
     # the operational area 0-500 m east, -250-250 m north of the origin, in a turning current of 0.1-0.3 m/s
     turning = lambda lo, la, dd, hh: (0.15 + 0.1 * np.cos(hh / 3.0) + 0.0 * lo, 0.08 * np.sin(hh / 3.0) + 0.0 * la)  # noqa: E731
     path = _copernicus(tmp_path / "cmems.nc", hours=np.arange(0.0, 3.01, 1.0), field=turning)
-    current = GriddedCurrent.open(path, origin=(LON0 - 0.003, LAT0), area=((-200.0, 700.0), (-400.0, 400.0)),
-                                  depth_range_m=(0.0, 30.0), start="2024-03-01T01:00")  # fmt: skip
+    current = GriddedCurrent.open(
+        path,
+        origin=(LON0 - 0.003, LAT0),
+        area=((-200.0, 700.0), (-400.0, 400.0)),
+        depth_range_m=(0.0, 30.0),
+        start="2024-03-01T01:00",
+    )
     scn = get_scenario("straight")
     scn = dataclasses.replace(scn, spin_up_s=60.0, allow_short_spin_up=True)
     env = tasks.load("straight", seed=0, flow=current, scenario=scn, time_limit=60.0)

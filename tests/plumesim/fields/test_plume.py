@@ -37,10 +37,16 @@ def _analytic_plume_run(seed, release_rate, snapshots, distances):
     """Time-averaged statistics of a plume from a small source in a uniform current U = 1 m/s."""
     u, kdiff, q, source_radius = 1.0, (0.1, 0.1, 0.05), 2.0, 0.1
     cfg = PlumeConfig(
-        source=(0.0, 0.0, -25.0), source_diameter=2 * source_radius, release_rate=release_rate, source_strength_gps=q,
-        diffusivity=kdiff, domain=((-5.0, 40.0), (-20.0, 20.0), (-45.0, -5.0)), max_particles=200_000,
-        max_age=100.0, query_radius_m=0.3,
-    )  # fmt: skip
+        source=(0.0, 0.0, -25.0),
+        source_diameter=2 * source_radius,
+        release_rate=release_rate,
+        source_strength_gps=q,
+        diffusivity=kdiff,
+        domain=((-5.0, 40.0), (-20.0, 20.0), (-45.0, -5.0)),
+        max_particles=200_000,
+        max_age=100.0,
+        query_radius_m=0.3,
+    )
     plume = LagrangianPlume(cfg, UniformFlow((u, 0.0, 0.0)), seed=seed)
     plume.spin_up(40.0, dt=0.2)  # the plume reaches past the farthest distance
     ys = {x: [] for x in distances}
@@ -233,9 +239,14 @@ def test_a_flow_without_the_grid_fast_path_gives_the_same_plume(seed):
 def test_buoyant_particles_rise_by_the_morton_taylor_turner_law(seed):
     f0, alpha, d, height = 0.05, 0.1, 1.0, 8.0
     cfg = PlumeConfig(
-        source=(50.0, 0.0, -28.0), source_diameter=d, diffusivity=(0.0, 0.0, 0.0), release_rate=20.0,
-        buoyancy_flux_m4ps3=f0, entrainment_coefficient=alpha, rise_height_m=height,
-    )  # fmt: skip
+        source=(50.0, 0.0, -28.0),
+        source_diameter=d,
+        diffusivity=(0.0, 0.0, 0.0),
+        release_rate=20.0,
+        buoyancy_flux_m4ps3=f0,
+        entrainment_coefficient=alpha,
+        rise_height_m=height,
+    )
     plume = LagrangianPlume(cfg, UniformFlow((0.0, 0.0, 0.0)), seed=seed)
     plume.spin_up(60.0, dt=0.2)
     c = (25 * f0 / (48 * math.pi * alpha**2)) ** (1 / 3)  # w = c z^(-1/3), z from the virtual origin
@@ -319,9 +330,14 @@ def test_sensor_readings_near_the_nose_equal_the_full_hash_bit_for_bit(seed, ker
     (the same particles summed in the same order), along a mission-like path, and nearly every one of
     them comes from the near set: the full hash is not rebuilt after every move."""
     cfg = PlumeConfig(
-        release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), sensing_kernel=kernel, puff_sigma_m=0.5, query_radius_m=1.0,
-        update_interval_s=0.5, parallel_min_particles=10**9 if threads else 0,
-    )  # fmt: skip
+        release_rate=100.0,
+        diffusivity=(0.02, 0.02, 0.01),
+        sensing_kernel=kernel,
+        puff_sigma_m=0.5,
+        query_radius_m=1.0,
+        update_interval_s=0.5,
+        parallel_min_particles=10**9 if threads else 0,
+    )
     current = UniformFlow() if flow == "uniform" else MeanderingFlow(MeanderingFlowConfig.meander(warm_up_s=300.0), seed=seed)
     plume = LagrangianPlume(cfg, current, seed=seed)
     plume.spin_up(600.0, dt=1.0)
@@ -347,9 +363,15 @@ def test_near_set_follows_compaction_release_and_capacity_drops(seed, max_partic
     at the sensors, or (a cap below the 12000 the plume would hold) drop the oldest at every release: the
     readings stay the full hash's, exactly."""
     cfg = PlumeConfig(
-        source=(50.0, 0.0, -10.0), release_rate=400.0, diffusivity=(0.05, 0.05, 0.02), max_age=30.0,
-        max_particles=max_particles, sensing_kernel="gaussian", puff_sigma_m=0.5, update_interval_s=0.5,
-    )  # fmt: skip
+        source=(50.0, 0.0, -10.0),
+        release_rate=400.0,
+        diffusivity=(0.05, 0.05, 0.02),
+        max_age=30.0,
+        max_particles=max_particles,
+        sensing_kernel="gaussian",
+        puff_sigma_m=0.5,
+        update_interval_s=0.5,
+    )
     plume = LagrangianPlume(cfg, UniformFlow((0.3, 0.0, 0.0)), seed=seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlumeCapacityWarning)
@@ -376,9 +398,15 @@ def test_near_set_reads_only_the_chunks_of_this_move(seed, threads):
     from plumesim.fields import _plume_kernels as K
 
     cfg = PlumeConfig(
-        source=(50.0, 0.0, -10.0), release_rate=400.0, diffusivity=(0.05, 0.05, 0.02), max_age=2 * K.CHUNK / 400.0,
-        sensing_kernel="gaussian", puff_sigma_m=0.5, update_interval_s=0.5, parallel_min_particles=10**9 if threads else 0,
-    )  # fmt: skip
+        source=(50.0, 0.0, -10.0),
+        release_rate=400.0,
+        diffusivity=(0.05, 0.05, 0.02),
+        max_age=2 * K.CHUNK / 400.0,
+        sensing_kernel="gaussian",
+        puff_sigma_m=0.5,
+        update_interval_s=0.5,
+        parallel_min_particles=10**9 if threads else 0,
+    )
     plume = LagrangianPlume(cfg, UniformFlow((0.3, 0.0, 0.0)), seed=seed)
     plume.spin_up(10.0, dt=0.5)
     chunks = set()
@@ -431,11 +459,28 @@ def test_a_uniform_current_moves_the_particles_as_its_grid_did():
         for mode in (K.MODE_GRID, K.MODE_UNIFORM):
             pos = pos0.copy()
             K.step_particles_serial(
-                pos, np.zeros(n), n, 0.5, np.full(3, 0.3), mode, np.array(velocity), cell_corners(grid.velocity, False),
-                np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]), pos[:0], box, 1e9, np.zeros(4), False,
-                K.step_key(9, 2), 1.0, np.array([1.0, 0, 1, 0, 1, 0]), np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),
-                np.zeros(n, dtype=np.int64), np.zeros(nch, dtype=np.int64),
-            )  # fmt: skip
+                pos,
+                np.zeros(n),
+                n,
+                0.5,
+                np.full(3, 0.3),
+                mode,
+                np.array(velocity),
+                cell_corners(grid.velocity, False),
+                np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy]),
+                pos[:0],
+                box,
+                1e9,
+                np.zeros(4),
+                False,
+                K.step_key(9, 2),
+                1.0,
+                np.array([1.0, 0, 1, 0, 1, 0]),
+                np.zeros(n, dtype=np.int64),
+                np.zeros(nch, dtype=np.int64),
+                np.zeros(n, dtype=np.int64),
+                np.zeros(nch, dtype=np.int64),
+            )
             out.append(pos)
         if exact:
             np.testing.assert_array_equal(out[0], out[1])

@@ -97,8 +97,13 @@ def _flows(seed):
     velocity = snapshot.grid().velocity.copy()
     velocity[..., 2] = 0.01  # a vertical part: MODE_GRID
     tilted = FrozenFlow(snapshot.grid()._replace(velocity=velocity))
-    return {"level": UniformFlow((0.4, 0.1, 0.0)), "rising": UniformFlow((0.4, 0.0, 0.02)), "meander": current,
-            "frozen": snapshot, "tilted": tilted}  # fmt: skip
+    return {
+        "level": UniformFlow((0.4, 0.1, 0.0)),
+        "rising": UniformFlow((0.4, 0.0, 0.02)),
+        "meander": current,
+        "frozen": snapshot,
+        "tilted": tilted,
+    }
 
 
 @pytest.mark.parametrize("name", ["level", "rising", "meander", "frozen", "tilted"])

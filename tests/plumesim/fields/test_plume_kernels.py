@@ -36,8 +36,26 @@ def _grid(rng, planar):
     return grid._replace(velocity=velocity)
 
 
-def _step(kernel, pos, age, n, dt, amp, *, mode=K.MODE_ROWS, uvel=np.zeros(3), grid=None, pvel=None, box=BOX,
-          max_age=100.0, rise=np.zeros(4), reflect=False, key=None, inv_h=1.0, gather=None):  # fmt: skip
+def _step(
+    kernel,
+    pos,
+    age,
+    n,
+    dt,
+    amp,
+    *,
+    mode=K.MODE_ROWS,
+    uvel=np.zeros(3),
+    grid=None,
+    pvel=None,
+    box=BOX,
+    max_age=100.0,
+    rise=np.zeros(4),
+    reflect=False,
+    key=None,
+    inv_h=1.0,
+    gather=None,
+):
     """Run a step kernel; returns (removed list, near list) as the per-chunk lists concatenated."""
     nchunks = (n + K.CHUNK - 1) // K.CHUNK
     removed, counts = np.zeros(n, dtype=np.int64), np.zeros(nchunks, dtype=np.int64)
@@ -48,10 +66,28 @@ def _step(kernel, pos, age, n, dt, amp, *, mode=K.MODE_ROWS, uvel=np.zeros(3), g
         gridp = np.array([grid.x0, grid.y0, 1 / grid.dx, 1 / grid.dy])
         velocity = grid.velocity if kernel is _one_by_one else cell_corners(grid.velocity, mode == K.MODE_PLANAR)
     kernel(
-        pos, age, n, dt, amp, mode, uvel, velocity, gridp, np.zeros((0, 3)) if pvel is None else pvel, box, max_age, rise,
-        reflect, K.step_key(1, 0) if key is None else key, inv_h, np.array([1.0, 0, 1, 0, 1, 0]) if gather is None else gather,
-        removed, counts, near, near_counts,
-    )  # fmt: skip
+        pos,
+        age,
+        n,
+        dt,
+        amp,
+        mode,
+        uvel,
+        velocity,
+        gridp,
+        np.zeros((0, 3)) if pvel is None else pvel,
+        box,
+        max_age,
+        rise,
+        reflect,
+        K.step_key(1, 0) if key is None else key,
+        inv_h,
+        np.array([1.0, 0, 1, 0, 1, 0]) if gather is None else gather,
+        removed,
+        counts,
+        near,
+        near_counts,
+    )
     return removed, counts, near, near_counts
 
 
@@ -71,15 +107,38 @@ def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
     key = K.step_key(12345, 17)
     inv_h = 1.0 / 1.5
     ref_pos, ref_age, alive = R.step_reference(
-        pos, age, 0.7, amp, grid if mode in (K.MODE_GRID, K.MODE_PLANAR) else None, pvel, BOX, 100.0, rise, reflect, key,
+        pos,
+        age,
+        0.7,
+        amp,
+        grid if mode in (K.MODE_GRID, K.MODE_PLANAR) else None,
+        pvel,
+        BOX,
+        100.0,
+        rise,
+        reflect,
+        key,
         uniform=uvel if mode == K.MODE_UNIFORM else None,
-    )  # fmt: skip
+    )
     k_pos, k_age = pos.copy(), age.copy()
     gather = np.array([40.0, 200.0, -100.0, 50.0, -12.0, -3.0])  # cells [40, 200) x [-100, 50) x [-12, -3)
     removed, counts, near, near_counts = _step(
-        K.step_particles, k_pos, k_age, n, 0.7, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise,
-        reflect=reflect, key=key, inv_h=inv_h, gather=gather,
-    )  # fmt: skip
+        K.step_particles,
+        k_pos,
+        k_age,
+        n,
+        0.7,
+        amp,
+        mode=mode,
+        uvel=uvel,
+        grid=grid,
+        pvel=pvel,
+        rise=rise,
+        reflect=reflect,
+        key=key,
+        inv_h=inv_h,
+        gather=gather,
+    )
     np.testing.assert_allclose(k_pos, ref_pos, rtol=0, atol=1e-11)
     np.testing.assert_array_equal(k_age, ref_age)
     listed = _listed(removed, counts)
@@ -108,8 +167,29 @@ def test_step_kernel_matches_numpy_reference(rng, mode, reflect, rise):
 
 
 @numba.njit
-def _one_by_one(pos, age, n, dt, amp, mode, uvel, velocity, grid, pvel, box, max_age, rise, reflect, key, inv_h, gather,
-                removed, removed_count, near, near_count):  # fmt: skip
+def _one_by_one(
+    pos,
+    age,
+    n,
+    dt,
+    amp,
+    mode,
+    uvel,
+    velocity,
+    grid,
+    pvel,
+    box,
+    max_age,
+    rise,
+    reflect,
+    key,
+    inv_h,
+    gather,
+    removed,
+    removed_count,
+    near,
+    near_count,
+):
     """The step as it was written before the blocked kernel: one particle at a time, tested as it moves."""
     a0, a1, a2 = amp[0], amp[1], amp[2]
     g0, g1, g2, g3, g4, g5 = gather[0], gather[1], gather[2], gather[3], gather[4], gather[5]
@@ -156,8 +236,9 @@ def test_blocked_step_kernel_is_bit_for_bit_the_particle_by_particle_step(rng, m
     pos, age = _particles(rng, n)
     inside = (pos[:, 0] > 0) & (pos[:, 0] < 500) & (np.abs(pos[:, 1]) < 250) & (pos[:, 2] > -25) & (pos[:, 2] < -5)
     quiet = np.arange(n) // K.BLOCK % 3 == 1  # every third block: nothing to remove, far from the gather box
-    pos[quiet] = np.column_stack([rng.uniform(300, 500, quiet.sum()), rng.uniform(100, 250, quiet.sum()),
-                                  rng.uniform(-25, -5, quiet.sum())])  # fmt: skip
+    pos[quiet] = np.column_stack(
+        [rng.uniform(300, 500, quiet.sum()), rng.uniform(100, 250, quiet.sum()), rng.uniform(-25, -5, quiet.sum())]
+    )
     age[quiet | inside] = np.minimum(age[quiet | inside], 90.0)
     first, last = 4 * K.BLOCK, 8 * K.BLOCK - 1  # in quiet blocks: the only particle to list there
     pos[first] = [400.0, 320.0, -10.0]
@@ -180,15 +261,45 @@ def test_blocked_step_kernel_is_bit_for_bit_the_particle_by_particle_step(rng, m
         j = block * K.BLOCK + 37 * i
         pos[j], age[j] = start, 10.0
         probe_p, probe_a = pos.copy(), age.copy()
-        _step(_one_by_one, probe_p, probe_a, n, dt, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise,
-              reflect=reflect, key=key, inv_h=inv_h, gather=gather)  # fmt: skip
+        _step(
+            _one_by_one,
+            probe_p,
+            probe_a,
+            n,
+            dt,
+            amp,
+            mode=mode,
+            uvel=uvel,
+            grid=grid,
+            pvel=pvel,
+            rise=rise,
+            reflect=reflect,
+            key=key,
+            inv_h=inv_h,
+            gather=gather,
+        )
         pos[j, axis] += value - probe_p[j, axis]
         gathered += [j] if block != 19 else []
     outs = []
     for kernel in (_one_by_one, K.step_particles_serial, K.step_particles):
         p, a = pos.copy(), age.copy()
-        lists = _step(kernel, p, a, n, dt, amp, mode=mode, uvel=uvel, grid=grid, pvel=pvel, rise=rise, reflect=reflect,
-                      key=key, inv_h=inv_h, gather=gather)  # fmt: skip
+        lists = _step(
+            kernel,
+            p,
+            a,
+            n,
+            dt,
+            amp,
+            mode=mode,
+            uvel=uvel,
+            grid=grid,
+            pvel=pvel,
+            rise=rise,
+            reflect=reflect,
+            key=key,
+            inv_h=inv_h,
+            gather=gather,
+        )
         outs.append((p, a, _listed(*lists[:2]), _listed(*lists[2:])))
     ref = outs[0]
     assert 0 < len(ref[2]) < n and (0 < len(ref[3]) < n if gathering else len(ref[3]) == 0)
@@ -276,9 +387,18 @@ def test_turbulent_increment_has_variance_2_k_dt_per_axis(mode):
     pos = np.tile(start, (n, 1))
     grid = UniformFlow(tuple(current)).grid()
     _step(
-        K.step_particles, pos, np.zeros(n), n, dt, np.sqrt(6 * kdiff * dt), mode=mode, uvel=current, grid=grid,
-        pvel=np.tile(current, (n, 1)), max_age=1e9,
-    )  # fmt: skip
+        K.step_particles,
+        pos,
+        np.zeros(n),
+        n,
+        dt,
+        np.sqrt(6 * kdiff * dt),
+        mode=mode,
+        uvel=current,
+        grid=grid,
+        pvel=np.tile(current, (n, 1)),
+        max_age=1e9,
+    )
     disp = pos - start
     sd = np.sqrt(2 * kdiff * dt)
     assert np.all(np.abs(disp.mean(axis=0) - current * dt) < 4.5 * sd / np.sqrt(n))
@@ -427,15 +547,53 @@ def test_serial_and_parallel_step_drivers_agree_bit_for_bit(rng):
 def test_step_kernel_refuses_arrays_shorter_than_the_count(rng):
     pos, age = _particles(rng, 10)
     with pytest.raises(ValueError, match="arrays shorter than the particle count"):
-        K.step_particles_serial(pos, age, 10, 0.1, np.zeros(3), K.MODE_ROWS, np.zeros(3), np.zeros((2, 2, 3)), np.zeros(4),
-                                np.zeros((3, 3)), BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0, np.zeros(6),
-                                np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(10, dtype=np.int64),
-                                np.zeros(1, dtype=np.int64))  # fmt: skip
+        K.step_particles_serial(
+            pos,
+            age,
+            10,
+            0.1,
+            np.zeros(3),
+            K.MODE_ROWS,
+            np.zeros(3),
+            np.zeros((2, 2, 3)),
+            np.zeros(4),
+            np.zeros((3, 3)),
+            BOX,
+            100.0,
+            np.zeros(4),
+            False,
+            K.step_key(1, 1),
+            1.0,
+            np.zeros(6),
+            np.zeros(10, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+            np.zeros(10, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+        )
     with pytest.raises(ValueError, match="arrays shorter than the particle count"):  # the near list too
-        K.step_particles_serial(pos, age, 10, 0.1, np.zeros(3), K.MODE_UNIFORM, np.zeros(3), np.zeros((2, 2, 3)), np.zeros(4),
-                                np.zeros((0, 3)), BOX, 100.0, np.zeros(4), False, K.step_key(1, 1), 1.0, np.zeros(6),
-                                np.zeros(10, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros(9, dtype=np.int64),
-                                np.zeros(1, dtype=np.int64))  # fmt: skip
+        K.step_particles_serial(
+            pos,
+            age,
+            10,
+            0.1,
+            np.zeros(3),
+            K.MODE_UNIFORM,
+            np.zeros(3),
+            np.zeros((2, 2, 3)),
+            np.zeros(4),
+            np.zeros((0, 3)),
+            BOX,
+            100.0,
+            np.zeros(4),
+            False,
+            K.step_key(1, 1),
+            1.0,
+            np.zeros(6),
+            np.zeros(10, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+            np.zeros(9, dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+        )
 
 
 def _gather_box_numpy(q, margin, inv_h, cell_box, max_cells):

@@ -17,9 +17,12 @@ from tests.plumesim.fields.test_plume import _nose_path
 
 def _plume(flow: str, seed: int) -> LagrangianPlume:
     cfg = PlumeConfig(
-        release_rate=100.0, diffusivity=(0.02, 0.02, 0.01), sensing_kernel="gaussian", puff_sigma_m=0.5,
+        release_rate=100.0,
+        diffusivity=(0.02, 0.02, 0.01),
+        sensing_kernel="gaussian",
+        puff_sigma_m=0.5,
         update_interval_s=0.5,
-    )  # fmt: skip
+    )
     current = UniformFlow() if flow == "uniform" else MeanderingFlow(MeanderingFlowConfig.dynamic(warm_up_s=300.0), seed=seed)
     plume = LagrangianPlume(cfg, current, seed=seed)
     plume.spin_up(600.0, dt=1.0)

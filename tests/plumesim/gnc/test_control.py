@@ -64,8 +64,18 @@ def test_depth_change_and_anti_windup():
 
 
 def _nav(**kw):
-    base = dict(position_xyz=np.zeros(3), heading_rad=0.0, pitch_rad=0.0, roll_rad=0.0, depth_m=10.0, speed_mps=2.0,
-                yaw_rate_rad_s=0.0, pitch_rate_rad_s=0.0, course_rad=0.0, ground_speed_mps=2.0)  # fmt: skip
+    base = dict(
+        position_xyz=np.zeros(3),
+        heading_rad=0.0,
+        pitch_rad=0.0,
+        roll_rad=0.0,
+        depth_m=10.0,
+        speed_mps=2.0,
+        yaw_rate_rad_s=0.0,
+        pitch_rate_rad_s=0.0,
+        course_rad=0.0,
+        ground_speed_mps=2.0,
+    )
     base.update(kw)
     return NavState(**base)
 

@@ -98,8 +98,17 @@ def test_blind_succeeds_in_at_most_one_percent_of_200_seeds(name):
     hits = 0
     for d in _draws(name):
         planner = make_planner("blind", planner_config_for_scenario(d, "blind"))
-        out = planner.step(PlannerInput(time_s=0.0, position_xy=d.start_xy, heading_rad=math.radians(d.start_heading_deg),
-                                        c_left=0.0, c_right=0.0, detect_left=False, detect_right=False))  # fmt: skip
+        out = planner.step(
+            PlannerInput(
+                time_s=0.0,
+                position_xy=d.start_xy,
+                heading_rad=math.radians(d.start_heading_deg),
+                c_left=0.0,
+                c_right=0.0,
+                detect_left=False,
+                detect_right=False,
+            )
+        )
         assert out.declared and planner.area.contains(planner.context.source_estimate_xy)
         hits += math.dist(out.source_estimate_xy, d.source_xy) <= d.success_radius_m
     assert hits <= 2  # 1 % of 200
@@ -142,7 +151,11 @@ def test_the_brief_is_what_a_planner_is_told():
     d = get_scenario("random_dynamic").for_seed(11)
     brief = mission_brief(d)
     assert brief == {
-        "area_x_m": (0.0, 500.0), "area_y_m": (-250.0, 250.0), "area_rotation_deg": 0.0, "speed_mps": 2.0,
-        "depth_m": 10.0, "assumed_flow_dir_deg": d.flow_dir_prior_deg,
-    }  # fmt: skip
+        "area_x_m": (0.0, 500.0),
+        "area_y_m": (-250.0, 250.0),
+        "area_rotation_deg": 0.0,
+        "speed_mps": 2.0,
+        "depth_m": 10.0,
+        "assumed_flow_dir_deg": d.flow_dir_prior_deg,
+    }
     assert abs(wrap_angle(math.radians(d.flow_dir_prior_deg - d.current_dir_deg))) <= math.radians(10.0) + 1e-12

@@ -25,22 +25,34 @@ STRAIGHT = get_scenario("straight")
 @pytest.mark.parametrize(
     "changes, message",
     [
-        (dict(plume=PlumeConfig(source=(520.0, 0.0, -10.0), domain=((-50, 600), (-300, 300), (-30, 0)))),
-         r"Scenario.plume.source = \(520.0, 0.0, -10.0\): must lie in the area \[0, 500\] x \[-250, 250\] m"),
-        (dict(plume=PlumeConfig(source=(50.0, 0.0, 1.0), domain=((-50, 550), (-300, 300), (-30, 5)))),
-         r"Scenario.plume.source = \(50.0, 0.0, 1.0\): must lie below the surface"),
+        (
+            dict(plume=PlumeConfig(source=(520.0, 0.0, -10.0), domain=((-50, 600), (-300, 300), (-30, 0)))),
+            r"Scenario.plume.source = \(520.0, 0.0, -10.0\): must lie in the area \[0, 500\] x \[-250, 250\] m",
+        ),
+        (
+            dict(plume=PlumeConfig(source=(50.0, 0.0, 1.0), domain=((-50, 550), (-300, 300), (-30, 5)))),
+            r"Scenario.plume.source = \(50.0, 0.0, 1.0\): must lie below the surface",
+        ),
         (dict(current_mps=2.0), r"Scenario.current_mps = 2.0: must be < speed_mps = 2 m/s"),
         (dict(current_mps=1.0, speed_mps=0.9), r"Scenario.current_mps = 1.0: must be < speed_mps = 0.9 m/s"),
-        (dict(spin_up_s=600.0), r"Scenario.spin_up_s = 600.0: must be >= 900 s for the plume to reach the start \(450 m down-flow"),
-        (dict(plume=PlumeConfig(domain=((-50.0, 450.0), (-300.0, 300.0), (-30.0, 0.0)))),
-         r"Scenario.plume.domain = .*: must hold the area, whose bounding box is \[0, 500\] x \[-250, 250\] m"),
+        (
+            dict(spin_up_s=600.0),
+            r"Scenario.spin_up_s = 600.0: must be >= 900 s for the plume to reach the start \(450 m down-flow",
+        ),
+        (
+            dict(plume=PlumeConfig(domain=((-50.0, 450.0), (-300.0, 300.0), (-30.0, 0.0)))),
+            r"Scenario.plume.domain = .*: must hold the area, whose bounding box is \[0, 500\] x \[-250, 250\] m",
+        ),
         (dict(current_mps=0.0), r"Scenario.spin_up_s = None: must be given when current_mps is 0"),
         (dict(start_xy=(600.0, 0.0)), r"Scenario.start_xy = \(600.0, 0.0\): must lie in the area"),
         (dict(area_rotation_deg=45.0), r"Scenario.start_xy = \(500.0, -250.0\): must lie in the area .* turned 45 deg"),
-        (dict(flow=MeanderingFlowConfig(mean_velocity_mps=(0.0, 0.3))), r"Scenario.flow.mean_velocity_mps = \(0.0, 0.3\): is the scenario's mean current"),
+        (
+            dict(flow=MeanderingFlowConfig(mean_velocity_mps=(0.0, 0.3))),
+            r"Scenario.flow.mean_velocity_mps = \(0.0, 0.3\): is the scenario's mean current",
+        ),
         (dict(flow_dir_prior_error_deg=90.0), r"Scenario.flow_dir_prior_error_deg = 90.0: must be in \(-90, 90\)"),
     ],
-)  # fmt: skip
+)
 def test_a_scenario_refuses_a_geometry_no_mission_can_fly(changes, message):
     with pytest.raises(ConfigError, match=message):
         dataclasses.replace(STRAIGHT, **changes)
@@ -58,8 +70,15 @@ def test_the_papers_numbers_are_derived_from_its_scenario():
     meander = get_scenario("meander")
     assert meander.flow_config is meander.flow and meander.flow.warm_up_s == 1500.0
     # Elsewhere they follow the scenario: a wider area, a slower current along +y.
-    wide = dataclasses.replace(STRAIGHT, area_y_m=(-400.0, 400.0), start_xy=(250.0, 400.0), current_mps=0.25, current_dir_deg=90.0,
-                               start_heading_deg=0.0, flow=MeanderingFlowConfig.meander())  # fmt: skip
+    wide = dataclasses.replace(
+        STRAIGHT,
+        area_y_m=(-400.0, 400.0),
+        start_xy=(250.0, 400.0),
+        current_mps=0.25,
+        current_dir_deg=90.0,
+        start_heading_deg=0.0,
+        flow=MeanderingFlowConfig.meander(),
+    )
     assert wide.plume_config.domain == ((-50.0, 550.0), (-450.0, 450.0), (-30.0, 0.0))
     assert (wide.flow_config.x_range_m, wide.flow_config.y_range_m) == ((-100.0, 600.0), (-500.0, 500.0))
     u, v = wide.flow_config.mean_velocity_mps
@@ -149,8 +168,23 @@ def test_mc_and_mission_fly_a_scenario_saved_as_a_file(tmp_path):
     scn = dataclasses.replace(STRAIGHT.turned(90.0), name="turned90", spin_up_s=30.0, allow_short_spin_up=True, time_limit_s=20.0)
     path = save_scenario(tmp_path / "turned.json", scn)
     out = tmp_path / "mc"
-    run = [sys.executable, "-m", "plumesim", "mc", "--scenario", str(path), "--strategies", "dual", "--seeds", "0",
-           "--vehicle", "kinematic", "--out", str(out), "--no-plots"]  # fmt: skip
+    run = [
+        sys.executable,
+        "-m",
+        "plumesim",
+        "mc",
+        "--scenario",
+        str(path),
+        "--strategies",
+        "dual",
+        "--seeds",
+        "0",
+        "--vehicle",
+        "kinematic",
+        "--out",
+        str(out),
+        "--no-plots",
+    ]
     done = subprocess.run(run, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     (row,) = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
@@ -158,11 +192,19 @@ def test_mc_and_mission_fly_a_scenario_saved_as_a_file(tmp_path):
     assert row["sim_time_s"] == pytest.approx(20.0, abs=0.2)
     again = subprocess.run(run, capture_output=True, text=True, timeout=300)  # resumes: nothing left to fly
     assert again.returncode == 0 and len((out / "results.jsonl").read_text().splitlines()) == 1
-    done = subprocess.run([sys.executable, "-m", "plumesim", "mission", "--scenario", str(path), "--seed", "0", "--json"],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "plumesim", "mission", "--scenario", str(path), "--seed", "0", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout.strip().splitlines()[-1])["task"] == "turned90"
-    bad = subprocess.run([sys.executable, "-m", "plumesim", "mission", "--scenario", str(tmp_path / "none.json")],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    bad = subprocess.run(
+        [sys.executable, "-m", "plumesim", "mission", "--scenario", str(tmp_path / "none.json")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "--scenario" in bad.stderr and "Traceback" not in bad.stderr
     assert isinstance(load_scenario(path), Scenario) and math.isfinite(load_scenario(path).spin_up_time_s)

@@ -400,6 +400,12 @@ def test_property_up_flow_offset_is_bounded_and_turns_with_the_plume(along, acro
     assert upflow_offset_posterior(xy0, det, (0.0, 0.0), math.pi, **POSTERIOR) == pytest.approx(s, abs=1e-9)
     # with the track, the robust estimate moves by that offset along the plume
     est0, _ = source_estimate_robust([tuple(tip)], [tuple(tip)], angle, **ROBUST)
-    est1, _ = source_estimate_robust([tuple(tip)], [tuple(tip)], angle, **ROBUST, track=(xy, det),
-                                     track_kwargs=dict(reach_m=1.0, half_width_m=2.0, limit_m=4.0))  # fmt: skip
+    est1, _ = source_estimate_robust(
+        [tuple(tip)],
+        [tuple(tip)],
+        angle,
+        **ROBUST,
+        track=(xy, det),
+        track_kwargs=dict(reach_m=1.0, half_width_m=2.0, limit_m=4.0),
+    )
     assert np.array(est1.xy) == pytest.approx(np.array(est0.xy) + s * up, abs=1e-6)

@@ -175,6 +175,7 @@ def test_the_frame_turns_points_headings_and_commands_both_ways():
     np.testing.assert_allclose(line.start_xy, rotate_xy((1.0, 0.0), math.radians(30.0)))
     assert line.direction_rad == pytest.approx(math.radians(30.0))
     same = PlumeFrame(0.0)
-    inp = PlannerInput(time_s=0.0, position_xy=(1.0, 2.0), heading_rad=0.5, c_left=0.0, c_right=0.0, detect_left=False,
-                       detect_right=False)  # fmt: skip
+    inp = PlannerInput(
+        time_s=0.0, position_xy=(1.0, 2.0), heading_rad=0.5, c_left=0.0, c_right=0.0, detect_left=False, detect_right=False
+    )
     assert same.identity and same.input_to_plume(inp) is inp

@@ -541,19 +541,46 @@ def test_planner_input_plain_fast_path_is_the_checked_one(rng):
 
     for i in range(200):
         v = rng.normal(size=12) * 10.0 ** rng.integers(-5, 300, size=12)
-        plain = dict(time_s=float(v[0]), position_xy=(float(v[1]), float(v[2])), heading_rad=float(v[3]),
-                     c_left=float(v[4]), c_right=float(v[5]), detect_left=bool(i % 2), detect_right=bool(i % 3 == 0),
-                     flow_xy=None if i % 4 else (float(v[6]), float(v[7])),
-                     left_xy=None if i % 5 == 0 else (float(v[8]), float(v[9])),
-                     right_xy=None if i % 5 == 0 else (float(v[10]), float(v[11])))  # fmt: skip
-        mixed = {k: (np.float64(x) if isinstance(x, float) else int(x) if isinstance(x, bool) else
-                     None if x is None else list(map(np.float64, x))) for k, x in plain.items()}  # fmt: skip
+        plain = dict(
+            time_s=float(v[0]),
+            position_xy=(float(v[1]), float(v[2])),
+            heading_rad=float(v[3]),
+            c_left=float(v[4]),
+            c_right=float(v[5]),
+            detect_left=bool(i % 2),
+            detect_right=bool(i % 3 == 0),
+            flow_xy=None if i % 4 else (float(v[6]), float(v[7])),
+            left_xy=None if i % 5 == 0 else (float(v[8]), float(v[9])),
+            right_xy=None if i % 5 == 0 else (float(v[10]), float(v[11])),
+        )
+        mixed = {
+            k: (
+                np.float64(x)
+                if isinstance(x, float)
+                else int(x)
+                if isinstance(x, bool)
+                else None
+                if x is None
+                else list(map(np.float64, x))
+            )
+            for k, x in plain.items()
+        }
         a, b = PlannerInput(**plain), PlannerInput(**mixed)
         assert a._is_plain() and not PlannerInput._is_plain(types.SimpleNamespace(**mixed))
         assert fields(a) == fields(b) and all(type(x) is type(y) for (_, x), (_, y) in zip(fields(a), fields(b)))
     # Bad input keeps its errors on the fast path's types, each naming the field and the value.
-    good = dict(time_s=0.0, position_xy=(1.0, 2.0), heading_rad=0.0, c_left=0.0, c_right=0.0,
-                detect_left=False, detect_right=False, flow_xy=(0.1, 0.2), left_xy=(1.0, 2.0), right_xy=(1.0, 2.0))  # fmt: skip
+    good = dict(
+        time_s=0.0,
+        position_xy=(1.0, 2.0),
+        heading_rad=0.0,
+        c_left=0.0,
+        c_right=0.0,
+        detect_left=False,
+        detect_right=False,
+        flow_xy=(0.1, 0.2),
+        left_xy=(1.0, 2.0),
+        right_xy=(1.0, 2.0),
+    )
     for name in ("time_s", "heading_rad", "c_left", "c_right"):
         for bad in (math.nan, math.inf, -math.inf):
             with pytest.raises(ValueError, match=rf"PlannerInput\.{name} = {bad!r}: must be finite"):

@@ -363,8 +363,15 @@ def test_a_candidate_outside_the_area_is_refused(driver_for):
 def _input(driver):
     from plumesim.planner import PlannerInput
 
-    return PlannerInput(time_s=driver.time_s, position_xy=tuple(driver.position), heading_rad=0.0, c_left=0.0, c_right=0.0,
-                        detect_left=False, detect_right=False)  # fmt: skip
+    return PlannerInput(
+        time_s=driver.time_s,
+        position_xy=tuple(driver.position),
+        heading_rad=0.0,
+        c_left=0.0,
+        c_right=0.0,
+        detect_left=False,
+        detect_right=False,
+    )
 
 
 def test_robust_config_names_bad_values():
@@ -411,9 +418,14 @@ def test_the_tip_moves_down_flow_by_the_clean_samples_up_flow_of_it(driver_for):
     ctx = driver.planner.context
     cfg = driver.planner.config
     shift = upflow_offset_posterior(
-        *ctx.recent_track(cfg.estimate_memory_s), (50.0, 0.5), math.pi, reach_m=cfg.tip_reach_m,
-        half_width_m=cfg.tip_half_width_m, limit_m=cfg.verify_upflow_m, band_m=cfg.estimate_band_m,
-    )  # fmt: skip
+        *ctx.recent_track(cfg.estimate_memory_s),
+        (50.0, 0.5),
+        math.pi,
+        reach_m=cfg.tip_reach_m,
+        half_width_m=cfg.tip_half_width_m,
+        limit_m=cfg.verify_upflow_m,
+        band_m=cfg.estimate_band_m,
+    )
     assert -cfg.tip_reach_m <= shift < 0.0
     assert out.source_estimate_xy == pytest.approx((50.0 - shift, 0.5))
 

@@ -43,8 +43,10 @@ class VirtualDisplay:
         read, write = os.pipe()
         self.proc = subprocess.Popen(
             [XVFB, "-displayfd", str(write), "-screen", "0", f"{width}x{height}x24", "-nolisten", "tcp"],
-            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
+            pass_fds=(write,),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         os.close(write)
         with os.fdopen(read) as f:
             number = f.readline().strip()
@@ -61,8 +63,11 @@ class VirtualDisplay:
         x.XDefaultRootWindow.argtypes = [ctypes.c_void_p]
         x.XInternAtom.restype = ctypes.c_ulong
         x.XInternAtom.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
-        x.XQueryTree.argtypes = [ctypes.c_void_p, ctypes.c_ulong] + [ctypes.POINTER(ctypes.c_ulong)] * 2 + [
-            ctypes.POINTER(ctypes.POINTER(ctypes.c_ulong)), ctypes.POINTER(ctypes.c_uint)]  # fmt: skip
+        x.XQueryTree.argtypes = (
+            [ctypes.c_void_p, ctypes.c_ulong]
+            + [ctypes.POINTER(ctypes.c_ulong)] * 2
+            + [ctypes.POINTER(ctypes.POINTER(ctypes.c_ulong)), ctypes.POINTER(ctypes.c_uint)]
+        )
         x.XFetchName.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.POINTER(ctypes.c_char_p)]
         x.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.POINTER(_XEvent)]
         x.XFlush.argtypes = [ctypes.c_void_p]
@@ -88,8 +93,14 @@ class VirtualDisplay:
         x = self._x11
         root, parent = ctypes.c_ulong(), ctypes.c_ulong()
         children, n = ctypes.POINTER(ctypes.c_ulong)(), ctypes.c_uint()
-        x.XQueryTree(self._display, x.XDefaultRootWindow(self._display), ctypes.byref(root), ctypes.byref(parent),
-                     ctypes.byref(children), ctypes.byref(n))  # fmt: skip
+        x.XQueryTree(
+            self._display,
+            x.XDefaultRootWindow(self._display),
+            ctypes.byref(root),
+            ctypes.byref(parent),
+            ctypes.byref(children),
+            ctypes.byref(n),
+        )
         out = {}
         for i in range(n.value):
             name = ctypes.c_char_p()

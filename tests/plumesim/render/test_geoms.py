@@ -52,8 +52,13 @@ def test_sphere_block_writes_what_mjv_initGeom_writes(rng):
     _update(model, data, ref)
     more = np.vstack([pos, pos[:3] + 10.0])
     block.write(more, np.r_[radius, radius[:3]], np.vstack([rgba, rgba[:3]]))
-    GeomWriter(ref).shapes(mujoco.mjtGeom.mjGEOM_SPHERE, more, np.repeat(np.r_[radius, radius[:3]][:, None], 3, axis=1),
-                        np.vstack([rgba, rgba[:3]]), emission=0.35)  # fmt: skip
+    GeomWriter(ref).shapes(
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        more,
+        np.repeat(np.r_[radius, radius[:3]][:, None], 3, axis=1),
+        np.vstack([rgba, rgba[:3]]),
+        emission=0.35,
+    )
     for i in range(fast.ngeom):
         assert _geom_tuple(fast.geoms[i]) == _geom_tuple(ref.geoms[i]), i
 

@@ -148,8 +148,10 @@ def test_layout_and_hud_values(clip):
     env, policy, *_ = clip
     panels = layout(SMALL)
     assert [(p.view, p.x, p.y, p.width, p.height) for p in panels] == [
-        ("overview", 0, 0, 192, 192), ("chase", 192, 0, 128, 96), ("topdown", 192, 96, 128, 96)
-    ]  # fmt: skip
+        ("overview", 0, 0, 192, 192),
+        ("chase", 192, 0, 128, 96),
+        ("topdown", 192, 96, 128, 96),
+    ]
     assert layout(RenderConfig(width_px=640, height_px=480, view="chase"))[0] == Panel("chase", 0, 0, 640, 480)
     step = types.SimpleNamespace(observation=env.task.get_observation(env.physics))
     state = hud_state(env, step, policy, speedup=5.0)
@@ -165,8 +167,17 @@ def _bar_pixels(frame, rgb):
 
 def test_hud_sensor_bars_grow_with_the_reading():
     panels = [Panel("overview", 0, 0, 720, 720)]
-    base = dict(time_s=12.3, speedup=10.0, behaviour="track_in", sub_behaviour="left", detect_left=True,
-                detect_right=True, threshold_gpm3=4e-4, cl_dir_deg=181.0, distance_to_source_m=100.0)  # fmt: skip
+    base = dict(
+        time_s=12.3,
+        speedup=10.0,
+        behaviour="track_in",
+        sub_behaviour="left",
+        detect_left=True,
+        detect_right=True,
+        threshold_gpm3=4e-4,
+        cl_dir_deg=181.0,
+        distance_to_source_m=100.0,
+    )
     counts = []
     for c in (1e-3, 1e-2, 1e-1):
         frame = np.zeros((720, 720, 3), dtype=np.uint8)
@@ -214,8 +225,14 @@ def test_backend_error_message():
 
 
 def _script(*args, env=None):
-    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300,
-                          env={**os.environ, **(env or {})}, cwd=ROOT)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, **(env or {})},
+        cwd=ROOT,
+    )
 
 
 @pytest.mark.parametrize(
@@ -240,9 +257,27 @@ def test_bad_backend_gives_a_clear_error(tmp_path, variables, reason):
 
 def test_script_writes_the_video_and_reports(tmp_path):
     out = tmp_path / "m.mp4"
-    proc = _script("--duration", "3", "--speedup", "3", "--fps", "10", "--width", "256", "--height", "144",
-                   "--camera", "composite", "--hold", "0.5", "--out", str(out), "--frames", str(tmp_path / "png"),
-                   "--no-progress")  # fmt: skip
+    proc = _script(
+        "--duration",
+        "3",
+        "--speedup",
+        "3",
+        "--fps",
+        "10",
+        "--width",
+        "256",
+        "--height",
+        "144",
+        "--camera",
+        "composite",
+        "--hold",
+        "0.5",
+        "--out",
+        str(out),
+        "--frames",
+        str(tmp_path / "png"),
+        "--no-progress",
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("MUJOCO_GL=egl: GL_RENDERER ")
@@ -257,8 +292,12 @@ def test_script_writes_the_video_and_reports(tmp_path):
 
 def test_video_ends_on_the_last_state_between_scheduled_frames(tmp_path):
     env = tasks.load("straight", seed=2, time_limit=2.2)
-    video = MissionVideo(tmp_path / "v.mp4", render_config=SMALL, frames_dir=tmp_path / "png",
-                         video_config=VideoConfig(fps=10.0, speedup=5.0, hold_end_s=0.2))  # fmt: skip
+    video = MissionVideo(
+        tmp_path / "v.mp4",
+        render_config=SMALL,
+        frames_dir=tmp_path / "png",
+        video_config=VideoConfig(fps=10.0, speedup=5.0, hold_end_s=0.2),
+    )
     with video:
         run_mission(env, PlannerPolicy("dual"), task="straight", strategy="dual", seed=2, on_step=video)
     result = video.close()

@@ -60,13 +60,20 @@ def test_no_display_says_so_and_exits_3_before_flying():
     assert proc.returncode == 3 and "no display" in proc.stderr
 
 
-@pytest.mark.parametrize("args, message", [(["--seed", "-1"], "--seed: -1: must be an integer seed"),
-                                           (["--speed", "nan"], "--speed: nan: must be a finite number >= 0"),
-                                           (["--task", "nowhere"], "invalid choice"), (["--particles", "-5"], "--particles: -5"),
-                                           (["--max-fps", "0.5"], "--max-fps: 0.5: must be a finite number >= 2 and <= 240"),
-                                           (["--camera", "side"], "invalid choice"),
-                                           (["--seed", "٣"], "--seed: '٣'"), (["--time-limit-s", "1e-320"], "is subnormal"),
-                                           (["--seed", "1", "--seed", "2"], "--seed: is given twice")])  # fmt: skip
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--seed", "-1"], "--seed: -1: must be an integer seed"),
+        (["--speed", "nan"], "--speed: nan: must be a finite number >= 0"),
+        (["--task", "nowhere"], "invalid choice"),
+        (["--particles", "-5"], "--particles: -5"),
+        (["--max-fps", "0.5"], "--max-fps: 0.5: must be a finite number >= 2 and <= 240"),
+        (["--camera", "side"], "invalid choice"),
+        (["--seed", "٣"], "--seed: '٣'"),
+        (["--time-limit-s", "1e-320"], "is subnormal"),
+        (["--seed", "1", "--seed", "2"], "--seed: is given twice"),
+    ],
+)
 def test_bad_arguments_exit_2_before_the_display_check(args, message):
     proc = subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, env=_no_display_env(), timeout=60)
     assert proc.returncode == 2 and message in proc.stderr
@@ -305,8 +312,9 @@ def test_the_viewer_opens_on_the_vehicle_flies_the_mission_and_exits_0_when_clos
         }
         # straight seed 5 first detects at 128 s: at 135 s the vehicle is in the plume
         args = ["--task", "straight", "--seed", "5", "--speed", "30", "--time-limit-s", "135", "--particles", "3000"]
-        proc = subprocess.Popen([sys.executable, "-u", str(SCRIPT), *args], env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        proc = subprocess.Popen(
+            [sys.executable, "-u", str(SCRIPT), *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
         reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
         reader.start()
         deadline = time.monotonic() + 180.0

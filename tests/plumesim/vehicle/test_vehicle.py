@@ -29,9 +29,14 @@ def test_model_conventions():
     m = build_model(scene=True)
     obj = mujoco.mjtObj
     for objtype, count in [
-        (obj.mjOBJ_BODY, m.nbody), (obj.mjOBJ_JOINT, m.njnt), (obj.mjOBJ_GEOM, m.ngeom), (obj.mjOBJ_SITE, m.nsite),
-        (obj.mjOBJ_ACTUATOR, m.nu), (obj.mjOBJ_SENSOR, m.nsensor), (obj.mjOBJ_CAMERA, m.ncam),
-    ]:  # fmt: skip
+        (obj.mjOBJ_BODY, m.nbody),
+        (obj.mjOBJ_JOINT, m.njnt),
+        (obj.mjOBJ_GEOM, m.ngeom),
+        (obj.mjOBJ_SITE, m.nsite),
+        (obj.mjOBJ_ACTUATOR, m.nu),
+        (obj.mjOBJ_SENSOR, m.nsensor),
+        (obj.mjOBJ_CAMERA, m.ncam),
+    ]:
         names = _names(m, objtype, count)
         assert all(names[1 if objtype == obj.mjOBJ_BODY else 0 :]), f"unnamed {objtype}"
     assert set(_names(m, obj.mjOBJ_CAMERA, m.ncam)) == {"chase", "topdown", "overview"}
