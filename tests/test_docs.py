@@ -1,6 +1,7 @@
 """The documentation's text: the README stays a front page, every dotted path and page it, the docs
 pages and the package's docstrings and comments name resolves, the generated pages match their
-JSON, and the text speaks of the code only."""
+JSON, the API reference documents arguments, returns and raises, and the text speaks of the code
+only."""
 
 import ast
 import functools
@@ -10,6 +11,7 @@ import io
 import re
 import subprocess
 import sys
+import textwrap
 import tokenize
 from pathlib import Path
 
@@ -268,3 +270,154 @@ def test_the_package_checks_see_what_they_look_for(tmp_path):
     assert sections == [("docs/design.md", "Frames"), ("README", "Speed"), ("docs/guide/tasks.md", "Seeds")]
     assert "Frames and sign conventions" in headings(ROOT / "docs" / "design.md")
     assert "Frames" not in headings(ROOT / "docs" / "design.md") and "Seeds" in headings(ROOT / "docs" / "guide" / "tasks.md")
+
+
+# The API reference: every function and class a page of docs/reference renders documents its
+# arguments, what it returns (or yields) and what it raises itself (Google style).
+REFERENCE_PAGES = sorted((ROOT / "docs" / "reference").glob("*.md"))
+DIRECTIVE = re.compile(r"^::: (\S+)((?:\n    .*)*)", re.M)
+
+
+def _own_nodes(function: ast.AST):
+    """The nodes of a function's body, nested functions and classes left out."""
+    stack = list(function.body)
+    while stack:
+        node = stack.pop()
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
+            yield node
+            stack.extend(ast.iter_child_nodes(node))
+
+
+def _sections(obj) -> set[str]:
+    return {section.kind.value for section in obj.docstring.parse("google", warnings=False)} if obj.docstring else set()
+
+
+def _raises(function) -> bool:
+    tree = ast.parse(textwrap.dedent(function.source)).body[0]
+    return any(isinstance(node, ast.Raise) and node.exc is not None for node in _own_nodes(tree))
+
+
+def missing_sections(function, *, init_of=None) -> list[str]:
+    """The Args/Returns/Yields/Raises sections a griffe function's docstring lacks (those of its class
+    for an ``__init__``, ``init_of``)."""
+    owner = init_of or function
+    sections = _sections(owner) | (_sections(function) if init_of else set())
+    tree = ast.parse(textwrap.dedent(function.source)).body[0]
+    nodes = list(_own_nodes(tree))
+    missing = [] if owner.docstring else ["a docstring"]
+    if any(p.name not in ("self", "cls") for p in function.parameters) and "parameters" not in sections:
+        missing.append("Args")
+    if init_of is None:
+        if any(isinstance(node, (ast.Yield, ast.YieldFrom)) for node in nodes):
+            if not sections & {"yields", "returns"}:
+                missing.append("Yields")
+        elif not (function.returns is not None and str(function.returns) in ("None", "NoReturn")) and any(
+            isinstance(node, ast.Return)
+            and node.value is not None
+            and not (isinstance(node.value, ast.Constant) and node.value.value is None)
+            for node in nodes
+        ):
+            if "returns" not in sections:
+                missing.append("Returns")
+    if _raises(function) and "raises" not in sections:
+        missing.append("Raises")
+    return missing
+
+
+def _rendered(obj, members):
+    """The functions and classes a ``:::`` directive of ``obj`` renders, with the name the page gives them."""
+    obj = obj.final_target if obj.is_alias else obj
+    yield obj
+    if members is False or not (obj.is_class or obj.is_module):
+        return
+    exported = set(obj.exports or []) if obj.is_module else set()
+    names = members or [
+        name
+        for name, member in obj.members.items()
+        if not name.startswith("_") and (not member.is_alias or name in exported) and not member.inherited
+    ]
+    for name in names:
+        yield from _rendered(obj.all_members[name], None)
+
+
+def _reference_problems(load) -> list[str]:
+    yaml = pytest.importorskip("yaml")  # with mkdocs, in the docs extra
+    problems = []
+    for page in REFERENCE_PAGES:
+        for match in DIRECTIVE.finditer(page.read_text()):
+            options = yaml.safe_load(textwrap.dedent(match.group(2))) if match.group(2).strip() else {}
+            members = ((options or {}).get("options") or {}).get("members")
+            for obj in _rendered(load(match.group(1)), members):
+                if obj.is_function and "property" not in obj.labels:
+                    missing = missing_sections(obj)
+                elif obj.is_class and "__init__" in obj.members and obj.members["__init__"].is_function:
+                    dataclass = any("dataclass" in str(d.value) or str(d.value).endswith("config") for d in obj.decorators)
+                    missing = [] if dataclass else missing_sections(obj.members["__init__"], init_of=obj)
+                else:
+                    continue
+                if missing:
+                    problems.append(f"{page.name}: {obj.path} lacks {', '.join(missing)}")
+    return problems
+
+
+def test_the_api_reference_documents_args_returns_and_raises():
+    griffe = pytest.importorskip("griffe")
+    packages = {name: griffe.load(name, search_paths=[str(ROOT)], docstring_parser="google") for name in ("plumesim", "tasks")}
+
+    def load(path: str):
+        package, _, rest = path.partition(".")
+        return packages[package][rest] if rest else packages[package]
+
+    problems = _reference_problems(load)
+    assert not problems, "\n".join(problems)
+
+
+def test_the_reference_check_finds_a_missing_section():
+    griffe = pytest.importorskip("griffe")
+    code = '''
+def documented(a, b=1):
+    """Add.
+
+    Args:
+        a: one.
+        b: two.
+
+    Returns:
+        The sum.
+
+    Raises:
+        ValueError: a negative a.
+    """
+    if a < 0:
+        raise ValueError(a)
+    return a + b
+
+
+def bare(a):
+    """Add one."""
+    if a < 0:
+        raise ValueError(a)
+    return a + 1
+
+
+def walk(n):
+    """Count."""
+    yield from range(n)
+
+
+class Thing:
+    """A thing.
+
+    Args:
+        size: its size.
+    """
+
+    def __init__(self, size):
+        if size < 0:
+            raise ValueError(size)
+'''
+    with griffe.temporary_visited_module(code) as module:
+        assert missing_sections(module["documented"]) == []
+        assert missing_sections(module["bare"]) == ["Args", "Returns", "Raises"]
+        assert missing_sections(module["walk"]) == ["Args", "Yields"]
+        assert missing_sections(module["Thing"]["__init__"], init_of=module["Thing"]) == ["Raises"]
