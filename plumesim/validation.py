@@ -66,8 +66,11 @@ class ConfigError(ValueError):
 
     def __init__(self, field: str, value: Any, allowed: str):
         self.field = field
+        """The field's dotted name (``PlumeConfig.release_rate``)."""
         self.value = value
+        """The value refused."""
         self.allowed = allowed
+        """What is allowed, in words (``must be > 0``)."""
         super().__init__(f"{field} = {short_repr(value)}: {allowed}")
 
 

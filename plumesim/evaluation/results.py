@@ -240,10 +240,12 @@ class ResultsFile:
 
     def __init__(self, path: str | os.PathLike, *, repair: bool = True):
         self.path = Path(path)
+        """The results file."""
         self.repair = repair
         """Whether a repair (a cut-off last line dropped, repeats compacted) is written back; False only reads."""
         self._rows: dict[str, dict] = {}
         self.repairs: list[str] = []
+        """What opening the file dropped, one line each (a cut-off last line, repeated rows)."""
         if os.path.lexists(self.path):
             self._load()
 

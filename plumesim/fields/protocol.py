@@ -225,7 +225,9 @@ class FieldSet:
         check_field("flow", flow)
         check_field("plume", plume, optional=True)
         self.flow = flow
+        """The current."""
         self.plume = plume
+        """The plume, or None."""
 
     def reset(self, seed_sequence: np.random.SeedSequence) -> None:
         """Start a new realisation of both fields.

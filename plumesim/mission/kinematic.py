@@ -91,10 +91,15 @@ class KinematicVehicle:
 
     def __init__(self, config: KinematicVehicleConfig, *, position_xy, heading_rad: float, depth_m: float):
         self.config = config
+        """The vehicle's speed, turning circle and heading response."""
         self.position_xy = np.array(position_xy, dtype=float)
+        """Where the point is (m, world frame)."""
         self.heading_rad = float(heading_rad)
+        """Its heading (rad, counter-clockwise from +x)."""
         self.depth_m = float(depth_m)
+        """The depth it holds (m)."""
         self.velocity_xyz = np.zeros(3)
+        """Its velocity over ground in the last step (m/s, world frame)."""
 
     @property
     def position_xyz(self) -> np.ndarray:

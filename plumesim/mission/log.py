@@ -41,6 +41,7 @@ SUMMARY_KEYS = (
     "end_reason",
     "evidence",
 )
+"""The keys of a mission summary (:meth:`MissionRecorder.summary`), in order."""
 
 _FLOAT_COLUMNS = ("time_s", "heading_rad", "depth_m", "c_left", "c_right")
 _BOOL_COLUMNS = ("detect_left", "detect_right")

@@ -123,12 +123,19 @@ class PlannerPolicy:
         if not (math.isfinite(control_timestep_s) and control_timestep_s > 0):
             raise ValueError(f"control_timestep_s = {control_timestep_s!r}: must be finite and > 0")
         self.strategy = strategy
+        """The planner's strategy, one of ``plumesim.planner.STRATEGIES``."""
         self.scenario = scenario
+        """The scenario the policy was made for (its sensors' mounting, the first brief)."""
         self.planner = make_planner(strategy, planner_config_for_scenario(scenario, strategy, planner_config))
+        """The planner; its ``log`` records every decision."""
         self.guidance = LineOfSightGuidance(guidance_config)
+        """The line-of-sight guidance that follows the planner's commands."""
         self.autopilot = Autopilot(autopilot_config, vehicle_config)
+        """The speed, heading and depth autopilots that turn the guidance's references into actuator commands."""
         self.dt = float(control_timestep_s)
+        """The control step (s)."""
         self.sensor_config = sensor_config if sensor_config is not None else scenario.chem_sensor
+        """The chemical sensors' mounting the sensors' positions are computed from."""
         self.reset()
 
     def reset(self) -> None:

@@ -112,7 +112,9 @@ class Scenario:
     start_heading_deg: float = 100.0
     """The vehicle's initial heading (deg): the first Find-Plume course, so no turn is wasted."""
     speed_mps: float = 2.0
+    """The vehicle's commanded speed through the water (m/s), section IV."""
     depth_m: float = 10.0
+    """The depth the vehicle holds (m), section IV."""
     current_mps: float = 0.5
     """The mean current's speed (m/s), of the uniform and the meandering current alike."""
     current_dir_deg: float = 0.0
@@ -125,7 +127,9 @@ class Scenario:
     plume: PlumeConfig = PlumeConfig()
     """The plume; its source is the mission's source, its domain is derived unless given (:attr:`plume_config`)."""
     chem_sensor: SensorConfig = SensorConfig()
+    """The two chemical sensors: rate, mounting, threshold and noise."""
     flow_sensor: FlowSensorConfig = FlowSensorConfig()
+    """The flow sensor of the baseline strategy (``flow``): its bias and noise."""
     spin_up_s: float | None = None
     """Development time of the plume before t = 0 (s); None derives it (:attr:`spin_up_time_s`)."""
     allow_short_spin_up: bool = False
@@ -138,6 +142,7 @@ class Scenario:
     """Freeze the plume (particles and current) after its spin-up: the paper's meandering run uses
     a static plume (section IV, Fig. 8)."""
     time_limit_s: float = 1800.0
+    """The mission's time limit (s)."""
     success_radius_m: float = 5.0
     """A declaration within this distance of the true source is a success."""
     area_margin_m: float = 100.0

@@ -30,8 +30,11 @@ class Result:
     """A behaviour's answer for one cycle: an ``outcome`` ends it; a ``command`` replaces the current one."""
 
     outcome: str | None = None
+    """The outcome that ends the behaviour, or None while it goes on."""
     reason: str = ""
+    """Why, in words, for the planner's log."""
     command: GuidanceCommand | None = None
+    """A command that replaces the current one, or None to keep it."""
 
 
 STAY = Result()
@@ -41,7 +44,9 @@ class Behaviour:
     """Base class: a named behaviour with a fixed set of outcomes."""
 
     name: str = ""
+    """The behaviour's name, one of ``plumesim.planner.BEHAVIOURS``."""
     outcomes: tuple[str, ...] = ()
+    """The outcomes that end it; the transition table gives each a next behaviour."""
 
     def enter(self, ctx: "PlannerContext", inp: PlannerInput) -> Result:
         """Start the behaviour on the cycle it is handed over to.

@@ -74,10 +74,13 @@ class Coordinator:
 
     def __init__(self, behaviours: Sequence[Behaviour], transitions: Mapping[tuple[str, str], str], initial: str):
         self.behaviours = {b.name: b for b in behaviours}
+        """The behaviours by name."""
         if len(self.behaviours) != len(behaviours):
             raise ValueError(f"behaviour names {[b.name for b in behaviours]}: must be unique")
         self.transitions = dict(transitions)
+        """``{(behaviour, outcome): next behaviour}``."""
         self.initial = initial
+        """The behaviour a mission starts in."""
         self._check()
 
     def _check(self) -> None:
@@ -134,11 +137,13 @@ class BasePlanner:
     """
 
     strategy = ""
+    """The strategy's name (``'dual'``, ``'dual_robust'``, ``'flow'``, ``'blind'``)."""
     uses_flow_sensor = False
     """Whether the planner reads ``PlannerInput.flow_xy`` (only the baseline has a flow sensor)."""
 
     def __init__(self, config):
         self.log = PlannerLog()
+        """Every decision of the mission (``log.to_dict()`` is JSON-ready)."""
         self._take(config)
         self.reset()
 
@@ -217,6 +222,7 @@ class BasePlanner:
 
     @property
     def declared(self) -> bool:
+        """True once the planner has declared the source."""
         return self.context.source_estimate_xy is not None
 
     @property

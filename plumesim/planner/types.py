@@ -144,12 +144,15 @@ class PlannerOutput:
     """The guidance command to follow, and the declaration when there is one."""
 
     command: GuidanceCommand
+    """The guidance command to follow (in the world frame)."""
     new_command: bool
     """True on the cycles where ``command`` changed: the host calls ``guidance.set_command``."""
     behaviour: str
     """The active behaviour, one of BEHAVIOURS."""
     declared: bool
+    """True once the planner has declared the source."""
     source_estimate_xy: tuple[float, float] | None
+    """The declared source (m, world frame); None before a declaration."""
     sub_behaviour: str | None = None
     """Within Track-In: 'mapping', 'right' (Track-In-to-Right) or 'left' (Track-In-to-Left)."""
 

@@ -61,7 +61,9 @@ class RenderBackendError(RuntimeError):
 
     def __init__(self, backend: str, reason: str):
         self.backend = backend
+        """The MUJOCO_GL value that failed."""
         self.reason = reason
+        """Why it failed."""
         super().__init__(
             f"cannot render off-screen with MUJOCO_GL={backend}: {reason}\n"
             "alternatives: MUJOCO_GL=egl (headless: a GPU's EGL driver, or Mesa's llvmpipe on the CPU, "
@@ -77,9 +79,11 @@ class GLInfo:
     backend: str
     """MUJOCO_GL as MuJoCo read it."""
     vendor: str
+    """GL_VENDOR."""
     renderer: str
     """GL_RENDERER: 'llvmpipe (...)' is Mesa's software rasterizer, not a GPU."""
     version: str
+    """GL_VERSION."""
 
     @property
     def software(self) -> bool:

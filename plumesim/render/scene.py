@@ -240,8 +240,11 @@ class MissionTrace:
         self._trail = _Decimated(cfg.trail_spacing_m, cfg.trail_max_points, 3)
         self._detections = _Decimated(cfg.detection_spacing_m, cfg.max_detections, 3)
         self.position = np.full(3, np.nan)
+        """The vehicle's last recorded position (m); NaN before the first record."""
         self.heading_rad = 0.0
+        """The vehicle's last recorded heading (rad)."""
         self.behaviour: str | None = None
+        """The planner's last recorded behaviour, or None."""
 
     def record(self, position_xyz, heading_rad: float, behaviour: str | None, detected: bool) -> None:
         """Record one control step.

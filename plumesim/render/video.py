@@ -55,22 +55,31 @@ class VideoResult:
     """What making a video took and gave."""
 
     path: Path | None
+    """The video file, or None when only frames were written (``frames_dir``)."""
     frames: int
     """Frames in the video, the end hold included."""
     rendered: int
     """Frames actually rendered (a frame due twice in one step, or held, is rendered once)."""
     stills: int
+    """PNG stills written to ``frames_dir``."""
     width_px: int
+    """The frame's width (pixels)."""
     height_px: int
+    """The frame's height (pixels)."""
     fps: float
+    """Frames per second of the video."""
     sim_start_s: float
+    """The mission time of the first frame (s)."""
     sim_end_s: float
+    """The mission time of the last frame (s)."""
     wall_time_s: float
     """From the first frame to the closed file (the mission's steps in between included)."""
     render_time_s: float
     """Spent rendering (scene, particles, HUD), without the mission or the encoder's wait."""
     size_bytes: int
+    """The video file's size (bytes)."""
     gl_renderer: str
+    """The OpenGL renderer that drew the frames (GL_RENDERER)."""
 
     @property
     def render_fps(self) -> float:

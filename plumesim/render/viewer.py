@@ -102,7 +102,9 @@ class MissionScene:
         if style not in VIEWER_STYLES:
             raise ValueError(f"style = {style!r}: must be one of {', '.join(map(repr, VIEWER_STYLES))}")
         self.config = config if config is not None else RenderConfig()
+        """Particle counts, sizes and colours."""
         self.decorator = scene_decorator(env, self.config)
+        """The scene decorator that writes the markers and particles, with its ``viewer`` and ``tracking`` styles."""
         chase = self.decorator.styles["chase"]
         self.decorator.styles["viewer"] = dataclasses.replace(
             chase, local_particles=False, near_clear_m=0.0, particle_radius_m=self.config.particle_radius_topdown_m
@@ -111,7 +113,9 @@ class MissionScene:
             chase, near_clear_m=0.0, particle_radius_m=TRACKING_PARTICLE_RADIUS_M
         )
         self.style = style
+        """The decoration style of the next fill, one of ``VIEWER_STYLES``."""
         self.trace = MissionTrace(self.config)
+        """The mission's trail and detections so far."""
 
     def restart(self) -> None:
         """Forget the trail and detections (a new mission)."""
@@ -249,7 +253,9 @@ class ViewerKeys:
         if camera not in CAMERAS:
             raise ValueError(f"camera = {camera!r}: must be one of {', '.join(map(repr, CAMERAS))}")
         self.paused = bool(paused)
+        """True while the viewer is paused (the space bar toggles it)."""
         self.camera = camera
+        """The active camera, one of ``CAMERAS``."""
         self._steps = 0
         self._restart = False
         self._camera_changed = True  # the first camera is to be set
@@ -345,13 +351,21 @@ class ViewerPace:
             if not (math.isfinite(value) and ok):
                 raise ValueError(f"{name} = {value!r}: out of range")
         self.speed = float(speed)
+        """Simulated seconds per wall second; 0: unpaced."""
         self.control_dt_s = float(control_dt_s)
+        """The mission's control step (s)."""
         self.max_fps = float(max_fps)
+        """Most frames per wall second."""
         self.draw_share = float(draw_share)
+        """Most fraction of the wall time spent drawing."""
         self.min_fps = float(min_fps)
+        """Least frames per wall second."""
         self.clock = clock
+        """The wall clock (s)."""
         self.frames = 0
+        """Frames drawn so far."""
         self.draw_s = 0.0
+        """Wall time spent drawing them (s)."""
         now = clock()
         self._next_draw = now
         self._latest_draw = now
