@@ -56,12 +56,18 @@ class ResultsWriteError(OSError):
 
 
 class ResultsLockedError(ResultsFileError):
-    """The results file is being written by another batch (its process id in :attr:`pid`)."""
+    """The results file is being written by another batch.
+
+    Args:
+        path: the results file.
+        pid: the holder's process id, as its lock file says.
+    """
 
     def __init__(self, path, pid: str):
         self.path, self.pid = Path(path), pid
-        super().__init__(f"{path} is in use by another batch (pid {pid}): let it finish, wait for it (plumesim mc --wait) "
-                         "or use another --out")  # fmt: skip
+        super().__init__(
+            f"{path} is in use by another batch (pid {pid}): let it finish, wait for it (plumesim mc --wait) or use another --out"
+        )
 
 
 _ROW_FIELDS = ("key", "task", "strategy", "seed", "status")
@@ -90,8 +96,10 @@ def _open_regular(path) -> Iterator[tuple[int, bytes, bool]]:
                 number += 1
                 ended = raw.endswith(b"\n")
                 if len(raw) > MAX_LINE_BYTES and not ended:
-                    raise ResultsFileError(f"{path}: line {number} is longer than {MAX_LINE_BYTES} bytes: not a mission row "
-                                           "of plumesim.evaluation.batch (remove it or use another --out)")  # fmt: skip
+                    raise ResultsFileError(
+                        f"{path}: line {number} is longer than {MAX_LINE_BYTES} bytes: not a mission row "
+                        "of plumesim.evaluation.batch (remove it or use another --out)"
+                    )
                 yield number, raw[:-1] if ended else raw, ended
         except OSError as exc:
             raise ResultsFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
@@ -103,8 +111,10 @@ def _decode(raw: bytes, where: str, tail: str = ""):
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ResultsFileError(f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
-                               f"of plumesim.evaluation.batch{tail}") from None  # fmt: skip
+        raise ResultsFileError(
+            f"{where} holds bytes that are not UTF-8 text (at byte {exc.start}): not a results file "
+            f"of plumesim.evaluation.batch{tail}"
+        ) from None
     try:
         value = json.loads(text)
     except RecursionError:  # deeper than the interpreter's stack
@@ -153,28 +163,47 @@ def _fields():
         "key": text,
         "task": (lambda v: isinstance(v, str) and v in SCENARIOS, f"must be a task, one of {', '.join(SCENARIOS)}"),
         "strategy": (lambda v: isinstance(v, str) and v in STRATEGIES, f"must be a strategy, one of {', '.join(STRATEGIES)}"),
-        "seed": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= SEED_MAX,
-                 f"must be an integer seed in [0, {SEED_MAX}]"),  # fmt: skip
+        "seed": (
+            lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= SEED_MAX,
+            f"must be an integer seed in [0, {SEED_MAX}]",
+        ),
         "status": (lambda v: v in ("ok", "error"), "must be 'ok' or 'error'"),
         "vehicle": (lambda v: v in ("mujoco", "kinematic"), "must be 'mujoco' or 'kinematic'"),
-        "overrides": mapping, "evidence": mapping, "versions": mapping,
+        "overrides": mapping,
+        "evidence": mapping,
+        "versions": mapping,
         "time_in_behaviour_s": (lambda v: isinstance(v, dict) and all(map(_real, v.values())), "must map behaviours to seconds"),
-        "declared": flag, "success": flag,
-        "source_true": point, "source_estimate": point, "first_detection_xy": point,
-        "error_m": number, "t_first_detection_s": number, "t_declared_s": number, "sim_time_s": number,
-        "wall_time_s": number, "distance_m": number,
-        "end_reason": text, "error": text, "traceback": text,
-    }  # fmt: skip
+        "declared": flag,
+        "success": flag,
+        "source_true": point,
+        "source_estimate": point,
+        "first_detection_xy": point,
+        "error_m": number,
+        "t_first_detection_s": number,
+        "t_declared_s": number,
+        "sim_time_s": number,
+        "wall_time_s": number,
+        "distance_m": number,
+        "end_reason": text,
+        "error": text,
+        "traceback": text,
+    }
 
 
 def row_problem(row) -> str | None:
-    """Why ``row`` is not a mission row as a batch writes it, in words (None if it is one).
+    """Why a row is not a mission row as a batch writes it.
 
     A row is a JSON object with a string ``key``, a known ``task`` (any name where the row holds a
-    ``scenario`` of its own) and ``strategy``, an integer
-    ``seed`` in [0, SEED_MAX] and a ``status`` of 'ok' or 'error'; its other known fields, where
-    not null, have their types (a number for ``error_m``, [x, y] for ``source_estimate``, ...),
-    and no number in it is NaN or infinite.
+    ``scenario`` of its own) and ``strategy``, an integer ``seed`` in [0, SEED_MAX] and a
+    ``status`` of 'ok' or 'error'. Its other known fields, where not null, have their types (a
+    number for ``error_m``, [x, y] for ``source_estimate``, ...), and no number in it is NaN or
+    infinite.
+
+    Args:
+        row: a decoded JSON line.
+
+    Returns:
+        The reason in words; None when it is a row.
     """
     missing = [f for f in _ROW_FIELDS if not isinstance(row, dict) or f not in row]
     if missing or not isinstance(row["key"], str):
@@ -200,14 +229,23 @@ class ResultsFile:
     does (``{"key":``) and is not JSON; any other line that is not a row (:func:`row_problem`),
     bytes that are not UTF-8 text, or a file that is no regular file raise
     :class:`ResultsFileError` naming the line: the file is left as it is (it may not be ours).
+
+    Args:
+        path: the file; it need not exist yet.
+        repair: write a repair back to the file; False only reads.
+
+    Raises:
+        ResultsFileError: the file is not a results file, naming the line.
     """
 
     def __init__(self, path: str | os.PathLike, *, repair: bool = True):
         self.path = Path(path)
+        """The results file."""
         self.repair = repair
         """Whether a repair (a cut-off last line dropped, repeats compacted) is written back; False only reads."""
         self._rows: dict[str, dict] = {}
         self.repairs: list[str] = []
+        """What opening the file dropped, one line each (a cut-off last line, repeated rows)."""
         if os.path.lexists(self.path):
             self._load()
 
@@ -259,10 +297,18 @@ class ResultsFile:
 
     @property
     def failed_keys(self) -> set[str]:
+        """The missions whose latest row is an error: a rerun retries them."""
         return {key for key, row in self._rows.items() if row.get("status") != "ok"}
 
     def append(self, row: dict) -> None:
-        """Append ``row`` as one line, flushed and fsynced; a write that fails is cut back off (ResultsWriteError)."""
+        """Append a row as one line, flushed and fsynced.
+
+        Args:
+            row: a mission's row, with its ``key``.
+
+        Raises:
+            ResultsWriteError: the write failed; what was written of the line is cut back off.
+        """
         data = (json.dumps(row, separators=(",", ":"), default=json_default) + "\n").encode()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
@@ -277,9 +323,12 @@ class ResultsFile:
                 os.ftruncate(fd, size)  # no cut line left behind
             except OSError:
                 pass
-            raise ResultsWriteError(exc.errno, f"{self.path}: the row of {row.get('key')} could not be written "
-                                    f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
-                                    "a rerun resumes from them") from exc  # fmt: skip
+            raise ResultsWriteError(
+                exc.errno,
+                f"{self.path}: the row of {row.get('key')} could not be written "
+                f"({exc.strerror or exc}); the file keeps its {len(self._rows)} whole rows, "
+                "a rerun resumes from them",
+            ) from exc
         finally:
             os.close(fd)
         key = row["key"]
@@ -299,11 +348,20 @@ def _cut_off(raw: bytes) -> bool:
 
 
 def read_rows(path: str | os.PathLike) -> dict[str, dict]:
-    """The rows of a results file by mission key (the last row of a key wins, as in :class:`ResultsFile`), read only.
+    """Read the rows of a results file by mission key; the file is not changed.
 
-    A line that is not a JSON object with a string ``key`` (or not text, or too long, or nested too
-    deep) raises :class:`ResultsFileError` naming the file and line; the fields are not checked
-    further (a comparison shows whatever they hold, NaN included).
+    The last row of a key wins, as in :class:`ResultsFile`. The fields are not checked further
+    than the key (a comparison shows whatever they hold, NaN included).
+
+    Args:
+        path: the results file.
+
+    Returns:
+        ``{key: row}``.
+
+    Raises:
+        ResultsFileError: a line that is not a JSON object with a string ``key`` (or not text,
+            too long, or nested too deep), naming the file and line.
     """
     rows: dict[str, dict] = {}
     for number, raw, _ in _open_regular(path):
@@ -328,11 +386,18 @@ def _same(a, b) -> bool:
 
 
 def compare_rows(a: dict[str, dict], b: dict[str, dict], *, ignore=("wall_time_s",)) -> list[str]:
-    """The differences between two batches' rows (by mission key; key order within a row does not count).
+    """The differences between two batches' rows, by mission key.
 
-    Fields in ``ignore`` (default the wall time, the one thing a rerun may change) are left out;
-    every other value must be equal, floats bit for bit (NaN equal to NaN). Returns one line per
-    difference, none if identical.
+    Every value must be equal, floats bit for bit (NaN equal to NaN); the order of the fields in a
+    row does not count.
+
+    Args:
+        a: the first batch's rows (:func:`read_rows`).
+        b: the second's.
+        ignore: fields left out; by default the wall time, the one thing a rerun may change.
+
+    Returns:
+        One line per difference; none when the batches are identical.
     """
     skip = set(ignore)
     out = [f"{k}: only in the first" for k in sorted(a.keys() - b.keys())]
@@ -358,8 +423,18 @@ def results_lock(path: str | os.PathLike, *, wait: bool = False, say=None):
     The lock is ``fcntl.flock`` on ``.<name>.lock`` beside the file, which holds the holder's
     process id while it is held and is removed when it is let go; the kernel releases the lock
     when the holder ends, however it ends (a SIGKILL leaves the file, not a lock: the next batch
-    takes it). Held by another process: :class:`ResultsLockedError`, or with ``wait`` block
-    until it is free (``say``, if given, is told once). Re-entrant in one process.
+    takes it). Re-entrant in one process.
+
+    Args:
+        path: the results file.
+        wait: block until another process's lock is free, instead of refusing.
+        say: told once that the batch waits; None is silent.
+
+    Yields:
+        None, while the lock is held.
+
+    Raises:
+        ResultsLockedError: another process holds the lock (without ``wait``).
     """
     path = Path(path)
     lock_path = path.with_name(f".{path.name}.lock")

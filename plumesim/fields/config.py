@@ -63,14 +63,19 @@ class MeanderingFlowConfig:
     y_range_m: tuple[float, float] = (-350.0, 350.0)
     """Grid extent along y (m): the operational area [-250, 250] m plus a 100 m pad."""
     cell_size_m: float = 10.0
-    """Grid spacing along x and y (m); the issue asks for 5-10 m cells."""
-    time_step_s: float = 5.0
+    """Grid spacing along x and y (m)."""
+    timestep_s: float = 5.0
     """Internal step of the grid (s); the current is held between grid steps (zero-order hold)."""
     warm_up_s: float = 1500.0
     """Time the flow is advanced on reset before its clock starts (s), so that the interior is
     developed: about one crossing of the grid by the mean current."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_vector(self, "mean_velocity_mps", self.mean_velocity_mps, 2)
         check_nonnegative(self, "noise_gain", self.noise_gain)
         check_positive(self, "noise_damping", self.noise_damping)
@@ -85,14 +90,14 @@ class MeanderingFlowConfig:
                 raise ConfigError(
                     field_name(self, "cell_size_m"), self.cell_size_m, f"must give at least 4 grid nodes along {field}"
                 )
-        check_positive(self, "time_step_s", self.time_step_s)
+        check_positive(self, "timestep_s", self.timestep_s)
         # Explicit diffusion is stable while dt * (0.5 Kx/dx^2 + 0.5 Ky/dy^2) <= 1/2.
         kx, ky = self.diffusivity_m2ps
         rate = (kx + ky) / self.cell_size_m**2
-        if rate > 0 and self.time_step_s > 1.0 / rate:
+        if rate > 0 and self.timestep_s > 1.0 / rate:
             raise ConfigError(
-                field_name(self, "time_step_s"),
-                self.time_step_s,
+                field_name(self, "timestep_s"),
+                self.timestep_s,
                 f"must be <= cell_size_m**2 / (Kx + Ky) = {1.0 / rate:g} s for stable diffusion",
             )
         check_nonnegative(self, "warm_up_s", self.warm_up_s)
@@ -113,6 +118,12 @@ class MeanderingFlowConfig:
 
         Corner perturbations of 0.084 m/s (standard deviation) with a 140 s integral time scale
         on a 0.5 m/s mean current: the centreline swings by tens of metres over 400 m, slowly.
+
+        Args:
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
         """
         return cls(**{**_MEANDER, **overrides})
 
@@ -122,12 +133,29 @@ class MeanderingFlowConfig:
 
         Corner perturbations of 0.14 m/s with a 25 s integral time scale: the plume's location
         and shape change within the time the vehicle crosses it.
+
+        Args:
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
         """
         return cls(**{**_DYNAMIC, **overrides})
 
     @classmethod
     def preset(cls, name: str, **overrides) -> "MeanderingFlowConfig":
-        """The preset called ``name`` (``'meander'`` or ``'dynamic'``)."""
+        """A preset by name.
+
+        Args:
+            name: ``'meander'`` or ``'dynamic'``.
+            **overrides: fields to set in place of the preset's.
+
+        Returns:
+            The config.
+
+        Raises:
+            ConfigError: an unknown preset.
+        """
         check_choice(cls.__name__, "preset", name, ("meander", "dynamic"))
         return getattr(cls, name)(**overrides)
 
@@ -187,7 +215,7 @@ class PlumeConfig:
     then that radius) and renormalised, so that each still carries the particle's mass."""
     vertical_boundary: str = "absorb"
     """What the surface and the seabed do to a particle that crosses them: ``'absorb'`` removes
-    it (the issue's rule: particles that leave the domain are removed), ``'reflect'`` mirrors it
+    it (particles that leave the domain are removed), ``'reflect'`` mirrors it
     back (tracer conserved)."""
     buoyancy_flux_m4ps3: float = 0.0
     """Source buoyancy flux F0 = g' w b^2 pi (m^4/s^3) of a buoyant (hydrothermal) source; 0 turns the rise off."""
@@ -205,6 +233,11 @@ class PlumeConfig:
     millisecond). The result is the same either way."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_vector(self, "source", self.source, 3)
         check_nonnegative(self, "source_diameter", self.source_diameter)
         check_positive(self, "release_rate", self.release_rate)

@@ -7,19 +7,15 @@ work (the "flat-earth" or local equirectangular projection): about an origin (lo
 
 east and north in metres, where N and M are the WGS84 ellipsoid's prime-vertical and meridional
 radii of curvature at the origin. x depends on longitude only and y on latitude only, so a
-regular longitude / latitude grid stays a regular grid in metres (the gridded fields
-interpolate it as they are), and the grid's eastward / northward velocities are the x / y
-velocities everywhere.
+regular longitude / latitude grid stays a regular grid in metres, and the grid's eastward /
+northward velocities are the x / y velocities.
 
 Its error grows with the distance from the origin: the east-west scale is exact on the origin's
-latitude only (at latitude lat it is off by N(lat0) cos(lat0) / (N(lat) cos(lat)) - 1, about
-tan(lat0) times the latitude difference in radians), and meridians converge where the plane's
-north lines do not. :meth:`TangentPlane.error_m` measures it: for each point, the distance
-between its projected position and its true position, the point at its geodesic distance and
-azimuth from the origin on the ellipsoid (:func:`geodesic_inverse`, Vincenty 1975). At 45 deg N it is
-0.57 m at 2.5 km from the origin, 2.3 m at 5 km and 9.1 m at 10 km (the largest over all
-azimuths; it grows as d^2 tan(lat0) / R);
-the ocean-model reader states it at the edges of the area it reads.
+latitude only, and meridians converge where the plane's north lines do not.
+:meth:`TangentPlane.error_m` measures it: the distance between a point's projected position and
+its true one, at its geodesic distance and azimuth from the origin (:func:`geodesic_inverse`,
+Vincenty 1975). At 45 deg N it is 0.57 m at 2.5 km, 2.3 m at 5 km and 9.1 m at 10 km (the
+largest over all azimuths; it grows as d^2 tan(lat0) / R).
 """
 
 from __future__ import annotations
@@ -105,8 +101,9 @@ class TangentPlane:
         return f"TangentPlane(lon0={self.lon0!r}, lat0={self.lat0!r})"
 
 
-def geodesic_inverse(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float,
-                     tol: float = 1e-12, max_iter: int = 200) -> tuple[float, float]:  # fmt: skip
+def geodesic_inverse(
+    lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float, tol: float = 1e-12, max_iter: int = 200
+) -> tuple[float, float]:
     """Distance (m) and forward azimuth at point 1 (rad, clockwise from north) of the geodesic
     between two points on WGS84: Vincenty's inverse formula (Vincenty 1975, Survey Review 23).
 
@@ -142,8 +139,19 @@ def geodesic_inverse(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg
     u_sq = cos2_alpha * (a * a - b * b) / (b * b)
     big_a = 1.0 + u_sq / 16384.0 * (4096.0 + u_sq * (-768.0 + u_sq * (320.0 - 175.0 * u_sq)))
     big_b = u_sq / 1024.0 * (256.0 + u_sq * (-128.0 + u_sq * (74.0 - 47.0 * u_sq)))
-    delta_sigma = big_b * sin_sigma * (cos_2sm + big_b / 4.0 * (cos_sigma * (-1.0 + 2.0 * cos_2sm**2)
-                  - big_b / 6.0 * cos_2sm * (-3.0 + 4.0 * sin_sigma**2) * (-3.0 + 4.0 * cos_2sm**2)))  # fmt: skip
+    delta_sigma = (
+        big_b
+        * sin_sigma
+        * (
+            cos_2sm
+            + big_b
+            / 4.0
+            * (
+                cos_sigma * (-1.0 + 2.0 * cos_2sm**2)
+                - big_b / 6.0 * cos_2sm * (-3.0 + 4.0 * sin_sigma**2) * (-3.0 + 4.0 * cos_2sm**2)
+            )
+        )
+    )
     distance = b * big_a * (sigma - delta_sigma)
     azimuth = math.atan2(cos_u2 * math.sin(lam), cos_u1 * sin_u2 - sin_u1 * cos_u2 * math.cos(lam))
     return distance, azimuth % (2.0 * math.pi)

@@ -7,45 +7,20 @@ built-in fields, so every strategy can fly in them::
     from plumesim.fields.gridded import GriddedCurrent, GriddedPlume
     env = tasks.load("straight", plume=GriddedPlume.open("plume.nc"), flow=GriddedCurrent.open("plume.nc"))
 
-The file (NetCDF through xarray, or a Zarr store: a path ending in ``.zarr`` or a folder)
-holds, CF style:
+The file is NetCDF or Zarr, CF style: coordinates ``x``, ``y`` (``z``, ``time`` optional) in
+metres and seconds, a concentration ``c`` in g m-3, a current ``u``, ``v`` (``w``) in m s-1. Its
+names, units and checks are in docs/guide/fields.md, "The file format". A bad file raises
+``ValueError`` naming the variable, before any work. Ocean models' files go through
+:func:`plumesim.fields.ocean.open_ocean_current`.
 
-- coordinates ``x``, ``y`` (required), ``z`` and ``time`` (optional: a field without them is the
-  same at every depth / at every time), found by name, by the CF ``axis`` attribute (X, Y, Z, T) or
-  by ``standard_name`` (projection_x_coordinate, ...); each strictly monotonic, in ``m`` (x, y, z:
-  world metres, z up; ``positive = "down"`` marks a depth axis, which is negated) and ``s``
-  (time: ``s``, ``seconds``, ``minutes``, ``hours``, or ``seconds since ...``, read as offsets);
-- a concentration ``c`` (or ``concentration``, or the ``variable`` named) in ``g m-3`` (also
-  ``kg m-3``, ``mg m-3``: converted to g m-3);
-- a current ``u``, ``v`` and optionally ``w`` (or the CF standard names
-  ``eastward_sea_water_velocity``, ``northward_sea_water_velocity``, ``upward_sea_water_velocity``)
-  in ``m s-1`` (also ``m/s``, ``cm s-1``), on the same grid.
+Sampling is multilinear in x, y, z and linear in time, inside numba
+(:mod:`plumesim.fields._gridded_kernels`, a NumPy reference beside it). Outside the grid a
+concentration is zero and a current holds its edge value. Past the file's last time the last
+frame holds (``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises
+(``"error"``).
 
-A missing coordinate or variable, a missing or wrong ``units``, a NaN or an axis that is not
-monotonic raises ``ValueError`` naming the variable and what is expected, before any work; so do,
-at open, a file xarray cannot read (named), a variable whose declared size passes
-:data:`MAX_GRID_BYTES` (checked before its values are read: a small compressed file can declare
-any shape), a negative concentration, a grid point above the surface (z > 0), and a current
-faster than ``max_speed_mps`` (:data:`MAX_SPEED_MPS` by default).
-
-Files as ocean models write them (Copernicus Marine, HYCOM, regular-grid NEMO: ``longitude`` /
-``latitude`` in degrees, depth positive down, CF dates and calendars, ``uo`` / ``vo``, fill values
-over land) are read by :func:`plumesim.fields.ocean.open_ocean_current`, which
-``GriddedCurrent.open`` calls for them: projected to local metres, masked, selected before loading.
-A grid's horizontal axes may be turned and moved in the world (:class:`PlaneFrame`: the ocean
-reader's ``rotation_deg``, a plume movie's placement, plumesim.fields.movie).
-
-Interpolation: multilinear in x, y, z and linear in time, inside numba
-(:mod:`plumesim._gridded_kernels`, NumPy reference beside it). Out of the grid: a concentration is
-zero beyond the grid's x, y, z extent (no tracer is known there); a current holds its edge value
-(as ``plumesim.flow.FlowGrid`` does). Time: mission time t reads the file at ``start_time_s + t``
-(default the file's first time); past the file's last time the last frame holds
-(``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises (``"error"``).
-Nothing in a file is random: ``reset(rng)`` only restarts the clock.
-
-:func:`export_fields` writes any plume and current (the built-in ones included) to this format by
-sampling them on a grid over a time span; plumesim.mission.scenario_files.export_scenario does it for a scenario's plume
-(so a user can see the format, and the round trip is a test).
+:func:`export_fields` writes any plume and current to this format by sampling them on a grid;
+:func:`plumesim.mission.scenario_files.export_scenario` does it for a scenario's plume.
 """
 
 from __future__ import annotations
@@ -73,8 +48,16 @@ from plumesim.fields._cf import (
 from plumesim.fields._gridded_kernels import interpolate
 from plumesim.fields.protocol import as_points, check_field
 
-__all__ = ["GriddedPlume", "GriddedCurrent", "PlaneFrame", "export_fields", "OUTSIDE_TIME", "ON_LAND", "MAX_GRID_BYTES",
-           "MAX_SPEED_MPS"]  # fmt: skip
+__all__ = [
+    "GriddedPlume",
+    "GriddedCurrent",
+    "PlaneFrame",
+    "export_fields",
+    "OUTSIDE_TIME",
+    "ON_LAND",
+    "MAX_GRID_BYTES",
+    "MAX_SPEED_MPS",
+]
 
 OUTSIDE_TIME = ("hold", "loop", "error")
 ON_LAND = ("error", "still")
@@ -91,6 +74,9 @@ class PlaneFrame:
     Args:
         origin_xy_m: the world position (m) of the grid's point (0, 0).
         rotation_deg: the angle of the grid's x axis from the world's x axis, counter-clockwise (deg).
+
+    Raises:
+        ValueError: an origin that is not two finite numbers, or a rotation that is not finite.
     """
 
     def __init__(self, origin_xy_m=(0.0, 0.0), rotation_deg: float = 0.0):
@@ -106,20 +92,42 @@ class PlaneFrame:
 
     @property
     def identity(self) -> bool:
+        """Whether the grid's axes are the world's (no turn, no shift)."""
         return self.rotation_deg % 360.0 == 0.0 and not self.origin_xy_m.any()
 
     def to_grid(self, points: np.ndarray) -> np.ndarray:
-        """World points (n, 3) as grid points (a copy; z unchanged)."""
+        """World points as grid points.
+
+        Args:
+            points: an ``(n, 3)`` array of world positions (m).
+
+        Returns:
+            A copy in the grid's frame (z unchanged).
+        """
         out = np.array(points, dtype=np.float64)
         out[:, :2] = (out[:, :2] - self.origin_xy_m) @ self._rot  # R^T (p - origin), row-wise
         return out
 
     def to_world(self, xy) -> np.ndarray:
-        """Grid points (n, 2) as world points (n, 2)."""
+        """Grid points as world points.
+
+        Args:
+            xy: an ``(n, 2)`` array of grid positions (m).
+
+        Returns:
+            The ``(n, 2)`` world positions.
+        """
         return np.asarray(xy, dtype=float) @ self._rot.T + self.origin_xy_m
 
     def vectors_to_world(self, vectors: np.ndarray) -> np.ndarray:
-        """Grid-frame vectors (n, 3) in the world frame (the horizontal components rotated)."""
+        """Grid-frame vectors in the world frame.
+
+        Args:
+            vectors: an ``(n, 3)`` array of vectors in the grid's frame.
+
+        Returns:
+            A copy with the horizontal components rotated into the world's frame.
+        """
         out = np.array(vectors, dtype=np.float64)
         out[:, :2] = out[:, :2] @ self._rot.T
         return out
@@ -131,8 +139,23 @@ class PlaneFrame:
 class _Grid:
     """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
 
-    def __init__(self, name: str, data, x, y, z, t, *, outside_zero: bool, outside_time: str, start_time_s,
-                 frame: "PlaneFrame | None" = None, wet=None, on_land: str = "error", where=None):  # fmt: skip
+    def __init__(
+        self,
+        name: str,
+        data,
+        x,
+        y,
+        z,
+        t,
+        *,
+        outside_zero: bool,
+        outside_time: str,
+        start_time_s,
+        frame: "PlaneFrame | None" = None,
+        wet=None,
+        on_land: str = "error",
+        where=None,
+    ):
         if outside_time not in OUTSIDE_TIME:
             raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
         if on_land not in ON_LAND:
@@ -156,8 +179,10 @@ class _Grid:
                     raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
             axes[label] = np.ascontiguousarray(a)
         if axes["z"][-1] > 0:
-            raise ValueError(f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
-                             "<= 0, or a depth axis says positive = 'down' (depths >= 0)")  # fmt: skip
+            raise ValueError(
+                f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
+                "<= 0, or a depth axis says positive = 'down' (depths >= 0)"
+            )
         shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
         if data.shape[1:] != shape:
             raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
@@ -239,11 +264,23 @@ class _GriddedField:
     _grid: _Grid
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Restart the clock at mission time 0 (a file draws nothing)."""
+        """Restart the clock at mission time 0; a file draws nothing.
+
+        Args:
+            rng: unused.
+        """
         self.time = 0.0
 
     def step(self, t: float | None = None, dt: float = 0.0) -> None:
-        """Mission time becomes ``t + dt`` (the host clock at the end of the step)."""
+        """Mission time becomes ``t + dt``, the host's clock at the end of the step.
+
+        Args:
+            t: the host's clock at the start of the step (s); None goes on from the field's own.
+            dt: the step (s).
+
+        Raises:
+            ValueError: ``dt`` is not finite and >= 0.
+        """
         dt = float(dt)
         if not (math.isfinite(dt) and dt >= 0):
             raise ValueError(f"dt = {dt!r}: must be finite and >= 0")
@@ -256,36 +293,94 @@ class _GriddedField:
 
     @property
     def start_time_s(self) -> float:
+        """The file time (s) that mission time 0 reads."""
         return self._grid.start_time_s
 
 
 class GriddedPlume(_GriddedField):
     """A concentration movie ``c[time, z, y, x]`` (g m-3) as a plume field (see the module docstring).
 
-    ``z`` and ``t`` may be None (one level / one frame: the same at every depth / time); ``c`` may
-    then have fewer dimensions, in the order (time, z, y, x) of those given. ``frame`` places the
-    grid's x, y axes in the world (a :class:`PlaneFrame`; default: they are the world's).
+    Args:
+        c: the concentrations, ``(time, z, y, x)``; with ``z`` or ``t`` None, fewer dimensions, in
+            that order.
+        x: the x nodes (m), strictly monotonic.
+        y: the y nodes (m), strictly monotonic.
+        z: the z nodes (m, up, <= 0); None: the same at every depth.
+        t: the frame times (s); None: one frame, the same at every time.
+        start_time_s: the file time mission time 0 reads (s); None for the first frame's.
+        outside_time: past the last frame, ``'hold'`` it, ``'loop'`` the movie, or ``'error'``.
+        name: the field's name in errors.
+        frame: where the grid's x, y axes lie in the world (a :class:`PlaneFrame`); None: they are
+            the world's.
+
+    Raises:
+        ValueError: a shape that does not match the axes, an axis that is not finite and strictly
+            monotonic, a value that is not finite, a negative concentration, a node above the
+            surface, an unknown ``outside_time``.
     """
 
-    def __init__(self, c, x, y, z=None, t=None, *, start_time_s: float | None = None, outside_time: str = "hold",
-                 name: str = "c", frame: PlaneFrame | None = None):  # fmt: skip
+    def __init__(
+        self,
+        c,
+        x,
+        y,
+        z=None,
+        t=None,
+        *,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        name: str = "c",
+        frame: PlaneFrame | None = None,
+    ):
         c = np.asarray(c)
         c = c.astype(np.float32 if c.dtype == np.float32 else np.float64, copy=False)
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         if c.size != math.prod(shape):
             raise ValueError(f"{name}: c has shape {c.shape}: expected {shape} (time, z, y, x)")
-        self._grid = _Grid(name, c.reshape(1, *shape), x, y, z, t, outside_zero=True, outside_time=outside_time,
-                           start_time_s=start_time_s, frame=frame)  # fmt: skip
+        self._grid = _Grid(
+            name,
+            c.reshape(1, *shape),
+            x,
+            y,
+            z,
+            t,
+            outside_zero=True,
+            outside_time=outside_time,
+            start_time_s=start_time_s,
+            frame=frame,
+        )
         if self._grid.data.min() < 0:
-            raise ValueError(f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
-                             f"{self._grid.data.min():g} g m-3): a concentration is >= 0")  # fmt: skip
+            raise ValueError(
+                f"{name}: {int((self._grid.data < 0).sum())} concentration(s) are negative (down to "
+                f"{self._grid.data.min():g} g m-3): a concentration is >= 0"
+            )
         self.time = 0.0
 
     @classmethod
-    def open(cls, path, *, variable: str | None = None, engine: str | None = None, start_time_s: float | None = None,
-             outside_time: str = "hold") -> "GriddedPlume":  # fmt: skip
-        """Read the concentration of a NetCDF file or Zarr store (module docstring); ``variable``
-        names it (default ``c`` or ``concentration``)."""
+    def open(
+        cls,
+        path,
+        *,
+        variable: str | None = None,
+        engine: str | None = None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+    ) -> "GriddedPlume":
+        """Read the concentration of a NetCDF file or Zarr store (docs/guide/fields.md, "The file format").
+
+        Args:
+            path: the file or store.
+            variable: the concentration's variable; None for ``c`` or ``concentration``.
+            engine: xarray's engine; None lets xarray choose.
+            start_time_s: as for the class.
+            outside_time: as for the class.
+
+        Returns:
+            The plume.
+
+        Raises:
+            ValueError: no concentration variable, or a file that does not hold the format.
+        """
         with open_dataset(path, engine) as ds:
             name = variable if variable is not None else next((n for n in ("c", "concentration") if n in ds.data_vars), None)
             if name is None or name not in ds.data_vars:
@@ -294,14 +389,32 @@ class GriddedPlume(_GriddedField):
                     "pass variable=NAME, its units g m-3 (or kg m-3, mg m-3)"
                 )
             values, coords = read_variable(ds, name, CONCENTRATION, "g m-3 (or kg m-3, mg m-3)")
-        return cls(values, coords["x"], coords["y"], coords["z"], coords["time"], start_time_s=start_time_s,
-                   outside_time=outside_time, name=f"{path}:{name}")  # fmt: skip
+        return cls(
+            values,
+            coords["x"],
+            coords["y"],
+            coords["z"],
+            coords["time"],
+            start_time_s=start_time_s,
+            outside_time=outside_time,
+            name=f"{path}:{name}",
+        )
 
     def sample(self, points) -> np.ndarray:
-        """Concentration (g m-3) at ``points`` at the current mission time; zero outside the grid.
+        """The concentration at points at the current mission time; zero outside the grid.
 
         A point value: the plume has no ``concentration(points, radius)``, so a sensor's
-        ``SensorConfig.sensing_radius_m`` does not apply (the grid's resolution is the averaging)."""
+        ``SensorConfig.sensing_radius_m`` does not apply (the grid's resolution is the averaging).
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n,)`` concentrations (g m-3).
+
+        Raises:
+            ValueError: a point that is not finite, or a time outside the file with ``'error'``.
+        """
         return self._grid.at(points, self.time)[:, 0]
 
     def __repr__(self) -> str:
@@ -311,16 +424,52 @@ class GriddedPlume(_GriddedField):
 class GriddedCurrent(_GriddedField):
     """A current ``u, v[, w][time, z, y, x]`` (m s-1) as a flow field (see the module docstring).
 
-    ``frame`` places the grid's x, y axes (and its u, v) in the world (a :class:`PlaneFrame`).
-    ``wet`` (booleans broadcast to (time, z, y, x)) marks the nodes in water: the others (land,
-    below the seabed) take no part, and a point whose cell has less than half of its weight on wet
-    nodes is on land: sampling it raises ``ValueError`` (``on_land="error"``, naming the point,
-    and ``where(point)`` if given) or gives still water (``"still"``).
+    Args:
+        u: the eastward (grid x) velocity, ``(time, z, y, x)`` (m s-1); with ``z`` or ``t`` None,
+            fewer dimensions, in that order.
+        v: the northward (grid y) velocity, the same shape.
+        x: the x nodes (m), strictly monotonic.
+        y: the y nodes (m), strictly monotonic.
+        z: the z nodes (m, up, <= 0); None: the same at every depth.
+        t: the frame times (s); None: one frame.
+        w: the upward velocity; None for 0.
+        start_time_s: the file time mission time 0 reads (s); None for the first frame's.
+        outside_time: past the last frame, ``'hold'`` it, ``'loop'`` the movie, or ``'error'``.
+        name: the field's name in errors.
+        frame: where the grid's x, y axes (and its u, v) lie in the world (a :class:`PlaneFrame`).
+        wet: booleans broadcast to (time, z, y, x), marking the nodes in water; the others (land,
+            below the seabed) take no part. None: every node is wet.
+        on_land: for a point whose cell has less than half of its weight on wet nodes,
+            ``'error'`` raises ``ValueError`` naming the point; ``'still'`` gives still water.
+        where: ``where(point) -> str``, named in the error of a point on land (its longitude and
+            latitude).
+        max_speed_mps: the fastest current allowed (m s-1).
+
+    Raises:
+        ValueError: a shape that does not match the axes, an axis that is not finite and strictly
+            monotonic, a value that is not finite (on a wet node), every node dry, a current
+            faster than ``max_speed_mps``, an unknown ``outside_time`` or ``on_land``.
     """
 
-    def __init__(self, u, v, x, y, z=None, t=None, *, w=None, start_time_s: float | None = None,
-                 outside_time: str = "hold", name: str = "u,v,w", frame: PlaneFrame | None = None, wet=None,
-                 on_land: str = "error", where=None, max_speed_mps: float = MAX_SPEED_MPS):  # fmt: skip
+    def __init__(
+        self,
+        u,
+        v,
+        x,
+        y,
+        z=None,
+        t=None,
+        *,
+        w=None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        name: str = "u,v,w",
+        frame: PlaneFrame | None = None,
+        wet=None,
+        on_land: str = "error",
+        where=None,
+        max_speed_mps: float = MAX_SPEED_MPS,
+    ):
         shape = tuple(1 if a is None else len(np.atleast_1d(a)) for a in (t, z, y, x))
         comps = []
         for label, comp in (("u", u), ("v", v), ("w", w)):
@@ -328,25 +477,66 @@ class GriddedCurrent(_GriddedField):
             if arr.size != math.prod(shape):
                 raise ValueError(f"{name}: {label} has shape {arr.shape}: expected {shape} (time, z, y, x)")
             comps.append(arr.reshape(shape))
-        self._grid = _Grid(name, np.stack(comps), x, y, z, t, outside_zero=False, outside_time=outside_time,
-                           start_time_s=start_time_s, frame=frame, wet=wet, on_land=on_land, where=where)  # fmt: skip
+        self._grid = _Grid(
+            name,
+            np.stack(comps),
+            x,
+            y,
+            z,
+            t,
+            outside_zero=False,
+            outside_time=outside_time,
+            start_time_s=start_time_s,
+            frame=frame,
+            wet=wet,
+            on_land=on_land,
+            where=where,
+        )
         speed = float(np.sqrt((self._grid.data[:3].astype(np.float64) ** 2).sum(axis=0)).max())  # u, v, w (0 on dry nodes)
         if not speed <= max_speed_mps:
-            raise ValueError(f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
-                             "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)")  # fmt: skip
+            raise ValueError(
+                f"{name}: a current of {speed:g} m/s: must be at most max_speed_mps = {max_speed_mps:g} m/s "
+                "(the tasks' max_current_mps; pass a larger max_speed_mps for a faster current)"
+            )
         self.time = 0.0
         self.geo = None
 
     @classmethod
-    def open(cls, path, *, engine: str | None = None, start_time_s: float | None = None, outside_time: str = "hold",
-             names: dict | None = None, max_speed_mps: float = MAX_SPEED_MPS, **geographic) -> "GriddedCurrent":  # fmt: skip
-        """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names; ``names`` maps
-        ``'u'``/``'v'``/``'w'`` to other variable names) from a NetCDF file or Zarr store.
+    def open(
+        cls,
+        path,
+        *,
+        engine: str | None = None,
+        start_time_s: float | None = None,
+        outside_time: str = "hold",
+        names: dict | None = None,
+        max_speed_mps: float = MAX_SPEED_MPS,
+        **geographic,
+    ) -> "GriddedCurrent":
+        """Read ``u``, ``v`` and, if there, ``w`` (or their CF standard names) from a NetCDF file or Zarr store.
 
         A file on longitude / latitude (an ocean model's, as downloaded) is read by
-        :func:`plumesim.fields.ocean.open_ocean_current`, with the keywords ``geographic`` (``origin``,
-        ``rotation_deg``, ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``): the
-        current's :attr:`geo` then says what was read and the projection's error.
+        :func:`plumesim.fields.ocean.open_ocean_current`; the current's :attr:`geo` then says what
+        was read and the projection's error.
+
+        Args:
+            path: the file or store.
+            engine: xarray's engine; None lets xarray choose.
+            start_time_s: as for the class (not for a longitude / latitude file, which starts at a
+                date: ``start``).
+            outside_time: as for the class.
+            names: maps ``'u'``, ``'v'``, ``'w'`` to other variable names.
+            max_speed_mps: as for the class.
+            **geographic: for a longitude / latitude file, the keywords of
+                :func:`plumesim.fields.ocean.open_ocean_current` (``origin``, ``rotation_deg``,
+                ``area``, ``depth_range_m``, ``time_window``, ``start``, ``on_land``).
+
+        Returns:
+            The current.
+
+        Raises:
+            ValueError: a missing component, components on different grids, a file that does not
+                hold the format, or geographic keywords for a file in metres.
         """
         from plumesim.fields import ocean
 
@@ -377,12 +567,33 @@ class GriddedCurrent(_GriddedField):
                 if coords is not None and not all(same(c[a], coords[a]) for a in c):
                     raise ValueError(f"{path}: {name} is not on the grid of the other current components")
                 found[comp], coords = values, c
-        return cls(found["u"], found["v"], coords["x"], coords["y"], coords["z"], coords["time"], w=found.get("w"),
-                   start_time_s=start_time_s, outside_time=outside_time, name=f"{path}:{','.join(found)}",
-                   max_speed_mps=max_speed_mps)  # fmt: skip
+        return cls(
+            found["u"],
+            found["v"],
+            coords["x"],
+            coords["y"],
+            coords["z"],
+            coords["time"],
+            w=found.get("w"),
+            start_time_s=start_time_s,
+            outside_time=outside_time,
+            name=f"{path}:{','.join(found)}",
+            max_speed_mps=max_speed_mps,
+        )
 
     def sample(self, points) -> np.ndarray:
-        """Velocity (m s-1, world frame) at ``points`` at the current mission time; the edge value outside the grid."""
+        """The current at points at the current mission time; the edge value outside the grid.
+
+        Args:
+            points: an ``(n, 3)`` array or one point of world positions (m).
+
+        Returns:
+            ``(n, 3)`` velocities (m s-1, world frame).
+
+        Raises:
+            ValueError: a point that is not finite or on land (``on_land='error'``), or a time
+                outside the file with ``'error'``.
+        """
         values = self._grid.at(points, self.time)
         return values if self._grid.frame is None else self._grid.frame.vectors_to_world(values)
 
@@ -391,13 +602,34 @@ class GriddedCurrent(_GriddedField):
 
 
 # ----------------------------------------------------------------------------- writing files
-def export_fields(path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32,
-                  attrs: dict | None = None) -> Path:  # fmt: skip
-    """Sample ``plume`` (``sample(points)``, g m-3) and ``flow`` (m s-1; default ``plume.flow``) on
-    the grid ``x`` x ``y`` x ``z`` (m) at ``times_s`` (s, increasing; the first is now), stepping
-    them in between in steps of at most ``step_s``, and write them in the format of this module:
-    NetCDF (``.nc``) or Zarr (``.zarr``), atomically. ``dtype`` is the stored type (float32 keeps
-    files small; float64 keeps every bit). The fields are advanced: pass ones you no longer need."""
+def export_fields(
+    path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32, attrs: dict | None = None
+) -> Path:
+    """Sample a plume and a current on a grid over time, and write them in this module's format.
+
+    The fields are stepped between the times, so they are advanced: pass ones you no longer need.
+    The file is written atomically.
+
+    Args:
+        path: the NetCDF file (``.nc``) or Zarr store (``.zarr``) to write.
+        plume: the plume (its ``sample(points)``, g m-3).
+        flow: the current (m s-1); None for ``plume.flow``.
+        x: the grid's x nodes (m), strictly increasing.
+        y: the grid's y nodes (m), strictly increasing.
+        z: the grid's z nodes (m, up), strictly increasing.
+        times_s: the frame times (s), strictly increasing; the first is now.
+        step_s: the fields' largest step between frames (s).
+        dtype: the stored type (float32 keeps files small; float64 keeps every bit).
+        attrs: the file's attributes.
+
+    Returns:
+        The path written.
+
+    Raises:
+        ValueError: no current, an axis that is not finite and strictly increasing, a bad step or
+            a path that does not end in ``.nc`` or ``.zarr``.
+        TypeError: a plume or current that is not a field.
+    """
     xr = xarray()
     flow = getattr(plume, "flow", None) if flow is None else flow
     if flow is None:

@@ -1,39 +1,23 @@
 """Recorded plume movies: 2-D concentration frames (PLIF, DNS slices, smoke videos) as a plume field.
 
 The odour-navigation community's datasets are movies in pixels: planar laser-induced fluorescence
-of a jet in a flume (the Crimaldi lab's, as plume-nav-sim reads them: an HDF5 dataset of
-``(frames, height, width)`` normalised intensities, the frame rate in
-``Attributes/imagingParameters/frameRate``), slices of direct numerical simulations, smoke
-videos. :func:`open_movie` reads one into a :class:`plumesim.fields.gridded.GriddedPlume`, a
-horizontal slice of concentration that every strategy can fly in (``tasks.load(task, plume=movie)``):
+of a jet in a flume (the Crimaldi lab's HDF5 layout, as plume-nav-sim reads it), slices of direct
+numerical simulations, smoke videos. :func:`open_movie` reads one into a
+:class:`plumesim.fields.gridded.GriddedPlume`, a horizontal slice of concentration that every
+strategy can fly in (``tasks.load(task, plume=movie)``):
 
-- **Frames**: an HDF5 file (``dataset`` names the 3-D dataset; default the file's only one;
-  ``axes`` its order, ``"tyx"`` by default), an image sequence (a folder of PNG / TIFF / JPEG
-  frames in name order, or a glob pattern), or a video file (MP4, AVI, ... through imageio's
-  ffmpeg). Integer pixels are divided by their type's largest value; colour frames become luma
-  (Rec. 601). ``frames=(first, stop)`` and ``every`` pick the frames read.
-- **Pixels to the world**: a pixel (column c, row r; row 0 at the top of the picture, as it is
-  seen, unless ``rows_up``) lies ``pixel_size_m * scale`` metres per pixel from the movie's
-  source pixel ``source_px = (c0, r0)``: movie coordinates u = (c - c0) s to the right and
-  v = (r0 - r) s up, placed in the world at ``world = source_xy_m + R(rotation_deg) (u, v)``
-  (rotation counter-clockwise). ``scale`` makes a flume's centimetres a sea's hundreds of metres.
-- **Time**: frame k is at ``k / frame_rate_hz * time_scale`` seconds of mission time (a scaled
-  plume keeps its shape with ``time_scale``: its speeds become ``scale / time_scale`` times the
-  movie's); between frames the concentration is linear in time; past the last frame the movie
-  ``'loop'``s (the default: the last frame is followed by the first), ``'hold'``s it, or raises
-  (``'error'``).
-- **Concentration**: ``c = concentration_scale_gpm3 * max(intensity - background, 0)`` (g m-3).
-  By default the scale makes the intensity ``detection_level`` (above the background) read as
-  ``threshold_gpm3``, the sensor's detection threshold (``SensorConfig.threshold_gpm3`` of the
-  task's scenario): a movie's camera noise floor sets the background, and a detection level a few
-  times above it is the edge of the plume a strategy can follow. :attr:`MovieInfo.detected_fraction`
-  says how much of the movie (pixels x frames) a sensor would detect.
-- **Depth**: the slice is the same at every depth (a vehicle holds its depth), or only within
-  ``thickness_m`` of ``depth_m`` (zero above and below).
+- frames from an HDF5 dataset, an image sequence or a video file; integer pixels are scaled to
+  [0, 1] and colour frames become luma (Rec. 601);
+- pixel (c, r) lies ``pixel_size_m * scale`` metres a pixel from the source pixel ``source_px``,
+  placed at ``source_xy_m`` and turned by ``rotation_deg``;
+- frame k is at ``k / frame_rate_hz * time_scale`` s, linear between frames; past the last frame
+  the movie loops, holds or raises (``outside_time``);
+- ``c = concentration_scale_gpm3 * max(intensity - background, 0)`` (g m-3); by default an
+  intensity ``detection_level`` above the background reads the sensor's threshold;
+- the slice is the same at every depth, or only within ``thickness_m`` of ``depth_m``.
 
-A point value, as every gridded plume (a sensor's sensing radius does not apply); zero outside
-the movie's frame. Everything is checked before the frames are read: ``ValueError`` naming the
-argument, the file's layout or what is missing.
+A point value; zero outside the frame. Everything is checked before the frames are read: ``ValueError`` naming the argument, the file's layout or what is missing.
+docs/guide/plume_movies.md, "The mapping, the scale and the threshold", gives the mapping in full.
 """
 
 from __future__ import annotations
@@ -76,6 +60,11 @@ class MovieInfo:
     """The frame's width and height in the world (m)."""
 
     def describe(self) -> str:
+        """What was read, in one line.
+
+        Returns:
+            The line.
+        """
         w, h = self.extent_m
         return (
             f"{self.source}: {self.frames} frames of {self.width_px} x {self.height_px} px at {self.frame_rate_hz:g} Hz; "
@@ -179,8 +168,26 @@ def _video(path: Path, first: int, stop, every: int):
 
 
 def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(0, None), every: int = 1):
-    """The frames of a movie as float32 intensities ``(t, rows, columns)``, its frame rate (Hz, or None
-    where the file does not say) and its name: see the module docstring for the formats."""
+    """Read the frames of a movie.
+
+    Integer pixels are divided by their type's largest value; colour frames become luma (Rec. 601).
+
+    Args:
+        path: an HDF5 file, a video (through imageio's ffmpeg), or a folder (or glob pattern) of
+            PNG / TIFF / JPEG frames in name order.
+        dataset: an HDF5 file's 3-D dataset; None for the file's only one.
+        axes: the dataset's axis order, the letters t, y, x.
+        frames: ``(first, stop)``; stop None for the last.
+        every: read every k-th frame.
+
+    Returns:
+        ``(frames, rate, name)``: float32 intensities ``(t, rows, columns)``, the frame rate (Hz;
+        None where the file does not say) and the movie's name.
+
+    Raises:
+        ValueError: a bad argument, an unknown format or a frame that is not finite.
+        FileNotFoundError: no such file.
+    """
     if sorted(axes) != ["t", "x", "y"]:
         raise ValueError(f"axes = {axes!r}: must order the letters t, y, x (e.g. 'tyx', 'yxt')")
     try:
@@ -200,8 +207,10 @@ def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         raw, rate, name = _video(p, first, stop, int(every))
     else:
-        raise ValueError(f"{p}: a movie is an HDF5 file ({', '.join(HDF5_SUFFIXES)}), a video ({', '.join(VIDEO_SUFFIXES)}) "
-                         "or a folder of frames")  # fmt: skip
+        raise ValueError(
+            f"{p}: a movie is an HDF5 file ({', '.join(HDF5_SUFFIXES)}), a video ({', '.join(VIDEO_SUFFIXES)}) "
+            "or a folder of frames"
+        )
     frames_out = _normalise(np.asarray(raw))
     if frames_out.ndim != 3 or min(frames_out.shape) < 1:
         raise ValueError(f"{name}: frames of shape {frames_out.shape}: expected (t, rows, columns)")
@@ -210,13 +219,32 @@ def read_frames(path, *, dataset: str | None = None, axes: str = "tyx", frames=(
     return frames_out, rate, name
 
 
-def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_hz: float | None = None,
-               rotation_deg: float = 0.0, scale: float = 1.0, time_scale: float = 1.0, rows_up: bool = False,
-               threshold_gpm3: float = 1e-3, detection_level: float = 0.05, concentration_scale_gpm3: float | None = None,
-               background: float = 0.0, outside_time: str = "loop", depth_m: float | None = None,
-               thickness_m: float | None = None, dataset: str | None = None, axes: str = "tyx", frames=(0, None),
-               every: int = 1):  # fmt: skip
-    """A plume movie as a :class:`~plumesim.fields.gridded.GriddedPlume` (module docstring).
+def open_movie(
+    path,
+    *,
+    pixel_size_m: float,
+    source_px,
+    source_xy_m,
+    frame_rate_hz: float | None = None,
+    rotation_deg: float = 0.0,
+    scale: float = 1.0,
+    time_scale: float = 1.0,
+    rows_up: bool = False,
+    threshold_gpm3: float = 1e-3,
+    detection_level: float = 0.05,
+    concentration_scale_gpm3: float | None = None,
+    background: float = 0.0,
+    outside_time: str = "loop",
+    depth_m: float | None = None,
+    thickness_m: float | None = None,
+    dataset: str | None = None,
+    axes: str = "tyx",
+    frames=(0, None),
+    every: int = 1,
+):
+    """Read a plume movie as a :class:`~plumesim.fields.gridded.GriddedPlume`.
+
+    docs/guide/plume_movies.md, "The mapping, the scale and the threshold", gives the mapping.
 
     Args:
         path: an HDF5 file, a video, a folder (or glob) of frames.
@@ -234,8 +262,12 @@ def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_
         concentration_scale_gpm3: g m-3 per unit of intensity above the background; overrides the detection level.
         background: the intensity of no tracer (the camera's floor), subtracted.
         outside_time: past the last frame: 'loop', 'hold' or 'error'.
-        depth_m, thickness_m: the slice holds only within ``thickness_m / 2`` of ``depth_m`` (both or neither).
-        dataset, axes, frames, every: which frames to read (:func:`read_frames`).
+        depth_m: the depth of the layer the slice holds in (m); None (with ``thickness_m``): every depth.
+        thickness_m: the layer's thickness (m): the slice holds within ``thickness_m / 2`` of ``depth_m``.
+        dataset: an HDF5 file's 3-D dataset (:func:`read_frames`).
+        axes: an HDF5 dataset's axis order (:func:`read_frames`).
+        frames: ``(first, stop)``, the frames read (:func:`read_frames`).
+        every: read every k-th frame (:func:`read_frames`).
 
     Returns:
         The plume, with :attr:`movie` (a :class:`MovieInfo`).
@@ -292,8 +324,16 @@ def open_movie(path, *, pixel_size_m: float, source_px, source_xy_m, frame_rate_
         c = np.repeat(c[:, None], 2, axis=1)
     plume = GriddedPlume(c if t is not None else c[0], u, v, z, t, outside_time=outside_time, name=name, frame=frame)
     plume.movie = MovieInfo(
-        source=name, frames=nt, height_px=rows, width_px=cols, frame_rate_hz=float(frame_rate_hz), metres_per_pixel=step,
-        seconds_per_frame=time_scale / frame_rate_hz, concentration_scale_gpm3=float(concentration_scale_gpm3),
-        background=float(background), detected_fraction=detected, extent_m=(cols * step, rows * step),
-    )  # fmt: skip
+        source=name,
+        frames=nt,
+        height_px=rows,
+        width_px=cols,
+        frame_rate_hz=float(frame_rate_hz),
+        metres_per_pixel=step,
+        seconds_per_frame=time_scale / frame_rate_hz,
+        concentration_scale_gpm3=float(concentration_scale_gpm3),
+        background=float(background),
+        detected_fraction=detected,
+        extent_m=(cols * step, rows * step),
+    )
     return plume

@@ -4,40 +4,19 @@ Copernicus Marine, HYCOM, NEMO and most other ocean models write their currents 
 regular longitude / latitude grid. :func:`open_ocean_current` (``GriddedCurrent.open`` calls it
 for such a file) reads one into a :class:`plumesim.fields.gridded.GriddedCurrent`:
 
-- **Variables**: the eastward / northward (and, if there, upward) velocities, found by CF
-  ``standard_name`` (``eastward_sea_water_velocity``, ``sea_water_x_velocity``, ...) or by the
-  usual names (:data:`NAMES`: ``uo`` / ``vo`` / ``wo`` of Copernicus Marine and NEMO, ``water_u`` /
-  ``water_v`` of HYCOM, ``u`` / ``v``, ...); ``names`` picks others. Units m s-1 (or cm s-1).
-- **Coordinates**: longitude (``degrees_east``; -180-180 or 0-360, a selection may cross the
-  seam), latitude (``degrees_north``), depth (m, ``positive = "down"``, the CF default for
-  ``standard_name = "depth"``: z = -depth; a height axis with ``positive = "up"`` is read as
-  it is) and time, each found by name, CF ``standard_name``, ``axis`` or units. A curvilinear
-  grid (2-D longitude / latitude, as NEMO's ``nav_lon`` or ROMS's ``lon_rho``) is refused with
-  what to do (regrid it to a regular grid first).
-- **Projection**: to the local tangent plane about ``origin`` (lon, lat; default the grid's
-  centre) on WGS84 (plumesim.fields.geodesy.TangentPlane): world x east and y north of the
-  origin, or turned by ``rotation_deg`` (the world's x axis that many degrees counter-clockwise
-  from east); velocities are turned with it. The projection's error at the edges of the area
-  read is measured and stated (:attr:`OceanGrid.projection_error_m`).
-- **Time**: decoded by xarray (CF units "days / hours / seconds since <date>" and the calendar:
-  standard, gregorian, proleptic_gregorian, noleap / 365_day, all_leap, 360_day, julian, through
-  cftime where numpy's dates cannot hold them); mission time 0 is ``start`` (a date; default the
-  first time read), and the file's frames are seconds from it.
-- **Fill values and land**: xarray's CF decoding turns ``_FillValue`` / ``missing_value`` into
-  NaN (and unpacks ``scale_factor`` / ``add_offset``); a node where a component is NaN is dry
-  (land, or below the seabed at depth). The current at a point is the multilinear interpolation
-  over its cell's wet nodes (their weights renormalised); a point whose cell has less than half
-  its weight on wet nodes is on land, and sampling it raises ``ValueError`` naming the point,
-  its longitude and latitude (``on_land="still"`` gives still water there instead, for a
-  plume's particles: a vehicle's current should keep the error).
-- **Before loading**: ``area`` (world metres, the mission's area with a margin), ``depth_range_m``
-  and ``time_window`` (two dates) select the nodes that cover them, plus one node beyond each
-  side so that the interpolation is defined up to their edges; only those are read from the
-  file (xarray reads lazily: a remote dataset opened lazily, e.g. by the Copernicus Marine
-  toolbox, and passed here as an ``xarray.Dataset``, downloads only them).
+- the velocities by CF ``standard_name`` or by the usual names (:data:`NAMES`);
+- longitude, latitude, depth (z = -depth) and time by name, ``standard_name``, ``axis`` or
+  units; a curvilinear grid is refused with what to do;
+- projected to the local tangent plane about ``origin`` on WGS84
+  (:class:`plumesim.fields.geodesy.TangentPlane`), turned by ``rotation_deg``, its error stated
+  (:attr:`OceanGrid.projection_error_m`);
+- times decoded in the file's calendar; mission time 0 is ``start``;
+- a node where a component is NaN is dry; a point whose cell has less than half its weight on
+  wet nodes is on land, and sampling it raises ``ValueError`` (``on_land="still"``: still water);
+- ``area``, ``depth_range_m`` and ``time_window`` select the nodes read.
 
-Everything is checked before the values are read: a missing variable or coordinate, wrong
-units, an area or time window outside the file, an all-land selection: ``ValueError`` naming it.
+Everything is checked before the values are read, with a ``ValueError`` naming what is wrong.
+docs/guide/ocean_currents.md walks through a mission in such a file, and says what is read and how.
 """
 
 from __future__ import annotations
@@ -99,17 +78,24 @@ class OceanGrid:
     """The fraction of the nodes read that are dry (land, or below the seabed)."""
 
     def describe(self) -> str:
+        """What was read and the projection, in four lines.
+
+        Returns:
+            The lines.
+        """
         t0, t1 = self.times[0], self.times[-1]
-        return "\n".join([
-            f"{self.source}: {', '.join(self.variables)} on {self.shape[3]} x {self.shape[2]} x {self.shape[1]} nodes "
-            f"(lon x lat x depth) x {self.shape[0]} frames ({t0} to {t1}, calendar {self.calendar}); "
-            f"{100 * self.dry_fraction:.1f} % of them dry",
-            f"longitude {self.lon_range_deg[0]:.4f} to {self.lon_range_deg[1]:.4f}, latitude {self.lat_range_deg[0]:.4f} "
-            f"to {self.lat_range_deg[1]:.4f}, depth {self.depth_range_m[0]:g} to {self.depth_range_m[1]:g} m",
-            f"projection: {self.plane.describe()}, world x axis {self.rotation_deg:g} deg from east; "
-            f"its error at the edges of the area read: {self.projection_error_m:.2f} m",
-            f"mission time 0 = {_iso(self.start)}",
-        ])  # fmt: skip
+        return "\n".join(
+            [
+                f"{self.source}: {', '.join(self.variables)} on {self.shape[3]} x {self.shape[2]} x {self.shape[1]} nodes "
+                f"(lon x lat x depth) x {self.shape[0]} frames ({t0} to {t1}, calendar {self.calendar}); "
+                f"{100 * self.dry_fraction:.1f} % of them dry",
+                f"longitude {self.lon_range_deg[0]:.4f} to {self.lon_range_deg[1]:.4f}, latitude {self.lat_range_deg[0]:.4f} "
+                f"to {self.lat_range_deg[1]:.4f}, depth {self.depth_range_m[0]:g} to {self.depth_range_m[1]:g} m",
+                f"projection: {self.plane.describe()}, world x axis {self.rotation_deg:g} deg from east; "
+                f"its error at the edges of the area read: {self.projection_error_m:.2f} m",
+                f"mission time 0 = {_iso(self.start)}",
+            ]
+        )
 
 
 def _coord_kind(ds, dim: str) -> str | None:
@@ -132,7 +118,14 @@ def _coord_kind(ds, dim: str) -> str | None:
 
 
 def is_geographic(ds) -> bool:
-    """True when some data variable of ``ds`` has a longitude or latitude dimension or coordinate."""
+    """Whether a dataset is on longitude / latitude.
+
+    Args:
+        ds: an ``xarray.Dataset``.
+
+    Returns:
+        True when some data variable has a longitude or latitude dimension or coordinate.
+    """
     for var in ds.data_vars.values():
         if any(_coord_kind(ds, d) in ("lon", "lat") for d in var.dims):
             return True
@@ -224,8 +217,7 @@ def _as_time(value, like, calendar: str, label: str):
         raise ValueError(f"{label} = {value!r}: must be a date, e.g. '2024-03-01' or '2024-03-01T06:00:00'")
     y, mo, d, h, mi, sec = (float(g) if g else 0.0 for g in m.groups())
     try:
-        return cftime.datetime(int(y), int(mo), int(d), int(h), int(mi), int(sec),
-                               int(round((sec % 1) * 1e6)), calendar=calendar)  # fmt: skip
+        return cftime.datetime(int(y), int(mo), int(d), int(h), int(mi), int(sec), int(round((sec % 1) * 1e6)), calendar=calendar)
     except ValueError as exc:
         raise ValueError(f"{label} = {value!r}: not a date of the {calendar!r} calendar ({exc})") from None
 
@@ -255,10 +247,21 @@ def _calendar(ds, dim: str) -> str:
     return str(cal or "standard")
 
 
-def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=None, depth_range_m=None, time_window=None,
-                       start=None, names: dict | None = None, engine: str | None = None, outside_time: str = "hold",
-                       on_land: str = "error"):  # fmt: skip
-    """A :class:`~plumesim.fields.gridded.GriddedCurrent` of an ocean-model file on longitude / latitude (module docstring).
+def open_ocean_current(
+    path,
+    *,
+    origin=None,
+    rotation_deg: float = 0.0,
+    area=None,
+    depth_range_m=None,
+    time_window=None,
+    start=None,
+    names: dict | None = None,
+    engine: str | None = None,
+    outside_time: str = "hold",
+    on_land: str = "error",
+):
+    """Read an ocean-model file on longitude / latitude into a :class:`~plumesim.fields.gridded.GriddedCurrent`.
 
     Args:
         path: a NetCDF file, a Zarr store, or an ``xarray.Dataset`` (lazy: only the selection is read).
@@ -330,8 +333,12 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
         z, iz = None, None
         if depth_dim is not None:
             c = ds[depth_dim]
-            f = units_factor(f"{source}: coordinate {depth_dim!r}", c.attrs.get("units"), {"m": 1.0, "meter": 1.0, "meters": 1.0,
-                             "metre": 1.0, "metres": 1.0, "km": 1000.0}, "m")  # fmt: skip
+            f = units_factor(
+                f"{source}: coordinate {depth_dim!r}",
+                c.attrs.get("units"),
+                {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0, "km": 1000.0},
+                "m",
+            )
             positive = str(c.attrs.get("positive", "down")).lower()
             if positive not in ("up", "down"):
                 raise ValueError(
@@ -396,26 +403,67 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
         values[comp] = values[comp].reshape(shape)
         wet &= np.isfinite(values[comp])
     lon_read, lat_read = lon[ix], lat[iy]
-    corners_lon = np.array([lon_read[0], lon_read[-1], lon_read[-1], lon_read[0], lon_read[len(ix) // 2], lon_read[len(ix) // 2],
-                            lon_read[0], lon_read[-1]])  # fmt: skip
-    corners_lat = np.array([lat_read[0], lat_read[0], lat_read[-1], lat_read[-1], lat_read[0], lat_read[-1],
-                            lat_read[len(iy) // 2], lat_read[len(iy) // 2]])  # fmt: skip
+    corners_lon = np.array(
+        [
+            lon_read[0],
+            lon_read[-1],
+            lon_read[-1],
+            lon_read[0],
+            lon_read[len(ix) // 2],
+            lon_read[len(ix) // 2],
+            lon_read[0],
+            lon_read[-1],
+        ]
+    )
+    corners_lat = np.array(
+        [
+            lat_read[0],
+            lat_read[0],
+            lat_read[-1],
+            lat_read[-1],
+            lat_read[0],
+            lat_read[-1],
+            lat_read[len(iy) // 2],
+            lat_read[len(iy) // 2],
+        ]
+    )
     geo = OceanGrid(
-        source=source, variables=tuple(found.values()), plane=plane, rotation_deg=float(rotation_deg),
-        lon_range_deg=(float(lon_read[0]), float(lon_read[-1])), lat_range_deg=(float(lat_read[0]), float(lat_read[-1])),
-        depth_range_m=(0.0, 0.0) if z is None else (float(-z[0]), float(-z[-1])), start=start_t, times=iso, calendar=calendar,
-        shape=shape, projection_error_m=float(plane.error_m(corners_lon, corners_lat).max()),
+        source=source,
+        variables=tuple(found.values()),
+        plane=plane,
+        rotation_deg=float(rotation_deg),
+        lon_range_deg=(float(lon_read[0]), float(lon_read[-1])),
+        lat_range_deg=(float(lat_read[0]), float(lat_read[-1])),
+        depth_range_m=(0.0, 0.0) if z is None else (float(-z[0]), float(-z[-1])),
+        start=start_t,
+        times=iso,
+        calendar=calendar,
+        shape=shape,
+        projection_error_m=float(plane.error_m(corners_lon, corners_lat).max()),
         dry_fraction=float(1.0 - wet.mean()),
-    )  # fmt: skip
+    )
 
     def where(point) -> str:
         e, n = frame.to_grid(np.asarray(point, dtype=float).reshape(1, 3))[0, :2]
         lon_p, lat_p = plane.inverse(e, n)
         return f"{float(lon_p):.5f} E, {float(lat_p):.5f} N"
 
-    current = GriddedCurrent(values["u"], values["v"], xs[ix], ys[iy], z, t_s, w=values.get("w"), start_time_s=0.0,
-                             outside_time=outside_time, name=f"{source}:{','.join(found.values())}", frame=frame, wet=wet,
-                             on_land=on_land, where=where)  # fmt: skip
+    current = GriddedCurrent(
+        values["u"],
+        values["v"],
+        xs[ix],
+        ys[iy],
+        z,
+        t_s,
+        w=values.get("w"),
+        start_time_s=0.0,
+        outside_time=outside_time,
+        name=f"{source}:{','.join(found.values())}",
+        frame=frame,
+        wet=wet,
+        on_land=on_land,
+        where=where,
+    )
     current.geo = geo
     return current
 

@@ -17,8 +17,18 @@ MAX_GAIN_FACTOR = 1000.0
 """A gain is at most this many times its tuned default: a thousand times the gain saturates the
 actuator at a thousandth of the error, a switch (bang-bang) rather than a loop, and past that a
 number such as 1e300 means nothing (the loops' products overflow)."""
-_GAINS = ("speed_kp", "speed_ki", "drag_feedforward_kg_m", "heading_kp", "heading_kd", "heading_ki", "depth_kp",
-          "depth_ki", "pitch_kp", "pitch_kd")  # fmt: skip
+_GAINS = (
+    "speed_kp",
+    "speed_ki",
+    "drag_feedforward_kg_m",
+    "heading_kp",
+    "heading_kd",
+    "heading_ki",
+    "depth_kp",
+    "depth_ki",
+    "pitch_kp",
+    "pitch_kd",
+)
 
 
 @config
@@ -27,7 +37,7 @@ class AutopilotConfig:
 
     The paper does not give its controllers (Tian et al. 2015 only say the vehicle keeps 2.0 m/s
     through a path-following law); these are PI/PID loops tuned on the MuJoCo vehicle at 2.0 m/s
-    (README 'Autopilots' gives the measured step responses).
+    (docs/guide/vehicle.md, "Guidance and autopilots", gives their targets).
     """
 
     speed_kp: float = 8.0
@@ -61,13 +71,15 @@ class AutopilotConfig:
     max_turn_rate_deg_s: float | None = 12.0
     """Slew-rate limit of the heading reference (deg/s): the heading loop tracks a reference that
     turns toward the guidance's at most this fast, with that rate fed forward; None: no limit.
-    The paper flies at a constant 2.0 m/s (section IV). Without a limit the Prestero REMUS turns at
-    up to 24 deg/s and sheds speed to 1.48 m/s in a 180 deg turn; at 12 deg/s (a 19 m circle at
-    2 m/s) it keeps 1.88 m/s (measured: README, 'Autopilots'). Without the limit the tight,
-    slow turns also trapped the dual-sensor planner in Track-In/Track-Out loops over the
-    source (README, 'Missions')."""
+    The paper flies at a constant 2.0 m/s (section IV); 12 deg/s keeps about 1.9 m/s through a
+    U-turn (docs/guide/vehicle.md, "The turn-rate limit")."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         for f in dataclasses.fields(self):
             if f.name != "max_turn_rate_deg_s":
                 check_nonnegative(self, f.name, getattr(self, f.name))
@@ -106,6 +118,11 @@ class GuidanceConfig:
     5 deg), and a residual 5 deg error displaces the track by well under a metre."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "lookahead_m", self.lookahead_m)
         check_range(self, "kappa", self.kappa, 0.0, MAX_GAIN_FACTOR * GuidanceConfig.kappa)
         check_positive(self, "integral_limit_m", self.integral_limit_m)

@@ -11,17 +11,11 @@ vehicle is kinematic. Each 0.1 s control step (the paper's planning and control 
    heading reference;
 4. the step is recorded (:class:`~plumesim.mission.log.MissionRecorder`);
 5. the vehicle turns toward the reference and moves at its speed through the water plus the
-   local current (it drifts with the current, as a real vehicle does);
+   local current;
 6. the current and the plume advance by the step.
 
-Vehicle model (:class:`KinematicVehicleConfig`): the heading follows the reference through a
-first-order response ``r = wrap(psi_ref - psi) / tau`` (explicit Euler over the step) with the
-turn rate limited to ``2 V / D``, the rate that flies a circle of diameter ``D`` at speed ``V``.
-The limit is the MuJoCo REMUS 100's: its autopilot limits the turn rate to
-``AutopilotConfig.max_turn_rate_deg_s`` (12 deg/s, at which the Prestero model keeps its
-cruise speed through a U-turn), so at 2 m/s ``D = 2 V / r = 19.1 m``. ``tau = 1 s`` is the yaw
-response of a heading autopilot on a 1.3 m, 30 kg vehicle (a few seconds to settle). Depth is
-held exactly (the mission is at one depth); roll and pitch do not exist here.
+The vehicle (:class:`KinematicVehicleConfig`) turns through a first-order response limited to
+the MuJoCo vehicle's 12 deg/s and holds its depth exactly (docs/guide/vehicle.md, "The point vehicle").
 """
 
 from __future__ import annotations
@@ -43,7 +37,7 @@ from plumesim.mission.registry import get_scenario
 from plumesim.mission.scenarios import Scenario, scenario_streams
 from plumesim.planner import FlowSensor, PlannerInput, make_planner
 from plumesim.planner.fsm import BasePlanner
-from plumesim.validation import check_int, check_positive, config
+from plumesim.validation import check_positive, check_seed, config
 from plumesim.vehicle.config import CONTROL_PERIOD_S, SensorConfig
 from plumesim.vehicle.sensors import ChemicalSensorPair, sensor_points
 
@@ -59,7 +53,7 @@ __all__ = [
 
 @config
 class KinematicVehicleConfig:
-    """The point vehicle of the kinematic harness."""
+    """The point vehicle of the kinematic harness (docs/guide/vehicle.md, "The point vehicle")."""
 
     speed_mps: float = 2.0
     """Speed through the water V (m/s): the paper's 2.0 m/s (section IV)."""
@@ -70,39 +64,70 @@ class KinematicVehicleConfig:
     """tau of the first-order heading response (s)."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_positive(self, "speed_mps", self.speed_mps)
         check_positive(self, "turning_diameter_m", self.turning_diameter_m)
         check_positive(self, "heading_time_constant_s", self.heading_time_constant_s)
 
     @property
     def max_turn_rate_rps(self) -> float:
-        """2 V / D (rad/s)."""
+        """The turn-rate limit 2 V / D (rad/s)."""
         return 2.0 * self.speed_mps / self.turning_diameter_m
 
 
 class KinematicVehicle:
-    """A point that turns at a limited rate and moves at constant speed through a current."""
+    """A point that turns at a limited rate and moves at constant speed through a current.
+
+    Args:
+        config: the vehicle's speed, turning circle and heading response.
+        position_xy: the start (m).
+        heading_rad: the start heading (rad, counter-clockwise from +x).
+        depth_m: the depth it holds (m).
+    """
 
     def __init__(self, config: KinematicVehicleConfig, *, position_xy, heading_rad: float, depth_m: float):
         self.config = config
+        """The vehicle's speed, turning circle and heading response."""
         self.position_xy = np.array(position_xy, dtype=float)
+        """Where the point is (m, world frame)."""
         self.heading_rad = float(heading_rad)
+        """Its heading (rad, counter-clockwise from +x)."""
         self.depth_m = float(depth_m)
+        """The depth it holds (m)."""
         self.velocity_xyz = np.zeros(3)
+        """Its velocity over ground in the last step (m/s, world frame)."""
 
     @property
     def position_xyz(self) -> np.ndarray:
+        """The position (x, y, z) in the world (m, z up)."""
         return np.array([self.position_xy[0], self.position_xy[1], -self.depth_m])
 
     def sensor_points(self, sensor_config: SensorConfig | None = None) -> np.ndarray:
-        """World positions (2, 3) of the PORT (left) and starboard (right) sensors on the nose.
+        """The world positions of the port (left) and starboard (right) sensors on the nose.
 
-        The same geometry as the MJCF sites ``chem_left`` / ``chem_right`` (``plumesim.vehicle.sensors.sensor_points``).
+        The same geometry as the MJCF sites ``chem_left`` / ``chem_right``
+        (plumesim.vehicle.sensors.sensor_points).
+
+        Args:
+            sensor_config: the sensors' mounting; None for the default.
+
+        Returns:
+            A (2, 3) array: the left sensor's position, then the right's (m).
         """
         return sensor_points(self.position_xyz, self.heading_rad, sensor_config)
 
     def step(self, heading_ref_rad: float, current_xy, dt: float) -> None:
-        """Advance by ``dt``: turn toward ``heading_ref_rad``, move through the water and with the current."""
+        """Advance one step: turn toward the reference, move through the water and with the current.
+
+        Args:
+            heading_ref_rad: the guidance's heading reference (rad).
+            current_xy: the current at the vehicle (m/s).
+            dt: the step (s).
+        """
         cfg = self.config
         rate = wrap_angle(heading_ref_rad - self.heading_rad) / cfg.heading_time_constant_s
         limit = cfg.max_turn_rate_rps
@@ -142,16 +167,38 @@ def flight_steps(
     stop_on_declaration: bool = True,
     wall_start_s: float | None = None,
 ):
-    """The control loop of the harness over any fields and sensors (see the module docstring), as a
-    generator (:func:`fly_mission` runs it to its end): it yields after each control step's vehicle
-    move, before the fields advance, so that missions flown in turn (``plumesim.mission.missions.fly_together``)
-    read a plume shared in lockstep at the same move; returns the recorder.
+    """The control loop of the harness over any fields and sensors, as a generator.
 
-    ``current_at(point (3,)) -> (3,)`` is the current at the vehicle; ``advance_fields(t, dt)``
-    steps the fields; ``measure_flow(true_current_xy)`` gives the baseline's flow measurement.
-    The mission ends at the declaration (recorded) or at ``time_limit_s``. The recorded wall
-    time counts from ``wall_start_s`` (a ``time.perf_counter()`` reading; default: now), the time
-    spent inside the generator only.
+    It yields after each control step's vehicle move, before the fields advance, so that missions
+    flown in turn (plumesim.mission.missions.fly_together) read a plume shared in lockstep at the
+    same move. The mission ends at the declaration (recorded) or at ``time_limit_s``.
+
+    Args:
+        planner: the planner (``make_planner(...)``).
+        vehicle: the point vehicle, at its start.
+        read_chemicals: ``read_chemicals(t, points (2, 3)) -> (c_left, c_right, detect_left,
+            detect_right)``.
+        current_at: ``current_at(point (3,)) -> (3,)``, the current at the vehicle.
+        advance_fields: ``advance_fields(t, dt)`` steps the fields.
+        recorder: the mission's recorder.
+        guidance: the line-of-sight guidance; None for the default.
+        measure_flow: ``measure_flow(true_current_xy) -> (u, v)``, the baseline's flow measurement;
+            None for none.
+        sensor_config: the sensors' mounting; None for the default.
+        time_limit_s: the mission's time limit (s).
+        dt_s: the control step (s).
+        stop_on_declaration: end the mission at the declaration.
+        wall_start_s: the ``time.perf_counter()`` reading the recorded wall time counts from;
+            None for now. Only the time spent inside the generator counts.
+
+    Yields:
+        None, after each control step's vehicle move.
+
+    Returns:
+        The recorder, finished.
+
+    Raises:
+        ConfigError: ``dt_s`` or ``time_limit_s`` is not positive.
     """
     check_positive("fly_mission", "dt_s", dt_s)
     check_positive("fly_mission", "time_limit_s", time_limit_s)
@@ -209,7 +256,14 @@ def flight_steps(
 
 
 def fly_mission(**kwargs) -> MissionRecorder:
-    """:func:`flight_steps` (the same keyword arguments) run to its end: the recorder."""
+    """:func:`flight_steps` run to its end.
+
+    Args:
+        **kwargs: the keyword arguments of :func:`flight_steps`.
+
+    Returns:
+        The recorder, finished.
+    """
     return drive(flight_steps(**kwargs))
 
 
@@ -224,20 +278,36 @@ def kinematic_flight(
     guidance_config: GuidanceConfig | None = None,
     dt_s: float = CONTROL_PERIOD_S,
 ):
-    """One whole mission with the point vehicle, as a generator (:func:`flight_steps`; :func:`run_kinematic_mission`
-    runs it to its end): ``(summary, recorder)``.
+    """One whole mission with the point vehicle, as a generator (:func:`run_kinematic_mission` runs it).
 
-    The plume of ``scenario`` (a name of :data:`plumesim.mission.registry.SCENARIOS` or a
-    :class:`~plumesim.mission.scenarios.Scenario`) is built and spun up for ``seed``; the vehicle starts
-    at the scenario's start on its first Find-Plume course; ``strategy`` is one of plumesim.planner.STRATEGIES
-    (``planner_config`` a :class:`PlannerConfig` / :class:`FlowMothConfig`, default the
-    paper's). The mission ends at the declaration or at ``time_limit_s`` (default the
-    scenario's, 1800 s). ``summary`` is the mission JSON of issue 5 (its ``wall_time_s``
-    includes the spin-up); the recorder holds every step and the planner log.
+    The scenario's plume is built and spun up for ``seed``; the vehicle starts at the scenario's
+    start on its first Find-Plume course. The mission ends at the declaration or at the time limit.
+
+    Args:
+        scenario: a name of plumesim.mission.registry.SCENARIOS or a
+            :class:`~plumesim.mission.scenarios.Scenario`.
+        strategy: one of plumesim.planner.STRATEGIES.
+        seed: the mission's seed, in [0, 2**32 - 1].
+        planner_config: the strategy's planner config; None for the paper's.
+        time_limit_s: the time limit (s); None for the scenario's (1800 s).
+        vehicle_config: the point vehicle; None for one at the scenario's speed.
+        guidance_config: the line-of-sight guidance; None for the default.
+        dt_s: the control step (s).
+
+    Yields:
+        None, after each control step's vehicle move (as :func:`flight_steps`).
+
+    Returns:
+        ``(summary, recorder)``: :meth:`MissionRecorder.summary` (its ``wall_time_s`` includes
+        the spin-up) and the recorder, which holds every step and the planner log.
+
+    Raises:
+        ConfigError: an unknown scenario, a bad seed, or a planner config that contradicts the scenario.
+        ValueError: an unknown strategy.
     """
     wall_start = time.perf_counter()
     scn = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    check_int("run_kinematic_mission", "seed", seed, low=0)
+    check_seed("run_kinematic_mission", "seed", seed)
     scn = scn.for_seed(seed)
     limit = scn.time_limit_s if time_limit_s is None else time_limit_s
     planner = make_planner(strategy, planner_config_for_scenario(scn, strategy, planner_config))
@@ -282,6 +352,45 @@ def kinematic_flight(
     return recorder.summary(), recorder
 
 
-def run_kinematic_mission(*args, **kwargs) -> tuple[dict, MissionRecorder]:
-    """:func:`kinematic_flight` (the same arguments) run to its end: ``(summary, recorder)``."""
-    return drive(kinematic_flight(*args, **kwargs))
+def run_kinematic_mission(
+    scenario: str | Scenario = "straight",
+    strategy: str = "dual",
+    seed: int = 0,
+    planner_config=None,
+    time_limit_s: float | None = None,
+    *,
+    vehicle_config: KinematicVehicleConfig | None = None,
+    guidance_config: GuidanceConfig | None = None,
+    dt_s: float = CONTROL_PERIOD_S,
+) -> tuple[dict, MissionRecorder]:
+    """One whole mission with the point vehicle: :func:`kinematic_flight` run to its end.
+
+    Args:
+        scenario: a name of plumesim.mission.registry.SCENARIOS or a Scenario.
+        strategy: one of plumesim.planner.STRATEGIES.
+        seed: the mission's seed, in [0, 2**32 - 1].
+        planner_config: the strategy's planner config; None for the paper's.
+        time_limit_s: the time limit (s); None for the scenario's.
+        vehicle_config: the point vehicle; None for one at the scenario's speed.
+        guidance_config: the line-of-sight guidance; None for the default.
+        dt_s: the control step (s).
+
+    Returns:
+        ``(summary, recorder)``, as :func:`kinematic_flight`.
+
+    Raises:
+        ConfigError: an unknown scenario, a bad seed, or a planner config that contradicts the scenario.
+        ValueError: an unknown strategy.
+    """
+    return drive(
+        kinematic_flight(
+            scenario,
+            strategy,
+            seed,
+            planner_config,
+            time_limit_s,
+            vehicle_config=vehicle_config,
+            guidance_config=guidance_config,
+            dt_s=dt_s,
+        )
+    )

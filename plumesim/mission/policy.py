@@ -23,7 +23,7 @@ from plumesim.gnc.guidance import GuidanceOutput, LineOfSightGuidance
 from plumesim.mission.brief import brief_from_array, planner_config_for_scenario
 from plumesim.mission.registry import get_scenario
 from plumesim.mission.scenarios import Scenario
-from plumesim.planner import STRATEGIES, PlannerInput, PlannerOutput, make_planner
+from plumesim.planner import PlannerInput, PlannerOutput, config_class, make_planner
 from plumesim.vehicle.config import SensorConfig, VehicleConfig
 from plumesim.vehicle.sensors import sensor_point_floats
 from plumesim.vehicle.state import NavState
@@ -32,7 +32,14 @@ __all__ = ["PlannerPolicy", "nav_from_observation", "brief_from_observation"]
 
 
 def nav_from_observation(obs) -> NavState:
-    """The autopilots' navigation state from a ``tasks`` observation."""
+    """The autopilots' navigation state from a ``tasks`` observation.
+
+    Args:
+        obs: a ``tasks`` observation.
+
+    Returns:
+        Position, heading, pitch, roll, depth, speed, rates, course and ground speed.
+    """
     velocity = obs["velocity"]
     vx, vy = float(velocity[0]), float(velocity[1])
     angular = obs["angular_velocity"]
@@ -52,9 +59,16 @@ def nav_from_observation(obs) -> NavState:
 
 
 def brief_from_observation(obs) -> dict | None:
-    """The mission brief a planner is told (plumesim.mission.brief.MISSION_FIELDS) from a ``tasks``
-    observation's ``area``, ``flow_dir_prior``, ``mission_speed`` and ``mission_depth``; None when
-    the observation has no brief."""
+    """The mission brief a planner is told, from a ``tasks`` observation.
+
+    Args:
+        obs: a ``tasks`` observation, with ``area``, ``flow_dir_prior``, ``mission_speed`` and
+            ``mission_depth``.
+
+    Returns:
+        The brief (plumesim.mission.brief.MISSION_FIELDS to values); None when the observation has
+        no brief.
+    """
     if "area" not in obs:
         return None
     return brief_from_array(obs["area"], obs["flow_dir_prior"][0], obs["mission_speed"][0], obs["mission_depth"][0])
@@ -63,10 +77,17 @@ def brief_from_observation(obs) -> dict | None:
 class PlannerPolicy:
     """Planner -> guidance -> autopilots, as ``policy(time_step) -> action``.
 
+    At the first time step of each episode the planner takes the mission brief of the observation
+    (area, prior f_dir, speed, depth: :func:`brief_from_observation`), as a learning agent would:
+    a random task's episodes each brief their own.
+
     Args:
         strategy: one of plumesim.planner.STRATEGIES: 'dual' (Tian et al. 2015), 'dual_robust'
-            (past the paper, plumesim.planner.robust) or 'flow' (Li et al. 2006).
-        planner_config: the planner's config (PlannerConfig / FlowMothConfig), default the paper's.
+            (past the paper, plumesim.planner.robust), 'flow' (Li et al. 2006) or 'blind'.
+        planner_config: the planner's config (the strategy's config class); None for the paper's.
+        guidance_config: the line-of-sight guidance's; None for the default.
+        autopilot_config: the autopilots'; None for the default.
+        vehicle_config: the vehicle's (the autopilots' actuator limits); None for the default.
         control_timestep_s: the environment's control step (``env.control_timestep()``),
             default the vehicle's control period (VehicleConfig.control_period_s, the paper's 0.1 s).
         sensor_config: the chemical sensors' mounting (nose offset, separation) from which the
@@ -74,10 +95,6 @@ class PlannerPolicy:
             default the scenario's (``scenario.chem_sensor``).
         scenario: the mission's scenario (``env.task.scenario``): its chemical sensors' mounting, and
             the planner's brief until an episode starts; default the ``straight`` scenario's values.
-
-    At the first time step of each episode the planner takes the mission brief of the observation
-    (area, prior f_dir, speed, depth: :func:`brief_from_observation`), as a learning agent would:
-    a random task's episodes each brief their own.
 
     Raises:
         ValueError: an unknown strategy or a bad control step.
@@ -97,8 +114,7 @@ class PlannerPolicy:
         sensor_config: SensorConfig | None = None,
         scenario: Scenario | None = None,
     ):
-        if strategy not in STRATEGIES:
-            raise ValueError(f"strategy = {strategy!r}: must be one of {', '.join(map(repr, STRATEGIES))}")
+        config_class(strategy)  # the planner's check of the name, before anything is built
         if scenario is not None and not isinstance(scenario, Scenario):
             raise TypeError(f"scenario = {scenario!r}: must be a plumesim.mission.scenarios.Scenario (or None)")
         scenario = scenario if scenario is not None else get_scenario("straight")
@@ -107,12 +123,19 @@ class PlannerPolicy:
         if not (math.isfinite(control_timestep_s) and control_timestep_s > 0):
             raise ValueError(f"control_timestep_s = {control_timestep_s!r}: must be finite and > 0")
         self.strategy = strategy
+        """The planner's strategy, one of ``plumesim.planner.STRATEGIES``."""
         self.scenario = scenario
+        """The scenario the policy was made for (its sensors' mounting, the first brief)."""
         self.planner = make_planner(strategy, planner_config_for_scenario(scenario, strategy, planner_config))
+        """The planner; its ``log`` records every decision."""
         self.guidance = LineOfSightGuidance(guidance_config)
+        """The line-of-sight guidance that follows the planner's commands."""
         self.autopilot = Autopilot(autopilot_config, vehicle_config)
+        """The speed, heading and depth autopilots that turn the guidance's references into actuator commands."""
         self.dt = float(control_timestep_s)
+        """The control step (s)."""
         self.sensor_config = sensor_config if sensor_config is not None else scenario.chem_sensor
+        """The chemical sensors' mounting the sensors' positions are computed from."""
         self.reset()
 
     def reset(self) -> None:
@@ -126,10 +149,20 @@ class PlannerPolicy:
 
     @property
     def behaviour(self) -> str | None:
+        """The planner's behaviour at the last step (``"find_plume"``, ...); None before the first."""
         return None if self.last_output is None else self.last_output.behaviour
 
     def planner_input(self, obs) -> PlannerInput:
-        """What the planner sees of an observation (no plume, no true flow, no true source)."""
+        """What the planner sees of an observation: no plume, no true flow, no true source.
+
+        Args:
+            obs: a ``tasks`` observation (``time_step.observation``).
+
+        Returns:
+            The planner's input: time, position, heading, the two readings and flags, the sensors'
+            positions (from the navigation pose and ``sensor_config``), and for the baseline the
+            flow sensor's current.
+        """
         position = obs["position"]
         detected = obs["chem_detected"]
         flow_xy = (float(obs["current"][0]), float(obs["current"][1])) if self.planner.uses_flow_sensor else None
@@ -149,7 +182,11 @@ class PlannerPolicy:
         )
 
     def take_brief(self, obs) -> None:
-        """Fly the planner on the mission brief of observation ``obs`` (a new config only when it changed)."""
+        """Fly the planner on the mission brief of an observation; a new config only when it changed.
+
+        Args:
+            obs: a ``tasks`` observation; one without a brief changes nothing.
+        """
         brief = brief_from_observation(obs)
         if brief is None:
             return
@@ -159,6 +196,17 @@ class PlannerPolicy:
             self.planner.configure(dataclasses.replace(current, **changes))
 
     def __call__(self, time_step) -> np.ndarray:
+        """One control step: the planner, the guidance and the autopilots on a dm_env time step.
+
+        A FIRST time step resets the policy and takes the episode's brief.
+
+        Args:
+            time_step: a dm_env ``TimeStep`` of the ``tasks`` domain.
+
+        Returns:
+            The action: propeller, rudder and stern planes in [-1, 1], then the declaration flag
+            and the declared x, y (the flag is 1 on the one step that declares).
+        """
         if time_step.first():
             self.reset()
             self.take_brief(time_step.observation)

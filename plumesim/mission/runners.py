@@ -1,23 +1,10 @@
 """Monte Carlo runners: one mission from a :class:`~plumesim.evaluation.batch.MissionSpec`, with its overrides.
 
 A spec's overrides are dotted paths ``section.field`` applied to the mission's configs:
-
-==================  ====================================================================
-``planner.*``       the planner's config (PlannerConfig for 'dual', RobustPlannerConfig for
-                    'dual_robust', FlowMothConfig for 'flow')
-``sensor.*``        the scenario's chemical sensors (SensorConfig; ``sensor.separation_m``
-                    also moves the MJCF sites ``chem_left`` / ``chem_right``)
-``plume.*``         the scenario's plume (PlumeConfig)
-``flow_sensor.*``   the baseline's flow sensor (FlowSensorConfig)
-``scenario.*``      the scenario itself (Scenario: time limit, spin-up, current speed, ...;
-                    a vector in brackets, ``scenario.start_xy=[480,-200]``)
-``geometry.*``      a random task's distributions (RandomGeometry: current speed range, ...)
-``vehicle.*``       the kinematic harness's point vehicle (KinematicVehicleConfig), or for the
-                    MuJoCo vehicle ``vehicle.hydrodynamics`` ('prestero' or 'mujoco') and
-                    ``vehicle.timestep_s`` (the physics step, VehicleConfig's)
-``guidance.*``      the line-of-sight guidance (GuidanceConfig), both vehicles
-``autopilot.*``     the MuJoCo vehicle's autopilots (AutopilotConfig)
-==================  ====================================================================
+``planner.*``, ``sensor.*``, ``plume.*``, ``flow_sensor.*``, ``scenario.*``, ``geometry.*``,
+``vehicle.*``, ``guidance.*`` and ``autopilot.*`` (:data:`SECTIONS`; the config of each is in
+docs/guide/evaluation.md, "Sweeps"). ``sensor.separation_m`` also moves the MJCF sites; for the
+MuJoCo vehicle ``vehicle.*`` is ``vehicle.hydrodynamics`` or ``vehicle.timestep_s``.
 
 :func:`mujoco_runner` needs the environment factory (``tasks.load``) as an argument, since
 plumesim never imports ``tasks``: bind it with ``functools.partial(mujoco_runner,
@@ -56,8 +43,11 @@ __all__ = [
 ]
 
 SECTIONS = ("planner", "sensor", "plume", "flow_sensor", "scenario", "geometry", "vehicle", "guidance", "autopilot")
-DRAWN_FIELDS = {"scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
-                "plume": ("source",)}  # fmt: skip
+"""The sections of an override path ``section.field`` (docs/guide/evaluation.md, "Sweeps")."""
+DRAWN_FIELDS = {
+    "scenario": ("start_xy", "start_heading_deg", "current_mps", "current_dir_deg", "flow_dir_prior_error_deg"),
+    "plume": ("source",),
+}
 """The fields a random task draws for each episode: an override of them is refused there."""
 
 
@@ -77,8 +67,12 @@ def _check_type(config, section: str, field: str, value):
             raise ConfigError(name, value, "is too large for a float (at most about 1.8e308)") from None
         if tiny:
             raise ConfigError(name, value, f"is subnormal (below {sys.float_info.min:.3g}): no value a user means")
-    if isinstance(value, (list, tuple, dict)) and not isinstance(current, tuple) and not dataclasses.is_dataclass(current) \
-            and current is not None:  # fmt: skip
+    if (
+        isinstance(value, (list, tuple, dict))
+        and not isinstance(current, tuple)
+        and not dataclasses.is_dataclass(current)
+        and current is not None
+    ):
         kind, shown = ("an object", value) if isinstance(value, dict) else ("a list", list(value))
         raise ConfigError(name, shown, f"is {kind}: the field holds one value, like {current!r}")
     if isinstance(current, bool):
@@ -123,11 +117,20 @@ def _check_type(config, section: str, field: str, value):
 
 
 def apply_overrides(config, changes: Mapping[str, Any], section: str):
-    """``config`` (a dataclass) with ``changes`` {field: value} applied.
+    """A config with overrides applied, each checked against the field's type.
 
-    Raises ConfigError (naming ``section.field``) for an unknown field, a value of another type
-    than the field's (a number for a number, true/false for a flag, a list for a tuple, ...),
-    and, through the config's own validation, a value out of range.
+    Args:
+        config: a config (a dataclass).
+        changes: ``{field: value}``, values as JSON gives them (a list for a tuple).
+        section: the section the fields belong to, named in the errors (``"planner"``).
+
+    Returns:
+        A copy of ``config`` with the changes; ``config`` itself when there are none.
+
+    Raises:
+        ConfigError: naming ``section.field``, for an unknown field, a value of another type than
+            the field's (a number for a number, true/false for a flag, a list for a tuple, ...),
+            and, through the config's own validation, a value out of range.
     """
     if not changes:
         return config
@@ -149,7 +152,17 @@ def apply_overrides(config, changes: Mapping[str, Any], section: str):
 
 
 def split_overrides(overrides) -> dict[str, dict[str, Any]]:
-    """``{"planner.theta_tr_deg": 15}`` -> ``{"planner": {"theta_tr_deg": 15}, ...}``, checking the sections."""
+    """Split override paths by section: ``{"planner.theta_tr_deg": 15}`` -> ``{"planner": {"theta_tr_deg": 15}, ...}``.
+
+    Args:
+        overrides: ``{path: value}`` or ``(path, value)`` pairs.
+
+    Returns:
+        Every section of :data:`SECTIONS` to its ``{field: value}`` (empty where none is given).
+
+    Raises:
+        ConfigError: a path that is not ``section.field`` with a section of :data:`SECTIONS`.
+    """
     out: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
     for path, value in dict(overrides).items():
         section, _, field = str(path).partition(".")
@@ -160,8 +173,16 @@ def split_overrides(overrides) -> dict[str, dict[str, Any]]:
 
 
 def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_json: str | None = None) -> Scenario:
-    """The named scenario (or the one of ``scenario_json``, a file's) with the ``scenario``, ``geometry``,
-    ``sensor``, ``plume`` and ``flow_sensor`` overrides applied.
+    """A scenario with the ``scenario``, ``geometry``, ``sensor``, ``plume`` and ``flow_sensor`` overrides applied.
+
+    Args:
+        name: the registered scenario's name.
+        sections: the overrides by section (:func:`split_overrides`).
+        scenario_json: a scenario file's JSON (plumesim.mission.scenario_files.scenario_json) in
+            place of the named scenario; None for the named one.
+
+    Returns:
+        The scenario the mission flies.
 
     Raises:
         ConfigError: an override that is not a field, of the wrong type or out of range; an override of a
@@ -177,8 +198,11 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_
         for section, fields in DRAWN_FIELDS.items():
             for field in fields:
                 if field in sections.get(section, {}):
-                    raise ConfigError(f"{section}.{field}", sections[section][field],
-                                      f"is drawn for each episode of {name!r} (a random task): set geometry.* instead")  # fmt: skip
+                    raise ConfigError(
+                        f"{section}.{field}",
+                        sections[section][field],
+                        f"is drawn for each episode of {name!r} (a random task): set geometry.* instead",
+                    )
     if sections.get("geometry"):
         if scn.geometry is None:
             raise ConfigError(
@@ -195,8 +219,21 @@ def scenario_for(name: str, sections: Mapping[str, Mapping[str, Any]], scenario_
 
 
 def planner_config_for(strategy: str, sections: Mapping[str, Mapping[str, Any]], scenario: Scenario):
-    """The strategy's planner config with the ``planner`` overrides applied and the mission's area,
-    speed and depth from ``scenario`` (an override of those is refused: they are ``scenario.*``)."""
+    """The strategy's planner config with the ``planner`` overrides and the scenario's brief applied.
+
+    Args:
+        strategy: one of plumesim.planner.STRATEGIES.
+        sections: the overrides by section (:func:`split_overrides`).
+        scenario: the mission's scenario, the source of its area, speed, depth and f_dir.
+
+    Returns:
+        The planner config.
+
+    Raises:
+        ConfigError: a bad ``planner.*`` override, or one of the brief's fields (they are
+            ``scenario.*``).
+        ValueError: an unknown strategy.
+    """
     changes = sections.get("planner", {})
     for name in MISSION_FIELDS:
         if name in changes:
@@ -215,9 +252,10 @@ def _mujoco_configs(spec) -> dict[str, Any]:
     known = {k: vehicle.pop(k) for k in MUJOCO_VEHICLE_FIELDS if k in vehicle}
     if vehicle:
         raise ConfigError(
-            "overrides", sorted(f"vehicle.{k}" for k in vehicle),
+            "overrides",
+            sorted(f"vehicle.{k}" for k in vehicle),
             f"the MuJoCo runner knows {' and '.join(f'vehicle.{k}' for k in MUJOCO_VEHICLE_FIELDS)} only",
-        )  # fmt: skip
+        )
     from plumesim.validation import check_choice
     from plumesim.vehicle.config import HYDRODYNAMICS_MODELS, VehicleConfig
 
@@ -235,24 +273,54 @@ def _mujoco_configs(spec) -> dict[str, Any]:
 
 
 def mujoco_runner(spec, *, make_env: Callable[..., Any]) -> dict:
-    """One mission of the MuJoCo REMUS 100 in ``make_env(spec.task, seed=spec.seed, scenario=..., ...)``."""
+    """Fly one mission of the MuJoCo REMUS 100.
+
+    Bind ``make_env`` with ``functools.partial(mujoco_runner, make_env=tasks.load)`` for a batch.
+
+    Args:
+        spec: the mission (a plumesim.evaluation.batch.MissionSpec).
+        make_env: ``make_env(task, seed=..., scenario=..., hydrodynamics=..., timestep_s=...)``,
+            ``tasks.load``.
+
+    Returns:
+        The mission summary (plumesim.mission.log.MissionRecorder.summary).
+
+    Raises:
+        ConfigError: a bad override.
+    """
     from plumesim.mission.missions import drive
 
     return drive(mujoco_flight(spec, make_env=make_env))
 
 
 def mujoco_flight(spec, *, make_env: Callable[..., Any]):
-    """:func:`mujoco_runner`'s mission as a flight (``plumesim.mission.missions.flight``): a generator that
-    yields after the reset and each control step and returns the summary. The batch flies the missions
-    that share a plume together this way (``plumesim.evaluation.batch``)."""
+    """:func:`mujoco_runner`'s mission as a flight (plumesim.mission.missions.flight).
+
+    The batch flies the missions that share a plume together this way (plumesim.evaluation.batch).
+
+    Args:
+        spec: as for :func:`mujoco_runner`.
+        make_env: as for :func:`mujoco_runner`.
+
+    Yields:
+        None, after the reset and after each control step.
+
+    Returns:
+        The mission summary.
+    """
     from plumesim.mission.missions import flight
     from plumesim.mission.policy import PlannerPolicy
 
     configs = _mujoco_configs(spec)
     # A file's scenario replaces a task's own: the name then only picks a task of the suite to load it in.
     task = spec.task if spec.scenario is None else "straight"
-    env = make_env(task, seed=spec.seed, scenario=configs["scenario"], hydrodynamics=configs["hydrodynamics"],
-                   timestep_s=configs["timestep_s"])  # fmt: skip
+    env = make_env(
+        task,
+        seed=spec.seed,
+        scenario=configs["scenario"],
+        hydrodynamics=configs["hydrodynamics"],
+        timestep_s=configs["timestep_s"],
+    )
     policy = PlannerPolicy(
         spec.strategy,
         configs["planner"],
@@ -288,14 +356,34 @@ def _kinematic_configs(spec) -> dict[str, Any]:
 
 
 def kinematic_runner(spec) -> dict:
-    """One mission of the kinematic harness's point vehicle (plumesim.mission.kinematic), the same plume and sensors."""
+    """Fly one mission of the point vehicle (plumesim.mission.kinematic): the same plume and sensors.
+
+    Args:
+        spec: the mission (a plumesim.evaluation.batch.MissionSpec).
+
+    Returns:
+        The mission summary.
+
+    Raises:
+        ConfigError: a bad override (``autopilot.*`` among them: the point vehicle has none).
+    """
     from plumesim.mission.missions import drive
 
     return drive(kinematic_runner_flight(spec))
 
 
 def kinematic_runner_flight(spec):
-    """:func:`kinematic_runner`'s mission as a flight (see :func:`mujoco_flight`)."""
+    """:func:`kinematic_runner`'s mission as a flight (see :func:`mujoco_flight`).
+
+    Args:
+        spec: the mission.
+
+    Yields:
+        None, after each control step's vehicle move.
+
+    Returns:
+        The mission summary.
+    """
     from plumesim.mission.kinematic import kinematic_flight
 
     configs = _kinematic_configs(spec)
@@ -314,10 +402,17 @@ kinematic_runner.flight = kinematic_runner_flight
 
 
 def check_specs(specs) -> None:
-    """Build every config the specs' missions will use, without flying: a bad override raises its ConfigError.
+    """Build every config the specs' missions will use, without flying.
 
     Each distinct (task, strategy, vehicle, overrides) is built once, so a batch of many seeds
     costs no more than its combinations.
+
+    Args:
+        specs: the batch's missions (plumesim.evaluation.batch.MissionSpec).
+
+    Raises:
+        ConfigError: a bad override, the first met.
+        ValueError: an unknown strategy.
     """
     seen = set()
     for spec in specs:

@@ -1,29 +1,16 @@
 """The coordinator: behaviours wired by a transition table, and the dual-sensor planner.
 
-The paper coordinates its behaviours by their outcomes (sections II-III); here that wiring
-is data: a table ``{(behaviour, outcome): next behaviour}`` that :class:`Coordinator` checks
-when a planner is built (every outcome of every behaviour has a target, every target exists,
-every behaviour is reachable from the first, no entry is left over). A behaviour that ends
-hands over in the same cycle, so a detection that ends Track-Out has Track-In's new command
-on that very cycle; Declare-Source takes no cycle at all.
+The paper coordinates its behaviours by their outcomes (sections II-III); here that wiring is
+data: a table ``{(behaviour, outcome): next behaviour}`` that :class:`Coordinator` checks when a
+planner is built (every outcome has a target, every target exists, every behaviour is reachable
+from the first, no entry is left over). A behaviour that ends hands over in the same cycle: a
+detection that ends Track-Out has Track-In's new command on that very cycle. Declare-Source takes
+no cycle at all.
 
-``DUAL_TRANSITIONS`` is the seed paper's strategy (section III):
-
-================  ===============  ==============  ==========================================
-behaviour         outcome          next            paper
-================  ===============  ==============  ==========================================
-find_plume        detected         track_in        III.A: detection by either sensor
-track_in          lost             track_out       III.B: D_T without detection, LCDP saved
-track_in          mapping_failed   find_plume      (paper silent: mapping never re-entered)
-track_out         detected         track_in        III.C: same cross direction
-track_out         exhausted        reacquire       III.C: D_O without detection
-reacquire         detected         track_in        III.D: side of the rectangle's centreline
-reacquire         detected_lcdp_s  declare_source  III.D-E: a new LCDP-S activates Declare-Source
-reacquire         exhausted        find_plume      III.D: N_R rectangles without detection; the
-                                                   plume is forgotten (CL_dir, L_T, LCDP-S)
-declare_source    declared         return          III.E, IV: then return to (0, 0)
-declare_source    not_declared     track_in        III.E: tracking goes on
-================  ===============  ==============  ==========================================
+``DUAL_TRANSITIONS`` is the seed paper's strategy (section III): Find-Plume (III.A), Track-In
+(III.B), Track-Out (III.C), Reacquire-Plume (III.D), Declare-Source (III.E), then the return to
+(0, 0) (section IV). Its rows, each with the paper's section, are listed in
+docs/guide/planners.md, "Behaviours and the transition table".
 """
 
 from __future__ import annotations
@@ -73,14 +60,27 @@ _MAX_HANDOVERS = 8
 
 
 class Coordinator:
-    """Behaviours and the table that connects their outcomes, checked on construction."""
+    """Behaviours and the table that connects their outcomes, checked on construction.
+
+    Args:
+        behaviours: the behaviours, each with a unique name.
+        transitions: ``{(behaviour, outcome): next behaviour}``, one entry per outcome.
+        initial: the name of the behaviour a mission starts in.
+
+    Raises:
+        ValueError: names that are not unique, or a table with an outcome without a target, an
+            entry that is no outcome, an unknown target or an unreachable behaviour (each listed).
+    """
 
     def __init__(self, behaviours: Sequence[Behaviour], transitions: Mapping[tuple[str, str], str], initial: str):
         self.behaviours = {b.name: b for b in behaviours}
+        """The behaviours by name."""
         if len(self.behaviours) != len(behaviours):
             raise ValueError(f"behaviour names {[b.name for b in behaviours]}: must be unique")
         self.transitions = dict(transitions)
+        """``{(behaviour, outcome): next behaviour}``."""
         self.initial = initial
+        """The behaviour a mission starts in."""
         self._check()
 
     def _check(self) -> None:
@@ -108,6 +108,15 @@ class Coordinator:
             raise ValueError("invalid transition table: " + "; ".join(problems))
 
     def target(self, behaviour: str, outcome: str) -> str:
+        """The behaviour that follows an outcome.
+
+        Args:
+            behaviour: the name of the behaviour that ended.
+            outcome: its outcome.
+
+        Returns:
+            The name of the next behaviour.
+        """
         return self.transitions[(behaviour, outcome)]
 
 
@@ -122,14 +131,19 @@ class BasePlanner:
 
     The behaviours work in the plume frame of ``config.assumed_flow_dir_deg`` (:mod:`plumesim.planner.frame`):
     each input is turned into it, each command, estimate and log record back into the world.
+
+    Args:
+        config: the planner's config (its mission brief and parameters).
     """
 
     strategy = ""
+    """The strategy's name (``'dual'``, ``'dual_robust'``, ``'flow'``, ``'blind'``)."""
     uses_flow_sensor = False
     """Whether the planner reads ``PlannerInput.flow_xy`` (only the baseline has a flow sensor)."""
 
     def __init__(self, config):
         self.log = PlannerLog()
+        """Every decision of the mission (``log.to_dict()`` is JSON-ready)."""
         self._take(config)
         self.reset()
 
@@ -144,6 +158,9 @@ class BasePlanner:
         """Take ``config`` (a new mission brief: another area, speed, depth or f_dir) and forget the mission.
 
         The log stays the same object (a recorder that holds it goes on reading it), emptied.
+
+        Args:
+            config: the new config, of the planner's config class.
 
         Raises:
             TypeError: ``config`` is not of the planner's config class.
@@ -205,6 +222,7 @@ class BasePlanner:
 
     @property
     def declared(self) -> bool:
+        """True once the planner has declared the source."""
         return self.context.source_estimate_xy is not None
 
     @property

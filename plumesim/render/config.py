@@ -32,7 +32,7 @@ PARTICLE_COLOURINGS = ("concentration", "age")
 
 @config
 class RenderConfig:
-    """What a mission frame shows and how (issue 6): size, view, plume particles, trail, markers, HUD.
+    """What a mission frame shows and how: size, view, plume particles, trail, markers, HUD.
 
     The sizes are per view because one world size cannot suit both: the overview shows 500 m in
     a few hundred pixels (a particle must be about a metre to cover two pixels), the chase camera
@@ -95,6 +95,11 @@ class RenderConfig:
     """Overlay the heads-up display: time, behaviour, sensor bars, CL_dir, distance to source."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         for name in ("width_px", "height_px"):
             value = getattr(self, name)
             check_int(self, name, value, 16, 8192)
@@ -131,7 +136,7 @@ class RenderConfig:
 
 @config
 class VideoConfig:
-    """When frames are taken and how the video is encoded (issue 6).
+    """When frames are taken and how the video is encoded.
 
     Frame k shows the simulated time ``start_s + k * speedup / fps``: it is rendered after the
     first control step that reaches that time (0.1 s steps; when frames are due faster than the
@@ -155,6 +160,11 @@ class VideoConfig:
     """x264 speed preset."""
 
     def validate(self):
+        """Check every field; called when the config is built.
+
+        Raises:
+            ConfigError: a value out of range, naming the field, the value and what is allowed.
+        """
         check_range(self, "fps", self.fps, 1.0, 240.0)
         check_positive(self, "speedup", self.speedup)
         check_nonnegative(self, "start_s", self.start_s)

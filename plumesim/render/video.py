@@ -35,7 +35,15 @@ _EPS_S = 1e-6
 
 
 def scheduled_frame_count(config: VideoConfig, end_s: float) -> int:
-    """How many scheduled frames a mission ending at ``end_s`` gets (the end hold not included)."""
+    """How many scheduled frames a mission gets, the end hold not included.
+
+    Args:
+        config: the video's schedule.
+        end_s: the mission's last simulated time (s).
+
+    Returns:
+        The number of frames due from ``start_s`` to the end of the mission or of the window.
+    """
     stop = end_s if config.duration_s is None else min(end_s, config.start_s + config.duration_s)
     if stop < config.start_s - _EPS_S:
         return 0
@@ -47,22 +55,31 @@ class VideoResult:
     """What making a video took and gave."""
 
     path: Path | None
+    """The video file, or None when only frames were written (``frames_dir``)."""
     frames: int
     """Frames in the video, the end hold included."""
     rendered: int
     """Frames actually rendered (a frame due twice in one step, or held, is rendered once)."""
     stills: int
+    """PNG stills written to ``frames_dir``."""
     width_px: int
+    """The frame's width (pixels)."""
     height_px: int
+    """The frame's height (pixels)."""
     fps: float
+    """Frames per second of the video."""
     sim_start_s: float
+    """The mission time of the first frame (s)."""
     sim_end_s: float
+    """The mission time of the last frame (s)."""
     wall_time_s: float
     """From the first frame to the closed file (the mission's steps in between included)."""
     render_time_s: float
     """Spent rendering (scene, particles, HUD), without the mission or the encoder's wait."""
     size_bytes: int
+    """The video file's size (bytes)."""
     gl_renderer: str
+    """The OpenGL renderer that drew the frames (GL_RENDERER)."""
 
     @property
     def render_fps(self) -> float:
@@ -70,6 +87,11 @@ class VideoResult:
         return self.rendered / self.render_time_s if self.render_time_s > 0 else float("nan")
 
     def describe(self) -> str:
+        """What was made, in one line.
+
+        Returns:
+            The line.
+        """
         where = f"{self.path} ({self.size_bytes / 1e6:.1f} MB)" if self.path is not None else "no video file"
         return (
             f"{self.frames} frames in {self.wall_time_s:.1f} s of wall time: {where}, {self.width_px}x{self.height_px} "
@@ -90,10 +112,22 @@ class MissionVideo:
         progress: a tqdm progress bar on stderr.
         title: shown in the HUD (e.g. 'straight / dual / seed 0').
         sim_end_hint_s: the latest the mission can end (its time limit), for the progress bar's total.
+
+    Raises:
+        ValueError: a path that does not end in ``.mp4``, or neither a path nor ``frames_dir``.
     """
 
-    def __init__(self, path=None, *, render_config: RenderConfig | None = None, video_config: VideoConfig | None = None,
-                 frames_dir=None, progress: bool = False, title: str = "", sim_end_hint_s: float | None = None):  # fmt: skip
+    def __init__(
+        self,
+        path=None,
+        *,
+        render_config: RenderConfig | None = None,
+        video_config: VideoConfig | None = None,
+        frames_dir=None,
+        progress: bool = False,
+        title: str = "",
+        sim_end_hint_s: float | None = None,
+    ):
         self.path = None if path is None else Path(path)
         if self.path is not None and self.path.suffix.lower() != ".mp4":
             raise ValueError(f"path = {str(path)!r}: must end in .mp4 (H.264 in an MP4 container)")
@@ -124,7 +158,18 @@ class MissionVideo:
 
     # ----------------------------------------------------------------- the observer
     def __call__(self, env, time_step, policy) -> None:
-        """After reset and after every control step (``run_mission``'s ``on_step``)."""
+        """Record the step, and render every frame that falls due by its time (``run_mission``'s ``on_step``).
+
+        The first call opens the renderer and the encoder.
+
+        Args:
+            env: the mission's environment.
+            time_step: its last dm_env time step.
+            policy: the policy flying it (``last_output`` and its planner's log are drawn).
+
+        Raises:
+            plumesim.render.backend.RenderBackendError: the OpenGL backend cannot start.
+        """
         if self._done:
             return
         if self._renderer is None:
@@ -217,7 +262,15 @@ class MissionVideo:
 
     # --------------------------------------------------------------------- closing
     def close(self) -> VideoResult:
-        """Finish the file (rename it into place) and say what was made; idempotent."""
+        """Finish the file, renaming it into place, and say what was made; a second call returns the same.
+
+        Returns:
+            What was made: frames, times, the file's size and the GL renderer.
+
+        Raises:
+            RuntimeError: the video never saw a step.
+            NoFrameError: the mission ended before ``start_s``; nothing is left behind.
+        """
         if self._result is not None:
             return self._result
         if self._renderer is None:
@@ -240,12 +293,20 @@ class MissionVideo:
         size = self.path.stat().st_size if self.path is not None else 0
         cfg = self.render_config
         self._result = VideoResult(
-            path=self.path, frames=self._frames, rendered=self._renderer.frames_rendered, stills=self._stills,
-            width_px=cfg.width_px, height_px=cfg.height_px, fps=self.video_config.fps,
-            sim_start_s=self._sim_first if self._sim_first is not None else float("nan"), sim_end_s=self._sim_last,
-            wall_time_s=time.perf_counter() - self._wall_start, render_time_s=self._render_s, size_bytes=size,
+            path=self.path,
+            frames=self._frames,
+            rendered=self._renderer.frames_rendered,
+            stills=self._stills,
+            width_px=cfg.width_px,
+            height_px=cfg.height_px,
+            fps=self.video_config.fps,
+            sim_start_s=self._sim_first if self._sim_first is not None else float("nan"),
+            sim_end_s=self._sim_last,
+            wall_time_s=time.perf_counter() - self._wall_start,
+            render_time_s=self._render_s,
+            size_bytes=size,
             gl_renderer=gl,
-        )  # fmt: skip
+        )
         return self._result
 
     def abort(self) -> None:
@@ -276,8 +337,16 @@ class MissionVideo:
 
 
 def h264_writer(path, render_config: RenderConfig, video_config: VideoConfig):
-    """A started imageio-ffmpeg generator writing RGB frames of ``render_config``'s size to ``path``
-    as H.264 (``video_config``'s fps, crf and preset; yuv420p, moov atom first): ``send(frame)``, ``close()``."""
+    """Start an H.264 encoder of RGB frames (yuv420p, the moov atom first).
+
+    Args:
+        path: the file to write.
+        render_config: the frames' size.
+        video_config: the fps, crf and preset.
+
+    Returns:
+        A started imageio-ffmpeg generator: ``send(frame)``, then ``close()``.
+    """
     import imageio_ffmpeg
 
     writer = imageio_ffmpeg.write_frames(

@@ -1,26 +1,22 @@
 """The interactive viewer's pieces: the mission drawn into a user scene, the cameras, the keys, the pace.
 
 ``plumesim view`` (plumesim.commands.view) flies a mission in MuJoCo's passive viewer
-(``mujoco.viewer.launch_passive``); the model (hull, propeller, fins, seabed) is the viewer's own,
-and :class:`MissionScene` writes the rest into the viewer's ``user_scn``: the plume particles, the
-trail coloured by behaviour, the detections, the planner's markers (L_T, LCDP-S, centreline), the
-true and the declared source. It reuses the videos' decoration (plumesim.render.scene through
-``plumesim.render.renderer.scene_decorator``), one style per camera (:data:`CAMERA_STYLES`).
+(``mujoco.viewer.launch_passive``). The model is the viewer's own, and :class:`MissionScene`
+writes the rest into the viewer's ``user_scn``: the plume particles, the trail coloured by
+behaviour, the detections, the planner's markers, the true and the declared source. It reuses
+the videos' decoration (``plumesim.render.renderer.scene_decorator``), one style per camera
+(:data:`CAMERA_STYLES`).
 
-Cameras (:data:`CAMERAS`, :func:`aim_camera`): the viewer opens on ``'tracking'``, MuJoCo's
-tracking camera on the vehicle (behind it, above it, following its position); C cycles to the
-MJCF's ``chase`` (rigid behind the hull), ``topdown`` (70 m above it) and ``overview`` (the whole
-area) cameras and the free camera (mouse-driven, starting over the vehicle). Keys
-(:class:`ViewerKeys`): space pauses and resumes, the right arrow (or N) steps once while paused,
-R restarts the mission (the same seed, so the same plume), C the camera.
+- Cameras (:data:`CAMERAS`, :func:`aim_camera`): MuJoCo's tracking camera first; C cycles to the
+  MJCF's ``chase``, ``topdown`` and ``overview`` cameras and the free camera.
+- Keys (:class:`ViewerKeys`): space pauses and resumes, the right arrow (or N) steps once while
+  paused, R restarts the mission (the same seed), C the camera.
+- Pace (:class:`ViewerPace`): simulated time follows the wall clock at ``speed``; a frame is drawn
+  only when one is due, so that drawing takes at most ``draw_share`` of the wall time.
 
-Pace (:class:`ViewerPace`): the mission's simulated time follows the wall clock at ``speed``, and a
-frame is drawn only when one is due, at most ``max_fps`` a second and so that drawing takes at
-most ``draw_share`` of the wall time: where drawing is slow (a software renderer, many particles)
-the viewer draws less often, and the mission keeps its pace.
-
-Nothing here opens a window: the functions work on any ``mjvScene`` and ``mjvCamera`` (the tests
-make them). Importing this module does not import MuJoCo (the command picks its GL backend first).
+docs/guide/rendering.md, "The interactive viewer", describes it in full. Nothing here opens a
+window: the functions work on any ``mjvScene`` and ``mjvCamera`` (the tests make them).
+Importing this module does not import MuJoCo (the command picks its GL backend first).
 """
 
 from __future__ import annotations
@@ -72,7 +68,14 @@ KEY_C = ord("C")
 
 
 def display_available(environ=None) -> bool:
-    """True where a window can open: ``DISPLAY`` (X11) or ``WAYLAND_DISPLAY`` is set and not empty."""
+    """Whether a window can open: ``DISPLAY`` (X11) or ``WAYLAND_DISPLAY`` is set and not empty.
+
+    Args:
+        environ: the environment to read; None for ``os.environ``.
+
+    Returns:
+        True where a window can open.
+    """
     env = os.environ if environ is None else environ
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
@@ -87,6 +90,9 @@ class MissionScene:
             ``'tracking'`` (the chase style's markers, the particles near the vehicle at a size that
             reads from the tracking camera) and ``'viewer'`` (the whole plume's particle subsample,
             for the free camera). :attr:`style` may be changed between fills.
+
+    Raises:
+        ValueError: an unknown style.
     """
 
     def __init__(self, env, config: RenderConfig | None = None, style: str = "viewer"):
@@ -96,7 +102,9 @@ class MissionScene:
         if style not in VIEWER_STYLES:
             raise ValueError(f"style = {style!r}: must be one of {', '.join(map(repr, VIEWER_STYLES))}")
         self.config = config if config is not None else RenderConfig()
+        """Particle counts, sizes and colours."""
         self.decorator = scene_decorator(env, self.config)
+        """The scene decorator that writes the markers and particles, with its ``viewer`` and ``tracking`` styles."""
         chase = self.decorator.styles["chase"]
         self.decorator.styles["viewer"] = dataclasses.replace(
             chase, local_particles=False, near_clear_m=0.0, particle_radius_m=self.config.particle_radius_topdown_m
@@ -105,14 +113,21 @@ class MissionScene:
             chase, near_clear_m=0.0, particle_radius_m=TRACKING_PARTICLE_RADIUS_M
         )
         self.style = style
+        """The decoration style of the next fill, one of ``VIEWER_STYLES``."""
         self.trace = MissionTrace(self.config)
+        """The mission's trail and detections so far."""
 
     def restart(self) -> None:
         """Forget the trail and detections (a new mission)."""
         self.trace = type(self.trace)(self.config)
 
     def record(self, time_step, policy=None) -> None:
-        """Add a control step's position, heading, behaviour and detection to the trail."""
+        """Add a control step's position, heading, behaviour and detection to the trail.
+
+        Args:
+            time_step: the step's dm_env time step.
+            policy: the policy flying (its ``behaviour``); None for none.
+        """
         obs = time_step.observation
         behaviour = getattr(policy, "behaviour", None)
         self.trace.record(
@@ -120,7 +135,16 @@ class MissionScene:
         )
 
     def fill(self, scene, env, policy=None) -> int:
-        """Replace ``scene``'s geoms by the mission's decorations (particles, trail, markers); returns their count."""
+        """Replace a scene's geoms by the mission's decorations: particles, trail, markers.
+
+        Args:
+            scene: the viewer's ``user_scn``.
+            env: the mission's environment.
+            policy: the policy flying (its planner's markers are drawn); None for none.
+
+        Returns:
+            The number of geoms written.
+        """
         scene.ngeom = 0
         physics = env.physics
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [self.style])
@@ -131,11 +155,20 @@ class MissionScene:
 
 
 def aim_camera(camera, model, name: str, position_xyz, heading_rad: float) -> None:
-    """Point the viewer's ``camera`` (an ``mjvCamera``) as the camera ``name`` of :data:`CAMERAS`.
+    """Point the viewer's camera as one of :data:`CAMERAS`.
 
-    ``'tracking'``: MuJoCo's tracking camera on the vehicle's body (``remus100``), from behind
-    along ``heading_rad`` and above; ``'chase'``, ``'topdown'``, ``'overview'``: the MJCF's fixed
-    cameras of those names; ``'free'``: the free camera, over the vehicle at ``position_xyz``.
+    Args:
+        camera: the viewer's ``mjvCamera``.
+        model: the ``MjModel``.
+        name: ``'tracking'`` (MuJoCo's tracking camera on the vehicle's body, ``remus100``, from
+            behind along ``heading_rad`` and above); ``'chase'``, ``'topdown'``, ``'overview'``
+            (the MJCF's fixed cameras of those names); ``'free'`` (the free camera, over the
+            vehicle).
+        position_xyz: the vehicle's position (m).
+        heading_rad: its heading (rad).
+
+    Raises:
+        ValueError: an unknown camera, or a model without the body or camera it names.
     """
     import mujoco
 
@@ -177,6 +210,11 @@ class HeadingFollower:
     camera by the change of a smoothed heading (a first-order lag of ``time_constant_s``
     simulated seconds: a zigzag's turns swing it gently), so an azimuth the user set with the
     mouse is kept as an offset.
+
+    Args:
+        heading_rad: the vehicle's heading at the start (rad).
+        time_s: the simulated time at the start (s).
+        time_constant_s: the smoothing's time constant (simulated s).
     """
 
     def __init__(self, heading_rad: float, time_s: float, time_constant_s: float = 4.0):
@@ -185,7 +223,13 @@ class HeadingFollower:
         self.time_constant_s = float(time_constant_s)
 
     def update(self, camera, heading_rad: float, time_s: float) -> None:
-        """Turn ``camera`` (its azimuth, degrees) by the smoothed heading's change since the last update."""
+        """Turn the camera by the smoothed heading's change since the last update.
+
+        Args:
+            camera: the ``mjvCamera`` (its azimuth, degrees).
+            heading_rad: the vehicle's heading now (rad).
+            time_s: the simulated time now (s).
+        """
         dt = max(float(time_s) - self.time_s, 0.0)
         error = math.remainder(float(heading_rad) - self.heading_rad, 2.0 * math.pi)
         turn = error * (1.0 - math.exp(-dt / self.time_constant_s))
@@ -200,18 +244,28 @@ class ViewerKeys:
     Args:
         paused: start paused.
         camera: the camera of :data:`CAMERAS` to start on; C moves to the next one.
+
+    Raises:
+        ValueError: an unknown camera.
     """
 
     def __init__(self, paused: bool = False, camera: str = "tracking"):
         if camera not in CAMERAS:
             raise ValueError(f"camera = {camera!r}: must be one of {', '.join(map(repr, CAMERAS))}")
         self.paused = bool(paused)
+        """True while the viewer is paused (the space bar toggles it)."""
         self.camera = camera
+        """The active camera, one of ``CAMERAS``."""
         self._steps = 0
         self._restart = False
         self._camera_changed = True  # the first camera is to be set
 
     def __call__(self, keycode: int) -> None:
+        """Take a key press (the viewer's ``key_callback``).
+
+        Args:
+            keycode: the GLFW key code.
+        """
         if keycode == KEY_SPACE:
             self.paused = not self.paused
         elif keycode in (KEY_RIGHT, KEY_N):
@@ -223,17 +277,29 @@ class ViewerKeys:
             self._camera_changed = True
 
     def take_restart(self) -> bool:
-        """True once after R was pressed."""
+        """Whether R was pressed since the last call.
+
+        Returns:
+            True once after R was pressed.
+        """
         restart, self._restart = self._restart, False
         return restart
 
     def take_camera(self) -> str | None:
-        """The camera to switch to, once after C was pressed (and once at the start); else None."""
+        """The camera to switch to.
+
+        Returns:
+            The camera's name once after C was pressed (and once at the start); else None.
+        """
         changed, self._camera_changed = self._camera_changed, False
         return self.camera if changed else None
 
     def take_step(self) -> bool:
-        """Whether the loop should fly one control step now: always while running, once per key press while paused."""
+        """Whether the loop should fly one control step now.
+
+        Returns:
+            Always True while running; while paused, True once per key press.
+        """
         if not self.paused:
             self._steps = 0
             return True
@@ -260,42 +326,80 @@ class ViewerPace:
         draw_share: most fraction of the wall time spent drawing, in (0, 1].
         min_fps: least frames per wall second.
         clock: the wall clock (s), ``time.perf_counter`` by default.
+
+    Raises:
+        ValueError: a value out of range.
     """
 
-    def __init__(self, speed: float, control_dt_s: float, *, max_fps: float = 30.0, draw_share: float = 0.5,
-                 min_fps: float = 2.0, clock=time.perf_counter):  # fmt: skip
-        for name, value, ok in (("speed", speed, speed >= 0), ("control_dt_s", control_dt_s, control_dt_s > 0),
-                                ("max_fps", max_fps, max_fps > 0), ("draw_share", draw_share, 0 < draw_share <= 1),
-                                ("min_fps", min_fps, 0 < min_fps <= max_fps)):  # fmt: skip
+    def __init__(
+        self,
+        speed: float,
+        control_dt_s: float,
+        *,
+        max_fps: float = 30.0,
+        draw_share: float = 0.5,
+        min_fps: float = 2.0,
+        clock=time.perf_counter,
+    ):
+        for name, value, ok in (
+            ("speed", speed, speed >= 0),
+            ("control_dt_s", control_dt_s, control_dt_s > 0),
+            ("max_fps", max_fps, max_fps > 0),
+            ("draw_share", draw_share, 0 < draw_share <= 1),
+            ("min_fps", min_fps, 0 < min_fps <= max_fps),
+        ):
             if not (math.isfinite(value) and ok):
                 raise ValueError(f"{name} = {value!r}: out of range")
         self.speed = float(speed)
+        """Simulated seconds per wall second; 0: unpaced."""
         self.control_dt_s = float(control_dt_s)
+        """The mission's control step (s)."""
         self.max_fps = float(max_fps)
+        """Most frames per wall second."""
         self.draw_share = float(draw_share)
+        """Most fraction of the wall time spent drawing."""
         self.min_fps = float(min_fps)
+        """Least frames per wall second."""
         self.clock = clock
+        """The wall clock (s)."""
         self.frames = 0
+        """Frames drawn so far."""
         self.draw_s = 0.0
+        """Wall time spent drawing them (s)."""
         now = clock()
         self._next_draw = now
         self._latest_draw = now
         self.anchor(0.0)
 
     def anchor(self, sim_time_s: float) -> None:
-        """The mission is at ``sim_time_s`` now: its pace is counted from here."""
+        """Count the mission's pace from now.
+
+        Args:
+            sim_time_s: the mission's simulated time now (s).
+        """
         self._wall0 = self.clock()
         self._sim0 = float(sim_time_s)
 
     def target_s(self) -> float:
-        """Where the mission should be now (simulated s); infinite when unpaced."""
+        """Where the mission should be now.
+
+        Returns:
+            The simulated time (s); infinite when unpaced.
+        """
         if self.speed == 0:
             return math.inf
         return self._sim0 + self.speed * (self.clock() - self._wall0)
 
     def should_step(self, sim_time_s: float) -> bool:
-        """Fly another control step now: the mission is behind the clock and no frame is overdue
-        (unpaced: until the next frame is due)."""
+        """Whether to fly another control step now.
+
+        Args:
+            sim_time_s: the mission's simulated time (s).
+
+        Returns:
+            True while the mission is behind the clock and no frame is overdue (unpaced: until the
+            next frame is due).
+        """
         now = self.clock()
         if now >= self._latest_draw:
             return False
@@ -321,10 +425,19 @@ class ViewerPace:
         return flown
 
     def draw_due(self) -> bool:
+        """Whether a frame is due.
+
+        Returns:
+            True once the next frame's time has come.
+        """
         return self.clock() >= self._next_draw
 
     def drew(self, started_s: float) -> None:
-        """A frame was drawn from ``started_s`` (the clock when drawing began) until now."""
+        """Note a frame drawn from ``started_s`` until now; the next is due after it, as the pace says.
+
+        Args:
+            started_s: the clock when drawing began (s).
+        """
         now = self.clock()
         cost = max(now - started_s, 0.0)
         self.frames += 1
@@ -333,7 +446,14 @@ class ViewerPace:
         self._latest_draw = now + 1.0 / self.min_fps
 
     def wait_s(self, sim_time_s: float) -> float:
-        """How long the loop may sleep before a step or a frame falls due (s, at most 50 ms)."""
+        """How long the loop may sleep before a step or a frame falls due.
+
+        Args:
+            sim_time_s: the mission's simulated time (s).
+
+        Returns:
+            The time (s), at most 50 ms.
+        """
         now = self.clock()
         until = self._next_draw - now
         if self.speed > 0:
@@ -341,6 +461,13 @@ class ViewerPace:
         return min(max(until, 0.0), 0.05)
 
     def achieved_speed(self, sim_time_s: float) -> float:
-        """Simulated seconds per wall second since the last :meth:`anchor`."""
+        """The pace the mission kept since the last :meth:`anchor`.
+
+        Args:
+            sim_time_s: the mission's simulated time now (s).
+
+        Returns:
+            Simulated seconds per wall second.
+        """
         wall = self.clock() - self._wall0
         return (float(sim_time_s) - self._sim0) / wall if wall > 0 else 0.0

@@ -10,7 +10,7 @@ unit coefficient (``mj_forward``, ``data.qfrc_fluid``) and scaling:
   across the hull than along it, and its slender-drag term only adds axial drag, so an exact
   cross-flow fit (blunt 0.64) would give 12 times Prestero's axial drag and a negative slender
   coefficient. Axial drag sets the cruise speed for a thrust, so it wins; the cross-flow drag is
-  then Yvv_mujoco = blunt * rho * pi a b (README lists it), slender drag 0;
+  then Yvv_mujoco = blunt * rho * pi a b (assets/remus100/README.md lists it), slender drag 0;
 - hull Kutta lift: the lateral force at 2 m/s and 2 deg drift equals Yvv v|v| + Yuv u v;
 - hull angular drag: the yaw moment at r = 0.5 rad/s equals Nrr r|r|;
 - fin Kutta lift (each fin, no drag, since Xuu already holds the fins' drag): the rudder pair's
@@ -31,8 +31,9 @@ from plumesim.vehicle.config import MujocoFluidConfig, PresteroConfig
 __all__ = ["fluid_wrench_body", "fit_mujoco_fluid"]
 
 
-def fluid_wrench_body(fluid: MujocoFluidConfig, velocity_body, angular_body=(0.0, 0.0, 0.0),
-                      rudder_rad: float = 0.0) -> np.ndarray:  # fmt: skip
+def fluid_wrench_body(
+    fluid: MujocoFluidConfig, velocity_body, angular_body=(0.0, 0.0, 0.0), rudder_rad: float = 0.0
+) -> np.ndarray:
     """MuJoCo's fluid force and moment on the vehicle (body axes x fwd, y left, z up; about the CB)."""
     from plumesim.vehicle.remus100 import Remus100Accessors, build_model
 
@@ -80,8 +81,9 @@ def fit_mujoco_fluid(prestero: PresteroConfig | None = None, density_kg_m3: floa
     unit = fluid_wrench_body(dataclasses.replace(base, fin_fluidcoef=(0, 0, 0, 1, 0)), (u, 0, 0), rudder_rad=delta)[1]
     fin_target = -(c.Yuudr * u * u * delta)  # positive delta_r pushes the tail to starboard (-y)
     fin_kutta = fin_target / (unit - no_fin)
-    return MujocoFluidConfig(density_kg_m3=density_kg_m3, hull_fluidcoef=hull_coefs,
-                             fin_fluidcoef=(0.0, 0.0, 0.0, float(fin_kutta), 0.0))  # fmt: skip
+    return MujocoFluidConfig(
+        density_kg_m3=density_kg_m3, hull_fluidcoef=hull_coefs, fin_fluidcoef=(0.0, 0.0, 0.0, float(fin_kutta), 0.0)
+    )
 
 
 if __name__ == "__main__":  # pragma: no cover - a developer's tool: prints the fitted values

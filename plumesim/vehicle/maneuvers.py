@@ -1,4 +1,4 @@
-"""Manoeuvring trials of the MuJoCo REMUS 100 under the validation laws of the vehicle issue (section 3).
+"""Manoeuvring trials of the MuJoCo REMUS 100 (docs/validation.md, "The vehicle against Prestero").
 
 Prestero's vehicle is open-loop unstable in yaw and pitch with fixed fins (Munk moments), so each
 trial runs under simple laws in Prestero's NED body frame (theta nose-up positive, psi clockwise
@@ -13,7 +13,7 @@ Trials: ``speed`` (heading hold), ``turn`` (rudder fixed, pitch hold), ``zigzag`
 rudder +-D reversed each time the heading passes +-20 deg; D = 20 deg by default: the zigzag's
 open-loop rudder is not one of the clipped feedback laws) and ``dive`` (pitch hold to theta_ref,
 heading hold). :func:`maneuver_metrics` reduces a record (NED arrays, one row per control step)
-to the figures the issue names; the test oracle's records use the same layout.
+to the figures the validation compares; the test oracle's records use the same layout.
 """
 
 from __future__ import annotations
@@ -127,8 +127,10 @@ def run_maneuver(
         raise ValueError(f"pitch_ref_deg = {pitch_ref_deg!r}: must be in (-90, 90) degrees")
     duration_s = DEFAULT_DURATION_S[kind] if duration_s is None else float(duration_s)
     if not MIN_DURATION_S <= duration_s <= MAX_DURATION_S:
-        raise ValueError(f"duration_s = {duration_s!r}: must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s "
-                         "(the figures need a second; an hour is far past where every trial settles)")  # fmt: skip
+        raise ValueError(
+            f"duration_s = {duration_s!r}: must be in [{MIN_DURATION_S:g}, {MAX_DURATION_S:g}] s "
+            "(the figures need a second; an hour is far past where every trial settles)"
+        )
     max_fin = math.radians(config.max_fin_deg)
     default_rudder = {"turn": 10.0, "zigzag": 20.0}.get(kind, 0.0)
     rudder = math.radians(default_rudder if rudder_deg is None else rudder_deg)
@@ -217,8 +219,13 @@ def maneuver_report(kind: str, thrust_n: float, **kwargs) -> dict:
     """Run a trial and return its metrics with the settings (what scripts/maneuver.py prints)."""
     config = kwargs.get("config") or VehicleConfig()
     record = run_maneuver(kind, thrust_n, **kwargs)
-    report = {"maneuver": kind, "thrust_n": thrust_n, "hydrodynamics": config.hydrodynamics,
-              "timestep_s": config.timestep_s, "duration_s": float(record["t"][-1])}  # fmt: skip
+    report = {
+        "maneuver": kind,
+        "thrust_n": thrust_n,
+        "hydrodynamics": config.hydrodynamics,
+        "timestep_s": config.timestep_s,
+        "duration_s": float(record["t"][-1]),
+    }
     for key in ("rudder_deg", "pitch_ref_deg"):
         if kwargs.get(key) is not None:
             report[key] = kwargs[key]

@@ -1,7 +1,7 @@
 """Test oracle: Prestero's (2001) REMUS 100 equations of motion, plain NumPy, RK4.
 
 Written independently of plumesim (no import from it): the coefficients are typed here from
-reference/remus100_prestero.md (its "use" notes decide the disputed values), the model is in
+Prestero's tables (assets/remus100/README.md, "Disputed values", decides among disputed ones), the model is in
 Prestero's NED frames (body x forward, y starboard, z down, origin at the CB; world north,
 east, down) with ZYX Euler angles, and the equations are in matrix form M nu_dot = f with
 M = M_RB - M_A (thesis chapter 3 and appendix B). The fins follow their commands through a
@@ -66,19 +66,38 @@ def body_acceleration(nu, phi, theta, delta_r, delta_s, thrust_n) -> np.ndarray:
     hs = np.array([-(W - B) * st, (W - B) * ct * sf, (W - B) * ct * cf, -ZG * W * ct * sf, -ZG * W * st, 0.0])
     tau = hs + np.array(
         [
-            c["Xuu"] * u * abs(u) + c["Xwq"] * w * q + c["Xqq"] * q * q + c["Xvr"] * v * r + c["Xrr"] * r * r
-            + thrust_n,
-            c["Yvv"] * v * abs(v) + c["Yrr"] * r * abs(r) + c["Yuv"] * u * v + c["Yur"] * u * r + c["Ywp"] * w * p
-            + c["Ypq"] * p * q + c["Yuudr"] * u * u * delta_r,
-            c["Zww"] * w * abs(w) + c["Zqq"] * q * abs(q) + c["Zuw"] * u * w + c["Zuq"] * u * q + c["Zvp"] * v * p
-            + c["Zrp"] * r * p + c["Zuuds"] * u * u * delta_s,
+            c["Xuu"] * u * abs(u) + c["Xwq"] * w * q + c["Xqq"] * q * q + c["Xvr"] * v * r + c["Xrr"] * r * r + thrust_n,
+            c["Yvv"] * v * abs(v)
+            + c["Yrr"] * r * abs(r)
+            + c["Yuv"] * u * v
+            + c["Yur"] * u * r
+            + c["Ywp"] * w * p
+            + c["Ypq"] * p * q
+            + c["Yuudr"] * u * u * delta_r,
+            c["Zww"] * w * abs(w)
+            + c["Zqq"] * q * abs(q)
+            + c["Zuw"] * u * w
+            + c["Zuq"] * u * q
+            + c["Zvp"] * v * p
+            + c["Zrp"] * r * p
+            + c["Zuuds"] * u * u * delta_s,
             c["Kpp"] * p * abs(p) + KPROP_PER_N * thrust_n,
-            c["Mww"] * w * abs(w) + c["Mqq"] * q * abs(q) + c["Muw"] * u * w + c["Muq"] * u * q + c["Mvp"] * v * p
-            + c["Mrp"] * r * p + c["Muuds"] * u * u * delta_s,
-            c["Nvv"] * v * abs(v) + c["Nrr"] * r * abs(r) + c["Nuv"] * u * v + c["Nur"] * u * r + c["Nwp"] * w * p
-            + c["Npq"] * p * q + c["Nuudr"] * u * u * delta_r,
+            c["Mww"] * w * abs(w)
+            + c["Mqq"] * q * abs(q)
+            + c["Muw"] * u * w
+            + c["Muq"] * u * q
+            + c["Mvp"] * v * p
+            + c["Mrp"] * r * p
+            + c["Muuds"] * u * u * delta_s,
+            c["Nvv"] * v * abs(v)
+            + c["Nrr"] * r * abs(r)
+            + c["Nuv"] * u * v
+            + c["Nur"] * u * r
+            + c["Nwp"] * w * p
+            + c["Npq"] * p * q
+            + c["Nuudr"] * u * u * delta_r,
         ]
-    )  # fmt: skip
+    )
     # Rigid-body velocity terms of the left-hand side (xg = yg = 0).
     rb = np.array(
         [

@@ -46,10 +46,28 @@ def test_task_conforms_to_its_specs(name, seed):
     ts = env.reset()
     assert ts.step_type == StepType.FIRST
     obs_spec = env.observation_spec()
-    assert list(obs_spec) == list(ts.observation) == [
-        "chem_left", "chem_right", "chem_detected", "position", "heading", "velocity", "depth", "time",
-        "current", "attitude", "angular_velocity", "speed", "area", "flow_dir_prior", "mission_speed", "mission_depth",
-    ]  # fmt: skip
+    assert (
+        list(obs_spec)
+        == list(ts.observation)
+        == [
+            "chem_left",
+            "chem_right",
+            "chem_detected",
+            "position",
+            "heading",
+            "velocity",
+            "depth",
+            "time",
+            "current",
+            "attitude",
+            "angular_velocity",
+            "speed",
+            "area",
+            "flow_dir_prior",
+            "mission_speed",
+            "mission_depth",
+        ]
+    )
     action_spec = env.action_spec()
     assert isinstance(action_spec, specs.BoundedArray) and action_spec.shape == (6,)
     np.testing.assert_array_equal(action_spec.minimum, [-1, -1, -1, 0, 0, -250])
@@ -225,9 +243,9 @@ def test_whole_mission_declares_the_source(name, strategy):
 
 # How many of seeds 0-9 the paper's dual strategy must bring within 5 m: a pin of these seeds'
 # plumes, at most their counts (straight 8, meander 9, dynamic 9 of 10). Straight asked 9 of the
-# stepped plumes; the closed-form spin-up (issue 14) drew other, statistically equivalent ones (dual
-# on straight: 26/30 before and 28/30 after on seeds 0-29; 88/100 on seeds 0-99 now), 8 of these ten
-# within 5 m. A planner at 60 % would pass 8 of 10 about once in six (at 50 %, once in eighteen).
+# stepped plumes; the closed-form spin-up draws other, statistically equivalent ones (dual on
+# straight: 26/30 stepped and 28/30 closed-form on seeds 0-29; 88/100 on seeds 0-99), 8 of these
+# ten within 5 m. A planner at 60 % would pass 8 of 10 about once in six (at 50 %, once in eighteen).
 DUAL_TEN_SEEDS = [("straight", 8), ("meander", 9), ("dynamic", 8)]
 
 
@@ -250,7 +268,7 @@ def test_a_nose_offset_the_mjcf_does_not_have_is_refused():
         tasks.load("straight", seed=0, scenario=moved)
 
 
-# Issue 11's targets for dual_robust over seeds 0-99 (at least 99 % within 5 m on straight, 97 % on
+# The targets for dual_robust over seeds 0-99 (at least 99 % within 5 m on straight, 97 % on
 # meander and dynamic, 90 % on dynamic_strong; at most one of the 400 farther than 10 m; mean error
 # of the successes at most 1.5 m on each task), scaled to ten seeds by rounding: 10, 10, 10 and 9
 # of 10, no far-off declaration, the same mean error.

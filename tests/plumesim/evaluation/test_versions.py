@@ -44,7 +44,7 @@ def test_the_record_names_the_versions_and_the_cpu():
 
 def test_the_commit_is_read_from_the_git_files(tmp_path):
     assert git_commit(tmp_path) is None  # no checkout
-    sha = "0123456789abcdef0123456789abcdef01234567"
+    sha = "a1" * 20  # 40 hex digits
     (tmp_path / "repo" / ".git" / "refs" / "heads").mkdir(parents=True)
     (tmp_path / "repo" / ".git" / "HEAD").write_text("ref: refs/heads/main\n")
     (tmp_path / "repo" / ".git" / "packed-refs").write_text(f"# pack-refs\n{sha} refs/heads/main\n")
@@ -108,8 +108,10 @@ def test_describe_mix_says_each_field_that_differs_once():
     a = version_record()
     b = {**a, "numpy": "9.9", "numba": "0.1"}
     line = describe_mix({"x.jsonl": [a, a], "y.jsonl": [b]})
-    assert line == (f"numpy {a['numpy']} (2 row(s) of x.jsonl) against 9.9 (1 row(s) of y.jsonl); "
-                    f"numba {a['numba']} (2 row(s) of x.jsonl) against 0.1 (1 row(s) of y.jsonl)")  # fmt: skip
+    assert line == (
+        f"numpy {a['numpy']} (2 row(s) of x.jsonl) against 9.9 (1 row(s) of y.jsonl); "
+        f"numba {a['numba']} (2 row(s) of x.jsonl) against 0.1 (1 row(s) of y.jsonl)"
+    )
     assert describe_mix({"x.jsonl": [a], "y.jsonl": [dict(a)]}) is None
     assert describe_mix({"x.jsonl": [None], "y.jsonl": [None]}) is None  # no record anywhere: nothing to tell apart
 
