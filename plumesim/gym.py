@@ -4,6 +4,8 @@
 ``plumesim/Straight-v0``, ``plumesim/Meander-v0``, ``plumesim/Dynamic-v0`` and
 ``plumesim/DynamicStrong-v0`` (:data:`GYM_IDS`); ``gymnasium.make(id, render_mode="rgb_array",
 **task_kwargs)`` builds ``tasks.load(name, **task_kwargs)`` and wraps it in :class:`PlumeTracingGym`.
+It registers too one id per task for learning agents on the point vehicle (:data:`KINEMATIC_GYM_IDS`:
+``plumesim/KinematicRandomStraight-v0``, ...), ``plumesim.learn.env.KinematicPlumeEnv(task, **kwargs)``.
 
     import gymnasium as gym
     import plumesim.gym
@@ -53,7 +55,7 @@ from plumesim.render.backend import select_backend
 # imported before MuJoCo, as ``import plumesim.gym`` before ``gymnasium.make`` is).
 select_backend()
 
-__all__ = ["GYM_IDS", "PlumeTracingGym", "dm_time_step", "gym_id", "observation_space", "action_space"]
+__all__ = ["GYM_IDS", "KINEMATIC_GYM_IDS", "PlumeTracingGym", "dm_time_step", "gym_id", "observation_space", "action_space"]
 
 RENDER_MODES = ("rgb_array",)
 
@@ -65,6 +67,8 @@ def gym_id(task_name: str) -> str:
 
 GYM_IDS: dict[str, str] = {gym_id(name): name for name in SCENARIOS}
 """Gymnasium id -> task name, one per task of the ``tasks`` domain (its tasks are the scenarios)."""
+KINEMATIC_GYM_IDS: dict[str, str] = {gym_id("kinematic_" + name): name for name in SCENARIOS}
+"""Gymnasium id -> task name of the point vehicle's environments for learners (plumesim.learn.env.KinematicPlumeEnv)."""
 
 
 def check_render_mode(render_mode) -> None:
@@ -214,6 +218,9 @@ def _register() -> None:
     for gid, name in GYM_IDS.items():
         if gid not in gymnasium.registry:
             gymnasium.register(id=gid, entry_point="tasks:make_gym", kwargs={"task_name": name})
+    for gid, name in KINEMATIC_GYM_IDS.items():
+        if gid not in gymnasium.registry:
+            gymnasium.register(id=gid, entry_point="plumesim.learn.env:KinematicPlumeEnv", kwargs={"task": name})
 
 
 _register()

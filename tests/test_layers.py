@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # "commands" is the command line (plumesim.commands, ``python -m plumesim``), the scripts' bodies: above the front and,
 # as scripts/ is, above tasks: the only part of plumesim that imports tasks.
 LAYERS = ("", "fields", "vehicle", "gnc", "planner", "mission", "render", "evaluation", "front", "commands")
-FRONT = ("cli", "benchmarks", "gym")
+FRONT = ("cli", "benchmarks", "gym", "learn")
 COMMANDS = ("commands", "__main__")
 MAX_LINES = 500
 
