@@ -10,7 +10,7 @@ sees the mission through plumesim.learn.learner_env (the features of plumesim.le
 last four stacked) and steers the point vehicle by a heading relative to up-flow of its prior, or
 declares (plumesim.learn.env). It trains on Gymnasium's vector environments (one process per
 environment, ``--vector async``) through plumesim.learn.sb3.SB3VecEnv, on the task's plume frozen
-after its spin-up (``--moving-plume`` trains on the plume as it moves, about ten times slower) and
+after its spin-up (``--moving-plume`` trains on the plume as it moves, slower by as much as its particles' moves cost) and
 with the privileged ``progress`` shaping; the evaluation flies the task's missions as they are, on
 the evaluation seeds, with the outcome alone deciding success. Training seeds are 10000 on (each
 environment's episodes ``[10000 + i, k]``), apart from the evaluation (0-199) and tuning (1000-1199) seeds.
@@ -205,6 +205,13 @@ def evaluate(args) -> int:
         print(f"{s['task']} {s['strategy']} ({s['vehicle']}): {s['successes']}/{s['n']} successes "
               f"({100 * s['ci95_low']:.0f}-{100 * s['ci95_high']:.0f} %), {s['declared']} declared, mean error {err}, "
               f"mean t_declared {t}; {s['failed_runs']} failed")  # fmt: skip
+    ok = [r for r in rows if r["status"] == "ok"]
+    ends = {}
+    for r in ok:
+        reason = (r["end_reason"] or "unknown").split(":")[0]
+        ends[reason] = ends.get(reason, 0) + 1
+    met = sum(r["t_first_detection_s"] is not None for r in ok)
+    print(f"met the plume in {met}/{len(ok)}; ended by " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())))
     print(f"{len(rows)} missions in {time.perf_counter() - t0:.0f} s: {args.out / 'results.jsonl'}")
     return 0
 

@@ -93,8 +93,8 @@ class KinematicPlumeEnv(gymnasium.Env):
         progress_scale_m: the ``"progress"`` reward's length (m): each metre made good toward the
             source pays ``1 / progress_scale_m``.
         freeze_plume: fly a snapshot of the developed plume (``Scenario.freeze_after_spin_up``): the
-            same statistics in space without moving a particle, about a hundred times cheaper a
-            step, for training; the benchmark's missions fly the plume as it moves.
+            same statistics in space without moving a particle (the particles' moves are most of a
+            step's cost in a large plume), for training; the benchmark's missions fly the plume as it moves.
         vehicle_config: the point vehicle (default :class:`KinematicVehicleConfig` at the scenario's speed).
         record: keep a :class:`~plumesim.mission.log.MissionRecorder` of every control step; an ended
             episode's ``info["summary"]`` is then its mission summary, as the kinematic harness's.

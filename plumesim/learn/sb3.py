@@ -111,19 +111,26 @@ class SB3Policy:
     Args:
         path: the model's ``.zip`` (``model.save(path)``).
         algorithm: the stable_baselines3 class that saved it (``"PPO"``).
+        torch_threads: PyTorch's threads in the process that loads it (``torch.set_num_threads``; None
+            leaves them): one, so that a pool's workers do not each take every core for a small network.
     """
 
-    def __init__(self, path, algorithm: str = "PPO"):
+    def __init__(self, path, algorithm: str = "PPO", torch_threads: int | None = 1):
         self.path = str(path)
         self.algorithm = algorithm
+        self.torch_threads = torch_threads
         self._model = None
         self._state = None
 
     def __getstate__(self):
-        return {"path": self.path, "algorithm": self.algorithm, "_model": None, "_state": None}
+        return {**self.__dict__, "_model": None, "_state": None}
 
     def _load(self):
         import stable_baselines3
+        import torch
+
+        if self.torch_threads is not None:
+            torch.set_num_threads(self.torch_threads)
 
         cls = getattr(stable_baselines3, self.algorithm, None)
         if cls is None:
