@@ -153,7 +153,9 @@ def curve(args) -> int:
 
     x = steps[w - 1 :]
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), constrained_layout=True)
-    axes[0].plot(x, 100 * rolling([e["success"] for e in episodes]), color="tab:green")
+    success = 100 * rolling([e["success"] for e in episodes])
+    axes[0].plot(x, success, color="tab:green")
+    axes[0].set_ylim(0, max(5.0, 1.2 * float(success.max())))
     axes[0].set_ylabel("success (%)")
     axes[1].plot(x, rolling([e["closest_source_distance_m"] for e in episodes]), label="closest approach")
     axes[1].plot(x, rolling([e["source_distance_m"] for e in episodes]), label="at the episode's end")
