@@ -80,6 +80,7 @@ nav:
       - Rendering and the viewer: guide/rendering.md
       - Command line: guide/cli.md
       - Gymnasium: guide/gymnasium.md
+      - Learning agents: guide/learning.md
   - API reference:
       - reference/index.md
       - Tasks: reference/tasks.md
@@ -88,6 +89,7 @@ nav:
       - Planners: reference/planner.md
       - Fields: reference/fields.md
       - Batches: reference/evaluation.md
+      - Learning agents: reference/learn.md
       - Configs: reference/configs.md
   - Validation: validation.md
   - Results: results.md
