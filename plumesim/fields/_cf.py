@@ -11,8 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
+MAX_GRID_BYTES = 2**30
+"""The largest variable read from a file (1 GiB as float64, 134 million values): the
+interpolation holds the whole grid in memory; a larger movie or current is cut (in time or space)
+first. Checked on the declared shape, before any value is read (a small compressed file can declare any)."""
+
 __all__ = ["xarray", "open_dataset", "norm_units", "units_factor", "find_variable", "axis_of", "read_variable",
-           "same", "LENGTH", "TIME", "VELOCITY", "CONCENTRATION", "CURRENT_NAMES"]  # fmt: skip
+           "same", "check_size", "MAX_GRID_BYTES", "LENGTH", "TIME", "VELOCITY", "CONCENTRATION", "CURRENT_NAMES"]  # fmt: skip
 
 AXES = {
     "x": ({"x"}, "X", {"projection_x_coordinate"}),
@@ -67,10 +72,15 @@ class open_dataset:
             self.ds = self.given
             return self.ds
         xr = xarray()
-        if self.path.is_dir() or self.path.suffix == ".zarr":
-            self.ds = xr.open_zarr(self.path, decode_times=self.decode_times)
-        else:
-            self.ds = xr.open_dataset(self.path, engine=self.engine, decode_times=self.decode_times)
+        zarr = self.path.is_dir() or self.path.suffix == ".zarr"
+        try:
+            if zarr:
+                self.ds = xr.open_zarr(self.path, decode_times=self.decode_times)
+            else:
+                self.ds = xr.open_dataset(self.path, engine=self.engine, decode_times=self.decode_times)
+        except Exception as exc:  # noqa: BLE001 - each backend fails its own way (ValueError, OSError, zarr's errors)
+            what = "a Zarr store" if zarr else "a NetCDF file"
+            raise ValueError(f"{self.path}: not {what} xarray can read ({type(exc).__name__}: {exc})") from None
         return self.ds
 
     def __exit__(self, *exc):
@@ -111,9 +121,17 @@ def units_factor(label: str, units, table: dict, expected: str) -> float:
     return table[key]
 
 
+def check_size(name: str, var) -> None:
+    """Raise unless ``var`` (an xarray variable, not yet read) holds at most MAX_GRID_BYTES as float64."""
+    if var.size * 8 > MAX_GRID_BYTES:
+        raise ValueError(f"variable {name!r} declares {var.size} values ({'x'.join(map(str, var.shape))}, {var.size * 8 / 2**30:.1f} "
+                         f"GiB as float64): at most {MAX_GRID_BYTES // 2**30} GiB (MAX_GRID_BYTES) is read; cut it first")  # fmt: skip
+
+
 def read_variable(ds, name: str, unit_table: dict, expected_units: str):
     """``name``'s values as (time, z, y, x) float64 in the project's units, and its coordinates."""
     var = ds[name]
+    check_size(name, var)
     factor = units_factor(f"variable {name!r}", var.attrs.get("units"), unit_table, expected_units)
     mapping = {}
     for dim in var.dims:

@@ -248,7 +248,7 @@ class KinematicPlumeEnv(gymnasium.Env):
                     self._finish(self._k * CONTROL_PERIOD_S, f"left_area: {self.end_detail}")
                     break
                 if self._k >= self._n_steps:
-                    truncated = True
+                    self.end_reason, truncated = "time_limit", True
                     self._finish(self._k * CONTROL_PERIOD_S, "time_limit")
                     break
             self._distance = self.distance_to_source_m()

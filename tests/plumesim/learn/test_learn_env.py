@@ -117,12 +117,12 @@ def test_a_declaration_far_off_is_no_success_and_leaving_the_area_truncates():
     assert info["summary"]["end_reason"].startswith("left_area: ") and not info["summary"]["declared"]
 
 
-def test_the_time_limit_truncates_with_no_end_reason():
+def test_the_time_limit_truncates_with_its_end_reason():
     env = frozen(record=True, time_limit_s=5.0)
     env.reset(seed=1)
     ends = [env.step([0.0, DECLINE])[2:4] for _ in range(5)]
     assert ends == [(False, False)] * 4 + [(False, True)]
-    assert env._info()["end_reason"] is None and env.recorder.summary()["end_reason"] == "time_limit"
+    assert env._info()["end_reason"] == "time_limit" and env.recorder.summary()["end_reason"] == "time_limit"
     assert env.recorder.summary()["sim_time_s"] == pytest.approx(5.0)
 
 

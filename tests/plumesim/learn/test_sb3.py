@@ -46,7 +46,7 @@ def test_the_adapter_resets_ended_episodes_as_sb3_expects():
         obs, rewards, dones, infos = env.step(np.zeros((2, 2), dtype=np.float32))
     assert dones.tolist() == [True, True] and rewards.dtype == np.float32
     for i, info in enumerate(infos):
-        assert info["TimeLimit.truncated"] and info["end_reason"] is None and info["seed"] == 10_000 + i
+        assert info["TimeLimit.truncated"] and info["end_reason"] == "time_limit" and info["seed"] == 10_000 + i
         assert info["terminal_observation"].shape == obs[i].shape
         assert not np.array_equal(info["terminal_observation"], obs[i])  # obs is the next episode's first
     assert env.get_attr("episode_seed") == [[10_000, 1], [10_001, 1]]
