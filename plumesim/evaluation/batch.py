@@ -297,8 +297,16 @@ def plan_jobs(pending: Sequence[MissionSpec], rows: Sequence[Mapping[str, Any]] 
 
 def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool = True, threads=None) -> list[dict]:
     """Run one job's missions, sharing their plume when ``reuse`` (module docstring), numba on ``threads``
-    threads (None: as they are); one row each."""
+    threads (None: as they are); one row each, with the runner's ``row_fields`` (a mapping, where it has one:
+    ``{"agent": True}`` on a learning agent's runner, plumesim.learn.evaluate_agent), an error row too."""
     pin_numba_threads(threads)
+    rows = _job_rows(runner, spec_dicts, reuse)
+    for row in rows:
+        row.update(getattr(runner, "row_fields", None) or {})
+    return rows
+
+
+def _job_rows(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool) -> list[dict]:
     if not reuse:
         return [_run_one(runner, d) for d in spec_dicts]
     from plumesim.mission.scenarios import reusing_plumes

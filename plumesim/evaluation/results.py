@@ -134,6 +134,17 @@ def _shape_problem(value, *, finite: bool) -> str | None:
     return None
 
 
+AGENT_NAME_RULE = "1 to 40 of a-z, 0-9, _, - and ., starting with a letter"
+"""What a learning agent's name in a row's ``strategy`` may be (plumesim.learn.evaluate_agent writes such rows)."""
+
+
+def is_agent_name(value) -> bool:
+    """Whether ``value`` may name a learning agent in a row's ``strategy`` (:data:`AGENT_NAME_RULE`, no planner's name)."""
+    from plumesim.planner import STRATEGIES
+
+    return isinstance(value, str) and re.fullmatch(r"[a-z][a-z0-9_.-]{0,39}", value) is not None and value not in STRATEGIES
+
+
 def _real(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -158,6 +169,7 @@ def _fields():
         "status": (lambda v: v in ("ok", "error"), "must be 'ok' or 'error'"),
         "vehicle": (lambda v: v in ("mujoco", "kinematic"), "must be 'mujoco' or 'kinematic'"),
         "overrides": mapping, "evidence": mapping, "versions": mapping,
+        "agent": (lambda v: v is True, "must be true (a learning agent's row) or absent"),
         "time_in_behaviour_s": (lambda v: isinstance(v, dict) and all(map(_real, v.values())), "must map behaviours to seconds"),
         "declared": flag, "success": flag,
         "source_true": point, "source_estimate": point, "first_detection_xy": point,
@@ -171,7 +183,8 @@ def row_problem(row) -> str | None:
     """Why ``row`` is not a mission row as a batch writes it, in words (None if it is one).
 
     A row is a JSON object with a string ``key``, a known ``task`` (any name where the row holds a
-    ``scenario`` of its own) and ``strategy``, an integer
+    ``scenario`` of its own) and ``strategy`` (a planner's, or where the row says ``"agent": true``
+    a learning agent's name: :data:`AGENT_NAME_RULE`), an integer
     ``seed`` in [0, SEED_MAX] and a ``status`` of 'ok' or 'error'; its other known fields, where
     not null, have their types (a number for ``error_m``, [x, y] for ``source_estimate``, ...),
     and no number in it is NaN or infinite.
@@ -184,6 +197,8 @@ def row_problem(row) -> str | None:
         value = row.get(name)
         if name == "task" and own:
             test, allowed = (lambda v: isinstance(v, str) and v != ""), "must be the name of the row's scenario"
+        if name == "strategy" and row.get("agent") is True:  # an agent's name, apart from the planners'
+            test, allowed = is_agent_name, f"must be an agent's name ({AGENT_NAME_RULE}), not a planner's"
         if (value is not None or name in _ROW_FIELDS) and not test(value):
             shown = json.dumps(value, default=str)
             return f"has {name} = {shown if len(shown) <= 40 else shown[:37] + '...'}: {allowed}"

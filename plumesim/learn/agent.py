@@ -98,14 +98,18 @@ def evaluate_agent(policy: Policy, results_path, *, strategy: str, task: str = "
     Raises:
         ConfigError: ``strategy`` is a planner's name (the rows would mix with its own).
     """
+    from plumesim.evaluation.results import AGENT_NAME_RULE, is_agent_name
     from plumesim.planner import STRATEGIES
 
     if strategy in STRATEGIES:
         raise ConfigError("strategy", strategy, f"is a planner's name ({', '.join(STRATEGIES)}): give the agent its own")
+    if not is_agent_name(strategy):
+        raise ConfigError("strategy", strategy, f"must be an agent's name: {AGENT_NAME_RULE}")
     kwargs = dict(env_kwargs or {})
     for name in ("record", "strategy", "freeze_plume", "scenario", "time_limit_s"):
         if name in kwargs:
             raise ConfigError(f"env_kwargs.{name}", kwargs[name], "is set by the evaluation (the task's missions as they are)")
     specs = [MissionSpec(task=task, strategy=strategy, seed=int(s), vehicle=AGENT_VEHICLE) for s in seeds]
     runner = functools.partial(agent_runner, policy=policy, n_stack=n_stack, env_kwargs=kwargs)
+    runner.row_fields = {"agent": True}  # every row, an error's too, says it is an agent's (plumesim.evaluation.results)
     return run_batch(specs, results_path, runner, backend=backend, workers=workers, progress=progress, reuse_plumes=False)

@@ -222,6 +222,10 @@ def test_a_cut_off_row_after_three_rows_is_dropped(tmp_path):
         ({"declared": 1}, "has declared = 1: must be true or false"),
         ({"overrides": [1, 2]}, "has overrides = [1, 2]: must be a JSON object"),
         ({"time_in_behaviour_s": {"track_in": "x"}}, "has time_in_behaviour_s"),
+        ({"strategy": "ppo"}, 'has strategy = "ppo": must be a strategy'),  # an agent's name, not said to be one
+        ({"strategy": "dual", "agent": True}, 'has strategy = "dual": must be an agent\'s name'),
+        ({"strategy": "PPO agent", "agent": True}, 'has strategy = "PPO agent": must be an agent\'s name'),
+        ({"strategy": "dual", "agent": 1}, "has agent = 1: must be true (a learning agent's row) or absent"),
     ],
 )
 def test_a_row_with_the_right_keys_and_wrong_types_is_refused(tmp_path, row, message):
@@ -231,6 +235,12 @@ def test_a_row_with_the_right_keys_and_wrong_types_is_refused(tmp_path, row, mes
     with pytest.raises(ResultsFileError, match=re.escape(f"{path}: line 2 {message}")):
         ResultsFile(path)
     assert path.read_bytes() == data
+
+
+def test_a_learning_agent_s_row_names_the_agent_as_its_strategy(tmp_path):
+    path = tmp_path / "results.jsonl"
+    path.write_text(_line("a") + json.dumps({**json.loads(_line("b")), "strategy": "ppo", "agent": True}) + "\n")
+    assert [r["strategy"] for r in ResultsFile(path).rows] == [json.loads(_line("a"))["strategy"], "ppo"]
 
 
 @pytest.mark.parametrize("depth", [33, 100_000], ids=["past MAX_NESTING", "past the recursion limit"])

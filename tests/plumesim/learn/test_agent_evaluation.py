@@ -37,7 +37,7 @@ def test_the_agent_s_rows_are_a_batch_s_and_plumesim_report_puts_them_beside_the
     results = tmp_path / "results.jsonl"
     policy = UpThenDeclare()
     rows = evaluate_agent(policy, results, strategy="up_then_declare", seeds=[0, 1], progress=False)
-    assert len(rows) == 2 and policy.resets == 2
+    assert len(rows) == 2 and policy.resets == 2 and all(r["agent"] is True for r in rows)
     for row, seed in zip(rows, (0, 1)):
         spec = MissionSpec(task="random_straight", strategy="up_then_declare", seed=seed, vehicle="kinematic")
         assert row["key"] == spec.key and row["status"] == "ok" and row["vehicle"] == "kinematic"
@@ -68,4 +68,22 @@ def test_the_evaluation_refuses_what_would_not_be_the_protocol(tmp_path):
     for name, value in (("freeze_plume", True), ("time_limit_s", 60.0)):
         with pytest.raises(ConfigError, match=name):
             evaluate_agent(UpThenDeclare(), tmp_path / "r.jsonl", strategy="agent", seeds=[0], env_kwargs={name: value})
+    assert not (tmp_path / "r.jsonl").exists()
+
+
+class Crashes:
+    def __call__(self, features):
+        raise RuntimeError("the policy broke")
+
+
+def test_an_agent_s_failed_mission_is_an_agent_s_error_row_and_the_file_reads_back(tmp_path):
+    results = tmp_path / "results.jsonl"
+    (row,) = evaluate_agent(Crashes(), results, strategy="crashes", seeds=[0], progress=False)
+    assert row["status"] == "error" and "the policy broke" in row["error"] and row["agent"] is True
+    assert [r["strategy"] for r in ResultsFile(results).rows] == ["crashes"]  # read back: not refused as a planner's
+
+
+def test_an_agent_s_name_is_checked_before_any_mission(tmp_path):
+    with pytest.raises(ConfigError, match="agent's name"):
+        evaluate_agent(UpThenDeclare(), tmp_path / "r.jsonl", strategy="PPO agent", seeds=[0])
     assert not (tmp_path / "r.jsonl").exists()
