@@ -24,8 +24,9 @@ line-of-sight guidance, the agent gives the heading reference itself, once a dec
   and each period the decrease of d over ``progress_scale_m``, a potential-based shaping whose sum
   over an episode is the distance made good: unlike ``"distance"`` it pays nothing for loitering
   near the source). ``"distance"`` and ``"progress"`` read the true source: they are privileged.
-- **End**: ``terminated`` on a declaration; ``truncated`` at the time limit and more than
-  ``area_margin_m`` outside the area (``info["end_reason"]`` ``"left_area"``), as the tasks'.
+- **End**: ``terminated`` on a declaration (``info["end_reason"]`` ``"declared"``); ``truncated`` at
+  the time limit (``"time_limit"``) and more than ``area_margin_m`` outside the area (``"left_area"``),
+  as the tasks'.
 
 Why a heading: the point vehicle has nothing below it (its autopilot is the first-order heading
 response), and a heading is what each of the planners' behaviours commands (section III: a course
