@@ -300,10 +300,8 @@ def _run_job(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reus
     threads (None: as they are); one row each, with the runner's ``row_fields`` (a mapping, where it has one:
     ``{"agent": True}`` on a learning agent's runner, plumesim.learn.evaluate_agent), an error row too."""
     pin_numba_threads(threads)
-    rows = _job_rows(runner, spec_dicts, reuse)
-    for row in rows:
-        row.update(getattr(runner, "row_fields", None) or {})
-    return rows
+    extra = getattr(runner, "row_fields", None) or {}
+    return [{**row, **extra} for row in _job_rows(runner, spec_dicts, reuse)]
 
 
 def _job_rows(runner: Callable[[MissionSpec], dict], spec_dicts: list[dict], reuse: bool) -> list[dict]:
