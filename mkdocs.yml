@@ -62,6 +62,7 @@ validation:
 exclude_docs: |
   mc/*.md
   random/*.md
+  learn/*.md
   data/
 
 nav:
