@@ -62,6 +62,7 @@ validation:
 exclude_docs: |
   mc/*.md
   random/*.md
+  learn/*.md
   data/
 
 nav:
@@ -83,6 +84,7 @@ nav:
       - Command line: guide/cli.md
       - Results files and their guarantees: guide/contract.md
       - Gymnasium: guide/gymnasium.md
+      - Learning agents: guide/learning.md
   - API reference:
       - reference/index.md
       - Tasks: reference/tasks.md
@@ -92,6 +94,7 @@ nav:
       - Fields: reference/fields.md
       - Batches: reference/evaluation.md
       - Rendering: reference/render.md
+      - Learning agents: reference/learn.md
       - Configs: reference/configs.md
   - Validation: validation.md
   - Benchmark: benchmark.md

@@ -1,7 +1,9 @@
 """Gymnasium adapter of the plume-tracing tasks (extra ``gym``: ``pip install plumesim[gym]``).
 
 ``import plumesim.gym`` registers one Gymnasium id per task of the ``tasks`` domain
-(:data:`GYM_IDS`: ``plumesim/Straight-v0``, ``plumesim/Meander-v0``, ...).
+(:data:`GYM_IDS`: ``plumesim/Straight-v0``, ``plumesim/Meander-v0``, ...), and one per task for
+learning agents on the point vehicle (:data:`KINEMATIC_GYM_IDS`:
+``plumesim/KinematicRandomStraight-v0``, ..., ``plumesim.learn.env.KinematicPlumeEnv``).
 ``gymnasium.make(id, render_mode="rgb_array", **task_kwargs)`` builds
 ``tasks.load(name, **task_kwargs)`` and wraps it in :class:`PlumeTracingGym`::
 
@@ -40,7 +42,7 @@ from plumesim.validation import SEED_MAX, check_seed
 # imported before MuJoCo, as ``import plumesim.gym`` before ``gymnasium.make`` is).
 select_backend()
 
-__all__ = ["GYM_IDS", "PlumeTracingGym", "dm_time_step", "gym_id", "observation_space", "action_space"]
+__all__ = ["GYM_IDS", "KINEMATIC_GYM_IDS", "PlumeTracingGym", "dm_time_step", "gym_id", "observation_space", "action_space"]
 
 RENDER_MODES = ("rgb_array",)
 
@@ -59,6 +61,8 @@ def gym_id(task_name: str) -> str:
 
 GYM_IDS: dict[str, str] = {gym_id(name): name for name in SCENARIOS}
 """Gymnasium id -> task name, one per task of the ``tasks`` domain (its tasks are the scenarios)."""
+KINEMATIC_GYM_IDS: dict[str, str] = {gym_id("kinematic_" + name): name for name in SCENARIOS}
+"""Gymnasium id -> task name of the point vehicle's environments for learners (plumesim.learn.env.KinematicPlumeEnv)."""
 
 
 def check_render_mode(render_mode) -> None:
@@ -282,6 +286,9 @@ def _register() -> None:
             # gymnasium's passive checker breaks for good after a refused first reset (it marks the reset
             # checked before it ran); the adapter passes gymnasium's check_env (tests), so make() goes without it.
             gymnasium.register(id=gid, entry_point="tasks:make_gym", kwargs={"task_name": name}, disable_env_checker=True)
+    for gid, name in KINEMATIC_GYM_IDS.items():
+        if gid not in gymnasium.registry:
+            gymnasium.register(id=gid, entry_point="plumesim.learn.env:KinematicPlumeEnv", kwargs={"task": name})
 
 
 _register()
