@@ -17,8 +17,9 @@ SUITES = {
     "plume": "plumesim.benchmarks.plume",
     "vehicle": "plumesim.benchmarks.vehicle",
     "mission": "plumesim.benchmarks.mission",
+    "infotaxis": "plumesim.benchmarks.infotaxis",
 }
-NEEDS_ENV = ("mission",)
+NEEDS_ENV = ("mission", "infotaxis")
 """Suites that fly the dm_control tasks: their ``run`` takes ``make_env`` (``tasks.load``)."""
 
 

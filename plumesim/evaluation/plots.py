@@ -310,7 +310,7 @@ def geometry_draws_figure(scenario, seeds, path, *, title: str = ""):
     return _save_and_close(fig, path)
 
 
-STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue", "blind": "0.45"}
+STRATEGY_COLOURS = {"dual": "tab:green", "dual_robust": "tab:red", "flow": "tab:blue", "blind": "0.45", "infotaxis": "tab:purple"}
 
 
 def _groups(summary):

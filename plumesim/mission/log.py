@@ -54,6 +54,7 @@ BEHAVIOUR_COLOURS = {
     "declare_source": "tab:red",
     "verify": "gold",
     "return": "tab:blue",
+    "infotaxis": "tab:cyan",
 }
 """One colour per planner behaviour, shared by the figures and the videos."""
 

@@ -1,6 +1,6 @@
-"""The moth-inspired planners: the dual-sensor strategy of Tian, Li and Zhang (2015), the
-flow-sensor baseline of Li et al. (2006), and ``dual_robust``, a dual-sensor strategy past the
-paper (plumesim.planner.robust).
+"""The planners: the dual-sensor moth-inspired strategy of Tian, Li and Zhang (2015), the
+flow-sensor baseline of Li et al. (2006), ``dual_robust``, a dual-sensor strategy past the
+paper (plumesim.planner.robust), and ``infotaxis``, a Bayesian searcher (plumesim.planner.infotaxis).
 
 Both are called every 0.1 s with a :class:`PlannerInput` and answer a :class:`PlannerOutput`
 whose ``command`` (a :class:`~plumesim.gnc.guidance.LineCommand` or
@@ -21,6 +21,7 @@ from plumesim.planner.blind import BlindConfig, BlindPlanner
 from plumesim.planner.config import FlowMothConfig, FlowSensorConfig, PlannerConfig
 from plumesim.planner.flow_moth import FLOW_TRANSITIONS, FlowSensor, FlowSensorPlanner
 from plumesim.planner.fsm import DUAL_TRANSITIONS, BasePlanner, Coordinator, DualSensorPlanner
+from plumesim.planner.infotaxis import INFOTAXIS_TRANSITIONS, InfotaxisConfig, InfotaxisPlanner
 from plumesim.planner.robust import ROBUST_TRANSITIONS, RobustDualPlanner, RobustPlannerConfig
 from plumesim.planner.types import (
     BEHAVIOURS,
@@ -43,6 +44,9 @@ __all__ = [
     "FlowSensorConfig",
     "BlindConfig",
     "BlindPlanner",
+    "InfotaxisConfig",
+    "InfotaxisPlanner",
+    "INFOTAXIS_TRANSITIONS",
     "PlannerInput",
     "PlannerOutput",
     "PlannerLog",
@@ -69,9 +73,16 @@ __all__ = [
     "config_class",
 ]
 
-PLANNERS = {"dual": DualSensorPlanner, "dual_robust": RobustDualPlanner, "flow": FlowSensorPlanner, "blind": BlindPlanner}
+PLANNERS = {
+    "dual": DualSensorPlanner,
+    "dual_robust": RobustDualPlanner,
+    "flow": FlowSensorPlanner,
+    "blind": BlindPlanner,
+    "infotaxis": InfotaxisPlanner,
+}
 """Every strategy by name: the paper's (``dual``), the one past it (``dual_robust``), the flow-sensor
-baseline (``flow``) and the baseline that declares without sensing (``blind``)."""
+baseline (``flow``), the baseline that declares without sensing (``blind``) and the Bayesian
+searcher (``infotaxis``, plumesim.planner.infotaxis)."""
 STRATEGIES = tuple(PLANNERS)
 
 

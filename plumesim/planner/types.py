@@ -22,6 +22,7 @@ __all__ = [
     "DECLARE_SOURCE",
     "VERIFY",
     "RETURN",
+    "INFOTAXIS",
     "BEHAVIOURS",
     "PlannerInput",
     "PlannerOutput",
@@ -38,7 +39,9 @@ DECLARE_SOURCE = "declare_source"
 VERIFY = "verify"
 """dual_robust only: the verification leg across the plume up-flow of a candidate source."""
 RETURN = "return"
-BEHAVIOURS = (FIND_PLUME, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE_SOURCE, VERIFY, RETURN)
+INFOTAXIS = "infotaxis"
+"""infotaxis only: the legs chosen on the belief over the source (plumesim.planner.infotaxis)."""
+BEHAVIOURS = (FIND_PLUME, TRACK_IN, TRACK_OUT, REACQUIRE, DECLARE_SOURCE, VERIFY, RETURN, INFOTAXIS)
 
 
 _FLOAT_TYPE = {float}

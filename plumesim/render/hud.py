@@ -31,6 +31,7 @@ BEHAVIOUR_LABELS = {
     "reacquire": "Reacquire",
     "declare_source": "Declare-Source",
     "return": "Return (source declared)",
+    "infotaxis": "Infotaxis (legs on the belief)",
 }
 SUB_BEHAVIOUR_LABELS = {"mapping": "mapping the plume", "right": "to the right", "left": "to the left"}
 VIEW_LABELS = {"overview": "overview (fixed, whole area)", "chase": "chase", "topdown": "top-down, following"}

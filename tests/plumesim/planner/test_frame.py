@@ -133,7 +133,9 @@ def test_a_turned_and_moved_world_gives_the_turned_and_moved_commands(strategy, 
     outputs = [reference.step(inp) for inp in inputs]
     behaviours = {out.behaviour for out in outputs}
     assert outputs[-1].declared  # the harness stops at the declaration
-    if strategy != "blind":  # the mission found, tracked and lost the plume, not only searched
+    if strategy == "infotaxis":  # one behaviour, on a mission that detected the plume and declared
+        assert behaviours == {"infotaxis", "return"} and any(inp.detected for inp in inputs), behaviours
+    elif strategy != "blind":  # the mission found, tracked and lost the plume, not only searched
         assert {"find_plume", "track_in", "track_out", "reacquire"} <= behaviours, behaviours
     for turn_deg, shift in ((90.0, (0.0, 0.0)), (180.0, (-300.0, 75.0)), (225.0, (1000.0, -2000.0)), (-37.5, (12.5, 3.0))):
         turn = math.radians(turn_deg)

@@ -1,0 +1,215 @@
+"""``infotaxis``: a searcher that keeps a posterior over the source and flies where it expects to learn most.
+
+Two behaviours and the Return leg (``INFOTAXIS_TRANSITIONS``):
+
+================  ============  ==============  ===============================================
+behaviour         outcome       next            what
+================  ============  ==============  ===============================================
+infotaxis         concentrated  declare_source  ``declare_mass`` of the belief within
+                                                ``declare_radius_m`` of its estimate
+declare_source    declared      return          the estimate and the stated radius, logged
+================  ============  ==============  ===============================================
+
+Every cycle the readings of both sensors go into the open observation window; a window closes
+after ``window_m`` over ground and updates the belief (:class:`~plumesim.planner.infotaxis.belief.ParticleBelief`).
+A leg (:mod:`plumesim.planner.infotaxis.moves`) ends at its length, or at the first window after
+``min_leg_m`` whose state differs from the one it started in, and the next leg is chosen then.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from plumesim.planner.context import Behaviour, PlannerContext, Result
+from plumesim.planner.declare_source import Return
+from plumesim.planner.fsm import BasePlanner, Coordinator
+from plumesim.planner.infotaxis.belief import ParticleBelief, area_planes
+from plumesim.planner.infotaxis.config import InfotaxisConfig
+from plumesim.planner.infotaxis.model import cross_section_m2
+from plumesim.planner.infotaxis.moves import candidate_legs, choose_leg
+from plumesim.planner.types import DECLARE_SOURCE, INFOTAXIS, RETURN, PlannerInput
+
+__all__ = ["InfotaxisPlanner", "InfotaxisSearch", "PosteriorDeclare", "INFOTAXIS_TRANSITIONS", "DecisionRecord"]
+
+INFOTAXIS_TRANSITIONS = {(INFOTAXIS, "concentrated"): DECLARE_SOURCE, (DECLARE_SOURCE, "declared"): RETURN}
+
+
+@dataclasses.dataclass(frozen=True)
+class DecisionRecord:
+    """One chosen leg, in the plume frame: when, from where, which, why, and the belief then."""
+
+    time_s: float
+    position_xy: tuple[float, float]
+    heading_rad: float
+    length_m: float
+    score: float
+    reason: str
+    estimate_xy: tuple[float, float]
+    spread_m: float
+    n_windows: int
+    n_hits: int
+
+
+class _Window:
+    """The open observation window: the nose positions and times of its cycles, and whether any detected."""
+
+    def __init__(self, odometer_m: float):
+        self.start_m = odometer_m
+        self.points: list[tuple[float, float]] = []
+        self.times: list[float] = []
+        self.hit = False
+
+    def add(self, inp: PlannerInput) -> None:
+        self.points.append(inp.nose_xy)
+        self.times.append(inp.time_s)
+        self.hit = self.hit or inp.detected
+
+
+class InfotaxisSearch(Behaviour):
+    """Update the belief window by window and fly the legs of the best score, until the belief is concentrated."""
+
+    name = INFOTAXIS
+    outcomes = ("concentrated",)
+
+    def __init__(self, config: InfotaxisConfig, area):
+        self.config = config
+        self.area = area
+        self.belief = ParticleBelief(config, area)
+        self._planes = area_planes(area)
+        self.decisions: list[DecisionRecord] = []
+        self._window: _Window | None = None
+        self._last_hit = False
+        self._leg: dict | None = None
+        self._separation_m = 0.0
+
+    # --- observation ------------------------------------------------------------------------
+    def _observe(self, ctx: PlannerContext, inp: PlannerInput) -> bool:
+        """Put the cycle into the window; close it when it is long enough. True when a window closed."""
+        if inp.left_xy is not None:
+            self._separation_m = math.dist(inp.left_xy, inp.right_xy)
+        if self._window is None:
+            self._window = _Window(ctx.odometer_m)
+        win = self._window
+        win.add(inp)
+        if ctx.odometer_m - win.start_m < self.config.window_m:
+            return False
+        cfg = self.config
+        n = len(win.points)
+        idx = [min(int((j + 0.5) * n / cfg.window_points), n - 1) for j in range(cfg.window_points)]
+        pts = np.array([win.points[i] for i in idx])
+        duration = max(win.times[-1] - win.times[0], 1.0 / cfg.sample_rate_hz) + 1.0 / cfg.sample_rate_hz
+        volume = cross_section_m2(cfg, self._separation_m) * cfg.speed_mps * duration / cfg.window_points
+        self.belief.update(pts[:, 0], pts[:, 1], np.full(cfg.window_points, volume), win.hit, duration)
+        self._last_hit = win.hit
+        self._window = _Window(ctx.odometer_m)
+        return True
+
+    def _concentrated(self) -> tuple[float, float] | None:
+        cfg, belief = self.config, self.belief
+        if belief.n_hits < cfg.declare_min_hits or belief.spread_m() > 2.0 * cfg.declare_radius_m:
+            return None
+        estimate = belief.estimate(2.0 * cfg.declare_radius_m)
+        return estimate if belief.mass_within(estimate, cfg.declare_radius_m) >= cfg.declare_mass else None
+
+    # --- moves ------------------------------------------------------------------------------
+    def _decide(self, ctx: PlannerContext, inp: PlannerInput, reason: str) -> Result:
+        cfg = self.config
+        nose = inp.nose_xy
+        legs = candidate_legs(nose[0], nose[1], inp.heading_rad, cfg, self._planes, cross_section_m2(cfg, self._separation_m))
+        if legs is None:  # no leg fits inside the area: back toward its centre
+            cx, cy = self.area.centroid
+            heading = math.atan2(cy - nose[1], cx - nose[0])
+            length, score, reason = 0.5 * math.hypot(cx - nose[0], cy - nose[1]), math.nan, f"{reason}, no room"
+        else:
+            decision = choose_leg(self.belief, legs, self._last_hit, nose, cfg)
+            heading, length, score = decision.heading_rad, decision.length_m, decision.score
+        if legs is not None and not score > 0.0:  # nothing to learn on any leg: toward the estimate
+            ex, ey = self.belief.mean()
+            heading = math.atan2(ey - nose[1], ex - nose[0])
+            length, reason = max(math.hypot(ex - nose[0], ey - nose[1]), cfg.window_m), f"{reason}, no information"
+            score = 0.0
+        self._leg = {"start_m": ctx.odometer_m, "length_m": length, "z0": self._last_hit}
+        estimate = self.belief.mean()
+        self.decisions.append(
+            DecisionRecord(
+                inp.time_s, nose, heading, length, score, reason, estimate, self.belief.spread_m(),
+                self.belief.n_windows, self.belief.n_hits,
+            )  # fmt: skip
+        )
+        return Result(command=ctx.line_after_turn(heading), reason=f"{reason}: leg of {length:.0f} m")
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        self._observe(ctx, inp)
+        return self._decide(ctx, inp, "start")
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        closed = self._observe(ctx, inp)
+        if closed:
+            estimate = self._concentrated()
+            if estimate is not None:
+                ctx.candidate = {"estimate_xy": estimate}
+                return Result(outcome="concentrated", reason=f"the belief is within {self.config.declare_radius_m:g} m")
+        leg = self._leg
+        flown = ctx.odometer_m - leg["start_m"]
+        if flown >= leg["length_m"]:
+            return self._decide(ctx, inp, "leg flown")
+        if closed and flown >= self.config.min_leg_m and self._last_hit != leg["z0"]:
+            return self._decide(ctx, inp, "plume entered" if self._last_hit else "plume left")
+        return Result()
+
+
+class PosteriorDeclare(Behaviour):
+    """Declare the belief's estimate with the radius that holds ``stated_mass`` of it; instantaneous."""
+
+    name = DECLARE_SOURCE
+    outcomes = ("declared",)
+
+    def __init__(self, search: InfotaxisSearch):
+        self.search = search
+
+    def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        cfg, belief = self.search.config, self.search.belief
+        estimate = ctx.candidate["estimate_xy"]
+        radius = belief.radius_holding(estimate, cfg.stated_mass)
+        ctx.source_estimate_xy = estimate
+        ctx.log.declare(
+            ctx.time_s, estimate, (), belief.spread_m(), "posterior_mass", estimator="posterior",
+            cl_dir_rad=math.pi + belief.direction(), radius_m=radius,
+        )  # fmt: skip
+        mass = belief.mass_within(estimate, cfg.declare_radius_m)
+        return Result(outcome="declared", reason=f"{100 * mass:.0f} % within {cfg.declare_radius_m:g} m, radius {radius:.2f} m")
+
+    def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        raise RuntimeError("PosteriorDeclare is instantaneous: it decides in enter()")
+
+
+class InfotaxisPlanner(BasePlanner):
+    """The Bayesian searcher (module docstring)."""
+
+    strategy = "infotaxis"
+    config_class = InfotaxisConfig
+
+    def __init__(self, config: InfotaxisConfig | None = None):
+        config = config if config is not None else InfotaxisConfig()
+        if not isinstance(config, InfotaxisConfig):
+            raise TypeError(f"config = {config!r}: must be an InfotaxisConfig")
+        super().__init__(config)
+
+    def _build(self) -> Coordinator:
+        self.search = InfotaxisSearch(self.config, self.area)
+        declare = PosteriorDeclare(self.search)
+        ret = Return(return_xy=self.frame.to_plume(self.config.return_xy))
+        return Coordinator([self.search, declare, ret], INFOTAXIS_TRANSITIONS, initial=INFOTAXIS)
+
+    def _new_context(self) -> PlannerContext:
+        ctx = self._base_context()
+        ctx.reference_dir_rad = math.pi  # up-flow in the plume frame, for the log
+        return ctx
+
+    @property
+    def belief(self) -> ParticleBelief:
+        """The posterior (plume frame): its particles, weights and windows."""
+        return self.search.belief
