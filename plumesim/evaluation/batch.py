@@ -27,6 +27,8 @@ one (a line in the middle that is no row, bytes that are no text) is refused wit
 :class:`~plumesim.evaluation.results.ResultsFileError`; a row that could not be written whole (a full disk) is cut back off
 the file and raises :class:`~plumesim.evaluation.results.ResultsWriteError`. Pool workers and Ray tasks do not outlive the
 batch: a worker exits when its parent dies (even by SIGKILL), and Ctrl-C cancels the Ray tasks.
+
+One batch at a time writes a results file; every row records what made it (plumesim.evaluation.versions).
 """
 
 from __future__ import annotations
@@ -44,9 +46,10 @@ import time
 import traceback
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from plumesim.evaluation._workers import cancel_ray, die_with_parent, numba_threads_per_worker, pin_numba_threads, stop_pool
-from plumesim.evaluation.results import ResultsFile
-from plumesim.validation import SEED_MAX
+from plumesim.evaluation._workers import die_with_parent, numba_threads_per_worker, pin_numba_threads, run_ray, stop_pool
+from plumesim.evaluation.results import ResultsFile, results_lock
+from plumesim.evaluation.versions import THIS_RUN, check_versions, version_record
+from plumesim.validation import SEED_MAX, ascii_number
 
 __all__ = [
     "MissionSpec",
@@ -143,8 +146,8 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
             continue
         try:
             lo, sep, hi = part.partition("-")
-            lo_i = int(lo)
-            hi_i = int(hi) if sep else lo_i
+            lo_i = ascii_number(lo.strip(), int)
+            hi_i = ascii_number(hi.strip(), int) if sep else lo_i
             if hi_i < lo_i:
                 raise ValueError
         except ValueError:
@@ -165,7 +168,7 @@ def parse_seeds(text: str, max_count: int = MAX_MISSIONS) -> list[int]:
 def _parse_value(text: str) -> Any:
     try:
         return json.loads(text)
-    except json.JSONDecodeError:
+    except (ValueError, RecursionError):  # not JSON (a word), an integer of thousands of digits, brackets nested deep
         return text
 
 
@@ -343,6 +346,7 @@ def _row(spec: MissionSpec, result, wall_time_s: float) -> dict:
         row["status"] = "ok"
         row["error"] = None
     row.setdefault("wall_time_s", wall_time_s)
+    row["versions"] = version_record()  # of the process that flew it
     return row
 
 
@@ -358,6 +362,8 @@ def run_batch(
     say: Callable[[str], None] | None = None,
     reuse_plumes: bool = True,
     numba_threads: int | None = None,
+    wait: bool = False,
+    mix_versions: bool = False,
 ) -> list[dict]:
     """Run every spec not already done in the results file; returns all rows of the batch (one per mission).
 
@@ -368,11 +374,23 @@ def run_batch(
     ``numba_threads``: each worker's numba threads (``local``: default the cores shared out among the
     workers, at least one, :mod:`plumesim.evaluation._workers`; ``ray``: default one, a Ray task's CPU;
     ``serial`` leaves this process's alone).
+    The results file is locked while the batch runs: held by another process, ResultsLockedError is
+    raised (``wait``: the batch waits for it). Rows of the file made under other software versions
+    raise MixedVersionsError before anything runs, unless ``mix_versions``.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}")
     specs = list(dict.fromkeys(specs))
-    results = ResultsFile(results_path)
+    with results_lock(results_path, wait=wait, say=say):
+        return _run_locked(specs, ResultsFile(results_path), runner, backend, workers, address, progress, say, reuse_plumes,
+                           numba_threads, mix_versions)  # fmt: skip
+
+
+def _run_locked(specs, results, runner, backend, workers, address, progress, say, reuse_plumes, numba_threads, mix_versions):
+    """:func:`run_batch` once the results file is locked and read."""
+    if results.rows:
+        check_versions({str(results.path): [r.get("versions") for r in results.rows], THIS_RUN: [version_record()]},
+                       mix=mix_versions, say=say)  # fmt: skip
     done, failed = results.done_keys, results.failed_keys
     pending = [s for s in specs if s.key not in done]
     retried = sum(s.key in failed for s in pending)
@@ -442,6 +460,7 @@ def _run_local(jobs, runner, workers, record, reuse=True, threads=None) -> None:
                                 **spec.to_dict(),
                                 "status": "error",
                                 "error": "worker process died (the pool broke repeatedly)",
+                                "versions": version_record(),
                             }
                         )
                 return
@@ -453,31 +472,7 @@ def _run_local(jobs, runner, workers, record, reuse=True, threads=None) -> None:
 
 
 def _run_ray(jobs, runner, workers, address, record, reuse=True, threads=None) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise RuntimeError("backend 'ray' needs Ray: pip install 'plumesim[cluster]'") from None
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, log_to_driver=False, include_dashboard=False)
-    refs = []
-    try:
-        remote = ray.remote(_run_job)
-        runner_ref = ray.put(runner)
-        refs = [remote.remote(runner_ref, [s.to_dict() for s in job], reuse, threads) for job in jobs]
-        while refs:
-            ready, refs = ray.wait(refs, num_returns=1)
-            for row in ray.get(ready[0]):
-                record(row)
-    except BaseException:  # Ctrl-C (KeyboardInterrupt), a full disk: the cluster must not go on flying
-        cancel_ray(ray, refs)
-        raise
-    finally:
-        if started_here:
-            ray.shutdown()
+    run_ray(_run_job, jobs, runner, workers, address, record, reuse, threads)
 
 
 class _NoBar:

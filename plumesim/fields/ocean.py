@@ -49,7 +49,7 @@ import re
 
 import numpy as np
 
-from plumesim.fields._cf import VELOCITY, norm_units, open_dataset, units_factor, xarray
+from plumesim.fields._cf import VELOCITY, check_size, norm_units, open_dataset, units_factor, xarray
 from plumesim.fields.geodesy import TangentPlane, wrap_longitude
 
 __all__ = ["open_ocean_current", "is_geographic", "OceanGrid", "NAMES", "STANDARD_NAMES"]
@@ -388,6 +388,7 @@ def open_ocean_current(path, *, origin=None, rotation_deg: float = 0.0, area=Non
         values = {}
         for comp, name in found.items():  # the one read of the values: the selection only
             f = units_factor(f"variable {name!r}", ds[name].attrs.get("units"), VELOCITY, "m s-1")
+            check_size(name, ds[name].isel(selection))  # the selection's declared size, before its values are read
             values[comp] = np.asarray(ds[name].isel(selection).transpose(*order).values, dtype=np.float64) * f
     shape = tuple(1 if i is None else len(i) for i in (it, iz, iy, ix))
     wet = np.ones(shape, dtype=bool)

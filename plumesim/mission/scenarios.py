@@ -30,17 +30,18 @@ from plumesim.geometry import ConvexArea, rectangle_corners, rotate_xy, wrap_ang
 from plumesim.mission.random_geometry import GEOMETRY_STREAM, RandomGeometry
 from plumesim.planner.config import FlowSensorConfig
 from plumesim.validation import (
+    MAX_TIME_LIMIT_S,
     ConfigError,
     check_bool,
     check_choice,
     check_finite,
+    check_int,
     check_interval,
     check_nonnegative,
-    check_positive,
     check_range,
     check_vector,
 )
-from plumesim.vehicle.config import PresteroConfig, SensorConfig, VehicleConfig
+from plumesim.vehicle.config import CONTROL_PERIOD_S, PresteroConfig, SensorConfig, VehicleConfig
 
 __all__ = [
     "Scenario",
@@ -48,6 +49,11 @@ __all__ = [
     "scenario_streams",
     "MAX_SPEED_MPS",
     "MAX_CURRENT_MPS",
+    "MAX_SPIN_UP_S",
+    "MIN_SPIN_UP_STEP_S",
+    "MAX_RELEASE_RATE_PER_S",
+    "MAX_PARTICLES",
+    "MAX_SUCCESS_RADIUS_M",
     "reusing_plumes",
 ]
 
@@ -57,6 +63,25 @@ sqrt(VehicleConfig.max_thrust_n / -PresteroConfig.Xuu) = sqrt(10.7 / 1.62) = 2.5
 MAX_CURRENT_MPS = 10.0
 """The fastest current a scenario (or a user's current field, tasks/plume_tracing.py) may have (m/s):
 the strongest tidal races reach about 5 m/s."""
+MAX_SPIN_UP_S = 6 * 3600.0
+"""The longest plume spin-up (s): six hours. The stepped spin-up moves the plume once a
+``spin_up_step_s`` (21 600 moves at 1 s: minutes of CPU), and particles older than
+``PlumeConfig.max_age`` (an hour by default) are removed, so a longer one adds clock, not plume."""
+MIN_SPIN_UP_STEP_S = CONTROL_PERIOD_S
+"""The finest stepped spin-up (s): the mission's own control step. The scenarios move their plumes
+every 0.5 s (``PlumeConfig.update_interval_s``); six hours at 0.1 s are 216 000 moves already."""
+MAX_RELEASE_RATE_PER_S = 10_000.0
+"""The most particles a scenario's source releases a second: a hundred times the scenarios' 100.
+At the 0.5 m/s current that is 20 000 particles a metre of plume, past anything the 0.5 m puffs
+resolve, and it fills the default ``max_particles`` (200 000) in 20 s; the closed-form spin-up
+draws every particle released over ``spin_up_s``, so the rate times the spin-up is its work."""
+MAX_PARTICLES = 10_000_000
+"""The most live particles a scenario's plume may hold (``PlumeConfig.max_particles``): about a
+gigabyte of particle arrays (positions, ages, the spatial hash: about 100 bytes a particle), per
+plume, and a batch holds one plume per worker."""
+MAX_SUCCESS_RADIUS_M = 100.0
+"""The largest success radius (m): a fifth of the 500 m area's width. A larger one counts a
+declaration anywhere near the plume's upstream end as the source found."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -176,12 +201,14 @@ class Scenario:
         check_nonnegative(self, "plume_pad_m", self.plume_pad_m)
         check_nonnegative(self, "flow_grid_pad_m", self.flow_grid_pad_m)
         self._check_domain()
+        check_range(self, "plume.release_rate", self.plume.release_rate, 0.0, MAX_RELEASE_RATE_PER_S, low_open=True)
+        check_int(self, "plume.max_particles", self.plume.max_particles, 1, MAX_PARTICLES)
         if self.spin_up_s is not None:
-            check_nonnegative(self, "spin_up_s", self.spin_up_s)
+            check_range(self, "spin_up_s", self.spin_up_s, 0.0, MAX_SPIN_UP_S)
         check_bool(self, "allow_short_spin_up", self.allow_short_spin_up)
         self._check_spin_up()
         check_choice(self, "spin_up_method", self.spin_up_method, SPIN_UP_METHODS)
-        check_positive(self, "spin_up_step_s", self.spin_up_step_s)
+        check_range(self, "spin_up_step_s", self.spin_up_step_s, MIN_SPIN_UP_STEP_S, MAX_SPIN_UP_S)
         if self.spin_up_method == "closed_form":
             from plumesim.fields.plume import closed_form_obstacle
 
@@ -193,8 +220,8 @@ class Scenario:
             if why is not None:
                 raise ConfigError("Scenario.spin_up_method", self.spin_up_method, why)
         check_bool(self, "freeze_after_spin_up", self.freeze_after_spin_up)
-        check_positive(self, "time_limit_s", self.time_limit_s)
-        check_positive(self, "success_radius_m", self.success_radius_m)
+        check_range(self, "time_limit_s", self.time_limit_s, CONTROL_PERIOD_S, MAX_TIME_LIMIT_S)
+        check_range(self, "success_radius_m", self.success_radius_m, 0.0, MAX_SUCCESS_RADIUS_M, low_open=True)
         check_nonnegative(self, "area_margin_m", self.area_margin_m)
         self.flow_config  # noqa: B018 - a conflicting flow config is refused here, before anything is built
 
@@ -276,10 +303,20 @@ class Scenario:
         area's bounding box padded by ``plume_pad_m`` (the paper's (-50, 550) x (-300, 300) m)."""
         if tuple(self.plume.domain[:2]) != _DEFAULT_PLUME.domain[:2]:
             return self.plume
-        (x0, x1), (y0, y1) = self.area.bounds
-        pad = self.plume_pad_m
-        domain = ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad), tuple(self.plume.domain[2]))
+        domain = self._derived_domain(self.area)
         return self.plume if domain == tuple(self.plume.domain) else dataclasses.replace(self.plume, domain=domain)
+
+    def _derived_domain(self, area: ConvexArea):
+        (x0, x1), (y0, y1) = area.bounds
+        pad = self.plume_pad_m
+        return ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad), tuple(self.plume.domain[2]))
+
+    def _plume_at(self, source, area: ConvexArea) -> PlumeConfig:
+        """``plume`` with its source moved to ``source`` (x, y, z), in ``area``: a derived domain goes with it
+        (a source outside PlumeConfig's default box would be refused by it)."""
+        if tuple(self.plume.domain[:2]) != _DEFAULT_PLUME.domain[:2]:
+            return dataclasses.replace(self.plume, source=source)
+        return dataclasses.replace(self.plume, source=source, domain=self._derived_domain(area))
 
     @functools.cached_property
     def flow_config(self) -> MeanderingFlowConfig | None:
@@ -323,7 +360,7 @@ class Scenario:
         stream = np.random.SeedSequence(seed).spawn(GEOMETRY_STREAM + 1)[GEOMETRY_STREAM]
         drawn = self.geometry.draw(self.area_x_m, self.area_y_m, self.area_rotation_deg, np.random.default_rng(stream))
         sx, sy = drawn["source_xy"]
-        plume = dataclasses.replace(self.plume, source=(sx, sy, float(self.plume.source[2])))
+        plume = self._plume_at((sx, sy, float(self.plume.source[2])), self.area)
         flow, reference = self.flow, self.geometry.noise_reference_speed_mps
         if flow is not None and reference is not None:
             flow = dataclasses.replace(flow, noise_gain=flow.noise_gain * drawn["current_mps"] / reference)
@@ -346,11 +383,12 @@ class Scenario:
         heading and current (a random geometry draws in the turned area)."""
         turn = math.radians(angle_deg)
         sx, sy, sz = self.plume.source
-        source = (*rotate_xy((sx, sy), turn), sz)
+        rotation = math.degrees(wrap_angle(math.radians(self.area_rotation_deg) + turn))
+        area = ConvexArea(rectangle_corners(self.area_x_m, self.area_y_m, math.radians(rotation)))
         return dataclasses.replace(
             self,
-            area_rotation_deg=math.degrees(wrap_angle(math.radians(self.area_rotation_deg) + turn)),
-            plume=dataclasses.replace(self.plume, source=source),
+            area_rotation_deg=rotation,
+            plume=self._plume_at((*rotate_xy((sx, sy), turn), sz), area),
             start_xy=rotate_xy(self.start_xy, turn),
             start_heading_deg=self.start_heading_deg + angle_deg,
             current_dir_deg=math.degrees(wrap_angle(math.radians(self.current_dir_deg) + turn)),

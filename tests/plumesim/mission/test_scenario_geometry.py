@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -78,6 +79,17 @@ def test_a_turned_scenario_turns_its_area_source_start_and_current():
     assert turned.spin_up_time_s == 1200.0 and turned.outside_area_m((0.0, 600.0)) == pytest.approx(100.0)
 
 
+@pytest.mark.parametrize("angle_deg", [90.0, 180.0, 225.0, -45.0])
+def test_a_turned_scenario_takes_a_domain_around_its_turned_area(angle_deg):
+    # Turned by 180 deg the source (-50, 0) falls on the edge of PlumeConfig's default box: the turned
+    # plume's domain is the turned area's, padded, and holds it.
+    turned = STRAIGHT.turned(angle_deg)
+    (ax0, ax1), (ay0, ay1) = turned.area.bounds
+    (dx0, dx1), (dy0, dy1), _ = turned.plume_config.domain
+    assert (dx0, dx1, dy0, dy1) == pytest.approx((ax0 - 50.0, ax1 + 50.0, ay0 - 50.0, ay1 + 50.0))
+    assert turned.spin_up_time_s == 1200.0
+
+
 @pytest.mark.parametrize("name", ["straight", "random_dynamic_strong"])
 def test_a_saved_scenario_reads_back_the_same(tmp_path, name):
     scn = dataclasses.replace(get_scenario(name).turned(30.0), name="mine")
@@ -96,6 +108,27 @@ def test_a_scenario_file_with_a_bad_field_is_refused_naming_it(tmp_path):
     (tmp_path / "text.json").write_text("not json")
     with pytest.raises(ConfigError, match="is not JSON"):
         load_scenario(tmp_path / "text.json")
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("text.nc", "not NetCDF", "'text.nc': is not a file xarray can read (ValueError"),
+        ("empty.nc", "", "'empty.nc': is not a file xarray can read"),
+        ("digits.json", '{"format": ' + "9" * 5000 + "}", "is not JSON (Exceeds the limit"),
+        ("deep.json", "[" * 100_000, "is not JSON (maximum recursion depth"),
+        ("large.json", None, "is larger than 16777216 bytes"),
+    ],
+)
+def test_a_scenario_file_that_cannot_be_one_is_refused_naming_it(tmp_path, name, content, message):
+    path = tmp_path / name
+    if content is None:
+        with open(path, "wb") as f:
+            f.truncate((1 << 24) + 1)  # sparse: no disk used
+    else:
+        path.write_text(content)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_scenario(path)
 
 
 def test_set_takes_vectors_in_brackets_and_keeps_the_comma_for_sweeps():
