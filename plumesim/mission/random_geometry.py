@@ -56,6 +56,10 @@ class RandomGeometry:
     """The start's least distance from the area's edges (m)."""
     prior_error_deg: float = 10.0
     """The largest error of the vehicle's prior of the flow direction (deg)."""
+    prior_error_fixed: bool = False
+    """True: the prior's error is exactly ``prior_error_deg``, its sign drawn (a prior off by a stated angle, for
+    a sensitivity study); False: uniform in [-``prior_error_deg``, ``prior_error_deg``]. The draws are the same
+    either way, so the other fields of a seed's geometry do not change."""
     noise_reference_speed_mps: float | None = 0.5
     """A meandering current's noise gain is scaled by the drawn speed over this one (m/s), the mean of the
     presets it was set for, so that its meanders keep their strength relative to the mean current
@@ -77,6 +81,8 @@ class RandomGeometry:
         _check_span(self, "start_offset_m", self.start_offset_m)
         check_nonnegative(self, "start_margin_m", self.start_margin_m)
         check_nonnegative(self, "prior_error_deg", self.prior_error_deg)
+        if not isinstance(self.prior_error_fixed, bool):
+            raise ConfigError("RandomGeometry.prior_error_fixed", self.prior_error_fixed, "must be True or False")
         if self.prior_error_deg >= 90.0:
             raise ConfigError(
                 "RandomGeometry.prior_error_deg", self.prior_error_deg, "must be < 90 (a prior that points up the flow)"
@@ -116,6 +122,8 @@ class RandomGeometry:
             distance = float(rng.uniform(*self.start_distance_m))
             offset = float(rng.uniform(*self.start_offset_m))
             error = float(rng.uniform(-self.prior_error_deg, self.prior_error_deg))
+            if self.prior_error_fixed:
+                error = math.copysign(self.prior_error_deg, error)
             d = math.radians(direction_deg)
             start = (
                 source[0] + distance * math.cos(d) - offset * math.sin(d),
