@@ -25,7 +25,8 @@ import numba
 __all__ = ["run", "TASKS", "format_table"]
 
 TASKS = ("random_straight", "random_meander", "random_dynamic", "random_dynamic_strong")
-SEEDS = (0, 1, 2)
+SEEDS = (1000, 1001, 1002)
+"""Tuning seeds (the random tasks keep 0-199 for the evaluation)."""
 
 
 class _Calls:
