@@ -110,7 +110,9 @@ def update_log_weights(px, py, pc, ps, pg, alpha, cdel, sdel, prior, stay, logw,
     n = len(wx)
     probs = np.empty(len(prior))
     for i in range(len(px)):
-        window_state_probabilities(px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, wx, wy, wv, 0, n, centre[0], centre[1], centre[2], m, probs)
+        window_state_probabilities(
+            px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, wx, wy, wv, 0, n, centre[0], centre[1], centre[2], m, probs
+        )
         gain = math.log(_forward(alpha[i], probs, prior, stay, hit, m[POWER]))
         logw[i] += gain
         loglik[i] += gain

@@ -253,7 +253,9 @@ class ParticleBelief:
         out = ~use
         eps = self.config.false_alarm
         power = self.config.likelihood_power
-        return power * (int(np.count_nonzero(hits & out)) * math.log(eps) + int(np.count_nonzero(~hits & out)) * math.log(1.0 - eps))
+        return power * (
+            int(np.count_nonzero(hits & out)) * math.log(eps) + int(np.count_nonzero(~hits & out)) * math.log(1.0 - eps)
+        )
 
     def _spread(self, w: np.ndarray) -> np.ndarray:
         """The belief's standard deviations along and across its mean flow direction (m), in direction (rad)

@@ -140,6 +140,15 @@ class InfotaxisConfig(_SharedPlannerFields):
     """Hit windows the mission must have seen before it declares."""
     stated_mass: float = 0.9
     """The declaration's stated radius is the radius around the estimate that holds this share of the belief."""
+    verify_misses: int = 3
+    """Miss windows the vehicle must have flown just up-flow of the estimate before it declares (0: none): the
+    model's plume is a mean one, and a posterior concentrated at the vehicle's last hit, with no miss up-flow of
+    it, is one that nothing has tested yet. A concentrated belief without them flies a verification leg up-flow
+    through the estimate."""
+    verify_upflow_m: float = 15.0
+    """The band of those misses reaches this far up-flow of the estimate, from 1 m (m)."""
+    verify_halfwidth_m: float = 4.0
+    """The band's half-width across the belief's flow direction (m)."""
 
     def validate(self):
         self._validate_shared()
@@ -196,6 +205,13 @@ class InfotaxisConfig(_SharedPlannerFields):
         check_range(self, "declare_mass", self.declare_mass, 0.0, 1.0, low_open=True, high_open=True)
         check_int(self, "declare_min_hits", self.declare_min_hits, low=0)
         check_range(self, "stated_mass", self.stated_mass, 0.0, 1.0, low_open=True, high_open=True)
+        check_int(self, "verify_misses", self.verify_misses, low=0)
+        check_positive(self, "verify_upflow_m", self.verify_upflow_m)
+        if not self.verify_upflow_m > 1.0:
+            raise ConfigError(
+                "InfotaxisConfig.verify_upflow_m", self.verify_upflow_m, "must be > 1 (the band starts 1 m up-flow)"
+            )
+        check_positive(self, "verify_halfwidth_m", self.verify_halfwidth_m)
 
     @property
     def puff_peak_gpm3(self) -> float:

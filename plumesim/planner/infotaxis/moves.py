@@ -97,7 +97,9 @@ def _straight_room(ax, ay, psi, planes, margin) -> float:
     return max(room, 0.0)
 
 
-def candidate_legs(x: float, y: float, heading: float, config: InfotaxisConfig, planes: np.ndarray, area_m2: float) -> Legs | None:
+def candidate_legs(
+    x: float, y: float, heading: float, config: InfotaxisConfig, planes: np.ndarray, area_m2: float
+) -> Legs | None:
     """The candidate legs from the nose at (x, y) heading ``heading`` (plume frame): those whose straight part
     has room for the shortest of ``leg_lengths_m`` inside the area's margin; None when no heading has.
 

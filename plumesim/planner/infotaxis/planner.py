@@ -6,7 +6,8 @@ Two behaviours and the Return leg (``INFOTAXIS_TRANSITIONS``):
 behaviour         outcome       next            what
 ================  ============  ==============  ===============================================
 infotaxis         concentrated  declare_source  ``declare_mass`` of the belief within
-                                                ``declare_radius_m`` of its estimate
+                                                ``declare_radius_m`` of its estimate, and
+                                                ``verify_misses`` misses just up-flow of it
 declare_source    declared      return          the estimate and the stated radius, logged
 ================  ============  ==============  ===============================================
 
@@ -14,6 +15,8 @@ Every cycle the readings of both sensors go into the open observation window; a 
 after ``window_m`` over ground and updates the belief (:class:`~plumesim.planner.infotaxis.belief.ParticleBelief`).
 A leg (:mod:`plumesim.planner.infotaxis.moves`) ends at its length, or at the first window after
 ``min_leg_m`` whose state differs from the one it started in, and the next leg is chosen then.
+A concentrated belief that no miss up-flow of its estimate has tested yet flies a verification leg
+up-flow through the estimate first (``verify_misses``).
 """
 
 from __future__ import annotations
@@ -135,8 +138,16 @@ class InfotaxisSearch(Behaviour):
         estimate = self.belief.mean()
         self.decisions.append(
             DecisionRecord(
-                inp.time_s, nose, heading, length, score, reason, estimate, self.belief.spread_m(),
-                self.belief.n_windows, self.belief.n_hits,
+                inp.time_s,
+                nose,
+                heading,
+                length,
+                score,
+                reason,
+                estimate,
+                self.belief.spread_m(),
+                self.belief.n_windows,
+                self.belief.n_hits,
             )  # fmt: skip
         )
         return Result(command=ctx.line_after_turn(heading), reason=f"{reason}: leg of {length:.0f} m")
@@ -145,18 +156,63 @@ class InfotaxisSearch(Behaviour):
         self._observe(ctx, inp)
         return self._decide(ctx, inp, "start")
 
+    def _verified(self, estimate) -> bool:
+        """Whether ``verify_misses`` miss windows lie in the band up-flow of ``estimate`` (from 1 m to
+        ``verify_upflow_m`` up the belief's flow direction, ``verify_halfwidth_m`` either side)."""
+        cfg = self.config
+        if cfg.verify_misses == 0:
+            return True
+        th = self.belief.direction()
+        c, s = math.cos(th), math.sin(th)
+        misses = 0
+        for x, y, hit in self.belief.windows:
+            dx, dy = x - estimate[0], y - estimate[1]
+            along, across = dx * c + dy * s, -dx * s + dy * c
+            if not hit and -cfg.verify_upflow_m <= along <= -1.0 and abs(across) <= cfg.verify_halfwidth_m:
+                misses += 1
+        return misses >= cfg.verify_misses
+
+    def _verify(self, ctx: PlannerContext, inp: PlannerInput, estimate) -> Result:
+        """A leg up-flow through the estimate to the far end of the verification band."""
+        cfg = self.config
+        th = self.belief.direction()
+        tx = estimate[0] - cfg.verify_upflow_m * math.cos(th)
+        ty = estimate[1] - cfg.verify_upflow_m * math.sin(th)
+        nose = inp.nose_xy
+        heading = math.atan2(ty - nose[1], tx - nose[0])
+        length = max(math.hypot(tx - nose[0], ty - nose[1]), cfg.window_m)
+        self._leg = {"start_m": ctx.odometer_m, "length_m": length, "z0": self._last_hit, "verify": True}
+        self.decisions.append(
+            DecisionRecord(
+                inp.time_s,
+                nose,
+                heading,
+                length,
+                math.nan,
+                "verify",
+                estimate,
+                self.belief.spread_m(),
+                self.belief.n_windows,
+                self.belief.n_hits,
+            )  # fmt: skip
+        )
+        return Result(command=ctx.line_after_turn(heading), reason=f"verify: leg of {length:.0f} m up-flow through the estimate")
+
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         closed = self._observe(ctx, inp)
+        leg = self._leg
         if closed:
             estimate = self._concentrated()
             if estimate is not None:
-                ctx.candidate = {"estimate_xy": estimate}
-                return Result(outcome="concentrated", reason=f"the belief is within {self.config.declare_radius_m:g} m")
-        leg = self._leg
+                if self._verified(estimate):
+                    ctx.candidate = {"estimate_xy": estimate}
+                    return Result(outcome="concentrated", reason=f"the belief is within {self.config.declare_radius_m:g} m")
+                if not leg.get("verify"):
+                    return self._verify(ctx, inp, estimate)
         flown = ctx.odometer_m - leg["start_m"]
         if flown >= leg["length_m"]:
             return self._decide(ctx, inp, "leg flown")
-        if closed and flown >= self.config.min_leg_m and self._last_hit != leg["z0"]:
+        if closed and not leg.get("verify") and flown >= self.config.min_leg_m and self._last_hit != leg["z0"]:
             return self._decide(ctx, inp, "plume entered" if self._last_hit else "plume left")
         return Result()
 

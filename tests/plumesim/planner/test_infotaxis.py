@@ -126,3 +126,32 @@ def test_the_same_inputs_give_the_same_decisions_and_a_seed_draws_another_belief
     np.testing.assert_array_equal(again.belief.x, planner.belief.x)
     other = make_planner("infotaxis", dataclasses.replace(planner.config, seed=1))
     assert not np.array_equal(other.belief.x, make_planner("infotaxis", planner.config).belief.x)
+
+
+def _concentrated_at_the_last_hit(driver_for, **changes):
+    """A planner whose belief sits at (200, 0) after hits from 214 m down to 205 m, none up-flow of it, the
+    vehicle at 215 m on the plume's axis."""
+    cfg = InfotaxisConfig(area_x_m=(0.0, 500.0), area_y_m=(-250.0, 250.0), n_particles=200, explore_fraction=0.0, **changes)
+    planner = make_planner("infotaxis", cfg)
+    driver = driver_for(planner, start_xy=(215.0, 0.0))
+    driver.step()
+    belief = planner.belief
+    rng = np.random.default_rng(0)
+    belief.set_particles(200.0 + rng.normal(0.0, 0.3, 200), rng.normal(0.0, 0.3, 200), np.zeros(200))
+    belief.windows = [(x, 0.0, True) for x in np.arange(205.0, 215.0)]
+    belief.n_hits = 10
+    return planner, driver
+
+
+def test_a_belief_concentrated_at_its_last_hit_is_tested_up_flow_before_it_is_declared(driver_for):
+    planner, driver = _concentrated_at_the_last_hit(driver_for)
+    out = driver.run_until(lambda o: o.new_command, max_steps=40)
+    assert not out.declared and planner.search.decisions[-1].reason == "verify"
+    assert math.cos(out.command.direction_rad) < -0.99  # up-flow, through the estimate
+    out = driver.run_until(lambda o: o.declared, max_steps=400)  # misses up-flow of the estimate: declared
+    assert math.dist(out.source_estimate_xy, (200.0, 0.0)) < 1.0
+    assert 185.0 < driver.position[0] < 196.0  # three windows past the band's start
+    # Without the test the same belief is declared at once, from 15 m down-flow of it.
+    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_misses=0)
+    out = driver.run_until(lambda o: o.declared, max_steps=40)
+    assert driver.position[0] > 210.0
