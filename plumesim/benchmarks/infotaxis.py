@@ -12,7 +12,11 @@ its resamplings and the leg choices. Reported per task:
   (a resampling it starts included), one resampling (medians over every call of every seed);
 - ``decisions``, ``updates``, ``resamples``: their counts per mission (medians);
 - ``wall_ratio``: a mission's wall time (spin-up included) over ``dual_robust``'s on the same seed,
-  per seed and their median; ``sim_ratio``, the same for the simulated time.
+  per seed and their median; ``cpu_ratio``, the same for the process's CPU time (what the wall time
+  is on an idle core; on a shared machine the wall time also counts the other processes' turns);
+  ``sim_ratio``, the same for the simulated time;
+- ``per_step_cpu_us``, ``per_decision_cpu_ms``: the planner's step and one leg choice in the
+  thread's CPU time.
 """
 
 from __future__ import annotations
@@ -34,13 +38,15 @@ class _Calls:
 
     def __init__(self, obj, name: str):
         self.seconds: list[float] = []
+        self.cpu_seconds: list[float] = []
         inner = getattr(obj, name)
-        clock = time.perf_counter
+        clock, cpu = time.perf_counter, time.thread_time
 
         def timed(*args, **kwargs):
-            t0 = clock()
+            t0, c0 = clock(), cpu()
             out = inner(*args, **kwargs)
             self.seconds.append(clock() - t0)
+            self.cpu_seconds.append(cpu() - c0)
             return out
 
         setattr(obj, name, timed)
@@ -68,11 +74,19 @@ def _fly(make_env, task: str, seed: int, strategy: str) -> dict:
             )
 
         planner.reset = reset_then_wrap
+    c0 = time.process_time()
     summary, recorder = run_mission(env, policy, task=task, strategy=strategy, seed=seed)
-    out = {"wall_s": summary["wall_time_s"], "sim_s": summary["sim_time_s"], "steps": len(recorder), "success": summary["success"]}
+    out = {
+        "wall_s": summary["wall_time_s"],
+        "cpu_s": time.process_time() - c0,
+        "sim_s": summary["sim_time_s"],
+        "steps": len(recorder),
+        "success": summary["success"],
+    }
     if calls:
         for name, c in calls.items():
             out[name] = c.seconds
+            out[name + "_cpu"] = c.cpu_seconds
     return out
 
 
@@ -95,7 +109,9 @@ def run(quick: bool = False, make_env=None) -> dict:
             every = {name: [s for _, i in rows for s in i[name]] for name in ("decide", "update", "resample")}
             out[task] = {
                 "per_step_us": statistics.median(1e6 * sum(i["step"]) / i["steps"] for _, i in rows),
+                "per_step_cpu_us": statistics.median(1e6 * sum(i["step_cpu"]) / i["steps"] for _, i in rows),
                 "per_decision_ms": 1e3 * statistics.median(every["decide"]),
+                "per_decision_cpu_ms": 1e3 * statistics.median(s for _, i in rows for s in i["decide_cpu"]),
                 "per_update_ms": 1e3 * statistics.median(every["update"]),
                 "per_resample_ms": 1e3 * statistics.median(every["resample"]) if every["resample"] else None,
                 "decisions": statistics.median(len(i["decide"]) for _, i in rows),
@@ -106,6 +122,8 @@ def run(quick: bool = False, make_env=None) -> dict:
                 "baseline_wall_s": [b["wall_s"] for b, _ in rows],
                 "wall_ratio": [i["wall_s"] / b["wall_s"] for b, i in rows],
                 "wall_ratio_median": statistics.median(i["wall_s"] / b["wall_s"] for b, i in rows),
+                "cpu_ratio": [i["cpu_s"] / b["cpu_s"] for b, i in rows],
+                "cpu_ratio_median": statistics.median(i["cpu_s"] / b["cpu_s"] for b, i in rows),
                 "sim_ratio": [i["sim_s"] / b["sim_s"] for b, i in rows],
                 "success": [i["success"] for _, i in rows],
                 "baseline_success": [b["success"] for b, _ in rows],
@@ -120,12 +138,15 @@ def format_table(figures: dict) -> str:
     tasks = [t for t in TASKS if t in figures]
     rows = (
         ("planner per control step (us)", "per_step_us", "{:.0f}"),
+        ("planner per control step, CPU (us)", "per_step_cpu_us", "{:.0f}"),
         ("per decision (ms)", "per_decision_ms", "{:.1f}"),
+        ("per decision, CPU (ms)", "per_decision_cpu_ms", "{:.1f}"),
         ("per window update (ms)", "per_update_ms", "{:.2f}"),
         ("per resampling (ms)", "per_resample_ms", "{:.1f}"),
         ("decisions per mission", "decisions", "{:.0f}"),
         ("planner's share of the mission", "planner_share", "{:.0%}"),
         ("wall time / dual_robust's (median)", "wall_ratio_median", "{:.2f}x"),
+        ("CPU time / dual_robust's (median)", "cpu_ratio_median", "{:.2f}x"),
     )
     lines = ["| infotaxis | " + " | ".join(tasks) + " |", "| --- |" + " ---: |" * len(tasks)]
     for label, key, fmt in rows:
