@@ -28,6 +28,8 @@ SOURCE = (120.0, 40.0)
 FLOW_DIR = math.radians(20.0)
 CURRENT = (0.3 * math.cos(FLOW_DIR), 0.3 * math.sin(FLOW_DIR), 0.0)
 AREA = dict(area_x_m=(0.0, 600.0), area_y_m=(-200.0, 300.0), area_rotation_deg=10.0, assumed_flow_dir_deg=24.0)
+MODEL = {"infotaxis": dict(model_spread=0.08, model_current_mps=0.3)}
+"""A strategy that carries a plume model is given the synthetic plume's: its growth across (8 cm a metre), its current."""
 
 
 class _Recording:
@@ -53,7 +55,7 @@ def _plume_reading(points, gaussian_plume):
 
 def _mission_inputs(strategy, gaussian_plume, steps=6000):
     """The inputs of one closed-loop mission of ``strategy`` (at most ``steps`` cycles)."""
-    cfg = dataclasses.replace(config_class(strategy)(), **AREA)
+    cfg = dataclasses.replace(config_class(strategy)(), **AREA, **MODEL.get(strategy, {}))
     planner = _Recording(make_planner(strategy, cfg))
     start = (300.0, 60.0)
     vehicle = KinematicVehicle(KinematicVehicleConfig(), position_xy=start, heading_rad=2.0, depth_m=10.0)
