@@ -2,8 +2,10 @@
 
     python scripts/docs/infotaxis.py                          # writes docs/infotaxis/belief.png
     python scripts/docs/infotaxis.py --task random_meander --seed 1003 --out /tmp/belief.png
+    python scripts/docs/infotaxis.py --vehicle kinematic      # the point vehicle: minutes, not tens of them
 
-One mission of ``infotaxis`` on the MuJoCo REMUS 100 (default ``random_straight``, tuning seed 1000).
+One mission of ``infotaxis`` on the MuJoCo REMUS 100 or the kinematic point vehicle (default
+``random_straight``, tuning seed 1000).
 Each panel is the plume frame (x along the prior f_dir) at one moment: the track so far (grey, red
 where either sensor detected), the particles (darker: heavier), the true source (star) and, in the
 last, the declaration with its stated radius. Exit code 0 when written, 2 on bad arguments.
@@ -26,6 +28,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument("--panels", type=int, default=4, help="snapshots, the last at the end (2-6)")
+    parser.add_argument("--vehicle", choices=("mujoco", "kinematic"), default="mujoco")
     args = parser.parse_args(argv)
     if not 2 <= args.panels <= 6:
         parser.error(f"--panels = {args.panels}: must be in [2, 6]")
@@ -51,14 +54,9 @@ def main(argv=None) -> int:
     from plumesim.mission.missions import run_mission
     from plumesim.mission.policy import PlannerPolicy
 
-    env = tasks.load(args.task, seed=args.seed)
-    policy = PlannerPolicy("infotaxis", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
     snaps = []
-    planner = policy.planner
-    reset = planner.reset
 
-    def reset_then_watch():  # each episode's new belief: copy it every 30 s
-        reset()
+    def watch(planner):  # each episode's new belief: copy it every 30 s
         search = planner.search
         step = search.step
 
@@ -71,8 +69,36 @@ def main(argv=None) -> int:
 
         search.step = watched
 
-    planner.reset = reset_then_watch
-    summary, recorder = run_mission(env, policy, task=args.task, strategy="infotaxis", seed=args.seed)
+    if args.vehicle == "mujoco":
+        env = tasks.load(args.task, seed=args.seed)
+        policy = PlannerPolicy("infotaxis", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+        planner = policy.planner
+        reset = planner.reset
+
+        def reset_then_watch():
+            reset()
+            watch(planner)
+
+        planner.reset = reset_then_watch
+        summary, recorder = run_mission(env, policy, task=args.task, strategy="infotaxis", seed=args.seed)
+    else:
+        from plumesim.mission import kinematic
+
+        made = []
+        make = kinematic.make_planner
+
+        def make_and_watch(strategy, config):  # the harness makes its planner: watch the one it makes
+            planner = make(strategy, config)
+            made.append(planner)
+            watch(planner)
+            return planner
+
+        kinematic.make_planner = make_and_watch
+        try:
+            summary, recorder = kinematic.run_kinematic_mission(args.task, "infotaxis", args.seed)
+        finally:
+            kinematic.make_planner = make
+        planner = made[0]
     b = planner.belief
     snaps.append((summary["sim_time_s"], b.x.copy(), b.y.copy(), b.weights.copy()))
     frame = planner.frame
@@ -120,7 +146,7 @@ def main(argv=None) -> int:
         result = f"declared {summary['error_m']:.1f} m off at {summary['t_declared_s']:.0f} s, stated radius {r:.1f} m"
     else:
         result = "no declaration"
-    fig.suptitle(f"{args.task} / infotaxis / seed {args.seed}: {result}", fontsize=11)
+    fig.suptitle(f"{args.task} / infotaxis / seed {args.seed} / {args.vehicle} vehicle: {result}", fontsize=11)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(args.out) as tmp:
         fig.savefig(tmp, dpi=90, format="png")
