@@ -77,6 +77,7 @@ nav:
       - The vehicle: guide/vehicle.md
       - Planners: guide/planners.md
       - "dual_robust: the rules past the paper": guide/dual_robust.md
+      - "infotaxis: a Bayesian searcher": guide/infotaxis.md
       - Evaluation and batches: guide/evaluation.md
       - Rendering and the viewer: guide/rendering.md
       - Command line: guide/cli.md
