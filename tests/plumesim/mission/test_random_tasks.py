@@ -150,12 +150,21 @@ def test_the_brief_is_what_a_planner_is_told():
 
 def test_a_fixed_prior_error_has_the_stated_size_and_leaves_the_rest_of_the_draw_alone():
     base = scenario_for("random_straight", split_overrides({"geometry.prior_error_deg": 15.0}))
-    fixed = scenario_for("random_straight", split_overrides({"geometry.prior_error_deg": 15.0, "geometry.prior_error_fixed": True}))
+    fixed = scenario_for(
+        "random_straight", split_overrides({"geometry.prior_error_deg": 15.0, "geometry.prior_error_fixed": True})
+    )
     signs = set()
     for seed in range(40):
         a, b = base.for_seed(seed), fixed.for_seed(seed)
-        assert abs(b.flow_dir_prior_error_deg) == 15.0 and math.copysign(1.0, a.flow_dir_prior_error_deg) == math.copysign(1.0, b.flow_dir_prior_error_deg)
-        assert (a.source_xy, a.start_xy, a.current_mps, a.current_dir_deg) == (b.source_xy, b.start_xy, b.current_mps, b.current_dir_deg)
+        assert abs(b.flow_dir_prior_error_deg) == 15.0 and math.copysign(1.0, a.flow_dir_prior_error_deg) == math.copysign(
+            1.0, b.flow_dir_prior_error_deg
+        )
+        assert (a.source_xy, a.start_xy, a.current_mps, a.current_dir_deg) == (
+            b.source_xy,
+            b.start_xy,
+            b.current_mps,
+            b.current_dir_deg,
+        )
         signs.add(b.flow_dir_prior_error_deg > 0)
     assert signs == {True, False}
     with pytest.raises(ConfigError, match="RandomGeometry.prior_error_fixed = 1: must be True or False"):

@@ -159,7 +159,9 @@ def test_the_information_is_the_expected_entropy_drop_by_brute_force(z0):
     prior_cells = np.bincount(bins, weights=w)
     for j, n in enumerate(ends):
         outcomes = _brute_force(p_hit, w, z0, n, bins)
-        expected = sum(joint.sum() * _entropy(np.bincount(bins, weights=joint, minlength=4) / joint.sum()) for joint in outcomes.values())
+        expected = sum(
+            joint.sum() * _entropy(np.bincount(bins, weights=joint, minlength=4) / joint.sum()) for joint in outcomes.values()
+        )
         assert info[j] == pytest.approx(_entropy(prior_cells) - expected, abs=1e-12)
         assert probs[5 + j] == pytest.approx(outcomes["none"].sum(), abs=1e-12)
         for key, joint in outcomes.items():
