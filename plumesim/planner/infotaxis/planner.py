@@ -135,22 +135,26 @@ class InfotaxisSearch(Behaviour):
             length, reason = max(math.hypot(ex - nose[0], ey - nose[1]), cfg.window_m), f"{reason}, no information"
             score = 0.0
         self._leg = {"start_m": ctx.odometer_m, "length_m": length, "z0": self._last_hit}
-        estimate = self.belief.mean()
+        self._record(inp, heading, length, score, reason, self.belief.mean())
+        return Result(command=ctx.line_after_turn(heading), reason=f"{reason}: leg of {length:.0f} m")
+
+    def _record(self, inp: PlannerInput, heading: float, length: float, score: float, reason: str, estimate) -> None:
+        """Append the decision just taken, with the belief's spread and counts, to ``decisions``."""
+        belief = self.belief
         self.decisions.append(
             DecisionRecord(
                 inp.time_s,
-                nose,
+                inp.nose_xy,
                 heading,
                 length,
                 score,
                 reason,
                 estimate,
-                self.belief.spread_m(),
-                self.belief.n_windows,
-                self.belief.n_hits,
-            )  # fmt: skip
+                belief.spread_m(),
+                belief.n_windows,
+                belief.n_hits,
+            )
         )
-        return Result(command=ctx.line_after_turn(heading), reason=f"{reason}: leg of {length:.0f} m")
 
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         self._observe(ctx, inp)
@@ -182,20 +186,7 @@ class InfotaxisSearch(Behaviour):
         heading = math.atan2(ty - nose[1], tx - nose[0])
         length = max(math.hypot(tx - nose[0], ty - nose[1]), cfg.window_m)
         self._leg = {"start_m": ctx.odometer_m, "length_m": length, "z0": self._last_hit, "verify": True}
-        self.decisions.append(
-            DecisionRecord(
-                inp.time_s,
-                nose,
-                heading,
-                length,
-                math.nan,
-                "verify",
-                estimate,
-                self.belief.spread_m(),
-                self.belief.n_windows,
-                self.belief.n_hits,
-            )  # fmt: skip
-        )
+        self._record(inp, heading, length, math.nan, "verify", estimate)
         return Result(command=ctx.line_after_turn(heading), reason=f"verify: leg of {length:.0f} m up-flow through the estimate")
 
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
