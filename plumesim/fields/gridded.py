@@ -19,21 +19,18 @@ concentration is zero and a current holds its edge value. Past the file's last t
 frame holds (``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises
 (``"error"``).
 
-:func:`export_fields` writes any plume and current to this format by sampling them on a grid;
-:func:`plumesim.mission.scenario_files.export_scenario` does it for a scenario's plume.
+:func:`plumesim.fields.gridded_export.export_fields` (importable from here too) writes any plume
+and current to this format by sampling them on a grid;
+:func:`plumesim.mission.scenario_files.export_scenario` does it for a scenario's plume. The grid
+itself, its checks and its time mapping are :class:`plumesim.fields._gridded_grid.Grid`.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-from plumesim.atomic import atomic_path
 from plumesim.fields._cf import (
     CONCENTRATION,
     CURRENT_NAMES,
@@ -43,10 +40,10 @@ from plumesim.fields._cf import (
     open_dataset,
     read_variable,
     same,
-    xarray,
 )
-from plumesim.fields._gridded_kernels import interpolate
-from plumesim.fields.protocol import as_points, check_field
+from plumesim.fields._gridded_grid import ON_LAND, OUTSIDE_TIME
+from plumesim.fields._gridded_grid import Grid as _Grid
+from plumesim.fields.gridded_export import export_fields
 
 __all__ = [
     "GriddedPlume",
@@ -59,9 +56,6 @@ __all__ = [
     "MAX_SPEED_MPS",
 ]
 
-OUTSIDE_TIME = ("hold", "loop", "error")
-ON_LAND = ("error", "still")
-"""What a masked current gives on land: an error (a vehicle cannot be there), or still water (for a plume's particles)."""
 MAX_SPEED_MPS = 10.0
 """The fastest current a gridded file may hold by default (m/s): the bound the tasks put on every
 current sample (plumesim.mission.scenarios.MAX_CURRENT_MPS), checked here at open."""
@@ -134,130 +128,6 @@ class PlaneFrame:
 
     def __repr__(self) -> str:
         return f"PlaneFrame(origin_xy_m={tuple(self.origin_xy_m.tolist())}, rotation_deg={self.rotation_deg!r})"
-
-
-class _Grid:
-    """Values ``(nc, nt, nz, ny, nx)`` on the axes, and the time mapping (see the module docstring)."""
-
-    def __init__(
-        self,
-        name: str,
-        data,
-        x,
-        y,
-        z,
-        t,
-        *,
-        outside_zero: bool,
-        outside_time: str,
-        start_time_s,
-        frame: "PlaneFrame | None" = None,
-        wet=None,
-        on_land: str = "error",
-        where=None,
-    ):
-        if outside_time not in OUTSIDE_TIME:
-            raise ValueError(f"outside_time = {outside_time!r}: must be one of {', '.join(map(repr, OUTSIDE_TIME))}")
-        if on_land not in ON_LAND:
-            raise ValueError(f"on_land = {on_land!r}: must be one of {', '.join(map(repr, ON_LAND))}")
-        axes = {}
-        data = np.asarray(data)
-        data = data.astype(np.float32 if data.dtype == np.float32 else np.float64, copy=False)  # float32: a long movie's half
-        if wet is not None:  # the wet mask becomes the last component; values on dry nodes do not count
-            wet = np.broadcast_to(np.asarray(wet, dtype=bool), data.shape[1:])
-            data = np.concatenate([np.where(wet, data, 0.0), wet[None].astype(np.float64)])
-        for k, (label, values) in enumerate((("time", t), ("z", z), ("y", y), ("x", x))):
-            a = np.atleast_1d(np.asarray([0.0] if values is None else values, dtype=np.float64))
-            if a.ndim != 1 or not np.all(np.isfinite(a)):
-                raise ValueError(f"{name}: coordinate {label} must be a finite 1-D array, got shape {a.shape}")
-            if len(a) > 1:
-                steps = np.diff(a)
-                if np.all(steps < 0):  # decreasing: flip the axis and the data along it
-                    a = a[::-1]
-                    data = np.flip(data, axis=1 + k)
-                elif not np.all(steps > 0):
-                    raise ValueError(f"{name}: coordinate {label} must be strictly monotonic (increasing or decreasing)")
-            axes[label] = np.ascontiguousarray(a)
-        if axes["z"][-1] > 0:
-            raise ValueError(
-                f"{name}: coordinate z reaches {axes['z'][-1]:g} m, above the surface (z = 0, up): heights are "
-                "<= 0, or a depth axis says positive = 'down' (depths >= 0)"
-            )
-        shape = tuple(len(axes[a]) for a in ("time", "z", "y", "x"))
-        if data.shape[1:] != shape:
-            raise ValueError(f"{name}: values have shape {data.shape[1:]}: expected (time, z, y, x) = {shape}")
-        bad = ~np.isfinite(data)
-        if bad.any():
-            raise ValueError(
-                f"{name}: {int(bad.sum())} value(s) are not finite (NaN or inf): a field must be defined on its whole grid"
-                + ("" if wet is None else " (on its wet nodes)")
-            )
-        if wet is not None and not wet.any():
-            raise ValueError(f"{name}: every node is dry (land or below the seabed in the mask): no water to fly in")
-        self.name = name
-        self.frame = frame if frame is not None and not frame.identity else None
-        self.masked = wet is not None
-        self.on_land = on_land
-        self.where = where
-        self.data = np.ascontiguousarray(data)
-        self.data.flags.writeable = False
-        self.x, self.y, self.z, self.times = axes["x"], axes["y"], axes["z"], axes["time"]
-        self.outside_zero = bool(outside_zero)
-        self.outside_time = outside_time
-        start = float(self.times[0]) if start_time_s is None else float(start_time_s)
-        if not math.isfinite(start):
-            raise ValueError(f"{name}: start_time_s = {start_time_s!r}: must be finite")
-        self.start_time_s = start
-
-    def frames(self, mission_time_s: float) -> tuple[int, int, float]:
-        """The two frames around file time ``start_time_s + mission_time_s`` and the weight of the second."""
-        t = self.times
-        ft = self.start_time_s + float(mission_time_s)
-        if len(t) == 1:
-            return 0, 0, 0.0
-        if ft < t[0] or ft > t[-1]:
-            if self.outside_time == "error":
-                raise ValueError(
-                    f"{self.name}: time {ft:g} s is outside the file's [{t[0]:g}, {t[-1]:g}] s "
-                    f"(outside_time='error'; 'hold' holds the edge frame, 'loop' restarts the movie)"
-                )
-            if self.outside_time == "loop":
-                ft = t[0] + (ft - t[0]) % (t[-1] - t[0])
-            else:
-                ft = min(max(ft, t[0]), t[-1])
-        i = int(np.clip(np.searchsorted(t, ft, side="right") - 1, 0, len(t) - 2))
-        return i, i + 1, float((ft - t[i]) / (t[i + 1] - t[i]))
-
-    def at(self, points, mission_time_s: float) -> np.ndarray:
-        """The components at world ``points`` (grid-frame components: :attr:`frame` rotates vectors back)."""
-        pts = as_points(points)
-        if not np.all(np.isfinite(pts)):
-            raise ValueError("points must be finite")
-        if self.frame is not None:
-            pts = self.frame.to_grid(pts)
-        t0, t1, tw = self.frames(mission_time_s)
-        out = np.empty((len(pts), self.data.shape[0]))
-        interpolate(self.data, self.x, self.y, self.z, t0, t1, tw, pts, self.outside_zero, out)
-        if not self.masked:
-            return out
-        wet = out[:, -1]
-        dry = wet < 0.5
-        if dry.any():
-            if self.on_land == "error":
-                k = int(np.flatnonzero(dry)[0])
-                point = as_points(points)[k]
-                where = "" if self.where is None else f" ({self.where(point)})"
-                raise ValueError(
-                    f"{self.name}: the point ({point[0]:.1f}, {point[1]:.1f}, {point[2]:.1f}) m{where} is on land or below "
-                    f"the seabed: {wet[k]:.2f} of its grid cell's weight is on wet nodes (< 0.5); a vehicle cannot be there"
-                )
-            wet = np.where(dry, 1.0, wet)
-            out[dry] = 0.0
-        return out[:, :-1] / wet[:, None]
-
-    @property
-    def bounds(self) -> dict:
-        return {a: (float(v[0]), float(v[-1])) for a, v in (("x", self.x), ("y", self.y), ("z", self.z), ("time", self.times))}
 
 
 class _GriddedField:
@@ -599,128 +469,3 @@ class GriddedCurrent(_GriddedField):
 
     def __repr__(self) -> str:
         return f"GriddedCurrent({self._grid.name}, grid={self._grid.data.shape[2:]}, time={self.time:.1f} s)"
-
-
-# ----------------------------------------------------------------------------- writing files
-def export_fields(
-    path, plume, flow=None, *, x, y, z=(-10.0,), times_s, step_s: float = 0.5, dtype=np.float32, attrs: dict | None = None
-) -> Path:
-    """Sample a plume and a current on a grid over time, and write them in this module's format.
-
-    The fields are stepped between the times, so they are advanced: pass ones you no longer need.
-    The file is written atomically.
-
-    Args:
-        path: the NetCDF file (``.nc``) or Zarr store (``.zarr``) to write.
-        plume: the plume (its ``sample(points)``, g m-3).
-        flow: the current (m s-1); None for ``plume.flow``.
-        x: the grid's x nodes (m), strictly increasing.
-        y: the grid's y nodes (m), strictly increasing.
-        z: the grid's z nodes (m, up), strictly increasing.
-        times_s: the frame times (s), strictly increasing; the first is now.
-        step_s: the fields' largest step between frames (s).
-        dtype: the stored type (float32 keeps files small; float64 keeps every bit).
-        attrs: the file's attributes.
-
-    Returns:
-        The path written.
-
-    Raises:
-        ValueError: no current, an axis that is not finite and strictly increasing, a bad step or
-            a path that does not end in ``.nc`` or ``.zarr``.
-        TypeError: a plume or current that is not a field.
-    """
-    xr = xarray()
-    flow = getattr(plume, "flow", None) if flow is None else flow
-    if flow is None:
-        raise ValueError("flow = None and the plume has no .flow: pass the current to export")
-    axes = {}
-    for label, values in (("x", x), ("y", y), ("z", z), ("times_s", times_s)):
-        a = np.atleast_1d(np.asarray(values, dtype=np.float64))
-        if a.ndim != 1 or len(a) == 0 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
-            raise ValueError(f"{label} = {values!r}: must be finite, strictly increasing, at least one value")
-        axes[label] = a
-    if not (math.isfinite(step_s) and step_s > 0):
-        raise ValueError(f"step_s = {step_s!r}: must be finite and > 0")
-    xs, ys, zs, ts = axes["x"], axes["y"], axes["z"], axes["times_s"]
-    suffix = Path(path).suffix
-    if suffix not in (".nc", ".zarr"):
-        raise ValueError(f"path = {os.fspath(path)!r}: must end in .nc (NetCDF) or .zarr (Zarr)")
-    check_field("plume", plume)
-    check_field("flow", flow)
-    zz, yy, xx = np.meshgrid(zs, ys, xs, indexing="ij")
-    nodes = np.c_[xx.ravel(), yy.ravel(), zz.ravel()]
-    shape = (len(ts), len(zs), len(ys), len(xs))
-    c = np.empty(shape)
-    uvw = np.empty((3, *shape))
-    plume_moves_flow = getattr(plume, "flow", None) is flow
-    clock = 0.0
-    for k, t in enumerate(ts):
-        if k:
-            span = t - ts[k - 1]
-            n = max(1, math.ceil(span / step_s - 1e-9))
-            for _ in range(n):
-                if not plume_moves_flow:
-                    flow.step(t=clock, dt=span / n)
-                plume.step(t=clock, dt=span / n)
-                clock += span / n
-        c[k] = np.asarray(plume.sample(nodes), dtype=float).reshape(shape[1:])
-        velocity = np.asarray(flow.sample(nodes), dtype=float)
-        for i in range(3):
-            uvw[i, k] = velocity[:, i].reshape(shape[1:])
-    dims = ("time", "z", "y", "x")
-    ds = xr.Dataset(
-        {
-            "c": (dims, c.astype(dtype), {"units": "g m-3", "long_name": "tracer concentration (what a sensor reads)"}),
-            "u": (dims, uvw[0].astype(dtype), {"units": "m s-1", "standard_name": "eastward_sea_water_velocity"}),
-            "v": (dims, uvw[1].astype(dtype), {"units": "m s-1", "standard_name": "northward_sea_water_velocity"}),
-            "w": (dims, uvw[2].astype(dtype), {"units": "m s-1", "standard_name": "upward_sea_water_velocity"}),
-        },
-        coords={
-            "time": (
-                "time",
-                ts,
-                {"units": "s", "axis": "T", "standard_name": "time", "long_name": "time from the start of the mission"},
-            ),
-            "z": (
-                "z",
-                zs,
-                {
-                    "units": "m",
-                    "axis": "Z",
-                    "positive": "up",
-                    "standard_name": "height",
-                    "long_name": "height above the surface (z = 0)",
-                },
-            ),
-            "y": ("y", ys, {"units": "m", "axis": "Y", "standard_name": "projection_y_coordinate"}),
-            "x": ("x", xs, {"units": "m", "axis": "X", "standard_name": "projection_x_coordinate"}),
-        },
-        attrs={"Conventions": "CF-1.8", "source": "plumesim (plumesim.fields.gridded.export_fields)", **(attrs or {})},
-    )
-    return _write_dataset(ds, Path(path))
-
-
-def _write_dataset(ds, path: Path) -> Path:
-    if path.suffix == ".zarr":
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", suffix=".zarr", dir=path.parent))
-        try:
-            ds.to_zarr(tmp, mode="w")
-            if path.exists():
-                shutil.rmtree(path)
-            os.replace(tmp, path)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        return path
-    try:  # NetCDF4 through h5netcdf (and h5py); else NetCDF3 through scipy
-        import h5netcdf  # noqa: F401
-        import h5py  # noqa: F401
-
-        engine = "h5netcdf"
-    except ImportError:
-        engine = "scipy"
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine=engine)
-    return path
