@@ -9,7 +9,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._plume_kernels import _cell_range, _in_gather
+from plumesim.fields._plume_hash_kernels import _cell_range
+from plumesim.fields._plume_kernels import _in_gather
 
 __all__ = ["near_gather_box", "near_candidates", "in_gather_box", "take_rows", "near_query"]
 

@@ -1,15 +1,15 @@
-"""Numba kernels of the Lagrangian plume; their NumPy references live in ``_plume_reference``.
+"""Numba kernels of the Lagrangian plume's particles: the step, the removal and the release.
 
-Particles live in preallocated arrays: ``pos`` (cap, 3) world metres and ``age`` (cap,) seconds;
-the first ``n`` rows are live. ``cell`` (cap,), the spatial-hash key of each particle's cell, is
-filled by :func:`build_hash` when a query needs the hash (the step does not keep it).
+Their NumPy references live in ``_plume_reference``. Particles live in preallocated arrays:
+``pos`` (cap, 3) world metres and ``age`` (cap,) seconds; the first ``n`` rows are live. ``cell``
+(cap,), the spatial-hash key of each particle's cell, is filled by :func:`build_hash` when a query
+needs the hash (the step does not keep it).
 
-Randomness is counter-based, so that a particle's increments do not depend on which thread
-moves it: the 64-bit word for (stream key, step, slot) is the SplitMix64 output
-``mix64(step_key + (counter + 1) * GAMMA)`` with ``step_key = mix64(key + (step + 1) * GAMMA_STEP)``
-(Steele, Lea and Flood 2014). Each word gives three independent 21-bit uniforms on (0, 1).
-The turbulent increment per axis is uniform on ``[-sqrt(6 K dt), sqrt(6 K dt)]``: zero mean and
-variance 2 K dt, as the random-walk model requires (the sum of many such steps is Gaussian).
+Randomness is counter-based (``_plume_rng``, whose stream keys and constants this module
+re-exports), so that a particle's increments do not depend on which thread moves it. The
+turbulent increment per axis is uniform on ``[-sqrt(6 K dt), sqrt(6 K dt)]``: zero mean and
+variance 2 K dt, as the random-walk model requires (the sum of many such steps is Gaussian). The
+spatial hash and the sensing kernels that query it are in ``_plume_hash_kernels``, re-exported here.
 """
 
 from __future__ import annotations
@@ -18,10 +18,26 @@ import numba
 import numpy as np
 
 from plumesim.fields._flow_kernels import bilinear_cols
+from plumesim.fields._plume_hash_kernels import build_hash, count_in_spheres, gaussian_puffs_at
+from plumesim.fields._plume_rng import (
+    _INV21,
+    CELL_OFFSET,
+    GAMMA_STEP,
+    MASK64,
+    RELEASE_SALT,
+    _centred,
+    _uniforms,
+    mix64,
+    step_key,
+)
 
 __all__ = [
     "CHUNK",
+    "BLOCK",
     "CELL_OFFSET",
+    "MASK64",
+    "GAMMA_STEP",
+    "RELEASE_SALT",
     "MODE_ROWS",
     "MODE_GRID",
     "MODE_UNIFORM",
@@ -37,67 +53,16 @@ __all__ = [
     "gaussian_puffs_at",
 ]
 
-MASK64 = (1 << 64) - 1
-GAMMA = np.uint64(0x9E3779B97F4A7C15)
-GAMMA_STEP = 0xD1B54A32D192ED03
-RELEASE_SALT = 0x243F6A8885A308D3
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_M1_INT, _M2_INT = int(_M1), int(_M2)
-_S30 = np.uint64(30)
-_S27 = np.uint64(27)
-_S31 = np.uint64(31)
-_BITS21 = np.uint64((1 << 21) - 1)
-_SH21 = np.uint64(21)
-_SH42 = np.uint64(42)
-_INV21 = 1.0 / (1 << 21)
-_CENTRE = np.int64(1 - (1 << 21))
-
 CHUNK = 2048
 """Particles per work item of the parallel step: fixed, so removals do not depend on the thread count."""
 BLOCK = 256
 """Particles a step moves before it tests them for removal and gathering (a few kB: still in L1)."""
-CELL_OFFSET = 1 << 20
-"""Cell indices are packed as 21-bit fields offset by this; a domain spans fewer than 2**20 cells per axis."""
 MODE_ROWS, MODE_GRID, MODE_UNIFORM, MODE_PLANAR = 0, 1, 2, 3
 """Where the step kernel reads each particle's current: a row per particle, a bilinear grid, one velocity for
 all, a bilinear grid whose w is +0.0 everywhere (``_flow_kernels.is_planar``: its (u, v) only, w = 0, the same
 numbers as MODE_GRID at every finite position)."""
 _MODE_COLS = 4
 """For :func:`_move_span` only: particle ``lo + j``'s current is column j of ``rows`` (3, n), a block's."""
-
-
-@numba.njit(cache=True, inline="always")
-def mix64(z):
-    """The SplitMix64 finaliser: a bijection of uint64 with good avalanche."""
-    z = (z ^ (z >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    return z ^ (z >> _S31)
-
-
-def step_key(key: int, step: int, salt: int = 0) -> np.uint64:
-    """Stream key of one step: ``mix64(key + (step + 1) * GAMMA_STEP) ^ salt``, :func:`mix64` on Python ints wrapped to 64 bits."""
-    z = (key + (step + 1) * GAMMA_STEP) & MASK64
-    z = ((z ^ (z >> 30)) * _M1_INT) & MASK64
-    z = ((z ^ (z >> 27)) * _M2_INT) & MASK64
-    return np.uint64(z ^ (z >> 31) ^ salt)
-
-
-@numba.njit(cache=True, inline="always")
-def _uniforms(key, counter):
-    """Three uniforms on (0, 1) from the word for ``counter`` of stream ``key``."""
-    h = mix64(key + (np.uint64(counter) + np.uint64(1)) * GAMMA)
-    u0 = (np.float64(h & _BITS21) + 0.5) * _INV21
-    u1 = (np.float64((h >> _SH21) & _BITS21) + 0.5) * _INV21
-    u2 = (np.float64((h >> _SH42) & _BITS21) + 0.5) * _INV21
-    return u0, u1, u2
-
-
-@numba.njit(cache=True, inline="always")
-def cell_hash(ix, iy, iz):
-    """Hash of a cell: its three indices packed into 63 bits, then mixed (still unique per cell)."""
-    packed = np.uint64(ix + CELL_OFFSET) | (np.uint64(iy + CELL_OFFSET) << _SH21) | (np.uint64(iz + CELL_OFFSET) << _SH42)
-    return mix64(packed)
 
 
 @numba.njit(cache=True, inline="always")
@@ -116,18 +81,6 @@ def _in_gather(x, y, z, inv_h, g0, g1, g2, g3, g4, g5):
     fy = y * inv_h
     fz = z * inv_h
     return fx >= g0 and fx < g1 and fy >= g2 and fy < g3 and fz >= g4 and fz < g5
-
-
-@numba.njit(cache=True, inline="always")
-def _centred(key, counter):
-    """The word for ``counter`` of stream ``key`` as three odd integers m in (-2**21, 2**21), as floats:
-    ``2 u - 1 = m * 2**-21`` exactly for the uniforms u of :func:`_uniforms`, so ``amp * (2 u - 1)``
-    is ``(amp * 2**-21) * m``, bit for bit (both are the exact product rounded once)."""
-    h = mix64(key + (np.uint64(counter) + np.uint64(1)) * GAMMA)
-    m0 = np.float64(2 * np.int64(h & _BITS21) + _CENTRE)
-    m1 = np.float64(2 * np.int64((h >> _SH21) & _BITS21) + _CENTRE)
-    m2 = np.float64(2 * np.int64((h >> _SH42) & _BITS21) + _CENTRE)
-    return m0, m1, m2
 
 
 @numba.njit(cache=True, inline="always")
@@ -508,93 +461,3 @@ def release(pos, age, n, n_new, source, radius, dt, vel, diffusivity, rise, key)
         pos[i, 2] = source[2] + r * mu + vel[2] * s + np.sqrt(6.0 * diffusivity[2] * s) * (2.0 * uz - 1.0) + _rise(s, rise)
         age[i] = s
     return n + n_new
-
-
-@numba.njit(cache=True)
-def build_hash(pos, cell, n, inv_h, mask, starts, order):
-    """The cell hash of each of the first ``n`` particles (cells of size ``1 / inv_h``) into ``cell``,
-    then a counting sort of them by hash bucket ``cell & mask``, in O(n + buckets).
-
-    Afterwards bucket b holds ``order[starts[b] : starts[b + 1]]``, particles in increasing
-    index; ``starts`` needs ``mask + 2`` entries.
-    """
-    buckets = int(mask) + 1
-    for b in range(buckets):
-        starts[b] = 0
-    for i in range(n):
-        h = cell_hash(int(np.floor(pos[i, 0] * inv_h)), int(np.floor(pos[i, 1] * inv_h)), int(np.floor(pos[i, 2] * inv_h)))
-        cell[i] = h
-        starts[int(h & mask)] += 1
-    for b in range(1, buckets):
-        starts[b] += starts[b - 1]
-    starts[buckets] = n
-    for i in range(n - 1, -1, -1):
-        b = int(cell[i] & mask)
-        starts[b] -= 1
-        order[starts[b]] = i
-
-
-@numba.njit(cache=True, inline="always")
-def _cell_range(px, py, pz, radius, inv_h, cell_box):
-    """The cells (ix0, ix1, iy0, iy1, iz0, iz1) a query sphere of ``radius`` around (px, py, pz) visits,
-    within ``cell_box``."""
-    ix0 = max(int(np.floor((px - radius) * inv_h)), cell_box[0])
-    ix1 = min(int(np.floor((px + radius) * inv_h)), cell_box[1])
-    iy0 = max(int(np.floor((py - radius) * inv_h)), cell_box[2])
-    iy1 = min(int(np.floor((py + radius) * inv_h)), cell_box[3])
-    iz0 = max(int(np.floor((pz - radius) * inv_h)), cell_box[4])
-    iz1 = min(int(np.floor((pz + radius) * inv_h)), cell_box[5])
-    return ix0, ix1, iy0, iy1, iz0, iz1
-
-
-@numba.njit(cache=True, inline="always")
-def _neighbour_sum(px, py, pz, radius, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box):
-    """Sum over the particles within ``radius`` of (px, py, pz) of ``exp(-d**2 * inv_two_sigma2)``.
-
-    ``inv_two_sigma2 = 0`` weighs each particle 1 (a count, exact in float64). Only the hash
-    cells the sphere touches are visited; ``cell_box = (ix0, ix1, iy0, iy1, iz0, iz1)`` bounds
-    the cells that can hold particles; the cell of a candidate is checked exactly (its hash),
-    so a bucket shared by two visited cells is never counted twice.
-    """
-    r2 = radius * radius
-    ix0, ix1, iy0, iy1, iz0, iz1 = _cell_range(px, py, pz, radius, inv_h, cell_box)
-    total = 0.0
-    for ix in range(ix0, ix1 + 1):
-        for iy in range(iy0, iy1 + 1):
-            for iz in range(iz0, iz1 + 1):
-                h = cell_hash(ix, iy, iz)
-                b = int(h & mask)
-                for k in range(starts[b], starts[b + 1]):
-                    i = order[k]
-                    if cell[i] != h:
-                        continue
-                    dx = pos[i, 0] - px
-                    dy = pos[i, 1] - py
-                    dz = pos[i, 2] - pz
-                    d2 = dx * dx + dy * dy + dz * dz
-                    if d2 <= r2:
-                        total += 1.0 if inv_two_sigma2 == 0.0 else np.exp(-d2 * inv_two_sigma2)
-    return total
-
-
-@numba.njit(cache=True)
-def count_in_spheres(points, radius, pos, cell, mask, starts, order, inv_h, cell_box, out):
-    """Number of particles within ``radius`` of each point (the top-hat sensing sphere), through the hash."""
-    for p in range(points.shape[0]):
-        out[p] = int(
-            _neighbour_sum(points[p, 0], points[p, 1], points[p, 2], radius, 0.0, pos, cell, mask, starts, order, inv_h, cell_box)
-        )
-
-
-@numba.njit(cache=True)
-def gaussian_puffs_at(points, sigma, cutoff, pos, cell, mask, starts, order, inv_h, cell_box, out):
-    """``sum_i exp(-|x - x_i|**2 / (2 sigma**2))`` over the particles within ``cutoff`` of each point x.
-
-    The unnormalised sum of Gaussian puffs of standard deviation ``sigma`` centred on the
-    particles, each truncated at ``cutoff``; the plume scales it to g/m^3.
-    """
-    inv_two_sigma2 = 0.5 / (sigma * sigma)
-    for p in range(points.shape[0]):
-        out[p] = _neighbour_sum(
-            points[p, 0], points[p, 1], points[p, 2], cutoff, inv_two_sigma2, pos, cell, mask, starts, order, inv_h, cell_box
-        )

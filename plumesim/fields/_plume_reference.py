@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from plumesim.fields._flow_kernels import sample_grid_reference
-from plumesim.fields._plume_kernels import _M1, _M2, _S27, _S30, _S31, CELL_OFFSET, GAMMA
+from plumesim.fields._plume_rng import _M1, _M2, _S27, _S30, _S31, CELL_OFFSET, GAMMA
 
 __all__ = [
     "step_reference",

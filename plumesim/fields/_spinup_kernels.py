@@ -15,7 +15,7 @@ path. A reflecting surface and seabed fold the end point into the water column b
 of images, exact for a walk without vertical drift (the caller checks there is none).
 
 Random words come from the step kernel's counter-based SplitMix64 stream
-(``_plume_kernels._uniforms``), under the plume's spin-up key: three words a particle.
+(``_plume_rng._uniforms``), under the plume's spin-up key: three words a particle.
 """
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from plumesim.fields._plume_kernels import _rise, _uniforms, cell_hash
+from plumesim.fields._plume_kernels import _rise
+from plumesim.fields._plume_rng import _uniforms, cell_hash
 
 __all__ = ["BGK_BETA", "draw_developed"]
 
