@@ -1,11 +1,10 @@
 """Monte Carlo evaluation: batches of missions on one machine or a Ray cluster.
 
 A batch is the product tasks x strategies x seeds x parameter overrides
-(:mod:`plumesim.evaluation.batch_spec`, whose names this module re-exports). Each mission is one
-unit of work, a :class:`MissionSpec` run by a *runner*: a picklable ``runner(spec) -> dict``
-(the mission summary). The same runner runs on every backend (``serial`` in this process,
-``local`` on a pool of worker processes, ``ray`` on Ray tasks), so a seed gives the same row
-whichever backend ran it.
+(:mod:`plumesim.evaluation.batch_spec`). Each mission, a :class:`MissionSpec`, is run by a
+*runner*: a picklable ``runner(spec) -> dict`` (its summary). The same runner runs on every
+backend (``serial`` in this process, ``local`` on a pool of worker processes, ``ray`` on Ray
+tasks), so a seed gives the same row on any backend.
 
 The missions of one task and seed fly one plume: they run as one job inside
 :func:`plumesim.mission.scenarios.reusing_plumes`, which spins the plume up once, in lockstep

@@ -19,10 +19,8 @@ concentration is zero and a current holds its edge value. Past the file's last t
 frame holds (``outside_time="hold"``), the movie restarts (``"loop"``), or sampling raises
 (``"error"``).
 
-:func:`plumesim.fields.gridded_export.export_fields` (importable from here too) writes any plume
-and current to this format by sampling them on a grid;
-:func:`plumesim.mission.scenario_files.export_scenario` does it for a scenario's plume. The grid
-itself, its checks and its time mapping are :class:`plumesim.fields._gridded_grid.Grid`.
+:func:`export_fields` (:mod:`plumesim.fields.gridded_export`) writes any plume and current to
+this format; :func:`plumesim.mission.scenario_files.export_scenario` a scenario's plume.
 """
 
 from __future__ import annotations
