@@ -79,13 +79,45 @@ def resolve(dotted: str):
         except ModuleNotFoundError as err:
             if err.name == module_name or (err.name and module_name.startswith(err.name + ".")):
                 continue  # not a module: try a shorter one
-            raise  # a module that exists, missing one of its own imports
+            if not _needs_an_extra(module_name, err):
+                raise  # a module that exists, missing one of its own imports
+            return _resolve_in_source(dotted, module_name, parts[i:])
+        except ImportError as err:
+            if not _needs_an_extra(module_name, err):
+                raise
+            return _resolve_in_source(dotted, module_name, parts[i:])
         for attr in parts[i:]:
             if not hasattr(obj, attr):
                 raise LookupError(f"{dotted}: {'.'.join(parts[:i])} has no {attr!r} along the path")
             obj = getattr(obj, attr)
         return obj
     raise LookupError(f"{dotted}: no importable module at its start")
+
+
+def _needs_an_extra(module_name: str, err: ImportError) -> bool:
+    """Whether ``module_name`` is one of ours that imports a package of an extra not installed here."""
+    missing = getattr(err, "name", None) or getattr(err.__cause__, "name", None)
+    ours = module_name.split(".")[0] in ("plumesim", "tasks") and importlib.util.find_spec(module_name) is not None
+    return ours and bool(missing) and missing.split(".")[0] not in ("plumesim", "tasks")
+
+
+def _resolve_in_source(dotted: str, module_name: str, attrs: list[str]) -> str:
+    """A path into a module that cannot be imported here, checked against its source's definitions."""
+    tree = ast.parse(Path(importlib.util.find_spec(module_name).origin).read_text())
+    body = tree.body
+    for attr in attrs:
+        names = {}
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                names[node.name] = getattr(node, "body", [])
+            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+                for target in node.targets if isinstance(node, ast.Assign) else [node.target]:
+                    if isinstance(target, ast.Name):
+                        names[target.id] = []
+        if attr not in names:
+            raise LookupError(f"{dotted}: {module_name} defines no {attr!r} along the path")
+        body = names[attr]
+    return dotted
 
 
 @functools.cache

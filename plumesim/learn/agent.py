@@ -34,7 +34,19 @@ Policy = Callable[[Any], Any]
 
 def learner_env(task: str = "random_straight", *, n_stack: int = 4, **env_kwargs) -> gymnasium.Env:
     """The agent's environment: ``KinematicPlumeEnv(task, **env_kwargs)``, its :data:`~plumesim.learn.features.FEATURES`,
-    the last ``n_stack`` of them stacked (zeros before the first) and flattened into one float32 vector."""
+    the last ``n_stack`` of them stacked (zeros before the first) and flattened into one float32 vector.
+
+    Args:
+        task: the task's name.
+        n_stack: how many feature vectors are stacked (1: none).
+        **env_kwargs: passed to :class:`~plumesim.learn.env.KinematicPlumeEnv`.
+
+    Returns:
+        The wrapped environment.
+
+    Raises:
+        ConfigError: ``n_stack`` below 1.
+    """
     check_int("learner_env", "n_stack", n_stack, low=1)
     env = PlumeFeatures(KinematicPlumeEnv(task, **env_kwargs))
     if n_stack > 1:
@@ -44,7 +56,19 @@ def learner_env(task: str = "random_straight", *, n_stack: int = 4, **env_kwargs
 
 def fly_agent(env: gymnasium.Env, policy: Policy, seed: int) -> dict:
     """Fly ``policy`` through one episode of ``env`` (a :func:`learner_env` with ``record=True``) from ``reset(seed=seed)``
-    to its end: the mission summary."""
+    to its end.
+
+    Args:
+        env: the agent's environment, made with ``record=True``.
+        policy: maps an observation to an action (its ``reset()``, where it has one, is called first).
+        seed: the episode's seed.
+
+    Returns:
+        The mission summary.
+
+    Raises:
+        ValueError: the environment keeps no record.
+    """
     if callable(getattr(policy, "reset", None)):
         policy.reset()
     obs, _ = env.reset(seed=seed)
@@ -59,6 +83,15 @@ def fly_agent(env: gymnasium.Env, policy: Policy, seed: int) -> dict:
 def agent_runner(spec: MissionSpec, *, policy: Policy, n_stack: int = 4, env_kwargs: dict | None = None) -> dict:
     """One mission of the agent for a batch (``run_batch``'s runner): the spec's task and seed, the agent's name
     (``spec.strategy``) in the summary. Bind it with ``functools.partial`` (picklable with a picklable policy).
+
+    Args:
+        spec: the mission (the point vehicle, no overrides).
+        policy: maps an observation to an action.
+        n_stack: as :func:`learner_env`'s.
+        env_kwargs: passed to the environment.
+
+    Returns:
+        The mission summary.
 
     Raises:
         ConfigError: a spec for another vehicle than the point vehicle, or with overrides or a scenario file.

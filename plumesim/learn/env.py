@@ -3,38 +3,20 @@
 :class:`KinematicPlumeEnv` flies a scenario's mission with the point vehicle of the kinematic harness
 (plumesim.mission.kinematic): the same plume, current, chemical sensors and seeding as
 ``run_kinematic_mission(task, strategy, seed)``, so an episode of seed ``s`` flies the plume a
-planner meets in the kinematic mission of seed ``s``. Where a planner's commands go through the
-line-of-sight guidance, the agent gives the heading reference itself, once a decision period:
+planner meets in the kinematic mission of seed ``s``.
 
-- **Action**: ``Box([-1, -1], [1, 1], float32)``. ``action[0]`` is the heading reference relative to
-  up-flow of the brief's prior f_dir, in units of pi: 0 steers straight up the prior flow (toward
-  where the source is believed to lie), +-0.5 across it (to the left / right looking up-flow), +-1
-  down it. ``action[1] > 0`` declares the source at the midpoint of the two sensors, where the
-  readings are taken; the declaration ends the episode. The reference is held for the decision
-  period (``decision_period_s``, 1 s: ten 0.1 s control steps), through which the vehicle turns
-  toward it at its limited rate (:class:`~plumesim.mission.kinematic.KinematicVehicle`).
-- **Observations**: the ``tasks`` observations, key by key (the vehicle's navigation, its two
-  chemical sensors, the flow sensor's current and the mission brief, docs/guide/observations.md),
-  with the point vehicle's values (no roll or pitch, depth held), at the end of the decision
-  period; and, since ten samples fall in one, ``chem_max`` (the highest reading of each sensor over
-  the period) and ``detected_fraction`` (the share of the period's samples above the threshold).
-- **Reward** (``reward``, :data:`LEARNER_REWARDS`): ``"outcome"`` (1 on a declaration within the
-  success radius of the source, else 0, as the tasks'); ``"distance"`` (that, and ``exp(-d / 100 m)``
-  each period of the vehicle's true distance d to the source, as the tasks'); ``"progress"`` (that,
-  and each period the decrease of d over ``progress_scale_m``, a potential-based shaping whose sum
-  over an episode is the distance made good: unlike ``"distance"`` it pays nothing for loitering
-  near the source). ``"distance"`` and ``"progress"`` read the true source: they are privileged.
-- **End**: ``terminated`` on a declaration (``info["end_reason"]`` ``"declared"``); ``truncated`` at
-  the time limit (``"time_limit"``) and more than ``area_margin_m`` outside the area (``"left_area"``),
-  as the tasks'.
+- **Action**: ``Box([-1, -1], [1, 1], float32)``: ``action[0]`` the heading reference from up-flow
+  of the brief's prior f_dir, in units of pi, held for ``decision_period_s``; ``action[1] > 0``
+  declares the source at the midpoint of the two sensors and ends the episode.
+- **Observations**: the ``tasks`` observations with the point vehicle's values, and ``chem_max`` and
+  ``detected_fraction`` over the decision period.
+- **Reward** (:data:`LEARNER_REWARDS`): ``"outcome"``, or the privileged ``"distance"`` and
+  ``"progress"`` shapings, which read the true source.
+- **End**: ``terminated`` on a declaration; ``truncated`` at the time limit or outside the area
+  (``info["end_reason"]``).
 
-Why a heading: the point vehicle has nothing below it (its autopilot is the first-order heading
-response), and a heading is what each of the planners' behaviours commands (section III: a course
-up-flow, across it, toward a point); why relative to the prior: every rule of the planners is
-written in the plume frame whose x axis is f_dir (section III.A), so one action means the same
-manoeuvre whichever way the current of a random task flows. The declaration at the sensors
-rather than anywhere: an agent declares where it has found the source, so the action space
-stays two numbers and a declaration is graded by where the vehicle has gone.
+The spaces, rewards and info in full: docs/guide/observations.md; why a heading relative to the
+prior, and why the point vehicle: docs/guide/learning.md.
 """
 
 from __future__ import annotations
@@ -263,12 +245,20 @@ class KinematicPlumeEnv(gymnasium.Env):
 
     # ------------------------------------------------------------------ what the agent gets
     def sensor_midpoint(self) -> tuple[float, float]:
-        """The horizontal midpoint of the two sensors now (m, world): where a declaration is made."""
+        """The horizontal midpoint of the two sensors now: where a declaration is made.
+
+        Returns:
+            (x, y) in m, world frame.
+        """
         pts = self._vehicle.sensor_points(self.scenario.chem_sensor)
         return (float(0.5 * (pts[0, 0] + pts[1, 0])), float(0.5 * (pts[0, 1] + pts[1, 1])))
 
     def distance_to_source_m(self) -> float:
-        """The vehicle's true horizontal distance to the source (m): privileged, for rewards and curves."""
+        """The vehicle's true horizontal distance to the source: privileged, for rewards and curves.
+
+        Returns:
+            The distance in m.
+        """
         return math.dist(self._vehicle.position_xy, self.scenario.source_xy)
 
     @property

@@ -56,6 +56,9 @@ class PlumeFeatures(gymnasium.Wrapper):
     Args:
         env: an environment with the ``tasks`` observation keys; ``chem_max`` and ``detected_fraction``
             where it has them (:class:`~plumesim.learn.env.KinematicPlumeEnv`), else the reading of the step.
+
+    Raises:
+        TypeError: ``env``'s observations lack a key of the tasks'.
     """
 
     def __init__(self, env: gymnasium.Env):
@@ -79,7 +82,14 @@ class PlumeFeatures(gymnasium.Wrapper):
         return self.features(obs), reward, terminated, truncated, info
 
     def features(self, obs) -> np.ndarray:
-        """The feature vector of ``obs`` (updating the memory of the plume with it)."""
+        """The feature vector of an observation, updating the memory of the plume with it.
+
+        Args:
+            obs: the wrapped environment's observation.
+
+        Returns:
+            A float32 vector of :data:`FEATURES`.
+        """
         x, y = float(obs["position"][0]), float(obs["position"][1])
         t = float(obs["time"][0])
         up = float(obs["flow_dir_prior"][0]) + math.pi

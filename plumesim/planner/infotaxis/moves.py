@@ -10,9 +10,8 @@ and a leg is scored by what its outcome is expected to tell per second of flight
 
 - ``infotaxis``: the mutual information between the outcome and the source's cell, the expected drop
   of the entropy of the belief over cells, over the expected duration (Vergassola, Villermaux and
-  Shraiman 2007: "locally maximizes the expected rate of information gain"); the flow direction, its
-  wander and the current's speed are nuisances, averaged within a cell, so a leg is not flown to learn
-  which way the far plume swings;
+  Shraiman 2007); the flow direction, its wander and the current's speed are nuisances, averaged
+  within a cell;
 - ``space_aware``: the expected decrease of ``log2(D + 2^(H - 1) - 1/2)`` (D the expected distance to
   the source, H the entropy, both in cells of ``cell_m``; Loisy and Eloy 2022, their space-aware
   infotaxis) over the expected duration.
