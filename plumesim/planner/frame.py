@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from plumesim.geometry import wrap_angle
 from plumesim.gnc.guidance import GuidanceCommand, LineCommand, PolygonCommand
 from plumesim.planner.types import PlannerInput
@@ -49,6 +51,13 @@ class PlumeFrame:
         if self.identity:
             return (x, y)
         return (x * self._c - y * self._s, x * self._s + y * self._c)
+
+    def to_world_array(self, xy) -> np.ndarray:
+        """Plume-frame points (n, 2) in the world, (n, 2)."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if self.identity:
+            return xy.copy()
+        return np.c_[xy[:, 0] * self._c - xy[:, 1] * self._s, xy[:, 0] * self._s + xy[:, 1] * self._c]
 
     def heading_to_plume(self, heading_rad: float) -> float:
         """A world heading in the plume frame, wrapped to [-pi, pi)."""

@@ -34,7 +34,7 @@ from plumesim.render.backend import GLInfo, gl_strings, open_renderer, probe_bac
 from plumesim.render.config import RenderConfig
 from plumesim.render.hud import HudState, Panel, draw_hud
 from plumesim.render.interfaces import RenderedPolicy, RenderedTask
-from plumesim.render.scene import MAX_LT_POINTS, MissionTrace, SceneDecorator, centreline_of
+from plumesim.render.scene import MAX_BELIEF_POINTS, MAX_LT_POINTS, MissionTrace, SceneDecorator, centreline_of, planner_belief
 
 __all__ = ["MissionRenderer", "layout", "hud_state", "MissionTrace", "scene_decorator"]
 
@@ -209,7 +209,7 @@ class MissionRenderer:
         self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth, self.decorator.area_xy)
         # Room for every decoration at its cap: particles, the trail and its casing, detections, L_T points, the rest.
         n_particles = max(cfg.max_particles_overview, cfg.max_particles_local)
-        n_decor = n_particles + 2 * (cfg.trail_max_points + 1) + cfg.max_detections + MAX_LT_POINTS + MAX_OTHER_MARKERS
+        n_decor = n_particles + 2 * (cfg.trail_max_points + 1) + cfg.max_detections + MAX_LT_POINTS + MAX_BELIEF_POINTS + MAX_OTHER_MARKERS
         self._max_geom = MAX_MODEL_GEOMS + n_decor
         self._renderers = {}
         for p in self.panels:
@@ -259,6 +259,7 @@ class MissionRenderer:
         self.decorator.prepare_particles(physics.plume, physics.vehicle_position(), [p.view for p in self.panels])
         planner_log = _planner_log(policy)
         declared = env.task.declared_xy
+        belief = planner_belief(policy)
         frame = np.empty((cfg.height_px, cfg.width_px, 3), dtype=np.uint8)
         data = physics.data.ptr
         for p in self.panels:
@@ -268,7 +269,7 @@ class MissionRenderer:
             flags[_FLAG.mjRND_SHADOW] = 0  # no light casts one; the pass would still cost a software renderer
             flags[_FLAG.mjRND_REFLECTION] = 0
             flags[_FLAG.mjRND_FOG] = int(cfg.fog and p.view == "chase")
-            self.decorator.decorate(r.scene, p.view, trace, planner_log, declared)
+            self.decorator.decorate(r.scene, p.view, trace, planner_log, declared, belief)
             buf = self._buffers[p.view]
             r.render(out=buf)
             frame[p.y : p.y + p.height, p.x : p.x + p.width] = buf

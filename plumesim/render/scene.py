@@ -5,7 +5,8 @@ after it, :class:`SceneDecorator` appends user geoms to the ``mjvScene``: the pl
 (a bounded, temporally stable subsample, coloured and sized by the concentration a sensor would
 read there, or by age), the vehicle's trail coloured by the planner behaviour
 (``plumesim.mission.log.BEHAVIOUR_COLOURS``), the detections, the centreline points L_T, the LCDP-S,
-the estimated centreline, the declared and the true source. Sizes are per view
+the estimated centreline, the declared and the true source, and, for a planner that keeps a
+posterior over the source (``infotaxis``), its heaviest hypotheses on the map views. Sizes are per view
 (:class:`ViewStyle`): what reads as a dot in the overview would hide the vehicle in the chase view.
 
 The particles' stable subsample and colours are :mod:`plumesim.render.particles`, re-exported here.
@@ -39,6 +40,7 @@ __all__ = [
     "colour_lut",
     "log_fraction",
     "centreline_of",
+    "planner_belief",
 ]
 
 
@@ -55,6 +57,10 @@ PARTICLE_EMISSION = 0.35
 """Particles glow a little, like a fluorescent dye: they read in the shadowed side of the light too."""
 MAX_LT_POINTS = 200
 """The most recent centreline points L_T drawn (a mission logs a few tens; the scene has room for these)."""
+BELIEF_RGBA = (0.75, 0.35, 1.0, 1.0)
+"""The posterior's hypotheses: violet, their opacity the weight's share of the heaviest one's."""
+MAX_BELIEF_POINTS = 200
+"""The heaviest hypotheses of a posterior drawn on the map views."""
 CENTRELINE_HALF_LENGTH_M = 700.0
 """Half-length of the drawn centreline: it crosses the whole 500 m area from any fit inside it."""
 
@@ -213,6 +219,13 @@ def centreline_of(planner_log: PlannerLog) -> tuple[tuple[float, float], float] 
     return (float(through[0]), float(through[1])), math.radians(last["cl_dir_deg"])
 
 
+def planner_belief(policy):
+    """The posterior of a policy's planner as ``(xy (n, 2), weight (n,))`` in the world, for planners that keep one
+    (``belief_world``); None for the others and for no policy."""
+    belief_world = getattr(getattr(policy, "planner", None), "belief_world", None)
+    return None if belief_world is None else belief_world()
+
+
 def _rgba(name, alpha: float = 1.0) -> np.ndarray:
     return np.asarray(to_rgba(name, alpha), dtype=np.float32)
 
@@ -295,7 +308,7 @@ class SceneDecorator:
             self._particles[name] = (pts, frac, rgba)
 
     # ------------------------------------------------------------------- the scene
-    def decorate(self, scene, view: str, trace: MissionTrace, planner_log=None, declared_xy=None) -> None:
+    def decorate(self, scene, view: str, trace: MissionTrace, planner_log=None, declared_xy=None, belief=None) -> None:
         """Append a view's decorations to its scene, right after ``mjv_updateScene``.
 
         Args:
@@ -304,6 +317,8 @@ class SceneDecorator:
             trace: the mission's trail and detections.
             planner_log: the planner's log, whose markers are drawn; None for none.
             declared_xy: the declared source; None before a declaration.
+            belief: a posterior's hypotheses ``(xy (n, 2), weight (n,))`` in the world, drawn on the map
+                views (at most :data:`MAX_BELIEF_POINTS`, the heaviest); None for none.
         """
         style = self.styles[view]
         chosen = self._particles.get("local" if style.local_particles else "global")
@@ -318,6 +333,8 @@ class SceneDecorator:
             # Radius grows with concentration: 0.6x at the bottom of the colour scale, 1.4x at its top.
             block.write(pts, style.particle_radius_m * (0.6 + 0.8 * frac), rgba)
         out = GeomWriter(scene)
+        if belief is not None and style.map_z_m is not None:
+            self._belief(out, style, *belief)
         self._markers(out, style, planner_log, declared_xy)
         self._trail(out, style, trace)
         if style.vehicle_arrow_m is not None and np.all(np.isfinite(trace.position)):
@@ -348,6 +365,16 @@ class SceneDecorator:
             if style.map_z_m is not None:
                 det[:, 2] = style.map_z_m + 0.1
             out.spheres(det, style.detection_radius_m, DETECTION_RGBA, emission=0.6)
+
+    def _belief(self, out: GeomWriter, style: ViewStyle, xy, weight) -> None:
+        xy, weight = np.asarray(xy, dtype=float).reshape(-1, 2), np.asarray(weight, dtype=float).reshape(-1)
+        if len(xy) == 0 or not np.max(weight) > 0.0:
+            return
+        keep = np.argsort(-weight, kind="stable")[:MAX_BELIEF_POINTS]
+        rgba = np.tile(np.float32(BELIEF_RGBA), (len(keep), 1))
+        rgba[:, 3] = 0.25 + 0.75 * weight[keep] / np.max(weight)
+        size = np.full((len(keep), 3), 0.6 * style.marker_radius_m)
+        out.shapes(GEOM.mjGEOM_SPHERE, self._at(style, xy[keep]) - [0.0, 0.0, 0.1], size, rgba, emission=0.8)
 
     def _vehicle_arrow(self, out: GeomWriter, style: ViewStyle, trace: MissionTrace) -> None:
         p = trace.position.copy()

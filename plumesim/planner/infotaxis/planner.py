@@ -256,6 +256,11 @@ class InfotaxisPlanner(BasePlanner):
         ctx.reference_dir_rad = math.pi  # up-flow in the plume frame, for the log
         return ctx
 
+    def belief_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """The posterior's particles in the world (n, 2) and their weights (n,), summing to 1."""
+        b = self.search.belief
+        return self.frame.to_world_array(np.c_[b.x, b.y]), b.weights
+
     @property
     def belief(self) -> ParticleBelief:
         """The posterior (plume frame): its particles, weights and windows."""
