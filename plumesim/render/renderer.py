@@ -209,7 +209,14 @@ class MissionRenderer:
         self._model = self._render_model(physics.model.ptr, cfg, self.gl_info, depth, self.decorator.area_xy)
         # Room for every decoration at its cap: particles, the trail and its casing, detections, L_T points, the rest.
         n_particles = max(cfg.max_particles_overview, cfg.max_particles_local)
-        n_decor = n_particles + 2 * (cfg.trail_max_points + 1) + cfg.max_detections + MAX_LT_POINTS + MAX_BELIEF_POINTS + MAX_OTHER_MARKERS
+        n_decor = (
+            n_particles
+            + 2 * (cfg.trail_max_points + 1)
+            + cfg.max_detections
+            + MAX_LT_POINTS
+            + MAX_BELIEF_POINTS
+            + MAX_OTHER_MARKERS
+        )
         self._max_geom = MAX_MODEL_GEOMS + n_decor
         self._renderers = {}
         for p in self.panels:

@@ -39,7 +39,7 @@ def test_the_posterior_is_drawn_in_the_world_on_the_map_views_only():
     import mujoco
 
     from plumesim.mission.registry import SCENARIOS
-    from plumesim.render.scene import MAX_BELIEF_POINTS, MAP_Z_M, MissionTrace, SceneDecorator, planner_belief
+    from plumesim.render.scene import MAP_Z_M, MAX_BELIEF_POINTS, MissionTrace, SceneDecorator, planner_belief
 
     # A turned mission: the belief lives in the plume frame, the scene in the world.
     env = tasks.load("straight", seed=0, time_limit=1.0, scenario=SCENARIOS["straight"].turned(90.0))
@@ -53,7 +53,9 @@ def test_the_posterior_is_drawn_in_the_world_on_the_map_views_only():
     assert planner_belief(PlannerPolicy("dual")) is None
 
     weight = np.linspace(0.0, 1.0, len(xy))  # the heaviest are the last MAX_BELIEF_POINTS
-    decorator = SceneDecorator(RenderConfig(), source_xyz=(0.0, 50.0, -10.0), success_radius_m=5.0, sensing_radius_m=None, depth_m=10.0)
+    decorator = SceneDecorator(
+        RenderConfig(), source_xyz=(0.0, 50.0, -10.0), success_radius_m=5.0, sensing_radius_m=None, depth_m=10.0
+    )
     counts = {}
     for view in ("topdown", "chase"):
         scene = mujoco.MjvScene(env.physics.model.ptr, maxgeom=2000)
