@@ -25,14 +25,20 @@ from pathlib import Path
 from plumesim import cli
 from plumesim.atomic import write_json
 
-SUITES = ("plume", "vehicle", "mission")
+SUITES = ("plume", "vehicle", "mission", "infotaxis")
+DEFAULT_SUITES = ("plume", "vehicle", "mission")
+"""The performance page's suites; ``infotaxis`` is recorded on its own for the infotaxis page."""
 PACKAGES = ("mujoco", "dm-control", "numba", "llvmlite", "numpy")
 
 
 def build_parser() -> cli.ArgumentParser:
     parser = cli.ArgumentParser(prog="record_benchmark.py", description=__doc__)
     parser.add_argument("--runs", type=int, default=3, help="how many benchmark processes, one after another (1-20)")
-    parser.add_argument("--only", default=",".join(SUITES), help=f"comma-separated suites, from {', '.join(SUITES)}")
+    parser.add_argument(
+        "--only",
+        default=",".join(DEFAULT_SUITES),
+        help=f"comma-separated suites, from {', '.join(SUITES)} (default: the first three)",
+    )
     parser.add_argument("--quick", action="store_true", help="the benchmark's --quick: fewer repeats and sizes")
     parser.add_argument("--out", type=cli.output_path, required=True, help="the JSON file to write")
     return parser
