@@ -15,7 +15,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 from plumesim.validation import SEED_MAX, ascii_number
 
-__all__ = ["MissionSpec", "MAX_MISSIONS", "expand_batch", "parse_seeds", "parse_sweep", "parse_sweeps"]
+__all__ = ["MissionSpec", "MAX_MISSIONS", "expand_batch", "hashable", "parse_seeds", "parse_sweep", "parse_sweeps"]
 
 MAX_MISSIONS = 100_000
 """The most missions one batch may hold: its specs and rows are held in memory, and 100 000
@@ -45,7 +45,7 @@ class MissionSpec:
     (``plumesim mc --scenario FILE``), named ``task``; None flies the registry's task."""
 
     def __post_init__(self):
-        object.__setattr__(self, "overrides", tuple(sorted((str(k), _hashable(v)) for k, v in self.overrides)))
+        object.__setattr__(self, "overrides", tuple(sorted((str(k), hashable(v)) for k, v in self.overrides)))
 
     @property
     def key(self) -> str:
@@ -94,10 +94,10 @@ class MissionSpec:
         )
 
 
-def _hashable(value):
+def hashable(value):
     """An override's value with its JSON lists as tuples (a vector: ``scenario.start_xy=[480,-200]``)."""
     if isinstance(value, list):
-        return tuple(_hashable(v) for v in value)
+        return tuple(hashable(v) for v in value)
     return value
 
 
@@ -193,7 +193,7 @@ def parse_sweep(text: str) -> tuple[str, list[Any]]:
     path = path.strip()
     if not path or "." not in path:
         raise ValueError(f"--set {text!r}: PATH must be section.field, e.g. planner.theta_tr_deg")
-    parsed = [_hashable(_parse_value(v)) for v in _split_values(text, values)]
+    parsed = [hashable(_parse_value(v)) for v in _split_values(text, values)]
     if not parsed:
         raise ValueError(f"--set {text!r}: no values after '='")
     seen = set()

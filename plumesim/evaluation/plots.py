@@ -382,28 +382,41 @@ def distributions_figure(rows, path):
     return _save_and_close(fig, path)
 
 
+def _value_text(value) -> str:
+    """An override's value as the command line writes it: a vector in brackets."""
+    return "[" + ", ".join(_value_text(v) for v in value) + "]" if isinstance(value, tuple) else str(value)
+
+
 def sweep_figure(summary, parameter: str, path):
     """Success rate (with its interval) and the median and 90th-percentile error against one swept
     parameter, one curve per task, strategy and value of any other swept parameter (a log x axis
-    when the values span more than a decade)."""
+    when the values span more than a decade; one tick per value, in the summary's order, when a
+    value is not a number: a vector or a name)."""
+    from plumesim.evaluation.batch_spec import hashable
+
     rows = [s for s in summary if parameter in s["overrides"] and s["n"]]
     fig, (ax_s, ax_e) = plt.subplots(1, 2, figsize=(11.0, 4.0), layout="constrained")
     values = []
+    swept = list(dict.fromkeys(hashable(s["overrides"][parameter]) for s in rows))
+    numeric = all(isinstance(v, (int, float)) for v in swept)
+
+    def position(value):
+        return float(value) if numeric else float(swept.index(hashable(value)))
 
     def curve(s):  # one curve per task, strategy and value of every other swept parameter
-        others = tuple(sorted((k, v) for k, v in s["overrides"].items() if k != parameter))
+        others = tuple(sorted((k, hashable(v)) for k, v in s["overrides"].items() if k != parameter))
         return s["task"], s["strategy"], others
 
     for key in dict.fromkeys(curve(s) for s in rows):
         task, strategy, others = key
-        pts = sorted(((float(s["overrides"][parameter]), s) for s in rows if curve(s) == key), key=lambda p: p[0])
+        pts = sorted(((position(s["overrides"][parameter]), s) for s in rows if curve(s) == key), key=lambda p: p[0])
         x = np.array([p for p, _ in pts])
         values.extend(x)
         rate = np.array([100 * s["success_rate"] for _, s in pts])
         lo = np.array([100 * s["ci95_low"] for _, s in pts])
         hi = np.array([100 * s["ci95_high"] for _, s in pts])
         colour = STRATEGY_COLOURS.get(strategy)
-        label = ", ".join([f"{task} / {strategy}", *(f"{k}={v}" for k, v in others)])
+        label = ", ".join([f"{task} / {strategy}", *(f"{k}={_value_text(v)}" for k, v in others)])
         ax_s.plot(x, rate, "o-", color=colour, label=label)
         ax_s.fill_between(x, lo, hi, color=colour, alpha=0.2)
 
@@ -412,10 +425,13 @@ def sweep_figure(summary, parameter: str, path):
 
         ax_e.plot(x, column("error_median_m"), "o-", color=colour, label=f"{label}, median")
         ax_e.plot(x, column("error_p90_m"), "s--", color=colour, label=f"{label}, 90th percentile")
+    if not numeric:
+        for ax in (ax_s, ax_e):
+            ax.set_xticks(range(len(swept)), [_value_text(v) for v in swept])
     positive = [v for v in values if v > 0]
     for ax in (ax_s, ax_e):
         ax.set_xlabel(parameter)
-        if positive and len(positive) == len(values) and max(positive) > 10 * min(positive):
+        if numeric and positive and len(positive) == len(values) and max(positive) > 10 * min(positive):
             ax.set_xscale("log")
             ticks = sorted(set(values))
             ax.set_xticks(ticks, [f"{v:g}" for v in ticks])

@@ -9,9 +9,10 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from plumesim.evaluation.batch_spec import hashable
 from plumesim.mission.registry import SCENARIOS, scenario_order
 
-__all__ = ["FAR_OFF_M", "wilson_interval", "summarize", "paper_estimators"]
+__all__ = ["FAR_OFF_M", "wilson_interval", "override_key", "summarize", "paper_estimators"]
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -56,6 +57,11 @@ FAR_OFF_M = 10.0
 """A declaration farther than this from the true source is "far off": twice the success radius."""
 
 
+def override_key(row: Mapping[str, Any]) -> tuple:
+    """A row's overrides as a sorted tuple to group rows by, its vectors (JSON lists) as tuples."""
+    return tuple(sorted((path, hashable(value)) for path, value in (row.get("overrides") or {}).items()))
+
+
 def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """Summarise a batch per task, strategy, vehicle and override set.
 
@@ -73,11 +79,10 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     """
     groups: dict[tuple, list] = defaultdict(list)
     for row in rows:
-        overrides = tuple(sorted((row.get("overrides") or {}).items()))
-        groups[(row["task"], row["strategy"], row.get("vehicle", "mujoco"), overrides)].append(row)
+        groups[(row["task"], row["strategy"], row.get("vehicle", "mujoco"), override_key(row))].append(row)
     out = []
     by_task = lambda kv: (scenario_order(kv[0][0]), str(kv[0]))  # noqa: E731
-    for (task, strategy, vehicle, overrides), members in sorted(groups.items(), key=by_task):
+    for (task, strategy, vehicle, _), members in sorted(groups.items(), key=by_task):
         ok = [r for r in members if r.get("status") == "ok"]
         n = len(ok)
         k = sum(bool(r.get("success")) for r in ok)
@@ -95,7 +100,7 @@ def summarize(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
                 "task": task,
                 "strategy": strategy,
                 "vehicle": vehicle,
-                "overrides": dict(overrides),
+                "overrides": dict(members[0].get("overrides") or {}),
                 "n": n,
                 "successes": k,
                 "success_rate": k / n if n else None,
@@ -143,15 +148,13 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
     for row in rows:
         evidence = row.get("evidence") or {}
         if row.get("status") == "ok" and evidence.get("lcdp_s_used") and evidence.get("cl_dir_deg") is not None:
-            groups[(row["task"], row["strategy"], tuple(sorted((row.get("overrides") or {}).items())))].append(row)
+            groups[(row["task"], row["strategy"], override_key(row))].append(row)
     out = []
     for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
         n = sum(
             1
             for r in rows
-            if r.get("status") == "ok"
-            and (r["task"], r["strategy"]) == (task, strategy)
-            and tuple(sorted((r.get("overrides") or {}).items())) == overrides
+            if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy) and override_key(r) == overrides
         )
         for name, estimator in SOURCE_ESTIMATORS.items():
             errors = []
@@ -165,7 +168,7 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
                 {
                     "task": task,
                     "strategy": strategy,
-                    "overrides": dict(overrides),
+                    "overrides": dict(members[0].get("overrides") or {}),
                     "estimator": name,
                     "n": n,
                     "declared": len(members),

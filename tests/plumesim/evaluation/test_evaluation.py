@@ -211,3 +211,28 @@ def test_paired_times_compare_a_strategy_with_dual_on_the_same_seeds():
     assert (row["n"], row["both_declared"]) == (3, 2)
     assert row["time_ratio"] == pytest.approx((660.0 + 700.0) / 2 / 600.0)
     assert (row["only_strategy_succeeded"], row["only_baseline_succeeded"]) == (2, 0)
+
+
+def test_a_report_groups_rows_by_vector_and_text_overrides(tmp_path):
+    # regression: a vector value (--set "planner.model_diffusivity_m2ps=[0.01,0.005]") is a JSON list
+    # in the rows, and grouping by it raised TypeError (unhashable) after the whole batch had run
+    from plumesim.evaluation.reports import summary_markdown, write_report
+
+    values = ([0.01, 0.005], [0.04, 0.02])
+    rows = [
+        dict(_summary_row(seed, 1.0 if seed % 2 else 7.0, points=[[51.0, 0.0]]), overrides={"planner.d": d, "planner.s": s})
+        for d in values
+        for s in ("a", "b")
+        for seed in range(3)
+    ]
+    summary = summarize(rows)
+    assert [(s["overrides"]["planner.d"], s["overrides"]["planner.s"], s["n"]) for s in summary] == [
+        ([0.01, 0.005], "a", 3),
+        ([0.01, 0.005], "b", 3),
+        ([0.04, 0.02], "a", 3),
+        ([0.04, 0.02], "b", 3),
+    ]
+    assert "planner.d=[0.04, 0.02], planner.s=b" in summary_markdown(summary)
+    names = {p.name for p in write_report(rows, tmp_path, sweeps=["planner.d", "planner.s"])}
+    assert {"summary.json", "estimators.md", "sweep_planner_d.png", "sweep_planner_s.png"} <= names
+    assert json.loads((tmp_path / "summary.json").read_text())[3]["overrides"] == {"planner.d": [0.04, 0.02], "planner.s": "b"}

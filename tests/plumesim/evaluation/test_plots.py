@@ -90,3 +90,30 @@ def test_success_rate_figure_with_every_and_no_mission_successful(tmp_path):
         )
     path = success_rate_figure(summary, tmp_path / "rate.png")
     assert path.exists() and path.stat().st_size > 1000
+
+
+def test_sweep_figure_of_a_vector_parameter_puts_one_tick_per_value(tmp_path, monkeypatch):
+    # regression: a vector's value went through float() (TypeError)
+    from plumesim.evaluation import plots
+
+    summary = [
+        {
+            "task": "random_straight",
+            "strategy": "infotaxis",
+            "n": 10,
+            "overrides": {"planner.model_diffusivity_m2ps": d},
+            "success_rate": rate,
+            "ci95_low": rate - 0.1,
+            "ci95_high": rate + 0.1,
+            "error_median_m": 2.0,
+            "error_p90_m": 4.0,
+        }
+        for d, rate in (([0.01, 0.005], 0.4), ([0.04, 0.02], 0.7))
+    ]
+    figures = []
+    monkeypatch.setattr(plots, "_save_and_close", lambda fig, path: figures.append(fig) or path)
+    plots.sweep_figure(summary, "planner.model_diffusivity_m2ps", tmp_path / "sweep.png")
+    ax_s = figures[0].axes[0]
+    (line,) = ax_s.get_lines()
+    assert line.get_xdata().tolist() == [0.0, 1.0] and line.get_ydata().tolist() == [40.0, 70.0]
+    assert [t.get_text() for t in ax_s.get_xticklabels()] == ["[0.01, 0.005]", "[0.04, 0.02]"]
