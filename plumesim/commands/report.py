@@ -66,8 +66,11 @@ def main(argv=None, prog: str | None = None) -> int:
         return cli.fail(cli.EXIT_USAGE, str(err))
     merged = list(rows.values())
     print(summary_markdown(summarize(merged)))
-    print(paper_estimators_markdown(paper_estimators(merged)))
-    print(paired_times_markdown(paired_times(merged)))
+    estimators, paired = paper_estimators(merged), paired_times(merged)
+    if estimators:  # the tables' headers alone say nothing: printed only when there are rows
+        print(paper_estimators_markdown(estimators))
+    if paired:
+        print(paired_times_markdown(paired))
     try:
         if args.no_plots:
             from plumesim.atomic import write_json, write_text

@@ -54,7 +54,11 @@ def test_the_agent_s_rows_are_a_batch_s_and_plumesim_report_puts_them_beside_the
               kinematic_runner, backend="serial", progress=False)  # fmt: skip
     from plumesim.commands import report
 
+    capsys.readouterr()
     assert report.main([str(planners), str(results), "--out", str(tmp_path / "report"), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    assert "| random_straight | blind | kinematic | - | 3 |" in printed
+    assert "estimator (III.E)" not in printed and "only the baseline succeeded" not in printed  # no empty tables
     table = (tmp_path / "report" / "summary.md").read_text()
     assert "| random_straight | blind | kinematic | - | 3 |" in table
     assert "| random_straight | up_then_declare | kinematic | - | 3 | 0/3 (0 %) |" in table
