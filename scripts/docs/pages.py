@@ -445,7 +445,7 @@ def infotaxis_section() -> str:
     if not any(r["strategy"] == "infotaxis" for r in rows):
         raise InputError(f"{INFOTAXIS_SUMMARY.relative_to(ROOT)}: holds no infotaxis row of the random tasks")
     sens = _load(INFOTAXIS_SENSITIVITY)
-    sens_rows = [((r["task"], _override_label(r["overrides"])), r) for r in sens]
+    sens_rows = [((r["task"], _override_label(r["overrides"])), r) for r in sorted(sens, key=lambda r: bool(r["overrides"]))]
     return (
         f"Seeds: {source['seeds']}. Vehicle: {source['vehicle']}. Machine: {source['machine']}. "
         f"Versions: {source['versions']}. The other strategies' rows are the [benchmark](../benchmark.md)'s.\n\n"
