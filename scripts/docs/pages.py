@@ -17,12 +17,25 @@ date, 2 when an input is missing or is not the JSON expected.
 from __future__ import annotations
 
 import argparse
-import json
-import statistics
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its sibling modules, however it is loaded
+from infotaxis_page import INFOTAXIS_PAGE, INFOTAXIS_SUMMARY, infotaxis_text  # noqa: E402
+from page_tables import (  # noqa: E402
+    BENCH_SUMMARY,
+    RANDOM_ORDER,
+    ROOT,
+    InputError,
+    cell,
+    fmt_or_dash,
+    load_json,
+    ordered,
+    result_table,
+    table,
+    values,
+)
+
 SUMMARY = ROOT / "docs" / "mc" / "summary.json"
 SOURCE = ROOT / "docs" / "mc" / "source.json"
 BENCHMARK = ROOT / "docs" / "data" / "benchmark.json"
@@ -39,30 +52,13 @@ PAPER_RUNS = {
 }
 
 
-class InputError(Exception):
-    """An input file is missing or does not hold what the page needs."""
-
-
-def _load(path: Path):
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path.relative_to(ROOT)}: missing") from None
-    except json.JSONDecodeError as err:
-        raise InputError(f"{path.relative_to(ROOT)}: not JSON ({err})") from None
-
-
-def _fmt(value, fmt: str) -> str:
-    return "-" if value is None else fmt.format(value)
-
-
 # ------------------------------------------------------------------------ the results page
 def results_page() -> str:
     """docs/results.md from the batch report's summary and its source."""
     sys.path.insert(0, str(ROOT))
     from plumesim.evaluation.reports import summary_markdown
 
-    summary, source = _load(SUMMARY), _load(SOURCE)
+    summary, source = load_json(SUMMARY), load_json(SOURCE)
     if not isinstance(summary, list) or not summary:
         raise InputError(f"{SUMMARY.relative_to(ROOT)}: must be a non-empty list of summary rows (plumesim report)")
     n_missions = sum(row["n"] for row in summary)
@@ -75,7 +71,7 @@ def results_page() -> str:
             continue
         paper.append(
             f"| {task} | {error_m:g} m | {declared_s:g} s | {r['successes']}/{r['n']} "
-            f"| {_fmt(r['error_median_m'], '{:.1f}')} m | {_fmt(r['t_declared_mean_s'], '{:.0f}')} s |"
+            f"| {fmt_or_dash(r['error_median_m'], '{:.1f}')} m | {fmt_or_dash(r['t_declared_mean_s'], '{:.0f}')} s |"
         )
     return (
         GENERATED.format(inputs="docs/mc/summary.json and docs/mc/source.json")
@@ -113,38 +109,8 @@ def results_page() -> str:
 
 
 # -------------------------------------------------------------------- the performance page
-def _values(runs, *path):
-    out = []
-    for run in runs:
-        value = run
-        for key in path:
-            if not isinstance(value, dict) or key not in value:
-                value = None
-                break
-            value = value[key]
-        if value is not None:
-            out.append(float(value))
-    return out
-
-
-def _cell(values, fmt: str) -> str:
-    """The median of the runs' values, with their range when there are several."""
-    if not values:
-        return "-"
-    median = fmt.format(statistics.median(values))
-    if len(values) == 1 or min(values) == max(values):
-        return median
-    return f"{median} ({fmt.format(min(values))}-{fmt.format(max(values))})"
-
-
-def _table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "| --- |" + " ---: |" * (len(header) - 1)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
-
-
 def _mission_section(runs) -> str:
-    tasks = [t for t in ("straight", "meander", "dynamic") if _values(runs, "mission", t, "wall_time_s_median")]
+    tasks = [t for t in ("straight", "meander", "dynamic") if values(runs, "mission", t, "wall_time_s_median")]
     if not tasks:
         return ""
     figures = [
@@ -155,9 +121,9 @@ def _mission_section(runs) -> str:
         ("mission / bare MJCF steps", "bare_ratio_median", "{:.1f}x"),
         ("faster than real time if the plume's move were free", "plume_free_realtime_cap", "{:.0f}x"),
     ]
-    rows = [[label] + [_cell(_values(runs, "mission", t, key), fmt) for t in tasks] for label, key, fmt in figures]
+    rows = [[label] + [cell(values(runs, "mission", t, key), fmt) for t in tasks] for label, key, fmt in figures]
     categories = runs[0]["mission"].get("categories", {})
-    parts = [[k] + [_cell(_values(runs, "mission", t, "per_step_us_median", k), "{:.0f}") for t in tasks] for k in categories]
+    parts = [[k] + [cell(values(runs, "mission", t, "per_step_us_median", k), "{:.0f}") for t in tasks] for k in categories]
     legend = "".join(f"- **{k}**: {what}\n" for k, what in categories.items())
     seeds = runs[0]["mission"].get("seeds", [])
     return (
@@ -167,17 +133,17 @@ def _mission_section(runs) -> str:
         + "thread. The wall time includes the reset, i.e. the plume's 1200 s spin-up. The bare MJCF ratio\n"
         + "divides the mission's wall time by that of the vehicle's MJCF stepped as often with `mj_step`\n"
         + "alone.\n\n"
-        + _table(["figure"] + tasks, rows)
+        + table(["figure"] + tasks, rows)
         + "\nWhere a control step's time goes, in microseconds, from a second, instrumented flight of the\n"
         + "same missions:\n\n"
-        + _table(["part"] + tasks, parts)
+        + table(["part"] + tasks, parts)
         + "\n"
         + legend
     )
 
 
 def _vehicle_section(runs) -> str:
-    if not _values(runs, "vehicle", "mj_step_us"):
+    if not values(runs, "vehicle", "mj_step_us"):
         return ""
     figures = [
         ("`mj_step` of the vehicle (us)", "mj_step_us", "{:.1f}"),
@@ -189,8 +155,8 @@ def _vehicle_section(runs) -> str:
         ("one 0.1 s control step (us)", "control_step_us", "{:.0f}"),
         ("faster than real time, the vehicle alone", "realtime_factor", "{:,.0f}x"),
     ]
-    rows = [[label, _cell(_values(runs, "vehicle", key), fmt)] for label, key, fmt in figures]
-    return "## The vehicle alone\n\nThe MJCF and its hydrodynamics, without plume or planner.\n\n" + _table(
+    rows = [[label, cell(values(runs, "vehicle", key), fmt)] for label, key, fmt in figures]
+    return "## The vehicle alone\n\nThe MJCF and its hydrodynamics, without plume or planner.\n\n" + table(
         ["figure", "value"], rows
     )
 
@@ -209,11 +175,11 @@ def _plume_section(runs) -> str:
         step_rows.append(
             [f"{n:,}"]
             + [
-                _cell([v / 1e6 for v in _values([r["plume"]["step"][i] for r in runs], key)], "{:.1f}")
+                cell([v / 1e6 for v in values([r["plume"]["step"][i] for r in runs], key)], "{:.1f}")
                 for key in ["numpy_particle_steps_per_s", "numba_1_thread_particle_steps_per_s"] + many[:1]
             ]
             + [
-                _cell(_values([r["plume"]["step"][i] for r in runs], key), fmt)
+                cell(values([r["plume"]["step"][i] for r in runs], key), fmt)
                 for key, fmt in [("ratio_1_thread_over_numpy", "{:.1f}x")] + [(k, "{:.2f}x") for k in ratio[:1]]
             ]
         )
@@ -221,7 +187,7 @@ def _plume_section(runs) -> str:
         out.append(
             "`LagrangianPlume.step` in the meandering current, in millions of particle-steps per second,\n"
             + "against the same step written in vectorised NumPy:\n\n"
-            + _table(
+            + table(
                 [
                     "particles",
                     "NumPy",
@@ -241,7 +207,7 @@ def _plume_section(runs) -> str:
         rows = [
             [f"{u['particles']:,}"]
             + [
-                _cell(_values([r["plume"]["uniform_step_vs_minimal_numpy"][i] for r in runs], key), fmt)
+                cell(values([r["plume"]["uniform_step_vs_minimal_numpy"][i] for r in runs], key), fmt)
                 for key, fmt in (
                     ("step_ms", "{:.2f}"),
                     ("minimal_numpy_walk_ms", "{:.2f}"),
@@ -253,7 +219,7 @@ def _plume_section(runs) -> str:
         out.append(
             "The one-thread step in a uniform current (removal and release included) against the least a\n"
             + "NumPy random walk of as many particles does, `pos += U dt + sqrt(2 K dt) N(0, 1)`:\n\n"
-            + _table(["particles", "step (ms)", "minimal NumPy walk (ms)", "walk / step"], rows)
+            + table(["particles", "step (ms)", "minimal NumPy walk (ms)", "walk / step"], rows)
             + "\n"
         )
     scenarios = [s for s in ("straight", "meander", "dynamic") if s in plume.get("scenarios", {})]
@@ -261,7 +227,7 @@ def _plume_section(runs) -> str:
         rows = [
             [s]
             + [
-                _cell(_values(runs, "plume", "scenarios", s, key), fmt)
+                cell(values(runs, "plume", "scenarios", s, key), fmt)
                 for key, fmt in (("particles", "{:,.0f}"), ("spin_up_s", "{:.2f}"), ("plume_ms_per_control_step", "{:.3f}"))
             ]
             for s in scenarios
@@ -269,7 +235,7 @@ def _plume_section(runs) -> str:
         out.append(
             "The tasks' plumes: the live particles, the spin-up, and the plume's cost per 0.1 s control step\n"
             + "(its move and the two sensors' reading):\n\n"
-            + _table(["scenario", "live particles", "spin-up (s)", "plume per control step (ms)"], rows)
+            + table(["scenario", "live particles", "spin-up (s)", "plume per control step (ms)"], rows)
             + "\n"
         )
     other = [
@@ -280,14 +246,14 @@ def _plume_section(runs) -> str:
         ("peak RSS holding the largest plume (MiB)", ("memory", "peak_rss_mib"), "{:.0f}"),
         ("peak RSS without particles (MiB)", ("memory", "peak_rss_mib_without_particles"), "{:.0f}"),
     ]
-    rows = [[label, _cell(_values(runs, "plume", *path), fmt)] for label, path, fmt in other]
-    out.append(_table(["figure", "value"], [r for r in rows if r[1] != "-"]))
+    rows = [[label, cell(values(runs, "plume", *path), fmt)] for label, path, fmt in other]
+    out.append(table(["figure", "value"], [r for r in rows if r[1] != "-"]))
     return "".join(out)
 
 
 def performance_page() -> str:
     """docs/performance.md from the recorded benchmark runs."""
-    record = _load(BENCHMARK)
+    record = load_json(BENCHMARK)
     try:
         runs, machine, command = record["runs"], record["machine"], record["command"]
     except (TypeError, KeyError) as err:
@@ -321,45 +287,17 @@ def performance_page() -> str:
 
 
 # ------------------------------------------------------------------ the benchmark page
-BENCH_SUMMARY = ROOT / "docs" / "random" / "summary.json"
 BENCH_SOURCE = ROOT / "docs" / "random" / "source.json"
 BENCH_PAGE = ROOT / "docs" / "benchmark.md"
 TURNED_SUMMARY = ROOT / "docs" / "random" / "turned_summary.json"
 README = ROOT / "README.md"
 HEADLINE_BEGIN = "<!-- headline table: generated by scripts/docs/pages.py from docs/random/summary.json -->"
 HEADLINE_END = "<!-- end of the headline table -->"
-RANDOM_ORDER = ("random_straight", "random_meander", "random_dynamic", "random_dynamic_strong")
 STRATEGY_ORDER = ("dual", "dual_robust", "flow", "blind", "infotaxis")
 
 
-def _ordered(summary, tasks, strategies):
-    rows = {(r["task"], r["strategy"]): r for r in summary if not r["overrides"]}
-    return [rows[(t, s)] for t in tasks for s in strategies if (t, s) in rows]
-
-
-def _result_table(labelled, label_columns: tuple[str, ...], coverage: bool = False) -> str:
-    """A results table, one row per ``(labels, summary row)``: within 5 m with its interval, the median error,
-    the far-off count, the radius coverage (``coverage``), the median time to declare and the mean path."""
-
-    def pct(x):
-        return f"{100 * x:.0f}"
-
-    figures = ["within 5 m", "95 % CI", "median error (m)", "far off (> 10 m)"]
-    figures += ["radius coverage"] * coverage + ["median time to declare (s)", "mean path (m)"]
-    align = ["---:", "---", "---:", "---:"] + ["---:"] * coverage + ["---:", "---:"]
-    lines = ["| " + " | ".join([*label_columns, *figures]) + " |", "| " + " | ".join(["---"] * len(label_columns) + align) + " |"]
-    for labels, r in labelled:
-        cells = [*labels, f"{r['successes']}/{r['n']}", f"{pct(r['ci95_low'])}-{pct(r['ci95_high'])} %"]
-        cells += [_fmt(r["error_median_m"], "{:.1f}"), str(r["far_off"])]
-        if coverage:
-            cells.append("-" if r.get("radius_coverage") is None else f"{pct(r['radius_coverage'])} %")
-        cells += [_fmt(r.get("t_declared_median_s"), "{:.0f}"), _fmt(r.get("distance_mean_m"), "{:.0f}")]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 def _headline_rows(rows) -> str:
-    return _result_table([((r["task"], r["strategy"]), r) for r in rows], ("task", "strategy"))
+    return result_table([((r["task"], r["strategy"]), r) for r in rows], ("task", "strategy"))
 
 
 def _turn_deg(task: str) -> float:
@@ -373,13 +311,13 @@ def benchmark_page() -> str:
     sys.path.insert(0, str(ROOT))
     from plumesim.evaluation.reports import summary_markdown
 
-    summary, source = _load(BENCH_SUMMARY), _load(BENCH_SOURCE)
-    rows = _ordered(summary, RANDOM_ORDER, STRATEGY_ORDER)
+    summary, source = load_json(BENCH_SUMMARY), load_json(BENCH_SOURCE)
+    rows = ordered(summary, RANDOM_ORDER, STRATEGY_ORDER)
     if not rows:
         raise InputError(f"{BENCH_SUMMARY.relative_to(ROOT)}: holds no row of the random tasks")
     turned = ""
     if TURNED_SUMMARY.is_file():
-        t_rows = [r for r in _load(TURNED_SUMMARY) if not r["overrides"]]
+        t_rows = [r for r in load_json(TURNED_SUMMARY) if not r["overrides"]]
         t_rows.sort(
             key=lambda r: (STRATEGY_ORDER.index(r["strategy"]) if r["strategy"] in STRATEGY_ORDER else 9, _turn_deg(r["task"]))
         )
@@ -416,133 +354,10 @@ def readme_text() -> str:
     text = README.read_text()
     if HEADLINE_BEGIN not in text or HEADLINE_END not in text:
         raise InputError("README.md: the headline table's markers are missing")
-    rows = _ordered(_load(BENCH_SUMMARY), RANDOM_ORDER, STRATEGY_ORDER)
+    rows = ordered(load_json(BENCH_SUMMARY), RANDOM_ORDER, STRATEGY_ORDER)
     head, rest = text.split(HEADLINE_BEGIN, 1)
     _, tail = rest.split(HEADLINE_END, 1)
     return head + HEADLINE_BEGIN + "\n" + _headline_rows(rows) + HEADLINE_END + tail
-
-
-# ------------------------------------------------------------------ the infotaxis page's measurements
-INFOTAXIS_DIR = ROOT / "docs" / "infotaxis"
-INFOTAXIS_SUMMARY = INFOTAXIS_DIR / "summary.json"
-INFOTAXIS_SENSITIVITY = INFOTAXIS_DIR / "sensitivity_summary.json"
-INFOTAXIS_SOURCE = INFOTAXIS_DIR / "source.json"
-INFOTAXIS_BENCHMARK = INFOTAXIS_DIR / "benchmark.json"
-INFOTAXIS_FAILURES = INFOTAXIS_DIR / "failures.json"
-INFOTAXIS_PAGE = ROOT / "docs" / "guide" / "infotaxis.md"
-INFOTAXIS_BEGIN = "<!-- infotaxis measurements: generated by scripts/docs/pages.py from docs/infotaxis/*.json -->"
-INFOTAXIS_END = "<!-- end of the infotaxis measurements -->"
-
-
-def _override_label(overrides: dict) -> str:
-    return ", ".join(f"`{k}={v}`" for k, v in sorted(overrides.items())) if overrides else "the defaults"
-
-
-def infotaxis_section() -> str:
-    """The infotaxis page's measured tables: the four strategies side by side, and the model set wrong."""
-    source = _load(INFOTAXIS_SOURCE)
-    rows = _ordered(_load(INFOTAXIS_SUMMARY) + _load(BENCH_SUMMARY), RANDOM_ORDER, ("dual", "dual_robust", "flow", "infotaxis"))
-    if not any(r["strategy"] == "infotaxis" for r in rows):
-        raise InputError(f"{INFOTAXIS_SUMMARY.relative_to(ROOT)}: holds no infotaxis row of the random tasks")
-    sens = _load(INFOTAXIS_SENSITIVITY)
-    sens_rows = [((r["task"], _override_label(r["overrides"])), r) for r in sorted(sens, key=lambda r: bool(r["overrides"]))]
-    return (
-        f"Seeds: {source['seeds']}. Vehicle: {source['vehicle']}. Machine: {source['machine']}. "
-        f"Versions: {source['versions']}. The other strategies' rows are the [benchmark](../benchmark.md)'s.\n\n"
-        "```bash\n"
-        + "\n".join(source["commands"])
-        + "\n```\n\n"
-        + _result_table([((r["task"], r["strategy"]), r) for r in rows], ("task", "strategy"), coverage=True)
-        + f"\n### The model set wrong\n\n{source['sensitivity_what']}\n\n"
-        + "```bash\n"
-        + "\n".join(source["sensitivity_commands"])
-        + "\n```\n\n"
-        + _result_table(sens_rows, ("task", "model"), coverage=True)
-        + (_infotaxis_failures() if INFOTAXIS_FAILURES.is_file() else "")
-        + (_infotaxis_cost() if INFOTAXIS_BENCHMARK.is_file() else "")
-    )
-
-
-def _infotaxis_cost() -> str:
-    """The planner's cost and a mission's time over dual_robust's, from the recorded ``bench --only infotaxis`` runs."""
-    record = _load(INFOTAXIS_BENCHMARK)
-    runs = [run["infotaxis"] for run in record["runs"]]
-    tasks = [t for t in RANDOM_ORDER if _values(runs, t, "per_step_us")]
-    if not tasks:
-        raise InputError(f"{INFOTAXIS_BENCHMARK.relative_to(ROOT)}: holds no infotaxis figures")
-    figures = [
-        ("planner per control step, CPU (us)", "per_step_cpu_us", "{:.0f}"),
-        ("one leg choice, CPU (ms)", "per_decision_cpu_ms", "{:.1f}"),
-        ("one window's update (ms)", "per_update_ms", "{:.2f}"),
-        ("decisions per mission", "decisions", "{:.0f}"),
-        ("a mission's CPU time over dual_robust's", "cpu_ratio_median", "{:.2f}x"),
-        ("a mission's wall time over dual_robust's", "wall_ratio_median", "{:.2f}x"),
-    ]
-    rows = [[label] + [_cell(_values(runs, t, key), fmt) for t in tasks] for label, key, fmt in figures]
-    m = record["machine"]
-    return (
-        f"\n### Cost\n\nThe median of {len(runs)} runs of `{record['benchmark_command']}` (their range in brackets; each run "
-        f"flies tuning seeds {', '.join(map(str, runs[0]['seeds']))} with both strategies, one core), on {m['cpu']} "
-        f"({m['cores']} cores, load {m['load_average_1min']} before the first run):\n\n"
-        f"```bash\n{record['command']}\n```\n\n" + _table(["infotaxis", *tasks], rows)
-    )
-
-
-def _infotaxis_failures() -> str:
-    """Where the failed missions' estimates lay, from ``scripts/docs/infotaxis_failures.py``'s JSON."""
-
-    def m(value):
-        return _fmt(value, "{:.1f}")
-
-    failures = _load(INFOTAXIS_FAILURES)
-    rows = [
-        [
-            r["task"],
-            f"{r['failures']}/{r['n']}",
-            str(r["undeclared"]),
-            str(r["near_miss"]),
-            str(r["far_off"]),
-            f"{r['downflow']}/{r['failures'] - r['undeclared']}",
-            m(r["along_median_m"]),
-            m(r["across_abs_median_m"]),
-            m(r["radius_median_m"]),
-            f"{m(r['direction_error_success_deg'])} / {m(r['direction_error_failure_deg'])}",
-        ]
-        for r in failures
-    ]
-    header = [
-        "task",
-        "failed",
-        "undeclared",
-        "declared 5-10 m off",
-        "farther",
-        "estimate down-flow",
-        "median along (m)",
-        "median across (m)",
-        "median stated radius (m)",
-        "direction error, successes / failures (deg)",
-    ]
-    bins = failures[0]["by_current_mps"]
-    speed_header = ["task"] + [f"{b['from']:g}-{b['to']:g} m/s" for b in bins]
-    speed_rows = [[r["task"]] + [f"{b['successes']}/{b['n']}" for b in r["by_current_mps"]] for r in failures]
-    return (
-        "\n### Where the failures declared\n\n`python scripts/docs/infotaxis_failures.py` on the same results file: the "
-        "declared failures' estimates from the true source, along the belief's flow direction (positive down-flow) and "
-        "across it, and the median error of the belief's flow direction against the episode's mean current:\n\n"
-        + _table(header, rows)
-        + "\nWithin 5 m by the episode's current speed (the model assumes 0.5 m/s):\n\n"
-        + _table(speed_header, speed_rows)
-    )
-
-
-def infotaxis_text() -> str:
-    """docs/guide/infotaxis.md with its measured tables made anew from docs/infotaxis/*.json."""
-    text = INFOTAXIS_PAGE.read_text()
-    if INFOTAXIS_BEGIN not in text or INFOTAXIS_END not in text:
-        raise InputError("docs/guide/infotaxis.md: the measurements' markers are missing")
-    head, rest = text.split(INFOTAXIS_BEGIN, 1)
-    _, tail = rest.split(INFOTAXIS_END, 1)
-    return head + INFOTAXIS_BEGIN + "\n" + infotaxis_section() + INFOTAXIS_END + tail
 
 
 PAGES = {RESULTS_PAGE: results_page, PERFORMANCE_PAGE: performance_page}
