@@ -24,6 +24,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from plumesim.atomic import atomic_path
+from plumesim.evaluation.batch_spec import hashable  # noqa: E402
 from plumesim.geometry import area_corners  # noqa: E402
 from plumesim.mission.log import BEHAVIOUR_COLOURS  # noqa: E402
 from plumesim.mission.registry import scenario_order  # noqa: E402
@@ -392,8 +393,6 @@ def sweep_figure(summary, parameter: str, path):
     parameter, one curve per task, strategy and value of any other swept parameter (a log x axis
     when the values span more than a decade; one tick per value, in the summary's order, when a
     value is not a number: a vector or a name)."""
-    from plumesim.evaluation.batch_spec import hashable
-
     rows = [s for s in summary if parameter in s["overrides"] and s["n"]]
     fig, (ax_s, ax_e) = plt.subplots(1, 2, figsize=(11.0, 4.0), layout="constrained")
     values = []

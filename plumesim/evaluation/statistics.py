@@ -4,7 +4,7 @@ and section III.E's two source estimates recomputed from each declaration's evid
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -149,13 +149,10 @@ def paper_estimators(rows: Iterable[Mapping[str, Any]]) -> list[dict]:
         evidence = row.get("evidence") or {}
         if row.get("status") == "ok" and evidence.get("lcdp_s_used") and evidence.get("cl_dir_deg") is not None:
             groups[(row["task"], row["strategy"], override_key(row))].append(row)
+    flown = Counter((r["task"], r["strategy"], override_key(r)) for r in rows if r.get("status") == "ok")
     out = []
     for (task, strategy, overrides), members in sorted(groups.items(), key=lambda kv: (scenario_order(kv[0][0]), str(kv[0]))):
-        n = sum(
-            1
-            for r in rows
-            if r.get("status") == "ok" and (r["task"], r["strategy"]) == (task, strategy) and override_key(r) == overrides
-        )
+        n = flown[(task, strategy, overrides)]
         for name, estimator in SOURCE_ESTIMATORS.items():
             errors = []
             for r in members:
