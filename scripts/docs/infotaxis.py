@@ -29,6 +29,9 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument("--panels", type=int, default=4, help="snapshots, the last at the end (2-6)")
     parser.add_argument("--vehicle", choices=("mujoco", "kinematic"), default="mujoco")
+    parser.add_argument(
+        "--verify-pattern", choices=("crossflow", "line"), default=None, help="the declaration's test (default: the config's)"
+    )
     args = parser.parse_args(argv)
     if not 2 <= args.panels <= 6:
         parser.error(f"--panels = {args.panels}: must be in [2, 6]")
@@ -53,6 +56,9 @@ def main(argv=None) -> int:
     from plumesim.atomic import atomic_path
     from plumesim.mission.missions import run_mission
     from plumesim.mission.policy import PlannerPolicy
+    from plumesim.planner import InfotaxisConfig
+
+    config = InfotaxisConfig() if args.verify_pattern is None else InfotaxisConfig(verify_pattern=args.verify_pattern)
 
     snaps = []
 
@@ -71,7 +77,7 @@ def main(argv=None) -> int:
 
     if args.vehicle == "mujoco":
         env = tasks.load(args.task, seed=args.seed)
-        policy = PlannerPolicy("infotaxis", control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+        policy = PlannerPolicy("infotaxis", config, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
         planner = policy.planner
         reset = planner.reset
 
@@ -95,7 +101,7 @@ def main(argv=None) -> int:
 
         kinematic.make_planner = make_and_watch
         try:
-            summary, recorder = kinematic.run_kinematic_mission(args.task, "infotaxis", args.seed)
+            summary, recorder = kinematic.run_kinematic_mission(args.task, "infotaxis", args.seed, config)
         finally:
             kinematic.make_planner = make
         planner = made[0]

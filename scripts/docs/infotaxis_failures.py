@@ -1,6 +1,7 @@
 """Where ``infotaxis`` declared when it failed: the estimate's offset from the source in its own flow frame.
 
     python scripts/docs/infotaxis_failures.py results/infotaxis/results.jsonl --out docs/infotaxis/failures.json
+    python scripts/docs/infotaxis_failures.py results/it_sa/results.jsonl --set planner.score=space_aware --out f.json
 
 Reads a results file of ``plumesim mc`` and, for each task, counts the infotaxis missions that
 failed (undeclared, declared 5-10 m off, farther), and for the declared failures measures where the
@@ -48,14 +49,21 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def summarise(rows: list[dict], far_m: float = 10.0) -> list[dict]:
-    """Per task, the infotaxis failures and where their estimates lay (see the module docstring)."""
+def summarise(rows: list[dict], far_m: float = 10.0, overrides: dict | None = None) -> list[dict]:
+    """Per task, the infotaxis failures and where their estimates lay (see the module docstring), over the rows
+    flown with exactly ``overrides`` (their values compared as text; None: the defaults)."""
+    want = {k: str(v) for k, v in (overrides or {}).items()}
     from plumesim.mission.registry import SCENARIOS
 
     out = []
     for task in TASKS:
         mine = [
-            r for r in rows if r["task"] == task and r["strategy"] == "infotaxis" and r["status"] == "ok" and not r["overrides"]
+            r
+            for r in rows
+            if r["task"] == task
+            and r["strategy"] == "infotaxis"
+            and r["status"] == "ok"
+            and {k: str(v) for k, v in r["overrides"].items()} == want
         ]
         if not mine:
             continue
@@ -98,7 +106,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("results", type=Path, help="a results.jsonl of plumesim mc holding infotaxis rows")
     parser.add_argument("--out", type=Path, required=True, help="the JSON file to write")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="PATH=VALUE", help="the rows flown with this override (repeatable)"
+    )
     args = parser.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        path, sep, value = item.partition("=")
+        if not sep or not path or not value:
+            parser.error(f"--set = {item!r}: must be PATH=VALUE, e.g. planner.score=space_aware")
+        overrides[path] = value
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("MUJOCO_GL", "egl")  # the scenarios' registry imports dm_control: no window wanted
     from plumesim.atomic import write_json
@@ -111,11 +128,13 @@ def main(argv=None) -> int:
     except (OSError, ValueError) as err:
         parser.error(f"results = {args.results}: {err}")
     try:
-        summary = summarise(rows)
+        summary = summarise(rows, overrides=overrides)
     except (KeyError, TypeError) as err:
         parser.error(f"results = {args.results}: a row lacks or mistypes a field of a mission row ({err!r})")
     if not summary:
-        parser.error(f"results = {args.results}: holds no infotaxis row of the random tasks")
+        parser.error(
+            f"results = {args.results}: holds no infotaxis row of the random tasks flown with --set {overrides or 'none'}"
+        )
     write_json(args.out, summary)
     print(f"wrote {args.out}: {sum(s['failures'] for s in summary)} failures of {sum(s['n'] for s in summary)} missions")
     return 0

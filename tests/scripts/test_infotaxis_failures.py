@@ -71,6 +71,11 @@ def test_the_summary_counts_the_failures_and_where_they_declared():
     assert summary["direction_error_failure_deg"] == pytest.approx(0.0, abs=1e-9)  # the median of 0, 4, 0
     assert sum(b["n"] for b in summary["by_current_mps"]) == 6
     assert sum(b["successes"] for b in summary["by_current_mps"]) == 2
+    # The rows of one override are counted apart from the defaults' (an override's value compared as text).
+    scored = [dict(r, overrides={"planner.score": "space_aware"}) for r in rows[:2]]
+    (only,) = script.summarise(rows + scored, overrides={"planner.score": "space_aware"})
+    assert (only["n"], only["failures"]) == (2, 0)
+    assert script.summarise(rows + scored)[0]["n"] == 6
 
 
 def test_bad_arguments_exit_2_before_anything_is_written(tmp_path, capsys):

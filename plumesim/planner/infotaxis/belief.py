@@ -36,6 +36,11 @@ def area_planes(area: ConvexArea) -> np.ndarray:
     return np.column_stack([normals, np.einsum("ij,ij->i", normals, v)])
 
 
+def _polygon_area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
 def _inside(planes: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (planes[:, :2] @ np.stack([x, y]) - planes[:, 2:3] <= 0.0).all(axis=0)
 
@@ -120,6 +125,7 @@ class ParticleBelief:
         self.n_windows = 0
         self.n_resamples = 0
         self.n_explored = 0
+        self.n_redraws = 0
         self.windows: list[tuple[float, float, bool]] = []
         """Every window's centre (plume frame) and whether it was a hit."""
         self.history = _History()
@@ -246,6 +252,63 @@ class ParticleBelief:
         self.cos[sel], self.sin[sel] = np.cos(nth[take]), np.sin(nth[take])
         self.log_lik[sel] = ll[take] + floor
         self.n_explored += int(take.sum())
+
+    def redraw(self) -> bool:
+        """Draw the belief again from every window so far (an importance sample; False when there was no hit).
+
+        A belief concentrated where the windows refute it cannot move far by its jitter and explorers: all its
+        particles lose alike, and their weights relative to each other do not change. ``n_particles``
+        hypotheses are proposed from the hits instead: a hit window drawn at random, the source a distance
+        up-flow of it drawn from an exponential of mean ``redraw_scale_m`` and across the flow from a Gaussian
+        of ``1 m + redraw_width`` times that distance, the direction and the speed from the prior; a tenth of
+        them from the prior itself. Each is weighted by its likelihood of every window over the mixture's
+        density, then the set is resampled."""
+        cfg = self.config
+        wx, wy, wv, offsets, centres, hits, stays = self.history.arrays()
+        hit_xy = centres[hits, :2]
+        if len(hit_xy) == 0:
+            return False
+        n = cfg.n_particles
+        n_prior = n // 10
+        (x0, x1), (y0, y1) = self.area.bounds
+        th = self.rng.uniform(-self.theta_max, self.theta_max, size=n)
+        c, s = np.cos(th), np.sin(th)
+        h = self.rng.integers(len(hit_xy), size=n)
+        dist = self.rng.exponential(cfg.redraw_scale_m, size=n)
+        across = self.rng.standard_normal(n) * (1.0 + cfg.redraw_width * dist)
+        x = hit_xy[h, 0] - dist * c - across * s
+        y = hit_xy[h, 1] - dist * s + across * c
+        x[:n_prior] = self.rng.uniform(x0, x1, size=n_prior)
+        y[:n_prior] = self.rng.uniform(y0, y1, size=n_prior)
+        ok = _inside(self.planes, x, y)
+        x, y, th, c, s = x[ok], y[ok], th[ok], c[ok], s[ok]
+        g = np.exp(self.rng.uniform(-self.log_g_max, self.log_g_max, size=len(x)))
+        # the mixture's density in (x, y) given theta (the prior's density in theta and log g cancels)
+        dx = x[:, None] - hit_xy[None, :, 0]
+        dy = y[:, None] - hit_xy[None, :, 1]
+        d_up = -(dx * c[:, None] + dy * s[:, None])
+        cross = -dx * s[:, None] + dy * c[:, None]
+        width = 1.0 + cfg.redraw_width * np.maximum(d_up, 0.0)
+        dens = np.where(
+            d_up >= 0.0,
+            np.exp(-d_up / cfg.redraw_scale_m - 0.5 * (cross / width) ** 2)
+            / (cfg.redraw_scale_m * width * math.sqrt(2 * math.pi)),
+            0.0,
+        ).mean(axis=1)
+        area_m2 = float(_polygon_area(self.area.vertices))
+        q = (1.0 - n_prior / n) * dens + (n_prior / n) / area_m2
+        use = np.ones(len(hits), dtype=np.bool_)
+        ll, alpha = k.history_log_likelihood(
+            x, y, c, s, g, self._cdel, self._sdel, self.delta_prior, wx, wy, wv, offsets, centres, hits, stays, use, self.model
+        )
+        self.x, self.y, self.theta, self.g, self.alpha = x, y, th, g, alpha
+        self.log_lik = ll
+        self.log_w = ll - np.log(q)
+        self.log_w -= self.log_w.max()
+        self._trig()
+        self.resample()
+        self.n_redraws += 1
+        return True
 
     def _floor_log_likelihood(self, use: np.ndarray, hits: np.ndarray) -> float:
         """The log-likelihood of the windows left out of ``use``: each reads the false-alarm floor under every

@@ -24,9 +24,11 @@ from plumesim.validation import (
     config,
 )
 
-__all__ = ["InfotaxisConfig", "SCORES"]
+__all__ = ["InfotaxisConfig", "SCORES", "VERIFY_PATTERNS"]
 
 SCORES = ("infotaxis", "space_aware")
+VERIFY_PATTERNS = ("line", "crossflow")
+"""How a concentrated belief is tested before it is declared (``InfotaxisConfig.verify_pattern``)."""
 """How a candidate leg is scored: the expected rate of entropy drop (Vergassola, Villermaux and
 Shraiman 2007) or the expected rate of decrease of the space-aware value (Loisy and Eloy 2022)."""
 
@@ -105,6 +107,12 @@ class InfotaxisConfig(_SharedPlannerFields):
     explore_direction_deg: float = 3.0
     """An explorer not aimed at the last hit turns its flow direction by a Gaussian of this spread (deg)."""
 
+    redraw_scale_m: float = 30.0
+    """A belief drawn again from the hits (:meth:`ParticleBelief.redraw`) puts the source up-flow of a hit by an
+    exponential distance of this mean (m)."""
+    redraw_width: float = 0.1
+    """... and across the flow by a Gaussian of 1 m plus this share of that distance."""
+
     seed: int = 0
     """Seed of the belief's random numbers (the prior's particles, resampling, moves)."""
 
@@ -139,7 +147,10 @@ class InfotaxisConfig(_SharedPlannerFields):
     declare_min_hits: int = 5
     """Hit windows the mission must have seen before it declares."""
     stated_mass: float = 0.9
-    """The declaration's stated radius is the radius around the estimate that holds this share of the belief."""
+    """The declaration's stated radius is the radius around the estimate that holds this share of the belief, ..."""
+    stated_model_error_m: float = 2.0
+    """... and this error of the model's own, added in quadrature (m): the posterior is narrower than the mean
+    plume's error (0: the posterior's radius alone)."""
     verify_misses: int = 3
     """Miss windows the vehicle must have flown just up-flow of the estimate before it declares (0: none): the
     model's plume is a mean one, and a posterior concentrated at the vehicle's last hit, with no miss up-flow of
@@ -149,6 +160,19 @@ class InfotaxisConfig(_SharedPlannerFields):
     """The band of those misses reaches this far up-flow of the estimate, from 1 m (m)."""
     verify_halfwidth_m: float = 4.0
     """The band's half-width across the belief's flow direction (m)."""
+    verify_pattern: str = "crossflow"
+    """How a concentrated belief is tested before it is declared: 'line' (a leg up-flow through the estimate,
+    until ``verify_misses`` misses lie in the band) or 'crossflow' (passes across the belief's flow direction
+    at ``verify_passes_m`` up-flow of the estimate, each ``verify_pass_halfwidth_m`` either side of its axis;
+    declared when the belief, updated by them, is still concentrated within ``declare_radius_m`` of it)."""
+    verify_passes_m: tuple[float, ...] = (2.0, 8.0)
+    """The cross-flow passes' distances up-flow of the estimate (m), flown in this order."""
+    verify_pass_halfwidth_m: float = 10.0
+    """How far either side of the belief's axis a cross-flow pass reaches (m)."""
+    verify_near_m: float = 5.0
+    """With 'crossflow': an estimate is declared only when a hit window lies within this distance of it (m; 0:
+    no such test); a concentrated belief without one, or whose passes met a hit up-flow of it, is drawn again
+    from the hits (:meth:`ParticleBelief.redraw`) and the search goes on."""
 
     def validate(self):
         self._validate_shared()
@@ -186,6 +210,8 @@ class InfotaxisConfig(_SharedPlannerFields):
         check_positive(self, "explore_scale_m", self.explore_scale_m)
         check_nonnegative(self, "explore_direction_deg", self.explore_direction_deg)
         check_nonnegative(self, "jitter_along_m", self.jitter_along_m)
+        check_positive(self, "redraw_scale_m", self.redraw_scale_m)
+        check_nonnegative(self, "redraw_width", self.redraw_width)
         check_seed(self, "seed", self.seed)
         check_choice(self, "score", self.score, SCORES)
         check_int(self, "n_headings", self.n_headings, low=3, high=72)
@@ -205,6 +231,7 @@ class InfotaxisConfig(_SharedPlannerFields):
         check_range(self, "declare_mass", self.declare_mass, 0.0, 1.0, low_open=True, high_open=True)
         check_int(self, "declare_min_hits", self.declare_min_hits, low=0)
         check_range(self, "stated_mass", self.stated_mass, 0.0, 1.0, low_open=True, high_open=True)
+        check_nonnegative(self, "stated_model_error_m", self.stated_model_error_m)
         check_int(self, "verify_misses", self.verify_misses, low=0)
         check_positive(self, "verify_upflow_m", self.verify_upflow_m)
         if not self.verify_upflow_m > 1.0:
@@ -212,6 +239,13 @@ class InfotaxisConfig(_SharedPlannerFields):
                 "InfotaxisConfig.verify_upflow_m", self.verify_upflow_m, "must be > 1 (the band starts 1 m up-flow)"
             )
         check_positive(self, "verify_halfwidth_m", self.verify_halfwidth_m)
+        check_choice(self, "verify_pattern", self.verify_pattern, VERIFY_PATTERNS)
+        passes = self.verify_passes_m
+        if not isinstance(passes, tuple) or not passes:
+            raise ConfigError("InfotaxisConfig.verify_passes_m", passes, "must be a non-empty tuple of distances (m)")
+        check_vector(self, "verify_passes_m", passes, len(passes), nonnegative=True)
+        check_positive(self, "verify_pass_halfwidth_m", self.verify_pass_halfwidth_m)
+        check_nonnegative(self, "verify_near_m", self.verify_near_m)
 
     @property
     def puff_peak_gpm3(self) -> float:

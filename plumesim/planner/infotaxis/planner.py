@@ -6,17 +6,17 @@ Two behaviours and the Return leg (``INFOTAXIS_TRANSITIONS``):
 behaviour         outcome       next            what
 ================  ============  ==============  ===============================================
 infotaxis         concentrated  declare_source  ``declare_mass`` of the belief within
-                                                ``declare_radius_m`` of its estimate, and
-                                                ``verify_misses`` misses just up-flow of it
+                                                ``declare_radius_m`` of its estimate, and the
+                                                test of ``verify_pattern`` passed
 declare_source    declared      return          the estimate and the stated radius, logged
 ================  ============  ==============  ===============================================
 
 Every cycle the readings of both sensors go into the open observation window; a window closes
 after ``window_m`` over ground and updates the belief (:class:`~plumesim.planner.infotaxis.belief.ParticleBelief`).
 A leg (:mod:`plumesim.planner.infotaxis.moves`) ends at its length, or at the first window after
-``min_leg_m`` whose state differs from the one it started in, and the next leg is chosen then.
-A concentrated belief that no miss up-flow of its estimate has tested yet flies a verification leg
-up-flow through the estimate first (``verify_misses``).
+``min_leg_m`` whose state differs from the one it started in. A concentrated belief is tested
+first: cross-flow passes up-flow of the estimate, or a leg up-flow through it (``verify_pattern``;
+the documentation's infotaxis page, "The declaration").
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from plumesim.gnc.guidance import LineCommand
 from plumesim.planner.context import Behaviour, PlannerContext, Result
 from plumesim.planner.declare_source import Return
 from plumesim.planner.fsm import BasePlanner, Coordinator
@@ -87,6 +88,7 @@ class InfotaxisSearch(Behaviour):
         self._last_hit = False
         self._leg: dict | None = None
         self._separation_m = 0.0
+        self._passes: dict | None = None
 
     # --- observation ------------------------------------------------------------------------
     def _observe(self, ctx: PlannerContext, inp: PlannerInput) -> bool:
@@ -189,12 +191,98 @@ class InfotaxisSearch(Behaviour):
         self._record(inp, heading, length, math.nan, "verify", estimate)
         return Result(command=ctx.line_after_turn(heading), reason=f"verify: leg of {length:.0f} m up-flow through the estimate")
 
+    def _start_passes(self, ctx: PlannerContext, inp: PlannerInput, estimate) -> Result:
+        """The cross-flow passes up-flow of ``estimate`` (``verify_passes_m``), the first one now."""
+        th = self.belief.direction()
+        self._passes = {
+            "estimate": estimate, "direction": th, "left": list(self.config.verify_passes_m), "first": self.belief.n_windows,
+        }  # fmt: skip
+        return self._next_pass(ctx, inp)
+
+    def _next_pass(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
+        """A line across the belief's axis at the next pass's distance up-flow of the verified estimate, from the
+        side the vehicle is on to ``verify_pass_halfwidth_m`` past the axis on the other."""
+        cfg, passes = self.config, self._passes
+        (ex, ey), th = passes["estimate"], passes["direction"]
+        d = passes["left"].pop(0)
+        cx, cy = ex - d * math.cos(th), ey - d * math.sin(th)
+        nx, ny = -math.sin(th), math.cos(th)
+        nose = inp.nose_xy
+        side = 1.0 if (nose[0] - cx) * nx + (nose[1] - cy) * ny >= 0.0 else -1.0
+        half = cfg.verify_pass_halfwidth_m
+        start = (cx + side * half * nx, cy + side * half * ny)
+        heading = math.atan2(-side * ny, -side * nx)
+        length = math.dist(nose, start) + 2.0 * half + 2.0 * math.pi * cfg.turn_radius_m
+        self._leg = {
+            "start_m": ctx.odometer_m, "length_m": length, "z0": self._last_hit, "verify": True,
+            "pass": (cx, cy, -side * nx, -side * ny),
+        }  # fmt: skip
+        self._record(inp, heading, length, math.nan, f"verify: cross-flow pass {d:g} m up-flow", passes["estimate"])
+        command = LineCommand(start_xy=start, direction_rad=heading, speed_mps=ctx.speed_mps, depth_m=ctx.depth_m)
+        return Result(command=command, reason=f"verify: cross-flow pass {d:g} m up-flow of the estimate")
+
+    def _pass_done(self, inp: PlannerInput) -> bool:
+        """Whether the nose is ``verify_pass_halfwidth_m`` past the axis along the pass in flight."""
+        cx, cy, ux, uy = self._leg["pass"]
+        nose = inp.nose_xy
+        return (nose[0] - cx) * ux + (nose[1] - cy) * uy >= self.config.verify_pass_halfwidth_m
+
+    def _upflow_hits(self) -> int:
+        """Hit windows of the passes farther than ``declare_radius_m`` up-flow of the estimate they tested."""
+        done = self._passes
+        (ex, ey), th = done["estimate"], done["direction"]
+        c, s = math.cos(th), math.sin(th)
+        r = self.config.declare_radius_m
+        return sum(hit and (x - ex) * c + (y - ey) * s < -r for x, y, hit in self.belief.windows[done["first"] :])
+
+    def _crossflow_verified(self, estimate) -> bool:
+        """Whether the passes were flown for an estimate within ``declare_radius_m`` of ``estimate`` and met no
+        hit up-flow of it."""
+        done = self._passes
+        if done is None or done["left"] or math.dist(done["estimate"], estimate) > self.config.declare_radius_m:
+            return False
+        if "upflow_hits" not in done:
+            done["upflow_hits"] = self._upflow_hits()
+        return done["upflow_hits"] == 0
+
+    def _near_hit(self, estimate) -> bool:
+        """Whether a hit window lies within ``verify_near_m`` of ``estimate`` (always, when that is 0)."""
+        r = self.config.verify_near_m
+        return r == 0.0 or any(hit and math.dist((x, y), estimate) <= r for x, y, hit in self.belief.windows)
+
+    def _crossflow(self, ctx: PlannerContext, inp: PlannerInput, estimate, reason: str) -> Result:
+        """The 'crossflow' test of a concentrated belief: declare, fly the passes, or draw the belief again."""
+        done = self._passes
+        tested = done is not None and not done["left"] and math.dist(done["estimate"], estimate) <= self.config.declare_radius_m
+        if not self._near_hit(estimate):
+            self.belief.redraw()
+            return self._decide(ctx, inp, f"{reason}, no hit near the estimate: belief drawn again")
+        if not tested:
+            return self._start_passes(ctx, inp, estimate)
+        if self._crossflow_verified(estimate):
+            ctx.candidate = {"estimate_xy": estimate}
+            return Result(outcome="concentrated", reason="the belief is concentrated where the passes met no hit up-flow")
+        self._passes = None
+        self.belief.redraw()
+        return self._decide(ctx, inp, f"{reason}, a hit up-flow of the estimate: belief drawn again")
+
     def step(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         closed = self._observe(ctx, inp)
         leg = self._leg
+        if "pass" in leg:
+            if self._pass_done(inp) or ctx.odometer_m - leg["start_m"] >= leg["length_m"]:
+                if self._passes["left"]:
+                    return self._next_pass(ctx, inp)
+                estimate = self._concentrated()
+                if estimate is not None:
+                    return self._crossflow(ctx, inp, estimate, "passes flown")
+                return self._decide(ctx, inp, "passes flown")
+            return Result()
         if closed:
             estimate = self._concentrated()
             if estimate is not None:
+                if self.config.verify_pattern == "crossflow":
+                    return self._crossflow(ctx, inp, estimate, "concentrated")
                 if self._verified(estimate):
                     ctx.candidate = {"estimate_xy": estimate}
                     return Result(outcome="concentrated", reason=f"the belief is within {self.config.declare_radius_m:g} m")
@@ -220,7 +308,7 @@ class PosteriorDeclare(Behaviour):
     def enter(self, ctx: PlannerContext, inp: PlannerInput) -> Result:
         cfg, belief = self.search.config, self.search.belief
         estimate = ctx.candidate["estimate_xy"]
-        radius = belief.radius_holding(estimate, cfg.stated_mass)
+        radius = math.hypot(belief.radius_holding(estimate, cfg.stated_mass), cfg.stated_model_error_m)
         ctx.source_estimate_xy = estimate
         ctx.log.declare(
             ctx.time_s, estimate, (), belief.spread_m(), "posterior_mass", estimator="posterior",

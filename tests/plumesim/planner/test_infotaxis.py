@@ -33,6 +33,10 @@ AREA = dict(area_x_m=(0.0, 500.0), area_y_m=(-250.0, 250.0), assumed_flow_dir_de
         ("n_particles", 8, "InfotaxisConfig.n_particles = 8: must be an integer in [16, inf]"),
         ("declare_mass", 1.0, "InfotaxisConfig.declare_mass = 1.0: must be in (0, 1)"),
         ("direction_halfwidth_deg", 90.0, "InfotaxisConfig.direction_halfwidth_deg = 90.0: must be in [0, 90)"),
+        ("verify_pattern", "spiral", "InfotaxisConfig.verify_pattern = 'spiral': must be one of 'line', 'crossflow'"),
+        ("verify_passes_m", (), "InfotaxisConfig.verify_passes_m = (): must be a non-empty tuple"),
+        ("verify_pass_halfwidth_m", 0.0, "InfotaxisConfig.verify_pass_halfwidth_m = 0.0: must be > 0"),
+        ("redraw_scale_m", -1.0, "InfotaxisConfig.redraw_scale_m = -1.0: must be > 0"),
     ],
 )
 def test_bad_values_name_the_field_the_value_and_the_rule(field, value, message):
@@ -108,7 +112,10 @@ def test_the_belief_converges_on_the_source_and_declares_it_with_a_radius_that_h
     planner, summary, inputs, spreads = mission
     assert summary["declared"] and summary["error_m"] < 3.0, summary
     radius = summary["evidence"]["radius_m"]
-    assert summary["error_m"] <= radius <= planner.config.declare_radius_m
+    cfg = planner.config
+    # The stated radius: the posterior's 90 % radius (within the declaration's) and the model's error in quadrature.
+    assert summary["error_m"] <= radius <= math.hypot(cfg.declare_radius_m, cfg.stated_model_error_m)
+    assert radius >= cfg.stated_model_error_m
     assert summary["evidence"]["estimator"] == "posterior"
     # The belief spread over the area before the first detection and shrank to metres by the declaration.
     first_hit = next(s for t, s, hits in spreads if hits > 0)
@@ -144,7 +151,7 @@ def _concentrated_at_the_last_hit(driver_for, **changes):
 
 
 def test_a_belief_concentrated_at_its_last_hit_is_tested_up_flow_before_it_is_declared(driver_for):
-    planner, driver = _concentrated_at_the_last_hit(driver_for)
+    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_pattern="line")
     out = driver.run_until(lambda o: o.new_command, max_steps=40)
     assert not out.declared and planner.search.decisions[-1].reason == "verify"
     assert math.cos(out.command.direction_rad) < -0.99  # up-flow, through the estimate
@@ -152,6 +159,47 @@ def test_a_belief_concentrated_at_its_last_hit_is_tested_up_flow_before_it_is_de
     assert math.dist(out.source_estimate_xy, (200.0, 0.0)) < 1.0
     assert 185.0 < driver.position[0] < 196.0  # three windows past the band's start
     # Without the test the same belief is declared at once, from 15 m down-flow of it.
-    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_misses=0)
+    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_pattern="line", verify_misses=0)
     out = driver.run_until(lambda o: o.declared, max_steps=40)
     assert driver.position[0] > 210.0
+
+
+def _on_the_passes(planner, driver, plume=lambda xy: False, max_steps=1500):
+    """Step the scripted driver, reading ``plume`` at its position, and put it on each pass's line as the pass is
+    commanded (the driver flies a line's direction, not to its start); the outputs until a declaration or a
+    belief drawn again."""
+    outs = []
+    for _ in range(max_steps):
+        out = driver.out
+        start = None
+        if out.new_command and planner.search.decisions[-1].reason.startswith("verify: cross-flow pass"):
+            start = out.command.start_xy
+        hit = plume(driver.position if start is None else start)
+        outs.append(driver.step(left=hit, right=hit, position=start))
+        if outs[-1].declared or planner.belief.n_redraws:
+            return outs
+    raise AssertionError("neither declared nor drawn again")
+
+
+def test_crossflow_passes_test_a_concentrated_belief_up_flow_before_it_is_declared(driver_for):
+    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_pattern="crossflow")
+    outs = _on_the_passes(planner, driver)
+    passes = [(o.command, d) for o, d in zip([o for o in outs if o.new_command], planner.search.decisions[1:])]
+    reasons = [d.reason for d in planner.search.decisions[1:]]
+    assert reasons == ["verify: cross-flow pass 2 m up-flow", "verify: cross-flow pass 8 m up-flow"]
+    for (command, _), upflow in zip(passes, (2.0, 8.0)):
+        assert abs(math.cos(command.direction_rad)) < 0.03  # across the belief's flow direction (0 here)
+        assert command.start_xy[0] == pytest.approx(200.0 - upflow, abs=0.5)
+        assert abs(command.start_xy[1]) == pytest.approx(planner.config.verify_pass_halfwidth_m, abs=0.5)
+    assert outs[-1].declared and math.dist(outs[-1].source_estimate_xy, (200.0, 0.0)) < 1.0
+    assert driver.position[0] == pytest.approx(192.0, abs=0.5)  # declared on the second pass, at its far end
+    assert abs(driver.position[1]) >= planner.config.verify_pass_halfwidth_m - 0.5
+
+
+def test_a_hit_up_flow_on_a_pass_draws_the_belief_again_instead_of_declaring(driver_for):
+    planner, driver = _concentrated_at_the_last_hit(driver_for, verify_pattern="crossflow")
+    hits = planner.belief.n_hits
+    outs = _on_the_passes(planner, driver, plume=lambda xy: 190.0 < xy[0] < 215.0 and abs(xy[1]) < 1.0)
+    assert not any(o.declared for o in outs) and planner.belief.n_redraws == 1
+    assert planner.search.decisions[-1].reason.startswith("passes flown, a hit up-flow of the estimate")
+    assert planner.belief.n_hits > hits  # the 8 m pass crossed the plume of a source at (190, 0)

@@ -225,3 +225,27 @@ def test_a_belief_split_across_the_flow_is_best_searched_across_it():
     assert abs(math.sin(decision.heading_rad)) > 0.6, math.degrees(decision.heading_rad)
     space = choose_leg(belief, legs, False, (250.0, 0.0), dataclasses.replace(cfg, score="space_aware"))
     assert math.isfinite(space.score)
+
+
+def test_a_belief_the_windows_refute_is_drawn_again_from_the_hits():
+    cfg = InfotaxisConfig(n_particles=1000, explore_fraction=0.0, resample_ess=1e-9)
+    belief = ParticleBelief(cfg, AREA)
+    assert not belief.redraw()  # no hit yet: nothing to draw from
+    rng = np.random.default_rng(4)
+    # Concentrated 60 m up-flow of a source at (200, 0) whose plume the hits trace, from 205 m to 259 m on its
+    # axis, with misses across the flow between the two: every particle loses alike and the belief stays.
+    belief.set_particles(140.0 + rng.normal(0, 0.5, 1000), rng.normal(0, 0.5, 1000), np.zeros(1000))
+    for x in (160.0, 175.0, 190.0, 196.0):
+        for y in np.arange(-20.0, 20.0, 2.0):
+            belief.update((x, x), (y, y + 1.0), (1.5, 1.5), False, duration_s=1.0)
+    for x in np.arange(205.0, 260.0, 2.0):
+        belief.update((x, x + 1.0), (0.0, 0.0), (1.5, 1.5), True, duration_s=1.0)
+    for x in (225.0, 245.0):  # across it: a plume as narrow as a near source's
+        for y in (-10.0, -8.0, -6.0, 5.0, 7.0, 9.0):
+            belief.update((x, x), (y, y + 1.0), (1.5, 1.5), False, duration_s=1.0)
+    assert belief.mass_within((200.0, 0.0), 5.0) == 0.0 and math.dist(belief.mean(), (140.0, 0.0)) < 2.0
+    assert belief.redraw() and belief.n_redraws == 1
+    assert np.all(np.abs(belief.theta) <= belief.theta_max)
+    estimate = belief.estimate(6.0)
+    assert math.dist(estimate, (200.0, 0.0)) < 3.0, estimate
+    assert belief.mass_within((200.0, 0.0), 5.0) > 0.5
