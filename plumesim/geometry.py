@@ -145,12 +145,20 @@ class ConvexArea:
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         return ((float(lo[0]), float(hi[0])), (float(lo[1]), float(hi[1])))
 
+    def _cross(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        x, y = self.vertices[:, 0], self.vertices[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        return x, y, xn, yn, x * yn - xn * y
+
+    @property
+    def area_m2(self) -> float:
+        """The polygon's area (m^2), by the shoelace formula."""
+        return float(0.5 * self._cross()[4].sum())
+
     @property
     def centroid(self) -> tuple[float, float]:
         """The polygon's centre of area."""
-        x, y = self.vertices[:, 0], self.vertices[:, 1]
-        xn, yn = np.roll(x, -1), np.roll(y, -1)
-        cross = x * yn - xn * y
+        x, y, xn, yn, cross = self._cross()
         area = 0.5 * cross.sum()
         return (float(((x + xn) * cross).sum() / (6.0 * area)), float(((y + yn) * cross).sum() / (6.0 * area)))
 

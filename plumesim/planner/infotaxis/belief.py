@@ -36,11 +36,6 @@ def area_planes(area: ConvexArea) -> np.ndarray:
     return np.column_stack([normals, np.einsum("ij,ij->i", normals, v)])
 
 
-def _polygon_area(v: np.ndarray) -> float:
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-
-
 def _inside(planes: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (planes[:, :2] @ np.stack([x, y]) - planes[:, 2:3] <= 0.0).all(axis=0)
 
@@ -295,8 +290,7 @@ class ParticleBelief:
             / (cfg.redraw_scale_m * width * math.sqrt(2 * math.pi)),
             0.0,
         ).mean(axis=1)
-        area_m2 = float(_polygon_area(self.area.vertices))
-        q = (1.0 - n_prior / n) * dens + (n_prior / n) / area_m2
+        q = (1.0 - n_prior / n) * dens + (n_prior / n) / self.area.area_m2
         use = np.ones(len(hits), dtype=np.bool_)
         ll, alpha = k.history_log_likelihood(
             x, y, c, s, g, self._cdel, self._sdel, self.delta_prior, wx, wy, wv, offsets, centres, hits, stays, use, self.model

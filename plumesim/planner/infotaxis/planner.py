@@ -235,15 +235,10 @@ class InfotaxisSearch(Behaviour):
         r = self.config.declare_radius_m
         return sum(hit and (x - ex) * c + (y - ey) * s < -r for x, y, hit in self.belief.windows[done["first"] :])
 
-    def _crossflow_verified(self, estimate) -> bool:
-        """Whether the passes were flown for an estimate within ``declare_radius_m`` of ``estimate`` and met no
-        hit up-flow of it."""
+    def _tested(self, estimate) -> bool:
+        """Whether the passes were flown, all of them, for an estimate within ``declare_radius_m`` of ``estimate``."""
         done = self._passes
-        if done is None or done["left"] or math.dist(done["estimate"], estimate) > self.config.declare_radius_m:
-            return False
-        if "upflow_hits" not in done:
-            done["upflow_hits"] = self._upflow_hits()
-        return done["upflow_hits"] == 0
+        return done is not None and not done["left"] and math.dist(done["estimate"], estimate) <= self.config.declare_radius_m
 
     def _near_hit(self, estimate) -> bool:
         """Whether a hit window lies within ``verify_near_m`` of ``estimate`` (always, when that is 0)."""
@@ -252,14 +247,12 @@ class InfotaxisSearch(Behaviour):
 
     def _crossflow(self, ctx: PlannerContext, inp: PlannerInput, estimate, reason: str) -> Result:
         """The 'crossflow' test of a concentrated belief: declare, fly the passes, or draw the belief again."""
-        done = self._passes
-        tested = done is not None and not done["left"] and math.dist(done["estimate"], estimate) <= self.config.declare_radius_m
         if not self._near_hit(estimate):
             self.belief.redraw()
             return self._decide(ctx, inp, f"{reason}, no hit near the estimate: belief drawn again")
-        if not tested:
+        if not self._tested(estimate):
             return self._start_passes(ctx, inp, estimate)
-        if self._crossflow_verified(estimate):
+        if self._upflow_hits() == 0:
             ctx.candidate = {"estimate_xy": estimate}
             return Result(outcome="concentrated", reason="the belief is concentrated where the passes met no hit up-flow")
         self._passes = None
