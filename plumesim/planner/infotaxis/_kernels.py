@@ -29,7 +29,7 @@ _CUTOFF = 30.0
 """Exponents beyond this (a particle count below exp(-30) of the peak's) count as no tracer."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def window_hit_probability(xs, ys, c, s, g, wx, wy, wv, i0, i1, m):
     """P(a hit in the window of sub-points ``i0:i1``) for the source ``(xs, ys)`` with flow direction (c, s)
     in a current ``1 / g`` times the model's."""
@@ -53,17 +53,45 @@ def window_hit_probability(xs, ys, c, s, g, wx, wy, wv, i0, i1, m):
             continue
         varz = m[SIGZ0SQ] + m[TWOKZ_U] * g * dp
         lam += wv[j] * m[RATE] * g / math.sqrt(var * varz) * math.exp(-e)
+    if lam == 0.0:  # no tracer within reach: the floor (what the formula gives, without its exp)
+        return m[EPS_FA]
     return m[EPS_FA] + m[CORE] * (1.0 - math.exp(-lam))
 
 
-@njit(cache=True)
-def window_state_probabilities(xs, ys, ct, st, g, cdel, sdel, wx, wy, wv, i0, i1, cx, cy, rad, m, out):
+@njit(cache=True, inline="always")
+def _out_of_reach(dx, dy, c, s, g, rad, sin_w, cos_w, m):
+    """Whether a window (its centre ``dx, dy`` from the source, its radius ``rad``) is out of reach of the
+    plume under every direction within ``w`` of (c, s) (``sin_w, cos_w``, 0 <= w <= pi / 2): the test of
+    :func:`window_state_probabilities` passes for each such direction, bounded over all of them at once
+    (its along-flow distance at most ``d_hi``, its cross distance at least ``c_lo``)."""
+    a = dx * c + dy * s
+    b = abs(-dx * s + dy * c)
+    d_hi = (a if a >= 0.0 else a * cos_w) + b * sin_w + rad
+    slack = 1e-9 * (abs(a) + b + rad + 1.0)  # the per-direction test's rounding, on the side of testing
+    if d_hi + slack <= -m[D0]:
+        return True
+    c_lo = b * cos_w - abs(a) * sin_w - rad - slack
+    if c_lo <= 0.0:
+        return False
+    dp = max(d_hi + slack, 0.0)
+    var = m[SIG0SQ] + m[TWOK_U] * g * dp + m[BETASQ] * dp * dp
+    return c_lo * c_lo > 2.0 * _CUTOFF * var * (1.0 + 1e-9)
+
+
+@njit(cache=True, inline="always")
+def window_state_probabilities(xs, ys, ct, st, g, cdel, sdel, sin_w, cos_w, wx, wy, wv, i0, i1, cx, cy, rad, m, out):
     """P(a hit in the window) under each wander state q (the direction theta + delta_q, from its cosine and
-    sine ``ct, st`` and the states' ``cdel, sdel``), into ``out``. A state whose plume cannot reach the window
-    (its centre ``cx, cy`` and radius ``rad`` farther up-flow than d0 or wider than the cutoff) reads the
-    false-alarm floor without its sub-points: the same value that they would give."""
+    sine ``ct, st`` and the states' ``cdel, sdel``, all within ``w`` of theta: ``sin_w, cos_w``), into ``out``.
+    A state whose plume cannot reach the window (its centre ``cx, cy`` and radius ``rad`` farther up-flow
+    than d0 or wider than the cutoff) reads the false-alarm floor without its sub-points: the same value
+    that they would give; a window out of every state's reach (:func:`_out_of_reach`) is not tested state
+    by state."""
     dx = cx - xs
     dy = cy - ys
+    if _out_of_reach(dx, dy, ct, st, g, rad, sin_w, cos_w, m):
+        for q in range(len(cdel)):
+            out[q] = m[EPS_FA]
+        return
     for q in range(len(cdel)):
         c = ct * cdel[q] - st * sdel[q]
         s = st * cdel[q] + ct * sdel[q]
@@ -72,8 +100,8 @@ def window_state_probabilities(xs, ys, ct, st, g, cdel, sdel, wx, wy, wv, i0, i1
             out[q] = m[EPS_FA]
             continue
         gap = abs(-dx * s + dy * c) - rad
-        if gap > 0.0:
-            dp = d + rad
+        if gap > 0.0:  # every sub-point at least gap across, at most d + rad along: the widest plume it can meet
+            dp = max(d + rad, 0.0)
             var = m[SIG0SQ] + m[TWOK_U] * g * dp + m[BETASQ] * dp * dp
             if gap * gap > 2.0 * _CUTOFF * var:
                 out[q] = m[EPS_FA]
@@ -82,19 +110,44 @@ def window_state_probabilities(xs, ys, ct, st, g, cdel, sdel, wx, wy, wv, i0, i1
 
 
 @njit(cache=True)
-def _forward(alpha_row, probs, prior, stay, hit, power):
-    """One hidden-Markov forward step of one particle: relax, weight (by the likelihood to ``power``),
-    normalise; returns the window's likelihood."""
+def _wander_bound(cdel, sdel):
+    """(sin w, cos w) of the largest wander offset ``w`` (the offsets within +-pi / 2)."""
+    sin_w, cos_w = 0.0, 1.0
+    for q in range(len(cdel)):
+        sin_w = max(sin_w, abs(sdel[q]))
+        cos_w = min(cos_w, cdel[q])
+    return sin_w, cos_w
+
+
+@njit(cache=True, inline="always")
+def _powered(like, power):
+    return like if power == 1.0 else like**power
+
+
+@njit(cache=True, inline="always")
+def _forward(alpha_row, probs, prior, stay, hit, m, floor_like):
+    """One hidden-Markov forward step of one particle: relax, weight (by the likelihood to ``m[POWER]``),
+    normalise; returns the window's likelihood. ``floor_like`` is the false-alarm floor's likelihood to
+    that power, for this window's hit or miss."""
     total = 0.0
+    eps = m[EPS_FA]
     for q in range(len(prior)):
         a = stay * alpha_row[q] + (1.0 - stay) * prior[q]
-        like = probs[q] if hit else 1.0 - probs[q]
-        a *= like if power == 1.0 else like**power
+        if probs[q] == eps:
+            a *= floor_like
+        else:
+            a *= _powered(probs[q] if hit else 1.0 - probs[q], m[POWER])
         alpha_row[q] = a
         total += a
     for q in range(len(prior)):
         alpha_row[q] /= total
     return total
+
+
+@njit(cache=True)
+def _floor_likes(m):
+    """The false-alarm floor's likelihood of a miss and of a hit, to ``m[POWER]``."""
+    return _powered(1.0 - m[EPS_FA], m[POWER]), _powered(m[EPS_FA], m[POWER])
 
 
 @njit(cache=True)
@@ -109,11 +162,14 @@ def update_log_weights(px, py, pc, ps, pg, alpha, cdel, sdel, prior, stay, logw,
     particle's log-likelihood of every window so far, gains it too. ``centre`` is the window's (x, y, radius)."""
     n = len(wx)
     probs = np.empty(len(prior))
+    sin_w, cos_w = _wander_bound(cdel, sdel)
+    floor_like = _floor_likes(m)[1 if hit else 0]
     for i in range(len(px)):
         window_state_probabilities(
-            px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, wx, wy, wv, 0, n, centre[0], centre[1], centre[2], m, probs
-        )
-        gain = math.log(_forward(alpha[i], probs, prior, stay, hit, m[POWER]))
+            px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, sin_w, cos_w, wx, wy, wv, 0, n,
+            centre[0], centre[1], centre[2], m, probs,
+        )  # fmt: skip
+        gain = math.log(_forward(alpha[i], probs, prior, stay, hit, m, floor_like))
         logw[i] += gain
         loglik[i] += gain
 
@@ -154,6 +210,8 @@ def history_log_likelihood(px, py, pc, ps, pg, cdel, sdel, prior, wx, wy, wv, of
     ll = np.zeros(len(px))
     alpha = np.empty((len(px), n_states))
     probs = np.empty(n_states)
+    sin_w, cos_w = _wander_bound(cdel, sdel)
+    floor_miss, floor_hit = _floor_likes(m)
     for i in range(len(px)):
         for q in range(n_states):
             alpha[i, q] = prior[q]
@@ -163,10 +221,11 @@ def history_log_likelihood(px, py, pc, ps, pg, cdel, sdel, prior, wx, wy, wv, of
             if not use[w]:
                 continue
             window_state_probabilities(
-                px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, wx, wy, wv, offsets[w], offsets[w + 1],
+                px[i], py[i], pc[i], ps[i], pg[i], cdel, sdel, sin_w, cos_w, wx, wy, wv, offsets[w], offsets[w + 1],
                 centres[w, 0], centres[w, 1], centres[w, 2], m, probs,
             )  # fmt: skip
-            ll[i] += math.log(_forward(alpha[i], probs, prior, stay, hits[w], m[POWER]))
+            floor_like = floor_hit if hits[w] else floor_miss
+            ll[i] += math.log(_forward(alpha[i], probs, prior, stay, hits[w], m, floor_like))
             stay = 1.0
         if stay < 1.0:
             for q in range(n_states):
@@ -201,10 +260,9 @@ def leg_hit_probabilities(sx, sy, sth, sg, lx, ly, lv, n_sub, m):
     for i in range(len(sx)):
         c, s = math.cos(sth[i]), math.sin(sth[i])
         for h in range(n_leg):
+            hx, hy, hv = lx[h], ly[h], lv[h]
             for k in range(n_win):
-                out[h, i, k] = window_hit_probability(
-                    sx[i], sy[i], c, s, sg[i], lx[h], ly[h], lv[h], k * n_sub, (k + 1) * n_sub, m
-                )
+                out[h, i, k] = window_hit_probability(sx[i], sy[i], c, s, sg[i], hx, hy, hv, k * n_sub, (k + 1) * n_sub, m)
     return out
 
 

@@ -15,6 +15,7 @@ from plumesim.geometry import ConvexArea, rectangle_corners
 from plumesim.planner.infotaxis import _kernels as k
 from plumesim.planner.infotaxis.belief import ParticleBelief, area_planes
 from plumesim.planner.infotaxis.config import InfotaxisConfig
+from plumesim.planner.infotaxis.model import model_array, wander_states
 from plumesim.planner.infotaxis.moves import candidate_legs, choose_leg
 
 AREA = ConvexArea(rectangle_corners((0.0, 500.0), (-250.0, 250.0)))
@@ -249,3 +250,42 @@ def test_a_belief_the_windows_refute_is_drawn_again_from_the_hits():
     estimate = belief.estimate(6.0)
     assert math.dist(estimate, (200.0, 0.0)) < 3.0, estimate
     assert belief.mass_within((200.0, 0.0), 5.0) > 0.5
+
+
+def test_a_window_out_of_every_wander_states_reach_reads_what_each_state_gives():
+    """The one test over every wander state at once skips a window only where each state's own reading is the
+    floor: the per-state readings, skip or none, are the same numbers."""
+    cfg = InfotaxisConfig(wander_states=5, wander_deg=6.0)
+    m = model_array(cfg)
+    deltas, _ = wander_states(cfg)
+    cdel, sdel = np.cos(deltas), np.sin(deltas)
+    sin_w, cos_w = float(np.sin(deltas.max())), float(np.cos(deltas.max()))
+    rng = np.random.default_rng(3)
+    skipped = reached = caught = 0
+    out, wrong = np.empty(len(deltas)), np.empty(len(deltas))
+    for _ in range(4000):
+        theta, g = rng.uniform(-0.3, 0.3), rng.uniform(0.5, 2.0)
+        d = rng.uniform(-5.0, 300.0)  # the window's centre: along the flow, and across it out to past the cutoff
+        sigma = math.sqrt(m[k.SIG0SQ] + m[k.TWOK_U] * g * max(d, 0.0) + m[k.BETASQ] * max(d, 0.0) ** 2)
+        c = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 8.0 * sigma + 0.3 * abs(d))
+        cx, cy = d * math.cos(theta) - c * math.sin(theta), d * math.sin(theta) + c * math.cos(theta)
+        wx = cx + rng.uniform(-1.0, 1.0, 4)
+        wy = cy + rng.uniform(-1.0, 1.0, 4)
+        wv = np.full(4, 1.5)
+        rad = float(np.hypot(wx - cx, wy - cy).max())
+        args = (cdel, sdel, sin_w, cos_w, wx, wy, wv, 0, 4, cx, cy, rad, m)
+        ct, st = math.cos(theta), math.sin(theta)
+        k.window_state_probabilities(0.0, 0.0, ct, st, g, *args, out)
+        each = [
+            k.window_hit_probability(0.0, 0.0, ct * cq - st * sq, st * cq + ct * sq, g, wx, wy, wv, 0, 4, m)
+            for cq, sq in zip(cdel, sdel)
+        ]  # each state's direction as the kernel turns it
+        np.testing.assert_array_equal(out, each)
+        if k._out_of_reach(cx, cy, ct, st, g, rad, sin_w, cos_w, m):
+            skipped += 1
+        elif max(each) > m[k.EPS_FA]:
+            reached += 1
+        # A bound that forgot the wander (w = 0) would skip windows that a turned state reaches.
+        k.window_state_probabilities(0.0, 0.0, ct, st, g, cdel, sdel, 0.0, 1.0, *args[4:], wrong)
+        caught += not np.array_equal(wrong, each)
+    assert skipped > 200 and reached > 2000 and caught > 500  # both kinds drawn, and the check has teeth
