@@ -18,8 +18,9 @@ SUITES = {
     "vehicle": "plumesim.benchmarks.vehicle",
     "mission": "plumesim.benchmarks.mission",
     "infotaxis": "plumesim.benchmarks.infotaxis",
+    "infotaxis_space_aware": "plumesim.benchmarks.infotaxis_space_aware",
 }
-NEEDS_ENV = ("mission", "infotaxis")
+NEEDS_ENV = ("mission", "infotaxis", "infotaxis_space_aware")
 """Suites that fly the dm_control tasks: their ``run`` takes ``make_env`` (``tasks.load``)."""
 
 

@@ -1,11 +1,11 @@
 """Benchmark of ``infotaxis``: the planner's cost per decision and per control step, and its missions' wall
 time against ``dual_robust``'s on the same seeds, on one core.
 
-Needs the ``tasks`` environment factory (``scripts/benchmark.py`` passes ``tasks.load``). Each task is
-flown with both strategies on the same seeds, one mission at a time in this process, numba's threads
-pinned to one. For ``infotaxis`` the planner's parts are timed by wrapping methods of that one
-planner's instances (nothing in the classes changes): its whole step, the belief's window updates,
-its resamplings and the leg choices. Reported per task:
+Needs the ``tasks`` environment factory (``scripts/benchmark.py`` passes ``tasks.load``); ``score`` is
+``InfotaxisConfig.score`` (the ``infotaxis_space_aware`` suite: ``"space_aware"``). Each task is flown with
+both strategies on the same seeds, one mission at a time, numba's threads pinned to one. The planner's
+parts are timed by wrapping methods of its instances (its step, the belief's updates and resamplings, the
+leg choices). Reported per task:
 
 - ``per_step_us``: the planner's step, in microseconds per control step (median over the seeds);
 - ``per_decision_ms``, ``per_update_ms``, ``per_resample_ms``: one leg choice, one window's update
@@ -15,8 +15,7 @@ its resamplings and the leg choices. Reported per task:
   per seed and their median; ``cpu_ratio``, the same for the process's CPU time (what the wall time
   is on an idle core; on a shared machine the wall time also counts the other processes' turns);
   ``sim_ratio``, the same for the simulated time;
-- ``per_step_cpu_us``, ``per_decision_cpu_ms``: the planner's step and one leg choice in the
-  thread's CPU time.
+- ``per_step_cpu_us``, ``per_decision_cpu_ms``: the same in the thread's CPU time.
 """
 
 from __future__ import annotations
@@ -26,7 +25,7 @@ import time
 
 import numba
 
-__all__ = ["run", "TASKS", "format_table"]
+__all__ = ["run", "policy_for", "TASKS", "format_table"]
 
 TASKS = ("random_straight", "random_meander", "random_dynamic", "random_dynamic_strong")
 SEEDS = (1000, 1001, 1002)
@@ -52,12 +51,20 @@ class _Calls:
         setattr(obj, name, timed)
 
 
-def _fly(make_env, task: str, seed: int, strategy: str) -> dict:
-    from plumesim.mission.missions import run_mission
+def policy_for(env, strategy: str, score: str = "infotaxis"):
+    """The policy that flies ``strategy`` in ``env``: ``infotaxis`` with its legs scored by ``score``."""
     from plumesim.mission.policy import PlannerPolicy
+    from plumesim.planner import InfotaxisConfig
+
+    config = InfotaxisConfig(score=score) if strategy == "infotaxis" else None
+    return PlannerPolicy(strategy, config, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+
+
+def _fly(make_env, task: str, seed: int, strategy: str, score: str) -> dict:
+    from plumesim.mission.missions import run_mission
 
     env = make_env(task, seed=seed)
-    policy = PlannerPolicy(strategy, control_timestep_s=env.control_timestep(), scenario=env.task.scenario)
+    policy = policy_for(env, strategy, score)
     calls = {}
     if strategy == "infotaxis":
         planner = policy.planner
@@ -90,21 +97,21 @@ def _fly(make_env, task: str, seed: int, strategy: str) -> dict:
     return out
 
 
-def run(quick: bool = False, make_env=None) -> dict:
+def run(quick: bool = False, make_env=None, score: str = "infotaxis") -> dict:
     if make_env is None:
         raise ValueError("the infotaxis benchmark needs make_env (tasks.load): run it through scripts/benchmark.py")
     tasks = TASKS[:1] if quick else TASKS
     seeds = SEEDS[:1] if quick else SEEDS
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
-    out: dict = {"seeds": list(seeds), "baseline": "dual_robust"}
+    out: dict = {"seeds": list(seeds), "baseline": "dual_robust", "score": score}
     try:
-        _fly(make_env, tasks[0], seeds[0], "infotaxis")  # the kernels' load from numba's cache, once, untimed
+        _fly(make_env, tasks[0], seeds[0], "infotaxis", score)  # the kernels' load from numba's cache, once, untimed
         for task in tasks:
             rows = []
             for seed in seeds:
-                base = _fly(make_env, task, seed, "dual_robust")
-                info = _fly(make_env, task, seed, "infotaxis")
+                base = _fly(make_env, task, seed, "dual_robust", score)
+                info = _fly(make_env, task, seed, "infotaxis", score)
                 rows.append((base, info))
             every = {name: [s for _, i in rows for s in i[name]] for name in ("decide", "update", "resample")}
             out[task] = {

@@ -97,13 +97,14 @@ def _infotaxis_verification(source) -> str:
     )
 
 
+COST_SUITES = (("infotaxis", "the entropy score (the default)"), ("infotaxis_space_aware", "the space-aware score"))
+"""The benchmark's infotaxis suites the cost table shows, each with what its legs are scored by."""
+
+
 def _infotaxis_cost() -> str:
-    """The planner's cost and a mission's time over dual_robust's, from the recorded ``bench --only infotaxis`` runs."""
+    """The planner's cost and a mission's time over dual_robust's, from the recorded ``bench --only infotaxis``
+    runs (and ``infotaxis_space_aware``'s, where they were recorded too)."""
     record = pt.load_json(INFOTAXIS_BENCHMARK)
-    runs = [run["infotaxis"] for run in record["runs"]]
-    tasks = [t for t in pt.RANDOM_ORDER if pt.values(runs, t, "per_step_us")]
-    if not tasks:
-        raise pt.InputError(f"{INFOTAXIS_BENCHMARK.relative_to(pt.ROOT)}: holds no infotaxis figures")
     figures = [
         ("planner per control step, CPU (us)", "per_step_cpu_us", "{:.0f}"),
         ("one leg choice, CPU (ms)", "per_decision_cpu_ms", "{:.1f}"),
@@ -112,13 +113,26 @@ def _infotaxis_cost() -> str:
         ("a mission's CPU time over dual_robust's", "cpu_ratio_median", "{:.2f}x"),
         ("a mission's wall time over dual_robust's", "wall_ratio_median", "{:.2f}x"),
     ]
-    rows = [[label] + [pt.cell(pt.values(runs, t, key), fmt) for t in tasks] for label, key, fmt in figures]
+    tables = []
+    for suite, what in COST_SUITES:
+        runs = [run[suite] for run in record["runs"] if suite in run]
+        if not runs:
+            continue
+        tasks = [t for t in pt.RANDOM_ORDER if pt.values(runs, t, "per_step_us")]
+        if not tasks:
+            raise pt.InputError(f"{INFOTAXIS_BENCHMARK.relative_to(pt.ROOT)}: holds no {suite} figures")
+        rows = [[label] + [pt.cell(pt.values(runs, t, key), fmt) for t in tasks] for label, key, fmt in figures]
+        tables.append(f"With {what} (`{suite}`):\n\n" + pt.table(["infotaxis", *tasks], rows))
+    if not tables:
+        raise pt.InputError(f"{INFOTAXIS_BENCHMARK.relative_to(pt.ROOT)}: holds no infotaxis figures")
+    runs = record["runs"]
+    first = next(runs[0][suite] for suite, _ in COST_SUITES if suite in runs[0])
     m = record["machine"]
     return (
         f"\n### Cost\n\nThe median of {len(runs)} runs of `{record['benchmark_command']}` (their range in brackets; each run "
-        f"flies tuning seeds {', '.join(map(str, runs[0]['seeds']))} with both strategies, one core), on {m['cpu']} "
+        f"flies tuning seeds {', '.join(map(str, first['seeds']))} with both strategies, one core), on {m['cpu']} "
         f"({m['cores']} cores, load {m['load_average_1min']} before the first run):\n\n"
-        f"```bash\n{record['command']}\n```\n\n" + pt.table(["infotaxis", *tasks], rows)
+        f"```bash\n{record['command']}\n```\n\n" + "\n\n".join(tables)
     )
 
 

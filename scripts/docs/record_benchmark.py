@@ -25,9 +25,10 @@ from pathlib import Path
 from plumesim import cli
 from plumesim.atomic import write_json
 
-SUITES = ("plume", "vehicle", "mission", "infotaxis")
+SUITES = ("plume", "vehicle", "mission", "infotaxis", "infotaxis_space_aware")
 DEFAULT_SUITES = ("plume", "vehicle", "mission")
-"""The performance page's suites; ``infotaxis`` is recorded on its own for the infotaxis page."""
+"""The performance page's suites; ``infotaxis`` and ``infotaxis_space_aware`` are recorded on their own for the
+infotaxis page."""
 PACKAGES = ("mujoco", "dm-control", "numba", "llvmlite", "numpy")
 
 
